@@ -1,0 +1,52 @@
+# Every target creates or reuses .venv itself, installing the project with the exact pins of
+# constraints.txt.  `make study` and `make test` are the two commands a user needs.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+STUDY  ?= results/paper
+
+export RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER := 0   # node IP 127.0.0.1: loopback-only listeners
+export RAY_AUTH_MODE ?= disabled                 # explicit; use 'token' for a shared cluster
+export RAY_USAGE_STATS_ENABLED := 0
+export OMP_NUM_THREADS := 1                      # Ray sets 1 in workers; match it in serial runs
+export OPENBLAS_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
+export PYTHONHASHSEED := 0
+
+.PHONY: install test lint study smoke report sql bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+test: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(PY) -m pytest
+
+study: $(STAMP)
+	$(PY) -m pipeline run configs/paper.toml --out $(STUDY)
+	$(PY) -m pipeline report $(STUDY)
+
+smoke: $(STAMP)
+	$(PY) -m pipeline run configs/smoke.toml --out results/smoke
+
+report: $(STAMP)
+	$(PY) -m pipeline report $(STUDY)
+
+sql: $(STAMP)
+	$(PY) -m pipeline sql $(STUDY) "$(Q)"
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_waypoint.py
+
+clean:
+	rm -rf results build .pytest_cache .ruff_cache

@@ -1,0 +1,38 @@
+"""Seeds keyed by names (DESIGN.md section 4): SHA-256 of the names, never order or ``hash()``.
+
+Adding a scenario, an algorithm or a run changes no other mission's streams.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+
+def words(text: str, n: int = 4) -> list[int]:
+    """Four 32-bit words of the SHA-256 of ``text``."""
+    digest = hashlib.sha256(text.encode("utf-8")).digest()
+    return [int.from_bytes(digest[4 * i:4 * i + 4], "little") for i in range(n)]
+
+
+def mission_entropy(study_seed: int, scenario: str, algorithm: str, run: int) -> list[int]:
+    """The entropy of one mission's algorithm stream: (study seed, scenario, run, algorithm)."""
+    return [int(study_seed), *words("scenario:" + scenario), int(run),
+            *words("algorithm:" + algorithm)]
+
+
+def environment_entropy(study_seed: int, scenario: str, run: int) -> list[int]:
+    """Entropy shared by every algorithm of (scenario, run): common random numbers."""
+    return [int(study_seed), *words("scenario:" + scenario), int(run)]
+
+
+def step_rng(entropy: list[int], step: int) -> np.random.Generator:
+    """The generator of one planning step, keyed by the step number."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=(step,))))
+
+
+def flight_rng(entropy: list[int]) -> np.random.Generator:
+    """A generator for anything stochastic in the flight (keyed apart from the steps)."""
+    return np.random.Generator(np.random.PCG64(
+        np.random.SeedSequence(entropy + words("flight"))))

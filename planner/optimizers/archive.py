@@ -1,0 +1,241 @@
+"""Archive machinery shared by the optimizers (specs/optimizers.md section 2).
+
+Plain arrays in and out.  Every stochastic function takes an explicit ``numpy.random.Generator``.
+
+* non-dominated merges with the two families' duplicate rules (2.1),
+* Mirjalili's niche counts, used for leader roulette (1/count) and deletion (count) (2.2),
+* the hypercube grid of MOPSO / MOGWO, with leader and deletion roulettes over cells (2.3),
+* the Mirjalili and Yarpiz roulette wheels, which differ (2.4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# ------------------------------------------------------------------------------------------
+# dominance
+
+
+def dominates(a: np.ndarray, b: np.ndarray) -> bool:
+    """``a`` dominates ``b``: no worse in every objective, better in one (minimisation)."""
+    return bool(np.all(a <= b) and np.any(a < b))
+
+
+def nondominated_mask_general(F: np.ndarray) -> np.ndarray:
+    """True for rows no other row dominates; any number of objectives, O(n^2)."""
+    F = np.asarray(F, dtype=np.float64)
+    le = np.all(F[:, None, :] <= F[None, :, :], axis=2)
+    lt = np.any(F[:, None, :] < F[None, :, :], axis=2)
+    return ~np.any(le & lt, axis=0)
+
+
+def _nondominated_groups_2d(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Lexicographic sort of a 2-objective set and the non-dominance of each duplicate group.
+
+    Returns ``order`` (the sort), ``group`` (group id of each sorted row; identical objective
+    vectors share a group) and ``keep`` (per sorted row: no row of an earlier group dominates it).
+    A row is dominated iff some earlier group has f2 <= its f2 (equal vectors never dominate).
+    """
+    order = np.lexsort((F[:, 1], F[:, 0]))
+    S = F[order]
+    n = len(S)
+    new = np.ones(n, dtype=bool)
+    new[1:] = np.any(S[1:] != S[:-1], axis=1)
+    group = np.cumsum(new) - 1
+    starts = np.flatnonzero(new)
+    prefix_min = np.minimum.accumulate(S[:, 1])
+    # minimum f2 over all rows strictly before each group's first row
+    before = np.full(len(starts), np.inf)
+    before[1:] = prefix_min[starts[1:] - 1]
+    keep = S[:, 1] < before[group]
+    return order, group, keep
+
+
+def nondominated_mask(F: np.ndarray, duplicates: str = "keep") -> np.ndarray:
+    """Mask of the non-dominated rows of F, in F's order.
+
+    ``duplicates`` says what happens to identical objective vectors that are non-dominated:
+    ``"keep"`` keeps every copy (Yarpiz ``DetermineDomination``, [quirk]); ``"first"`` keeps the
+    first copy in F's order (the fix of Mirjalili's ``UpdateArchive`` [bug]); ``"drop"`` removes
+    every copy (the bug itself, for bug-compatibility only).  Two objectives use an
+    O(n log n) sweep; more use the O(n^2) test.
+    """
+    F = np.asarray(F, dtype=np.float64)
+    n = len(F)
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    if F.shape[1] != 2:
+        mask = nondominated_mask_general(F)
+        if duplicates == "keep":
+            return mask
+        _, first_idx, inverse, counts = np.unique(F, axis=0, return_index=True,
+                                                  return_inverse=True, return_counts=True)
+        inverse = inverse.ravel()
+        if duplicates == "first":
+            return mask & (np.arange(n) == first_idx[inverse])
+        return mask & (counts[inverse] == 1)
+    order, group, keep = _nondominated_groups_2d(F)
+    if duplicates == "first":
+        # the first copy in F's order is the smallest original index within its group
+        first = np.full(group[-1] + 1, n)
+        np.minimum.at(first, group, order)
+        keep = keep & (order == first[group])
+    elif duplicates == "drop":
+        sizes = np.bincount(group)
+        keep = keep & (sizes[group] == 1)
+    mask = np.zeros(n, dtype=bool)
+    mask[order[keep]] = True
+    return mask
+
+
+def dedupe_mask(F: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """Keep the first of rows whose objectives agree within ``tol`` in every coordinate."""
+    F = np.asarray(F, dtype=np.float64)
+    n = len(F)
+    keep = np.ones(n, dtype=bool)
+    for i in range(n):
+        if keep[i]:
+            close = np.all(np.abs(F[i + 1:] - F[i]) <= tol, axis=1)
+            keep[i + 1:] &= ~close
+    return keep
+
+
+def merge_archive(XA: np.ndarray, FA: np.ndarray, X: np.ndarray, F: np.ndarray,
+                  duplicates: str = "first") -> tuple[np.ndarray, np.ndarray]:
+    """Non-dominated set of archive ∪ new points (2.1); archive rows come first."""
+    Xc = np.vstack([XA, X])
+    Fc = np.vstack([FA, F])
+    mask = nondominated_mask(Fc, duplicates)
+    return Xc[mask], Fc[mask]
+
+
+# ------------------------------------------------------------------------------------------
+# roulette wheels (2.4)
+
+
+def roulette_mirjalili(weights: np.ndarray, rng: np.random.Generator) -> int:
+    """First index whose cumulative weight exceeds ``U(0,1) * total``; -1 if none.
+
+    Negative, zero or infinite weights behave as the MATLAB original does (3.3).
+    """
+    c = np.cumsum(np.asarray(weights, dtype=np.float64))
+    u = rng.random() * c[-1]
+    hits = np.flatnonzero(c > u)
+    return int(hits[0]) if hits.size else -1
+
+
+def roulette_yarpiz(p: np.ndarray, rng: np.random.Generator) -> int:
+    """First index with ``U(0,1) <= cumsum(p / sum(p))``; 0 when that is undefined."""
+    p = np.asarray(p, dtype=np.float64)
+    total = p.sum()
+    if not np.isfinite(total) or total <= 0:
+        return 0
+    hits = np.flatnonzero(rng.random() <= np.cumsum(p / total))
+    return int(hits[0]) if hits.size else 0
+
+
+# ------------------------------------------------------------------------------------------
+# niche counts (2.2)
+
+
+def niche_counts(F: np.ndarray, divisor: float = 20.0, at_least_one: bool = False) -> np.ndarray:
+    """Mirjalili's ``RankingProcess``: neighbours within ``range_k / divisor`` in every objective.
+
+    The point itself counts.  With a zero range the strict test never holds and every count is
+    0; ``at_least_one`` (clean mode) lifts counts to 1.
+    """
+    F = np.asarray(F, dtype=np.float64)
+    r = (F.max(axis=0) - F.min(axis=0)) / divisor
+    near = np.all(np.abs(F[:, None, :] - F[None, :, :]) < r, axis=2)
+    counts = near.sum(axis=1).astype(np.float64)
+    return np.maximum(counts, 1.0) if at_least_one else counts
+
+
+def select_leader_by_niche(F: np.ndarray, rng: np.random.Generator, divisor: float = 20.0,
+                           at_least_one: bool = False) -> int:
+    """Leader / food by roulette with weights ``1 / count`` (the paper's ``P_i = c / N_i``).
+
+    Counts of zero give infinite weights, which the Mirjalili wheel resolves to index 0.
+    """
+    counts = niche_counts(F, divisor, at_least_one)
+    with np.errstate(divide="ignore"):
+        idx = roulette_mirjalili(1.0 / counts, rng)
+    return max(idx, 0)
+
+
+def delete_by_niche(X: np.ndarray, F: np.ndarray, capacity: int, rng: np.random.Generator,
+                    divisor: float = 20.0, refresh: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Remove members until ``capacity`` remain, each by roulette with weights ``count`` (Eq. 19).
+
+    The reference computes the counts once [quirk]; ``refresh=True`` recomputes them after every
+    removal (clean mode).  A failed roulette (all-zero weights) removes the first member.
+    """
+    extra = len(F) - capacity
+    if extra <= 0:
+        return X, F
+    alive = np.ones(len(F), dtype=bool)
+    counts = niche_counts(F, divisor, at_least_one=refresh)
+    for _ in range(extra):
+        idx_alive = np.flatnonzero(alive)
+        if refresh:
+            counts_alive = niche_counts(F[idx_alive], divisor, at_least_one=True)
+        else:
+            counts_alive = counts[idx_alive]
+        k = roulette_mirjalili(counts_alive, rng)
+        alive[idx_alive[max(k, 0)]] = False
+    return X[alive], F[alive]
+
+
+# ------------------------------------------------------------------------------------------
+# hypercube grid (2.3)
+
+
+def grid_edges(F: np.ndarray, n_edges: int, alpha: float = 0.1) -> np.ndarray:
+    """Inner cell edges per objective, shape (M, n_edges), over the inflated range of F.
+
+    Edges are equally spaced on ``[min - alpha * range, max + alpha * range]``; the open cells
+    below the first and above the last edge make ``n_edges + 1`` cells per objective.
+    """
+    F = np.asarray(F, dtype=np.float64)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    span = hi - lo
+    return np.linspace(lo - alpha * span, hi + alpha * span, n_edges).T
+
+
+def grid_index(F: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Cell id of each row: per objective the first cell whose upper edge exceeds the value
+    (``searchsorted(side="right")``), combined mixed-radix with ``n_edges + 1`` cells each."""
+    F = np.atleast_2d(np.asarray(F, dtype=np.float64))
+    n_cells = edges.shape[1] + 1
+    cell = np.zeros(len(F), dtype=np.int64)
+    for k in range(F.shape[1]):
+        sub = np.searchsorted(edges[k], F[:, k], side="right")
+        cell = cell * n_cells + sub
+    return cell
+
+
+def grid_select(cells: np.ndarray, rng: np.random.Generator, weight, wheel: str) -> int:
+    """A member chosen by roulette over occupied cells with ``weight(occupancy)``, then uniformly.
+
+    ``wheel`` is ``"yarpiz"`` (MOPSO) or ``"mirjalili"`` (MOGWO; a failed spin gives cell 0).
+    """
+    occupied, counts = np.unique(cells, return_counts=True)
+    w = weight(counts.astype(np.float64))
+    if wheel == "yarpiz":
+        c = roulette_yarpiz(w, rng)
+    else:
+        c = max(roulette_mirjalili(w, rng), 0)
+    members = np.flatnonzero(cells == occupied[c])
+    return int(members[rng.integers(len(members))])
+
+
+def grid_delete(cells: np.ndarray, n_remove: int, rng: np.random.Generator, weight,
+                wheel: str) -> np.ndarray:
+    """Mask of survivors after removing ``n_remove`` members, one at a time: a cell by roulette
+    with ``weight(occupancy)`` (occupancy recomputed each time), then a member uniformly."""
+    alive = np.ones(len(cells), dtype=bool)
+    for _ in range(n_remove):
+        idx = np.flatnonzero(alive)
+        k = grid_select(cells[idx], rng, weight, wheel)
+        alive[idx[k]] = False
+    return alive

@@ -1,0 +1,108 @@
+"""The per-waypoint problem (Eq. 1, 2, 13-15): choose ``w_{i+1} = (x_{i+1}, y, z)`` from ``w_i``.
+
+Optimizers search the unit box ``[0, 1]^2``; :meth:`WaypointProblem.to_physical` maps it to the
+physical (y, z) box.  :meth:`WaypointProblem.evaluate` returns raw f, raw g and the penalised
+objectives; calling the problem returns only the penalised objectives, which is all an optimizer
+ever sees (Eq. 15).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.collision import closest_approach, paper_discriminant
+from planner.world import Scenario
+
+KM_PER_M = 1e-3
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Raw and penalised values of a population, in the population's order."""
+
+    points_km: np.ndarray  # (n, 3) candidate waypoints
+    t_next_s: np.ndarray  # (n,) arrival time at the candidate
+    f: np.ndarray  # (n, 2) raw f1 (km), f2 (rad)
+    g: np.ndarray  # (n, c) normalised constraints, feasible iff all <= 0
+    phi: np.ndarray  # (n, 2) penalised objectives, Eq. 15
+
+    @property
+    def max_g(self) -> np.ndarray:
+        return self.g.max(axis=1)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.max_g <= 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class WaypointProblem:
+    """Step i of a mission: the drone is at ``current_km`` at ``t_s`` with ``heading``."""
+
+    scenario: Scenario
+    current_km: np.ndarray  # w_i
+    heading: np.ndarray  # w_i - w_{i-1} (or the initial heading at the first step)
+    x_next_km: float
+    t_s: float
+    check_goal_leg: bool = False  # last free step: the forced leg to the goal is constrained too
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.zeros(2)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.ones(2)
+
+    def to_physical(self, U: np.ndarray) -> np.ndarray:
+        """Unit-box decision variables (n, 2) to candidate waypoints (n, 3) in km."""
+        lo, hi = self.scenario.box_km()
+        U = np.atleast_2d(np.asarray(U, dtype=np.float64))
+        yz = lo + U * (hi - lo)
+        return np.column_stack([np.full(len(U), self.x_next_km), yz])
+
+    def to_unit(self, points_km: np.ndarray) -> np.ndarray:
+        lo, hi = self.scenario.box_km()
+        return (np.atleast_2d(points_km)[:, 1:] - lo) / (hi - lo)
+
+    def _constraints(self, p0: np.ndarray, p1: np.ndarray, t0: np.ndarray | float,
+                     t1: np.ndarray) -> np.ndarray:
+        """Normalised g_j (swept, segment) or the printed discriminant D_j (paper), (n, m)."""
+        sc, w = self.scenario, self.scenario.world
+        safe = sc.radius_km + w.margin_km  # R_j + m
+        if w.constraint == "paper":
+            t0 = np.asarray(t0, dtype=np.float64)
+            centers = sc.centers_at(t0[:, None, None]) if t0.ndim else sc.centers_at(float(t0))
+            return paper_discriminant(p0, p1, centers, safe)
+        d = closest_approach(p0, p1, t0, t1, sc.center_km, sc.velocity_kmps, sc.accel_kmps2,
+                             frozen=w.constraint == "segment")
+        return (safe**2 - d**2) / safe**2
+
+    def evaluate(self, U: np.ndarray) -> Evaluation:
+        """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``."""
+        sc, w = self.scenario, self.scenario.world
+        P = self.to_physical(U)
+        step = P - self.current_km
+        leg1 = np.linalg.norm(step, axis=1)
+        to_goal = sc.goal_km - P
+        leg2 = np.linalg.norm(to_goal, axis=1)
+        f1 = leg1 + leg2  # Eq. 1
+        h = self.heading
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = step @ h / (leg1 * np.linalg.norm(h))
+        f2 = np.arccos(np.clip(np.nan_to_num(cos, nan=1.0), -1.0, 1.0))  # turning angle
+        speed_kmps = w.cruise_speed_mps * KM_PER_M
+        t_next = self.t_s + leg1 / speed_kmps
+        g = self._constraints(self.current_km, P, self.t_s, t_next)
+        if self.check_goal_leg:
+            t_goal = t_next + leg2 / speed_kmps
+            goal = np.broadcast_to(sc.goal_km, P.shape)
+            g = np.hstack([g, self._constraints(P, goal, t_next, t_goal)])
+        f = np.column_stack([f1, f2])
+        penalty = w.penalty_mu * np.sum(np.maximum(0.0, g) ** 2, axis=1)  # Eq. 15
+        return Evaluation(P, t_next, f, g, f + penalty[:, None])
+
+    def __call__(self, U: np.ndarray) -> np.ndarray:
+        return self.evaluate(U).phi
