@@ -139,8 +139,9 @@ def plan_mission(scenario: Scenario, algorithm: str, *,
     last_d = clearance[-1] + scenario.radius_km
     last_g = float(np.max((safe**2 - last_d**2) / safe**2))
     f_last = np.array([length, np.arccos(np.clip(cos, -1.0, 1.0))])
-    steps.append(Step(n - 1, times[-1], waypoints[-1], f_last, last_g, float("nan"), last_g <= 0.0, True, np.empty((0, 3)), np.empty((0, 2)),
-                      np.empty(0), -1, 0, 0.0))
+    steps.append(Step(n - 1, times[-1], waypoints[-1], f_last, last_g, float("nan"),
+                      last_g <= 0.0, True, np.empty((0, 3)), np.empty((0, 2)), np.empty(0),
+                      -1, 0, 0.0))
     if progress:
         progress(n - 1, n - 1)
     return MissionPlan(scenario, algorithm, variant, waypoints, t, tuple(steps), clearance)

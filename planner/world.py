@@ -2,7 +2,8 @@
 
 A scenario file (``scenarios/s1.toml`` ...) holds Table 1 verbatim plus a ``[world]`` table with
 the defaults of DESIGN.md section 2.  :func:`load_scenario` validates everything and returns an
-immutable :class:`Scenario` in km and s; a bad file raises :class:`ConfigError` naming the file and field.
+immutable :class:`Scenario` in km and s; a bad file raises :class:`ConfigError` naming the file
+and the field.
 """
 
 from __future__ import annotations
