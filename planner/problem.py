@@ -9,10 +9,12 @@ ever sees (Eq. 15).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from planner.collision import closest_approach, paper_discriminant
+from planner.kernel import evaluate_waypoints
 from planner.world import Scenario
 
 KM_PER_M = 1e-3
@@ -81,7 +83,31 @@ class WaypointProblem:
         return (safe**2 - d**2) / safe**2
 
     def evaluate(self, U: np.ndarray) -> Evaluation:
-        """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``."""
+        """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``.
+
+        Uses the compiled kernel when it applies (swept or segment mode, no acceleration), else
+        the numpy path; the two agree to rounding (tests/test_problem.py).
+        """
+        args = self._kernel_args
+        if args is None:
+            return self.evaluate_numpy(U)
+        U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
+        return Evaluation(*evaluate_waypoints(U, *args))
+
+    @cached_property
+    def _kernel_args(self) -> tuple | None:
+        sc, w = self.scenario, self.scenario.world
+        if w.constraint == "paper" or np.any(sc.accel_kmps2):
+            return None
+        lo, hi = sc.box_km()
+        return (lo, hi, float(self.x_next_km), np.asarray(self.current_km, dtype=np.float64),
+                np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
+                sc.center_km, sc.velocity_kmps, sc.radius_km + w.margin_km,
+                w.cruise_speed_mps * KM_PER_M, w.penalty_mu, w.constraint == "segment",
+                self.check_goal_leg)
+
+    def evaluate_numpy(self, U: np.ndarray) -> Evaluation:
+        """The same as :meth:`evaluate` in plain numpy, for every mode."""
         sc, w = self.scenario, self.scenario.world
         P = self.to_physical(U)
         step = P - self.current_km

@@ -11,6 +11,7 @@ Plain arrays in and out.  Every stochastic function takes an explicit ``numpy.ra
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 # ------------------------------------------------------------------------------------------
 # dominance
@@ -144,11 +145,28 @@ def niche_counts(F: np.ndarray, divisor: float = 20.0, at_least_one: bool = Fals
     The point itself counts.  With a zero range the strict test never holds and every count is
     0; ``at_least_one`` (clean mode) lifts counts to 1.
     """
-    F = np.asarray(F, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.float64)
     r = (F.max(axis=0) - F.min(axis=0)) / divisor
-    near = np.all(np.abs(F[:, None, :] - F[None, :, :]) < r, axis=2)
-    counts = near.sum(axis=1).astype(np.float64)
+    counts = _neighbour_counts(F, r)
     return np.maximum(counts, 1.0) if at_least_one else counts
+
+
+@njit(cache=True)
+def _neighbour_counts(F, r):
+    n, m = F.shape
+    counts = np.zeros(n)
+    for i in range(n):
+        for j in range(i, n):
+            near = True
+            for k in range(m):
+                if not abs(F[j, k] - F[i, k]) < r[k]:
+                    near = False
+                    break
+            if near:
+                counts[i] += 1.0
+                if j != i:
+                    counts[j] += 1.0
+    return counts
 
 
 def select_leader_by_niche(F: np.ndarray, rng: np.random.Generator, divisor: float = 20.0,
@@ -169,12 +187,32 @@ def delete_by_niche(X: np.ndarray, F: np.ndarray, capacity: int, rng: np.random.
 
     The reference computes the counts once [quirk]; ``refresh=True`` recomputes them after every
     removal (clean mode).  A failed roulette (all-zero weights) removes the first member.
+
+    With fixed counts, removing one member at a time by roulette is weighted sampling without
+    replacement, drawn here in one pass with Efraimidis-Spirakis keys ``u^(1/w)`` (the same
+    distribution as the sequential wheel, without ``extra`` Python-level spins).
     """
     extra = len(F) - capacity
     if extra <= 0:
         return X, F
     alive = np.ones(len(F), dtype=bool)
     counts = niche_counts(F, divisor, at_least_one=refresh)
+    if not refresh:
+        u = rng.random(len(F))
+        if np.any(counts > 0):
+            with np.errstate(divide="ignore"):
+                keys = np.where(counts > 0, np.log(u) / np.where(counts > 0, counts, 1.0),
+                                -np.inf)
+            # members with zero weight go only once the positive ones are exhausted, first first
+            positive = int(np.count_nonzero(counts > 0))
+            drop = np.argsort(-keys, kind="stable")[:min(extra, positive)]
+            alive[drop] = False
+            rest = extra - len(drop)
+        else:
+            rest = extra
+        if rest > 0:
+            alive[np.flatnonzero(alive)[:rest]] = False
+        return X[alive], F[alive]
     for _ in range(extra):
         idx_alive = np.flatnonzero(alive)
         if refresh:

@@ -44,7 +44,7 @@ def normalized_inflation(I: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     of (k-th smallest f1, k-th smallest f2, ...): MATLAB's ``normr`` plus linear indexing.
     """
     I_sorted = np.sort(I, axis=0)
-    norms = np.linalg.norm(I_sorted, axis=1)
+    norms = np.sqrt(np.einsum("ij,ij->i", I_sorted, I_sorted))
     with np.errstate(invalid="ignore", divide="ignore"):
         NI = np.where(norms > 0, I_sorted[:, 0] / norms, 0.0)
     return I_sorted, NI
@@ -57,6 +57,8 @@ def white_holes(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
     reference's fallback to universe 1).  With all-positive objectives every weight ``-I`` is
     negative and the answer is always 0: the minimum-f1 universe (3.3, white-hole degeneracy).
     """
+    if np.all(weights <= 0):
+        return np.zeros(u.shape, dtype=np.int64)  # the degenerate case, without the wheel
     c = np.cumsum(weights)
     hit = c[None, None, :] > (u * c[-1])[..., None]
     k = hit.argmax(axis=-1)

@@ -1,0 +1,1 @@
+"""Reads the store: indicators, statistics, tables, figures, report."""

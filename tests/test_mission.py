@@ -1,0 +1,94 @@
+"""The mission loop: scenario 5 with MOMVO reaches the goal clear of every obstacle, bit for bit."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.config import load_config
+from pipeline.seeds import mission_entropy, step_rng
+from planner.collision import closest_approach
+from planner.mission import choose, plan_mission
+from planner.world import find_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def plan(sid="s5", algorithm="momvo", run=0, **kw):
+    cfg = load_config(ROOT / "configs" / "paper.toml")
+    e = mission_entropy(cfg.seed, sid, algorithm, run)
+    return plan_mission(find_scenario(sid), algorithm, step_rng=lambda k: step_rng(e, k),
+                        pop_size=cfg.pop_size, iterations=cfg.iterations, **kw)
+
+
+@pytest.fixture(scope="module")
+def s5():
+    return plan()
+
+
+def test_reaches_goal_clear_of_every_obstacle(s5):
+    sc = s5.scenario
+    assert s5.reached_goal and len(s5.waypoints_km) == 20 and len(s5.steps) == 19
+    assert np.allclose(s5.waypoints_km[:, 0], sc.waypoint_x())
+    assert s5.planned_min_clearance_km > 0.0
+    # an independent re-check: dense sampling of every segment against the true motion
+    for i in range(19):
+        s = np.linspace(0, 1, 2001)[:, None]
+        p = s5.waypoints_km[i] + s * (s5.waypoints_km[i + 1] - s5.waypoints_km[i])
+        t = s5.times_s[i] + s[:, 0] * (s5.times_s[i + 1] - s5.times_s[i])
+        for j in range(sc.n_obstacles):
+            c = sc.center_km[j] + np.outer(t, sc.velocity_kmps[j])
+            assert np.linalg.norm(p - c, axis=1).min() > sc.radius_km[j]
+    assert s5.path_length_km > sc.straight_line_km()
+
+
+def test_step_records(s5):
+    for st in s5.steps[:-1]:
+        assert not st.forced and st.n_evals == 5000 and st.chosen >= 0
+        assert np.array_equal(st.point_km, st.archive_km[st.chosen])
+        if st.feasible:
+            assert st.archive_feasible[st.chosen] and 0 <= st.closeness <= 1
+        else:
+            assert not st.archive_feasible.any()
+    last = s5.steps[-1]
+    assert last.forced and last.n_evals == 0 and np.allclose(last.point_km, s5.scenario.goal_km)
+    # arrival times follow the cruise speed along the planned polyline
+    seg = np.linalg.norm(np.diff(s5.waypoints_km, axis=0), axis=1)
+    assert np.allclose(np.diff(s5.times_s), seg / 0.02)
+    assert s5.n_evals == 18 * 5000
+
+
+def test_same_seed_same_plan(s5):
+    again = plan()
+    assert np.array_equal(again.waypoints_km, s5.waypoints_km)
+    for a, b in zip(again.steps, s5.steps, strict=True):
+        assert np.array_equal(a.archive_f, b.archive_f)
+    other = plan(run=1)
+    assert not np.array_equal(other.waypoints_km, s5.waypoints_km)
+
+
+def test_planned_clearance_is_the_swept_minimum(s5):
+    sc = s5.scenario
+    w, t = s5.waypoints_km, s5.times_s
+    d = np.array([closest_approach(w[i], w[i + 1][None], t[i], t[i + 1], sc.center_km,
+                                   sc.velocity_kmps)[0] for i in range(19)])
+    assert np.isclose(s5.planned_min_clearance_km, (d - sc.radius_km).min())
+
+
+def test_choose_falls_back_to_the_least_violating_member():
+    f = np.array([[3.0, 0.1], [1.0, 0.5], [2.0, 0.2]])
+    k, c, ok = choose(f, np.array([0.3, 0.1, 0.1]))
+    assert (k, ok) == (1, False) and np.isnan(c)
+    k, c, ok = choose(f, np.array([0.3, -0.1, -0.2]))
+    assert ok and k in (1, 2)
+
+
+def test_mission_command_prints_a_summary():
+    r = subprocess.run([sys.executable, "-m", "pipeline", "mission", "s1", "momvo", "--run", "0"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    for needle in ("path length", "straight line 12.042 km", "planned min clearance",
+                   "infeasible steps", "planning time"):
+        assert needle in r.stdout

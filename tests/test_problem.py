@@ -1,0 +1,62 @@
+"""The per-waypoint problem: Eq. 1, the turning angle, g, Eq. 15, and kernel == numpy path."""
+
+import numpy as np
+import pytest
+
+from planner.problem import WaypointProblem
+from planner.world import find_scenario
+
+
+def problem(sid="s5", constraint="swept", t_s=0.0, goal_leg=False, **world):
+    sc = find_scenario(sid, {"constraint": constraint, **world})
+    x = sc.waypoint_x()
+    return WaypointProblem(sc, np.array(sc.start_km), np.array(sc.world.initial_heading),
+                           float(x[1]), t_s, check_goal_leg=goal_leg)
+
+
+@pytest.mark.parametrize("constraint", ["swept", "segment", "paper"])
+@pytest.mark.parametrize("goal_leg", [False, True])
+def test_kernel_matches_numpy_path(constraint, goal_leg):
+    pb = problem(constraint=constraint, t_s=123.0, goal_leg=goal_leg)
+    U = np.random.default_rng(0).random((64, 2))
+    a, b = pb.evaluate(U), pb.evaluate_numpy(U)
+    for name in ("points_km", "t_next_s", "f", "g", "phi"):
+        assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-12), name
+
+
+def test_objectives_by_hand():
+    pb = problem()
+    sc = pb.scenario
+    U = np.array([[0.25, 0.5]])
+    ev = pb.evaluate(U)
+    lo, hi = sc.box_km()
+    w1 = np.array([pb.x_next_km, lo[0] + 0.25 * (hi[0] - lo[0]), 3.0])
+    assert np.allclose(ev.points_km[0], w1)
+    f1 = np.linalg.norm(w1 - sc.start_km) + np.linalg.norm(sc.goal_km - w1)  # Eq. 1
+    step = w1 - sc.start_km
+    f2 = np.arccos(step[0] / np.linalg.norm(step))  # heading [1, 0, 0]
+    assert np.allclose(ev.f[0], [f1, f2])
+    assert ev.t_next_s[0] == pytest.approx(np.linalg.norm(step) / 0.02)
+    penalty = 1e3 * np.sum(np.maximum(ev.g[0], 0) ** 2)
+    assert np.allclose(ev.phi[0], ev.f[0] + penalty)
+
+
+def test_straight_continuation_has_zero_turn():
+    sc = find_scenario("s1")
+    pb = WaypointProblem(sc, np.array([1.0, 1.0, 1.0]), np.array([1.0, 0.0, 0.0]), 2.0, 0.0)
+    lo, hi = sc.box_km()
+    U = pb.to_unit(np.array([[2.0, 1.0, 1.0]]))
+    assert pb.evaluate(U).f[0, 1] == pytest.approx(0.0, abs=1e-7)
+    assert np.allclose(pb.to_physical(U), [[2.0, 1.0, 1.0]])
+
+
+def test_constraint_normalisation_and_feasibility():
+    pb = problem()
+    sc = pb.scenario
+    U = np.random.default_rng(1).random((200, 2))
+    ev = pb.evaluate(U)
+    assert ev.g.shape == (200, sc.n_obstacles) and np.all(ev.g <= 1.0)
+    assert np.array_equal(ev.feasible, np.all(ev.g <= 0, axis=1))
+    assert np.all(ev.phi[ev.feasible] == ev.f[ev.feasible])
+    assert np.all(ev.phi[~ev.feasible] > ev.f[~ev.feasible])
+    assert problem(goal_leg=True).evaluate(U).g.shape == (200, 2 * sc.n_obstacles)
