@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -57,6 +58,57 @@ def _mission(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from pipeline.config import load_config
+    from pipeline.runner import run_study
+
+    cfg = load_config(args.config)
+    if args.workers < 1:
+        raise ConfigError(f"--workers: must be >= 1, got {args.workers}")
+    out = Path(args.out) if args.out else Path("results") / cfg.name
+    summary = run_study(cfg, out, executor=args.executor, workers=args.workers,
+                        ray_address=args.ray_address)
+    for label, error in summary.failed:
+        print(f"FAILED {label}: {error}", file=sys.stderr)
+    print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
+          f"of {summary.total} missions in {summary.wall_s:.1f} s; results in {out}/ "
+          f"(content_sha256 {summary.content_sha256[:16]}...)")
+    print(f"query: python -m pipeline sql {out} \"SELECT * FROM missions LIMIT 5\"")
+    return 1 if summary.failed else 0
+
+
+def _sql(args: argparse.Namespace) -> int:
+    import duckdb
+
+    from pipeline.catalog import format_table, query
+
+    root = Path(args.dir)
+    if not (root / "study.duckdb").exists():
+        raise ConfigError(f"{root}: no study here (no study.duckdb); run `python -m pipeline "
+                          "run CONFIG --out DIR` first")
+    try:
+        cols, rows = query(root, args.query)
+    except duckdb.Error as e:
+        first = str(e).strip().splitlines()[0]
+        raise ConfigError(f"sql: {first}") from None
+    print(format_table(cols, rows, args.max_rows))
+    return 0
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from pipeline.verify import verify
+
+    problems = verify(Path(args.dir))
+    for line in problems:
+        print(line)
+    if problems:
+        print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run` "
+              "redoes the damaged missions", file=sys.stderr)
+        return 1
+    print(f"verify: {args.dir} is sound (files, digests, clearances, content_sha256)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -66,6 +118,22 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--run", type=int, default=0, help="run number (seeds are keyed by it)")
     m.add_argument("--config", default=DEFAULT_CONFIG, help="study config for the protocol")
     m.set_defaults(func=_mission)
+    r = sub.add_parser("run", help="run every mission of a study config not yet complete")
+    r.add_argument("config", help="study config, e.g. configs/paper.toml")
+    r.add_argument("--out", help="study folder (default results/<config name>)")
+    r.add_argument("--executor", choices=["ray", "serial"], default="ray")
+    r.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
+    r.add_argument("--ray-address", help="an existing Ray cluster, e.g. 10.0.0.5:6379")
+    r.set_defaults(func=_run)
+    q = sub.add_parser("sql", help="run one read-only SQL query over a study's views")
+    q.add_argument("dir", help="study folder")
+    q.add_argument("query", help='e.g. "SELECT algorithm, avg(path_length_km) FROM missions '
+                   'GROUP BY ALL ORDER BY ALL"')
+    q.add_argument("--max-rows", type=int, default=200)
+    q.set_defaults(func=_sql)
+    v = sub.add_parser("verify", help="re-check a finished study from its files")
+    v.add_argument("dir", help="study folder")
+    v.set_defaults(func=_verify)
     return parser
 
 

@@ -98,6 +98,16 @@ class Scenario:
         return d
 
 
+def scenario_from_resolved(d: dict[str, Any]) -> Scenario:
+    """The inverse of :meth:`Scenario.to_dict` (a manifest's resolved scenario)."""
+    world = {k: tuple(v) if isinstance(v, list) else v for k, v in d["world"].items()}
+    return Scenario(
+        id=d["id"], start_km=_frozen(d["start_km"]), goal_km=_frozen(d["goal_km"]),
+        center_km=_frozen(d["center_km"]), velocity_kmps=_frozen(d["velocity_kmps"]),
+        accel_kmps2=_frozen(d["accel_kmps2"]), radius_km=_frozen(d["radius_km"]),
+        world=World(**world), source="manifest")
+
+
 def _plain(v: Any) -> Any:
     return list(v) if isinstance(v, tuple) else v
 

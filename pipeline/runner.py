@@ -1,0 +1,238 @@
+"""Run a study: skip complete missions, fan the rest out (Ray or in-process), write as they land.
+
+Workers compute and return tables; only this driver writes.  A mission that raises is recorded
+under ``DIR/failed/`` with its error and the others go on.  At the end the driver writes the
+manifest (resolved config and scenarios, versions, per-file digests, ``content_sha256``) and
+rebuilds the DuckDB catalog.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+from pipeline import store
+from pipeline.catalog import build_catalog
+from pipeline.config import StudyConfig
+from pipeline.tasks import MissionSpec, mission_specs, run_mission
+
+LOCAL_RAY_ENV = {
+    "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",  # node IP 127.0.0.1: loopback-only listeners
+    "RAY_AUTH_MODE": "disabled",  # explicit; a shared cluster sets 'token' itself
+    "RAY_USAGE_STATS_ENABLED": "0",
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+}
+VERSIONED = ("numpy", "scipy", "pyarrow", "duckdb", "numba", "ray", "pandas", "matplotlib")
+
+
+@dataclass
+class RunSummary:
+    total: int
+    skipped: int
+    done: int
+    failed: list[tuple[str, str]]
+    wall_s: float
+    content_sha256: str
+
+
+class Progress:
+    """Missions done / total, rate and time left, on one line of stderr."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.done, self.stream = total, 0, stream
+        self.t0 = time.perf_counter()
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.last_print = -1.0
+
+    def step(self, label: str = "") -> None:
+        self.done += 1
+        now = time.perf_counter()
+        if not self.tty and self.done != self.total and now - self.last_print < 5.0:
+            return
+        self.last_print = now
+        elapsed = now - self.t0
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        left = (self.total - self.done) / rate if rate > 0 else 0.0
+        width = 24
+        fill = int(width * self.done / max(self.total, 1))
+        line = (f"[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} missions  "
+                f"{rate:.2f}/s  {int(left) // 60}:{int(left) % 60:02d} left  {label}")
+        if self.tty:
+            print(f"\r{line:<100}", end="", file=self.stream, flush=True)
+            if self.done == self.total:
+                print(file=self.stream)
+        else:
+            print(line, file=self.stream, flush=True)
+
+
+def _failure_path(root: Path, spec: MissionSpec) -> Path:
+    s, a, r = spec.key
+    return root / "failed" / f"{s}__{a}__run={r:03d}.json"
+
+
+def _record(root: Path, spec: MissionSpec, tables=None, error: str | None = None) -> None:
+    fail = _failure_path(root, spec)
+    if error is None:
+        store.write_mission(root, spec.key, tables)
+        fail.unlink(missing_ok=True)
+    else:
+        fail.parent.mkdir(parents=True, exist_ok=True)
+        store.write_json(fail, {"mission": spec.label, "error": error})
+
+
+def _run_serial(todo: list[MissionSpec], root: Path, progress: Progress) -> list:
+    failed = []
+    for spec in todo:
+        try:
+            tables = run_mission(spec)
+        except Exception as e:  # a failed mission must not stop the study
+            failed.append((spec.label, f"{type(e).__name__}: {e}"))
+            _record(root, spec, error=failed[-1][1])
+        else:
+            _record(root, spec, tables)
+        progress.step(spec.label)
+    return failed
+
+
+def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: int,
+             address: str | None) -> list:
+    if address is None:
+        for k, v in LOCAL_RAY_ENV.items():
+            os.environ.setdefault(k, v)
+    import ray
+
+    if address:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    else:
+        ray.init(address="local", num_cpus=workers, include_dashboard=False,
+                 log_to_driver=False, object_store_memory=512 * 2**20)
+    failed = []
+    try:
+        remote = ray.remote(max_retries=3, num_cpus=1)(run_mission)
+        pending = {remote.remote(spec): spec for spec in todo}
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=60)
+            for ref in ready:
+                spec = pending.pop(ref)
+                try:
+                    tables = ray.get(ref)
+                except Exception as e:  # RayTaskError wraps the mission's own exception
+                    cause = getattr(e, "cause", None) or e
+                    failed.append((spec.label, f"{type(cause).__name__}: {cause}"))
+                    _record(root, spec, error=failed[-1][1])
+                else:
+                    _record(root, spec, tables)
+                progress.step(spec.label)
+    finally:
+        ray.shutdown()
+    return failed
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=10)
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0]}
+    for pkg in VERSIONED:
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "missing"
+    return out
+
+
+def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec]) -> str:
+    """Digest every run file and write ``manifest.json``; returns ``content_sha256``.
+
+    ``complete`` says whether every mission of the config is in the store; a partial study
+    still gets a manifest, so the report can say what is missing.
+    """
+    digests = store.content_digests(root)
+    content = store.combine(digests)
+    complete = all(store.is_complete(root, s.key) for s in specs)
+    scenarios = {s.scenario.id: s.scenario for s in specs}
+    store.write_json(root / "manifest.json", {
+        "study": cfg.name,
+        "config": cfg.to_dict(),
+        "config_file": cfg.source,
+        "scenarios": {sid: sc.to_dict() for sid, sc in sorted(scenarios.items())},
+        "missions": len(specs),
+        "complete": complete,
+        "versions": versions(),
+        "git_commit": _git_commit(),
+        "files": digests,
+        "content_sha256": content,
+    })
+    return content
+
+
+def damaged_missions(root: Path, specs: list[MissionSpec]) -> list[MissionSpec]:
+    """Complete missions whose files no longer match the manifest's digests (or don't read)."""
+    manifest = store.read_manifest(root) or {}
+    known = manifest.get("files", {})
+    bad = []
+    for spec in specs:
+        if not store.is_complete(root, spec.key):
+            continue
+        for table in store.RUN_TABLES:
+            path = store.mission_path(root, table, *spec.key)
+            rel = path.relative_to(root).as_posix()
+            try:
+                digest = store.file_digest(path)
+            except Exception:  # truncated or not Parquet at all
+                bad.append(spec)
+                break
+            if rel in known and known[rel] != digest:
+                bad.append(spec)
+                break
+    return bad
+
+
+def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
+              ray_address: str | None = None, stream=sys.stderr) -> RunSummary:
+    """Run every mission of ``cfg`` that is not complete in ``out``; return a summary."""
+    t0 = time.perf_counter()
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    swept = store.sweep_tmp(root)
+    specs = mission_specs(cfg)
+    for spec in damaged_missions(root, specs):
+        print(f"redoing {spec.label}: its files do not match the manifest", file=stream)
+        store.remove_mission(root, spec.key)
+    todo = [s for s in specs if not store.is_complete(root, s.key)]
+    skipped = len(specs) - len(todo)
+    print(f"study {cfg.name}: {len(specs)} missions, {skipped} already complete, "
+          f"{len(todo)} to run ({executor}"
+          f"{', ' + str(workers) + ' workers' if executor == 'ray' and not ray_address else ''})"
+          + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
+    progress = Progress(len(todo), stream)
+    if not todo:
+        failed = []
+    elif executor == "serial":
+        failed = _run_serial(todo, root, progress)
+    else:
+        failed = _run_ray(todo, root, progress, workers, ray_address)
+    content = write_manifest(cfg, root, specs)
+    build_catalog(root)
+    return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
+                      time.perf_counter() - t0, content)
+
+
+def failures(root: Path) -> list[dict]:
+    folder = Path(root) / "failed"
+    if not folder.exists():
+        return []
+    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]

@@ -1,0 +1,174 @@
+"""One mission as a pure function: plan, fly, verify, and return small Arrow tables.
+
+``run_mission(spec)`` writes nothing; the driver writes what it returns (DESIGN.md section 4).
+Its result depends only on (config, scenario, algorithm, run, code): the seeds are keyed by name.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from pipeline.config import StudyConfig
+from pipeline.seeds import mission_entropy, step_rng
+from planner.mission import MissionPlan, plan_mission
+from planner.world import Scenario
+
+RUN_TABLES = ("steps", "fronts", "trajectories", "missions")  # missions last: completion marker
+FAULT_ENV = "QUADMVO_FAULT_DIE_ONCE"  # test hook: path of a marker; the first attempt dies
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """What a worker needs: the resolved config and scenario, the algorithm and the run."""
+
+    config: StudyConfig
+    scenario: Scenario
+    algorithm: str
+    run: int
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return (self.scenario.id, self.algorithm, self.run)
+
+    @property
+    def label(self) -> str:
+        return f"{self.scenario.id}/{self.algorithm}/run={self.run:03d}"
+
+
+def mission_specs(cfg: StudyConfig,
+                  scenarios: dict[str, Scenario] | None = None) -> list[MissionSpec]:
+    """Every mission of a study, sorted by key (scenario, algorithm, run).
+
+    ``scenarios`` gives already resolved scenarios (a manifest's); else they are loaded.
+    """
+    scenarios = scenarios or {sid: cfg.scenario(sid) for sid in cfg.scenarios}
+    return [MissionSpec(cfg, scenarios[s], a, r) for s in sorted(cfg.scenarios)
+            for a in sorted(cfg.algorithms) for r in range(cfg.runs)]
+
+
+def _maybe_die() -> None:
+    marker = os.environ.get(FAULT_ENV)
+    if marker and not os.path.exists(marker):
+        with open(marker, "w") as fh:
+            fh.write(str(os.getpid()))
+        os._exit(1)  # a hard worker death, as a crash or the OOM killer would cause
+
+
+def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
+    """Plan, fly and verify one mission; return its four run tables."""
+    from dynamics import fly  # imported here so planning-only tools do not pay for numba
+
+    _maybe_die()
+    cfg, sc = spec.config, spec.scenario
+    entropy = mission_entropy(cfg.seed, sc.id, spec.algorithm, spec.run)
+    plan = plan_mission(sc, spec.algorithm, step_rng=lambda k: step_rng(entropy, k),
+                        pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
+                        params=cfg.params(spec.algorithm))
+    t0 = time.perf_counter()
+    flight = fly(plan.waypoints_km, sc.obstacles(), **cfg.flight)
+    flight_wall = time.perf_counter() - t0
+    return {
+        "steps": steps_table(spec.run, plan),
+        "fronts": fronts_table(spec.run, plan),
+        "trajectories": trajectory_table(spec.run, flight.log),
+        "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
+    }
+
+
+def _table(columns: dict[str, np.ndarray | list]) -> pa.Table:
+    return pa.table({k: pa.array(v) for k, v in columns.items()})
+
+
+def steps_table(run: int, plan: MissionPlan) -> pa.Table:
+    s = plan.steps
+    return _table({
+        "run": np.full(len(s), run, dtype=np.int32),
+        "step": np.array([x.step for x in s], dtype=np.int32),
+        "t_s": np.array([x.t_s for x in s]),
+        "x_km": np.array([x.point_km[0] for x in s]),
+        "y_km": np.array([x.point_km[1] for x in s]),
+        "z_km": np.array([x.point_km[2] for x in s]),
+        "f1": np.array([x.f[0] for x in s]),
+        "f2": np.array([x.f[1] for x in s]),
+        "max_g": np.array([x.max_g for x in s]),
+        "closeness": np.array([x.closeness for x in s]),
+        "feasible": np.array([x.feasible for x in s]),
+        "forced": np.array([x.forced for x in s]),
+        "front_size": np.array([len(x.archive_f) for x in s], dtype=np.int32),
+        "front_feasible": np.array([int(x.archive_feasible.sum()) for x in s], dtype=np.int32),
+        "n_evals": np.array([x.n_evals for x in s], dtype=np.int64),
+        "solve_wall_s": np.array([x.solve_wall_s for x in s]),
+    })
+
+
+def fronts_table(run: int, plan: MissionPlan) -> pa.Table:
+    rows = [x for x in plan.steps if not x.forced]
+    sizes = [len(x.archive_f) for x in rows]
+    chosen = np.concatenate([np.arange(k) == x.chosen for k, x in zip(sizes, rows, strict=True)])
+    cat = np.concatenate
+    return _table({
+        "run": np.full(sum(sizes), run, dtype=np.int32),
+        "step": np.repeat([x.step for x in rows], sizes).astype(np.int32),
+        "member": cat([np.arange(k) for k in sizes]).astype(np.int32),
+        "y_km": cat([x.archive_km[:, 1] for x in rows]),
+        "z_km": cat([x.archive_km[:, 2] for x in rows]),
+        "f1": cat([x.archive_f[:, 0] for x in rows]),
+        "f2": cat([x.archive_f[:, 1] for x in rows]),
+        "max_g": cat([x.archive_max_g for x in rows]),
+        "feasible": cat([x.archive_feasible for x in rows]),
+        "chosen": chosen,
+    })
+
+
+def trajectory_table(run: int, log: dict[str, np.ndarray]) -> pa.Table:
+    """The 10 Hz flight log; float32 keeps 250 missions small (centimetre precision at 20 km)."""
+    n = len(log["t_s"])
+    cols: dict[str, np.ndarray] = {"run": np.full(n, run, dtype=np.int32)}
+    for k, v in log.items():
+        v = np.asarray(v)
+        if k == "t_s":
+            cols[k] = v.astype(np.float64)
+        elif v.dtype == bool or k == "saturated":
+            cols[k] = v.astype(bool)
+        else:
+            cols[k] = v.astype(np.float32)
+    return _table(cols)
+
+
+def missions_table(run: int, plan: MissionPlan, metrics: dict, flight_wall_s: float) -> pa.Table:
+    sc = plan.scenario
+    flown = metrics.get("status", "unknown")
+    status = "done" if flown == "done" and plan.reached_goal else str(flown)
+    row = {
+        "run": np.array([run], dtype=np.int32),
+        "status": [status],
+        "reached_goal": [bool(plan.reached_goal and flown == "done")],
+        "path_length_km": [plan.path_length_km],
+        "straight_line_km": [sc.straight_line_km()],
+        "planned_arrival_s": [float(plan.times_s[-1])],
+        "n_evals": np.array([plan.n_evals], dtype=np.int64),
+        "infeasible_steps": np.array([plan.infeasible_steps], dtype=np.int32),
+        "planned_min_clearance_km": [plan.planned_min_clearance_km],
+    }
+    for k, v in sorted(metrics.items()):
+        if k == "status":
+            continue
+        if isinstance(v, bool | np.bool_):
+            row[k] = [bool(v)]
+        elif isinstance(v, int | np.integer):
+            row[k] = np.array([v], dtype=np.int64)
+        elif isinstance(v, float | np.floating):
+            row[k] = [float(v)]
+        else:
+            row[k] = [str(v)]
+    row["flight_status"] = [str(flown)]
+    row["planning_wall_s"] = [plan.planning_wall_s]
+    row["flight_wall_s"] = [flight_wall_s]
+    ft = metrics.get("flight_time_s", float("nan"))
+    row["mission_time_wall_s"] = [float(ft) + plan.planning_wall_s]  # the paper's ET
+    return _table(row)
