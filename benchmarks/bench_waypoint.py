@@ -24,7 +24,7 @@ TARGET_MS = 15.0
 def first_step_problem(sid: str = "s5") -> WaypointProblem:
     sc = find_scenario(sid)
     x = sc.waypoint_x()
-    return WaypointProblem(sc, sc.start_km, np.array(sc.world.initial_heading), float(x[1]), 0.0)
+    return WaypointProblem(sc, sc.start_km, sc.initial_heading(), float(x[1]), 0.0)
 
 
 def zero_cost(U: np.ndarray) -> np.ndarray:

@@ -83,11 +83,12 @@ class MissionPlan:
         return bool(np.allclose(self.waypoints_km[-1], self.scenario.goal_km))
 
 
-def choose(f: np.ndarray, max_g: np.ndarray) -> tuple[int, float, bool]:
+def choose(f: np.ndarray, max_g: np.ndarray,
+           normalization: str = "sum") -> tuple[int, float, bool]:
     """TOPSIS over the feasible rows; else the least-violating row (ties: smallest f1)."""
     feasible = np.flatnonzero(max_g <= 0.0)
     if feasible.size:
-        k, closeness = topsis(f[feasible])
+        k, closeness = topsis(f[feasible], normalization=normalization)
         return int(feasible[k]), float(closeness[k]), True
     order = np.lexsort((f[:, 0], max_g))
     return int(order[0]), float("nan"), False
@@ -105,7 +106,7 @@ def plan_mission(scenario: Scenario, algorithm: str, *,
     speed_kmps = w.cruise_speed_mps * KM_PER_M
     points = [np.array(scenario.start_km)]
     times = [0.0]
-    heading = np.array(w.initial_heading, dtype=np.float64)
+    heading = scenario.initial_heading()
     steps: list[Step] = []
     for i in range(n - 2):
         problem = WaypointProblem(scenario, points[-1], heading, float(xs[i + 1]), times[-1],
@@ -116,7 +117,7 @@ def plan_mission(scenario: Scenario, algorithm: str, *,
                        **(params or {}))
         solve_wall = time.perf_counter() - t0
         ev = problem.evaluate(res.X)
-        k, closeness, feasible = choose(ev.f, ev.max_g)
+        k, closeness, feasible = choose(ev.f, ev.max_g, w.topsis_normalization)
         steps.append(Step(i + 1, float(ev.t_next_s[k]), ev.points_km[k], ev.f[k],
                           float(ev.max_g[k]), closeness, feasible, False, ev.points_km, ev.f,
                           ev.max_g, k, res.n_evals, solve_wall))

@@ -33,11 +33,12 @@ class World:
     n_waypoints: int = 20
     box_margin_km: float = 3.0
     z_range_km: tuple[float, float] = (0.0, 6.0)
-    initial_heading: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    initial_heading: tuple[float, float, float] | str = (1.0, 0.0, 0.0)  # or "goal"
     cruise_speed_mps: float = 20.0
     margin_km: float = 0.1
     constraint: str = "swept"
     penalty_mu: float = 1e3
+    topsis_normalization: str = "sum"  # Eq. 21; "minmax" is the flagged alternative
 
 
 WORLD_FIELDS = {f.name: f for f in fields(World)}
@@ -76,6 +77,13 @@ class Scenario:
         lo = np.array([min(ys) - w.box_margin_km, w.z_range_km[0]])
         hi = np.array([max(ys) + w.box_margin_km, w.z_range_km[1]])
         return lo, hi
+
+    def initial_heading(self) -> np.ndarray:
+        """The previous heading at the first step: the configured vector, or start -> goal."""
+        h = self.world.initial_heading
+        if h == "goal":
+            return np.array(self.goal_km - self.start_km)
+        return np.array(h, dtype=np.float64)
 
     def straight_line_km(self) -> float:
         """The straight start-goal distance: a hard lower bound on any path length."""
@@ -181,6 +189,8 @@ def resolve_world(where: str, table: dict[str, Any], base: World | None = None) 
             if z[1] <= z[0]:
                 raise ConfigError(f"{where}: {name}: upper bound must exceed lower, got {v!r}")
             values[key] = (float(z[0]), float(z[1]))
+        elif key == "initial_heading" and v == "goal":
+            values[key] = v
         elif key == "initial_heading":
             h = _vector(where, name, v, 3)
             if not np.any(h):
@@ -190,6 +200,11 @@ def resolve_world(where: str, table: dict[str, Any], base: World | None = None) 
             if v not in VELOCITY_UNITS:
                 raise ConfigError(f"{where}: {name}: unknown unit {v!r} "
                                   f"(known: {', '.join(VELOCITY_UNITS)})")
+            values[key] = v
+        elif key == "topsis_normalization":
+            if v not in ("sum", "minmax"):
+                raise ConfigError(f"{where}: {name}: unknown normalization {v!r} "
+                                  "(known: sum, minmax)")
             values[key] = v
         elif key == "constraint":
             if v not in CONSTRAINT_MODES:

@@ -10,7 +10,7 @@ from planner.world import find_scenario
 def problem(sid="s5", constraint="swept", t_s=0.0, goal_leg=False, **world):
     sc = find_scenario(sid, {"constraint": constraint, **world})
     x = sc.waypoint_x()
-    return WaypointProblem(sc, np.array(sc.start_km), np.array(sc.world.initial_heading),
+    return WaypointProblem(sc, np.array(sc.start_km), sc.initial_heading(),
                            float(x[1]), t_s, check_goal_leg=goal_leg)
 
 

@@ -59,3 +59,15 @@ def test_properties(F, rnd):
     # sum normalisation ignores the scale of a column
     k3, C3 = topsis(F * np.array([1000.0, 1.0]))
     assert np.allclose(C3, C, atol=1e-9)
+
+
+def test_minmax_normalization_gives_both_objectives_a_say():
+    F = np.array([[12.3, 0.5], [12.6, 0.2], [13.5, 0.05], [12.1, 1.2]])
+    k, C = topsis(F, normalization="minmax")
+    # min-max: ideal (0, 0), anti-ideal (1, 1) after scaling; (12.6, 0.2) balances best
+    S = (F - F.min(0)) / (F.max(0) - F.min(0))
+    dp = np.sqrt(0.5 * (S**2).sum(1))
+    dm = np.sqrt(0.5 * ((1 - S) ** 2).sum(1))
+    assert np.allclose(C, dm / (dp + dm)) and k == int(np.argmax(dm / (dp + dm))) == 1
+    with pytest.raises(ValueError, match="unknown normalization"):
+        topsis(F, normalization="max")

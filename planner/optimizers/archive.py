@@ -277,3 +277,72 @@ def grid_delete(cells: np.ndarray, n_remove: int, rng: np.random.Generator, weig
         k = grid_select(cells[idx], rng, weight, wheel)
         alive[idx[k]] = False
     return alive
+
+
+# ------------------------------------------------------------------------------------------
+# compiled non-dominated mask, for optimizer loops that run inside numba (MSSA, MOGWO)
+
+DUPLICATE_MODES = {"keep": 0, "first": 1, "drop": 2}
+
+
+@njit(cache=True)
+def nondominated_mask_jit(F, mode):
+    """:func:`nondominated_mask` callable from numba code, the same mask bit for bit.
+
+    ``mode`` is ``DUPLICATE_MODES[duplicates]`` (0 keep, 1 first, 2 drop).  ``F`` is a float64
+    (n, m) array.  Two objectives use the lexicographic sweep (two stable argsorts stand in for
+    ``lexsort``); any other m uses the O(n^2) pairwise test.
+    """
+    n, m = F.shape
+    mask = np.zeros(n, dtype=np.bool_)
+    if n == 0:
+        return mask
+    if m == 2:
+        o = np.argsort(F[:, 1], kind="mergesort")
+        order = o[np.argsort(F[o, 0], kind="mergesort")]
+        best_before = np.inf  # minimum f2 over all earlier duplicate groups
+        s = 0
+        while s < n:
+            i0 = order[s]
+            e = s + 1
+            while e < n and F[order[e], 0] == F[i0, 0] and F[order[e], 1] == F[i0, 1]:
+                e += 1
+            f2 = F[i0, 1]
+            if f2 < best_before:
+                if mode == 0:
+                    for q in range(s, e):
+                        mask[order[q]] = True
+                elif mode == 1:
+                    first = order[s]
+                    for q in range(s + 1, e):
+                        first = min(first, order[q])
+                    mask[first] = True
+                elif e - s == 1:
+                    mask[i0] = True
+            if f2 < best_before or np.isnan(f2):  # np.minimum.accumulate: NaN propagates
+                best_before = f2
+            s = e
+        return mask
+    for i in range(n):
+        keep = True
+        for j in range(n):
+            if j == i:
+                continue
+            le = True
+            lt = False
+            same = True
+            for k in range(m):
+                if not F[j, k] <= F[i, k]:
+                    le = False
+                if F[j, k] < F[i, k]:
+                    lt = True
+                if F[j, k] != F[i, k]:
+                    same = False
+            if le and lt:
+                keep = False
+                break
+            if same and (mode == 2 or (mode == 1 and j < i)):
+                keep = False
+                break
+        mask[i] = keep
+    return mask

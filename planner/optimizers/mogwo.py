@@ -1,0 +1,382 @@
+"""MOGWO: the multi-objective grey wolf optimizer (specs/optimizers.md section 5).
+
+Every wolf draws its own three leaders from the archive by hypercube-grid roulette (2.3, MOGWO
+column: ``n^(-beta)`` per occupied cell, then a uniform member): the delta wolf from the whole
+archive, the beta wolf from the archive without the delta wolf's position (``rep2``), the alpha
+wolf from ``rep2`` without the beta wolf's position (``rep3``).  The wolf then moves to the
+mean of ``L - A * |C * L - X|`` over the three leaders, is clamped and evaluated.  After the
+sweep the archive takes the non-dominated wolves; on overflow it deletes members by grid
+roulette (``n^gamma`` per cell, occupancy recomputed after each removal) and rebuilds the grid.
+
+The grid has ``nGrid - 1 = 9`` inner edges per objective over the inflated archive range, so
+``nGrid = 10`` cells per objective including the two open ones (2.3).  Both roulettes are
+``RouletteWheelSelection`` of the MOGWO code: normalise, then the first cell with
+``U(0,1) <= cumsum`` - the Yarpiz form of 2.4 (the weights are always positive and finite, so
+its fallback, the first occupied cell, only catches rounding).
+
+Variants:
+
+* ``"reference"`` - MOGWO v1.0 with its [quirk]s: the archive keeps identical objective vectors
+  (``DetermineDomination`` lets copies stand, 2.1), the beta and alpha wolves use one scalar
+  ``A`` (10.10), the grid is rebuilt only after an overflow deletion and the archive is
+  re-indexed only at the next iteration's end, so leader selection lags (10.9).  N + N T
+  evaluations: 5050 for 50 x 100 (cap 6000, section 8).
+* ``"clean"`` - the archive de-duplicates objective vectors within ``dedupe_tol`` = 1e-12 (2.1;
+  after the non-dominated filter, keeping the earliest copy, archive members before new wolves),
+  ``A`` is a vector for all three leaders, the grid is rebuilt from the merged archive before an
+  overflow deletion and again from the survivors, which are re-indexed, so selection always
+  sees a current grid; and T - 1 update iterations with ``a(t) = 2 - 2t/(T-1)``, so that
+  exactly ``pop_size * iterations`` evaluations are spent (5000, section 8).
+
+Both variants fix the [bug] of an empty ``rep2`` or ``rep3`` (an archive of positional
+duplicates): the draw falls back to the full archive.  Both trim the initial archive when
+``pop_size`` exceeds the capacity (the reference code never overflows there with N <= 100).
+
+Leaders, moves and the archive update run in numba kernels with the random numbers drawn in
+numpy from the caller's ``rng``, one batch per iteration (sections 12.1 and 13).  Wolves are
+evaluated together after the sweep: the archive does not change during a sweep, so this is the
+reference's one-by-one evaluation reordered.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.optimizers import archive as A
+from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+
+DEFAULTS = {
+    "alpha": 0.1,  # grid inflation, Table 2
+    "n_grid": 10,  # grids per dimension, Table 2: nGrid - 1 edges, nGrid cells incl. 2 open
+    "beta": 4.0,  # leader selection pressure, Table 2
+    "gamma": 2.0,  # repository member (deletion) selection pressure, Table 2
+    "archive_size": 100,  # code default (section 9)
+    "dedupe_tol": 1e-12,  # clean mode only (2.1)
+}
+BUDGET_CAP = {"reference": 6000}
+
+N_SPINS = 6  # per wolf: cell and member spins for the delta, beta and alpha wolves
+
+
+def a_schedule(t: int, T: int) -> float:
+    """``a = 2 - t (2 / T)``, from 2 - 2/T at t = 1 down to 0 at t = T (section 5)."""
+    return 2.0 - t * (2.0 / T)
+
+
+def update_iterations(iterations: int, variant: str) -> int:
+    """Grid update iterations T after the initial evaluation: ``iterations`` in reference,
+    ``iterations - 1`` in clean, so that N + N T = N * iterations (section 8)."""
+    return iterations - 1 if variant == "clean" else iterations
+
+
+# ------------------------------------------------------------------------------------------
+# hypercube grid (2.3), compiled; the same numbers as archive.grid_edges / grid_index
+
+
+@njit(cache=True)
+def grid_edges_jit(F, n_edges, alpha):
+    """Inner edges per objective, shape (m, n_edges), as ``np.linspace`` computes them."""
+    m = F.shape[1]
+    edges = np.empty((m, n_edges))
+    for k in range(m):
+        lo = np.inf
+        hi = -np.inf
+        for i in range(F.shape[0]):
+            lo = min(lo, F[i, k])
+            hi = max(hi, F[i, k])
+        span = hi - lo
+        start = lo - alpha * span
+        stop = hi + alpha * span
+        if n_edges == 1:
+            edges[k, 0] = start
+            continue
+        div = n_edges - 1
+        delta = stop - start
+        step = delta / div
+        for q in range(n_edges):
+            # numpy: q * step + start, or (q / div) * delta + start when the step is zero
+            edges[k, q] = (q * step if step != 0 else (q / div) * delta) + start
+        edges[k, n_edges - 1] = stop
+    return edges
+
+
+@njit(cache=True)
+def grid_index_jit(F, edges):
+    """Cell id per row: per objective the number of edges <= value (``searchsorted`` right),
+    mixed radix with ``n_edges + 1`` cells per objective, first objective most significant."""
+    n, m = F.shape
+    n_cells = edges.shape[1] + 1
+    cells = np.zeros(n, dtype=np.int64)
+    for k in range(m):
+        sub = np.searchsorted(edges[k], F[:, k], side="right")
+        for i in range(n):
+            cells[i] = cells[i] * n_cells + sub[i]
+    return cells
+
+
+@njit(cache=True)
+def _cell_slots(cells):
+    """Occupied cells in ascending id order, and each member's slot in that list."""
+    occupied = np.unique(cells)
+    return occupied, np.searchsorted(occupied, cells)
+
+
+@njit(cache=True)
+def wheel_yarpiz(counts, power, u):
+    """``RouletteWheelSelection`` over the slots with ``counts > 0``, weight ``counts^power``:
+    normalise, then the first slot with ``u <= cumsum``; the first occupied slot when that is
+    undefined (the Yarpiz fallback of 2.4).  -1 only when no slot is occupied."""
+    K = counts.shape[0]
+    first = -1
+    total = 0.0
+    for k in range(K):
+        if counts[k] > 0:
+            if first < 0:
+                first = k
+            total += counts[k] ** power
+    if not (np.isfinite(total) and total > 0):
+        return first
+    acc = 0.0
+    for k in range(K):
+        if counts[k] > 0:
+            acc += counts[k] ** power / total
+            if u <= acc:
+                return k
+    return first
+
+
+@njit(cache=True)
+def _member(slot, include, chosen, n_in_cell, u):
+    """The ``floor(u n)``-th included member of slot ``chosen``, in archive order (``randi``)."""
+    j = min(int(u * n_in_cell), int(n_in_cell) - 1)
+    seen = 0
+    for i in range(slot.shape[0]):
+        if include[i] and slot[i] == chosen:
+            if seen == j:
+                return i
+            seen += 1
+    return -1
+
+
+@njit(cache=True)
+def _draw(slot, include, counts, beta, u_cell, u_member):
+    chosen = wheel_yarpiz(counts, -beta, u_cell)
+    return _member(slot, include, chosen, counts[chosen], u_member)
+
+
+@njit(cache=True)
+def _exclude(XA, slot, include, counts, leader):
+    """Drop the members at ``leader``'s position from ``include`` / ``counts`` (rep2, rep3).
+
+    When nothing would be left (positional duplicates only) the full archive comes back: the
+    reference indexes an empty ``rep`` there [bug]; the fix falls back to the whole archive.
+    """
+    n, D = XA.shape
+    inc = include.copy()
+    cnt = counts.copy()
+    left = 0
+    for i in range(n):
+        if inc[i]:
+            same = True
+            for j in range(D):
+                if XA[i, j] != XA[leader, j]:
+                    same = False
+                    break
+            if same:
+                inc[i] = False
+                cnt[slot[i]] -= 1.0
+            else:
+                left += 1
+    if left == 0:
+        inc[:] = True
+        cnt[:] = 0.0
+        for i in range(n):
+            cnt[slot[i]] += 1.0
+    return inc, cnt
+
+
+@njit(cache=True)
+def select_leaders(XA, cells, u, beta):
+    """Delta, beta and alpha wolf (archive rows) for each row of spins ``u`` (n_wolves, 6).
+
+    Delta from the full archive; beta from rep2 (without delta's position) when the archive
+    has more than one member; alpha from rep3 (rep2 without beta's position) when it has more
+    than two.  Otherwise the draw is an independent one from the full archive (section 5).
+    """
+    n = XA.shape[0]
+    occupied, slot = _cell_slots(cells)
+    counts = np.zeros(occupied.shape[0])
+    for i in range(n):
+        counts[slot[i]] += 1.0
+    everyone = np.ones(n, dtype=np.bool_)
+    out = np.empty((u.shape[0], 3), dtype=np.int64)
+    for w in range(u.shape[0]):
+        delta = _draw(slot, everyone, counts, beta, u[w, 0], u[w, 1])
+        if n > 1:
+            inc2, cnt2 = _exclude(XA, slot, everyone, counts, delta)
+            beta_w = _draw(slot, inc2, cnt2, beta, u[w, 2], u[w, 3])
+        else:
+            inc2, cnt2 = everyone, counts
+            beta_w = _draw(slot, everyone, counts, beta, u[w, 2], u[w, 3])
+        if n > 2:
+            inc3, cnt3 = _exclude(XA, slot, inc2, cnt2, beta_w)
+            alpha_w = _draw(slot, inc3, cnt3, beta, u[w, 4], u[w, 5])
+        else:
+            alpha_w = _draw(slot, everyone, counts, beta, u[w, 4], u[w, 5])
+        out[w, 0] = delta
+        out[w, 1] = beta_w
+        out[w, 2] = alpha_w
+    return out
+
+
+@njit(cache=True)
+def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
+    """``X_i := mean over L in (delta, beta, alpha) of L - A (.) |C (.) L - X_i|``, clamped.
+
+    ``C = 2 r``, ``A = 2 a r' - a``; with ``scalar_A`` the beta and alpha wolves share one
+    ``A`` over all dimensions (the first component of their ``r'``) [quirk].
+    """
+    N, D = X.shape
+    Xn = np.empty((N, D))
+    for w in range(N):
+        for j in range(D):
+            acc = 0.0
+            for q in range(3):
+                L = XA[leaders[w, q], j]
+                dist = abs(2.0 * uC[w, q, j] * L - X[w, j])
+                r = uA[w, q, 0] if (scalar_A and q > 0) else uA[w, q, j]
+                acc += L - (2.0 * a * r - a) * dist
+            Xn[w, j] = min(max(acc / 3.0, lower[j]), upper[j])
+    return Xn
+
+
+@njit(cache=True)
+def delete_by_grid_jit(cells, n_remove, u, gamma):
+    """Survivor mask after ``n_remove`` deletions (``DeleteFromRep``): each a cell by roulette
+    with ``occupancy^gamma`` over the current occupancy, then a uniform member of it."""
+    occupied, slot = _cell_slots(cells)
+    counts = np.zeros(occupied.shape[0])
+    for i in range(cells.shape[0]):
+        counts[slot[i]] += 1.0
+    alive = np.ones(cells.shape[0], dtype=np.bool_)
+    for s in range(n_remove):
+        chosen = wheel_yarpiz(counts, gamma, u[2 * s])
+        victim = _member(slot, alive, chosen, counts[chosen], u[2 * s + 1])
+        alive[victim] = False
+        counts[chosen] -= 1.0
+    return alive
+
+
+@njit(cache=True)
+def _dedupe_new(F, keep, n_old, tol):
+    """Drop surviving new rows within ``tol`` (every objective) of an earlier survivor.
+
+    The same as ``archive.dedupe_mask`` on the survivors: the old rows (the archive, first)
+    are already pairwise apart, so only the new rows need checking.
+    """
+    n, m = F.shape
+    kept = np.empty(n, dtype=np.int64)
+    n_kept = 0
+    for i in range(n):
+        if not keep[i]:
+            continue
+        if i >= n_old:
+            for q in range(n_kept):
+                close = True
+                for k in range(m):
+                    if not abs(F[i, k] - F[kept[q], k]) <= tol:
+                        close = False
+                        break
+                if close:
+                    keep[i] = False
+                    break
+        if keep[i]:
+            kept[n_kept] = i
+            n_kept += 1
+    return keep
+
+
+@njit(cache=True)
+def update_archive(XA, FA, edges, X, F, u, capacity, n_edges, alpha, gamma, dedupe, tol,
+                   rebuild_first):
+    """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
+
+    Non-dominated merge of archive and wolves, archive rows first; with ``dedupe`` copies
+    within ``tol`` go (clean).  With ``rebuild_first`` (clean, and the initial archive) the
+    grid is rebuilt from the merged archive before indexing; otherwise the current grid indexes
+    it [quirk].  On overflow, ``DeleteFromRep`` and a rebuilt grid; with ``rebuild_first`` the
+    survivors are re-indexed on it, otherwise they keep their old indices until the next
+    iteration's end, so leader selection lags [quirk].
+    """
+    Xc = np.concatenate((XA, X))
+    Fc = np.concatenate((FA, F))
+    keep = A.nondominated_mask_jit(Fc, 0)  # DetermineDomination: copies do not dominate
+    if dedupe:
+        keep = _dedupe_new(Fc, keep, XA.shape[0], tol)
+    XA = Xc[keep]
+    FA = Fc[keep]
+    if rebuild_first:
+        edges = grid_edges_jit(FA, n_edges, alpha)
+    cells = grid_index_jit(FA, edges)
+    n = FA.shape[0]
+    if n > capacity:
+        alive = delete_by_grid_jit(cells, n - capacity, u, gamma)
+        XA = XA[alive]
+        FA = FA[alive]
+        cells = cells[alive]
+        edges = grid_edges_jit(FA, n_edges, alpha)
+        if rebuild_first:
+            cells = grid_index_jit(FA, edges)
+    return XA, FA, cells, edges
+
+
+# ------------------------------------------------------------------------------------------
+
+
+def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
+        rng: np.random.Generator, variant: str = "reference", x0=None,
+        **params) -> OptimizeResult:
+    """One MOGWO run (section 5); the output is the archive.
+
+    Reference: N + N * iterations evaluations; clean: exactly N * iterations (section 8).
+    """
+    prm = check_params("mogwo", params, DEFAULTS)
+    n_grid = int(prm["n_grid"])
+    if n_grid < 2:
+        raise ValueError("mogwo: n_grid must be >= 2 (nGrid - 1 edges per objective)")
+    capacity = int(prm["archive_size"])
+    if capacity < 1:
+        raise ValueError("mogwo: archive_size must be >= 1")
+    clean = variant == "clean"
+    N, D = pop_size, len(lower)
+    T = update_iterations(iterations, variant)
+    lower = np.ascontiguousarray(lower, dtype=np.float64)
+    upper = np.ascontiguousarray(upper, dtype=np.float64)
+    evaluate = Evaluator(fun, BUDGET_CAP.get(variant, N * iterations))
+    X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
+    F = np.ascontiguousarray(evaluate(X))
+    n_edges = n_grid - 1
+    settings = (capacity, n_edges, float(prm["alpha"]), float(prm["gamma"]), clean,
+                float(prm["dedupe_tol"]))
+    XA, FA, cells, edges = update_archive(np.empty((0, D)), np.empty((0, F.shape[1])),
+                                          np.empty((F.shape[1], n_edges)), X, F,
+                                          rng.random(2 * N), *settings, True)
+    beta = float(prm["beta"])
+    n_sel, n_move = N_SPINS * N, 3 * N * D
+    for t in range(1, T + 1):
+        a = a_schedule(t, T)
+        # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
+        # the archive holds <= capacity before the merge, so at most N can overflow)
+        u = rng.random(n_sel + 2 * n_move + 2 * N)
+        leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
+        uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
+        uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
+        X = move_wolves(X, XA, leaders, uC, uA, a, lower, upper, not clean)
+        F = np.ascontiguousarray(evaluate(X))
+        XA, FA, cells, edges = update_archive(XA, FA, edges, X, F, u[n_sel + 2 * n_move:],
+                                              *settings, clean)
+    if clean and evaluate.n_evals != N * iterations:
+        raise AssertionError(f"mogwo clean spent {evaluate.n_evals} evaluations, "
+                             f"not {N * iterations}")
+    return OptimizeResult(XA, FA, evaluate.n_evals, "mogwo", variant, prm)

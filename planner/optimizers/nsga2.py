@@ -1,0 +1,410 @@
+"""NSGA-II as in Yarpiz YPEA120 (specs/optimizers.md section 7; Deb et al. 2002).
+
+The Table 2 parameters are Yarpiz's offspring *percentages*, not Deb's probabilities: every
+generation makes ``nC = 2 round(0.7 N / 2) = 36`` crossover children from parents drawn uniformly
+at random (no tournament) by whole-arithmetic crossover, and ``nM = round(0.4 N) = 20`` mutants
+that each get ``nMu = ceil(0.02 D) = 1`` gene moved by ``sigma N(0, 1)``,
+``sigma = 0.1 (ub - lb)``.  Parents, children and mutants are merged, ranked by a fast
+non-dominated sort and crowding distance, and truncated back to N.  The output is the first
+front F1 of the final population.
+
+Variants (section 8):
+
+* ``reference``: mutants are not clamped [quirk]; ``N + 56 T`` = 5650 evaluations.
+* ``clean``: mutants are clamped; exactly ``N T`` evaluations: ``floor(N (T - 1) / 56)`` full
+  generations (88 at 50 x 100) and a last, shorter one (22 crossover children at 50 x 100); the
+  output F1 is de-duplicated with the Yarpiz-family tolerance 1e-12.
+
+The zero-range crowding division (NaN in the reference) is a [bug], guarded in both variants.
+Ranking, crowding and sorting run in one numba kernel that follows Yarpiz's order of fronts and
+its stable sorts, so ties (clones are common here) break as in the MATLAB code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planner.optimizers import archive as A
+from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+
+DEFAULTS = {
+    "p_crossover": 0.7,  # Table 2 "pc": crossover percentage -> nC = 2 round(pc N / 2)
+    "p_mutation": 0.4,  # Table 2 "pm": mutation percentage -> nM = round(pm N)
+    "mutation_rate": 0.02,  # Table 2: share of genes per mutant -> nMu = ceil(rate D)
+    "sigma": 0.1,  # mutation step as a share of (ub - lb) (Yarpiz)
+    "clamp_mutants": None,  # None: the variant decides (reference no [quirk], clean yes)
+    "dedupe_tol": 1e-12,  # clean mode's duplicate tolerance on the output F1 (section 2.1)
+}
+BUDGET_CAP = {"reference": 6000}  # at the paper's 50 x 100; scaled for other sizes
+
+
+def matlab_round(x: float) -> int:
+    """MATLAB's ``round``: halves away from zero (Python rounds halves to even), section 7."""
+    return int(math.floor(x + 0.5)) if x >= 0 else -int(math.floor(-x + 0.5))
+
+
+def offspring_counts(pop_size: int, n_var: int, p_crossover: float = 0.7,
+                     p_mutation: float = 0.4, mutation_rate: float = 0.02
+                     ) -> tuple[int, int, int]:
+    """``(nC, nM, nMu)``: crossover children, mutants, genes per mutant (36, 20, 1 at N = 50)."""
+    n_c = 2 * matlab_round(p_crossover * pop_size / 2)
+    n_m = matlab_round(p_mutation * pop_size)
+    n_mu = min(max(math.ceil(mutation_rate * n_var), 1 if mutation_rate > 0 else 0), n_var)
+    return n_c, n_m, n_mu
+
+
+def evaluation_count(pop_size: int, iterations: int, n_var: int, variant: str,
+                     **params) -> int:
+    """Evaluations one run spends: ``N + (nC + nM) T`` in reference, ``N T`` in clean."""
+    prm = check_params("nsga2", params, DEFAULTS)
+    n_c, n_m, _ = offspring_counts(pop_size, n_var, prm["p_crossover"], prm["p_mutation"],
+                                   prm["mutation_rate"])
+    if variant == "clean":
+        return pop_size * iterations
+    return pop_size + (n_c + n_m) * iterations
+
+
+def clean_schedule(pop_size: int, iterations: int, n_c: int, n_m: int
+                   ) -> list[tuple[int, int]]:
+    """(children, mutants) per generation so that the run spends exactly ``N T`` (section 8).
+
+    Full generations while they fit, then one shorter generation with the remainder: crossover
+    pairs first (at most nC / 2), any odd evaluation left becomes a mutant.  At 50 x 100 this is
+    88 x (36, 20) then (22, 0): 50 + 4928 + 22 = 5000.
+    """
+    remaining = pop_size * (iterations - 1)
+    per_gen = n_c + n_m
+    if per_gen <= 0:
+        return []
+    full, rest = divmod(remaining, per_gen)
+    schedule = [(n_c, n_m)] * full
+    if rest:
+        children = min(n_c, rest - rest % 2)
+        schedule.append((children, rest - children))
+    return schedule
+
+
+# ------------------------------------------------------------------------------------------
+# ranking, crowding and sorting, compiled.  Both ranking paths list each front in Yarpiz's order
+# (F1 by index; front k+1 in the order its members lose their last dominator while front k is
+# walked), because that order decides which of several tied points (clones are common here) a
+# stable sort puts at a front's ends.  Tests check that the two paths agree exactly.
+
+
+@njit(cache=True)
+def _fronts_general(F):
+    """Yarpiz ``NonDominatedSorting`` as written: Deb's O(M n^2) sort, any number of objectives.
+
+    Returns rank (1-based), the fronts one after another in Yarpiz's order, and front offsets.
+    """
+    n, m = F.shape
+    dom = np.zeros((n, n), dtype=np.bool_)
+    count = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        for j in range(i + 1, n):
+            le_ij = True
+            lt_ij = False
+            le_ji = True
+            lt_ji = False
+            for k in range(m):
+                a = F[i, k]
+                b = F[j, k]
+                if a > b:
+                    le_ij = False
+                    lt_ji = True
+                elif a < b:
+                    le_ji = False
+                    lt_ij = True
+            if le_ij and lt_ij:
+                dom[i, j] = True
+                count[j] += 1
+            if le_ji and lt_ji:
+                dom[j, i] = True
+                count[i] += 1
+    rank = np.zeros(n, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    starts = np.zeros(n + 1, dtype=np.int64)
+    filled = 0
+    for i in range(n):
+        if count[i] == 0:
+            order[filled] = i
+            rank[i] = 1
+            filled += 1
+    n_fronts = 1
+    starts[1] = filled
+    lo = 0
+    while filled > lo:
+        hi = filled
+        for p in range(lo, hi):
+            i = order[p]
+            for j in range(n):  # a DominationSet is in ascending index order
+                if dom[i, j]:
+                    count[j] -= 1
+                    if count[j] == 0:
+                        order[filled] = j
+                        rank[j] = n_fronts + 1
+                        filled += 1
+        lo = hi
+        if filled > lo:
+            n_fronts += 1
+            starts[n_fronts] = filled
+    return rank, order, starts[:n_fronts + 1]
+
+
+@njit(cache=True)
+def _fronts_2d(F):
+    """The same output as :func:`_fronts_general` for two objectives, in about O(n log n).
+
+    Ranks: sweep the points in lexicographic (f1, f2) order; front k dominates the next point
+    iff its last member (the one with the least f2) has a smaller f2, or the same f2 and a
+    smaller f1, and that test is monotone in k, so a binary search finds the rank.  Identical
+    points never dominate each other and share a rank.  Yarpiz's order of front k+1 is by the
+    position, in front k's order, of each member's last dominator there, then by index.
+    """
+    n = F.shape[0]
+    o = np.argsort(F[:, 1], kind="mergesort")
+    o = o[np.argsort(F[o, 0], kind="mergesort")]  # lexicographic, ties by index
+    rank = np.zeros(n, dtype=np.int64)
+    tail1 = np.empty(n)
+    tail2 = np.empty(n)
+    n_fronts = 0
+    for p in range(n):
+        i = o[p]
+        a1 = F[i, 0]
+        a2 = F[i, 1]
+        lo = 0
+        hi = n_fronts  # first front that does not dominate i lies in [lo, hi]
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if tail2[mid] < a2 or (tail2[mid] == a2 and tail1[mid] < a1):
+                lo = mid + 1
+            else:
+                hi = mid
+        rank[i] = lo + 1
+        tail1[lo] = a1
+        tail2[lo] = a2
+        if lo == n_fronts:
+            n_fronts += 1
+    sizes = np.zeros(n_fronts + 1, dtype=np.int64)
+    for i in range(n):
+        sizes[rank[i]] += 1
+    starts = np.zeros(n_fronts + 1, dtype=np.int64)
+    for k in range(n_fronts):
+        starts[k + 1] = starts[k] + sizes[k + 1]
+    # members of each front in lexicographic order, then Yarpiz's order
+    lex = np.empty(n, dtype=np.int64)
+    fill = starts[:n_fronts].copy()
+    for p in range(n):
+        i = o[p]
+        k = rank[i] - 1
+        lex[fill[k]] = i
+        fill[k] += 1
+    order = np.empty(n, dtype=np.int64)
+    pos = np.empty(n, dtype=np.int64)  # position of each point within its front's order
+    s0 = starts[0]
+    s1 = starts[1]
+    first = np.sort(lex[s0:s1])  # F1 in index order
+    for p in range(s1 - s0):
+        order[s0 + p] = first[p]
+        pos[first[p]] = p
+    for k in range(1, n_fronts):
+        ps, pe = starts[k - 1], starts[k]
+        s0, s1 = starts[k], starts[k + 1]
+        key = np.empty(s1 - s0, dtype=np.int64)
+        for p in range(s0, s1):
+            j = lex[p]
+            last = -1
+            for q in range(ps, pe):  # every member of front k-1 that dominates j
+                i = order[q]
+                if F[i, 0] <= F[j, 0] and F[i, 1] <= F[j, 1] and pos[i] > last:
+                    last = pos[i]
+            key[p - s0] = last * n + j
+        srt = np.argsort(key, kind="mergesort")
+        for p in range(s1 - s0):
+            j = lex[s0 + srt[p]]
+            order[s0 + p] = j
+            pos[j] = p
+    return rank, order, starts
+
+
+@njit(cache=True)
+def _crowding(F, order, starts):
+    """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded."""
+    n, m = F.shape
+    crowd = np.zeros(n)
+    for f in range(len(starts) - 1):
+        members = order[starts[f]:starts[f + 1]]
+        size = len(members)
+        vals = np.empty(size)
+        for k in range(m):
+            for p in range(size):
+                vals[p] = F[members[p], k]
+            so = np.argsort(vals, kind="mergesort")  # MATLAB's sort is stable
+            span = abs(vals[so[0]] - vals[so[size - 1]])
+            crowd[members[so[0]]] += np.inf
+            if span > 0.0:  # a zero range (only clones) leaves interiors at 0, not 0/0 = NaN
+                for p in range(1, size - 1):
+                    crowd[members[so[p]]] += abs(vals[so[p + 1]] - vals[so[p - 1]]) / span
+            if size > 1:
+                crowd[members[so[size - 1]]] += np.inf
+    return crowd
+
+
+@njit(cache=True)
+def _rank_and_crowding(F):
+    if F.shape[1] == 2:
+        rank, order, starts = _fronts_2d(F)
+    else:
+        rank, order, starts = _fronts_general(F)
+    return rank, _crowding(F, order, starts)
+
+
+@njit(cache=True)
+def _sort_population(F):
+    """Yarpiz ``SortPopulation``: stable sort by crowding descending, then stable by rank.
+
+    Returns the permutation, and rank and crowding in the new order.
+    """
+    rank, crowd = _rank_and_crowding(F)
+    by_crowd = np.argsort(-crowd, kind="mergesort")
+    by_rank = np.argsort(rank[by_crowd], kind="mergesort")
+    perm = by_crowd[by_rank]
+    return perm, rank[perm], crowd[perm]
+
+
+@njit(cache=True)
+def _survive(F, n_keep):
+    """One generation's selection: sort the merged set, keep the first ``n_keep``, then rank,
+    crowd and sort the survivors again (Yarpiz does both).  Indices into F, and their ranks."""
+    perm, _, _ = _sort_population(F)
+    keep = perm[:n_keep]
+    Fk = np.empty((n_keep, F.shape[1]))
+    for p in range(n_keep):
+        Fk[p] = F[keep[p]]
+    perm2, rank, _ = _sort_population(Fk)
+    return keep[perm2], rank
+
+
+def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Non-domination rank (1 = first front) and crowding distance of each row of F.
+
+    ``general=True`` forces Deb's O(M n^2) sort even for two objectives (for cross-checks).
+    """
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    if general:
+        rank, order, starts = _fronts_general(F)
+        return rank, _crowding(F, order, starts)
+    return _rank_and_crowding(F)
+
+
+def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
+    """The fronts of F as index arrays, each in Yarpiz's order."""
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    use_2d = F.shape[1] == 2 and not general
+    _, order, starts = _fronts_2d(F) if use_2d else _fronts_general(F)
+    return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
+
+
+def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
+    return _sort_population(np.ascontiguousarray(F, dtype=np.float64))
+
+
+# ------------------------------------------------------------------------------------------
+# variation
+
+
+@njit(cache=True)
+def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp):
+    """Crossover children then mutants, in the order Yarpiz merges them (``popc(:)``, popm).
+
+    ``u`` holds every uniform draw of the generation and ``z`` the normal ones; integers are
+    ``floor(u k)`` (uniform on 0..k-1, as MATLAB's ``randi``).  Crossover: parents uniformly
+    with replacement, ``y1 = a p1 + (1 - a) p2``, ``y2 = a p2 + (1 - a) p1`` with a per-gene
+    ``a ~ U(0, 1)``; ``popc(:)`` lists all first children, then all second children.
+    Mutation: a uniform parent, ``nMu`` distinct genes, each moved by ``sigma_j N(0, 1)``.
+    """
+    N, D = P.shape
+    Y = np.empty((2 * pairs + n_mutants, D))
+    c = 0
+    for k in range(pairs):
+        i1 = min(int(u[c] * N), N - 1)
+        i2 = min(int(u[c + 1] * N), N - 1)
+        c += 2
+        for d in range(D):
+            a = u[c]
+            c += 1
+            Y[k, d] = a * P[i1, d] + (1.0 - a) * P[i2, d]
+            Y[pairs + k, d] = a * P[i2, d] + (1.0 - a) * P[i1, d]
+    genes = np.empty(D, dtype=np.int64)
+    for k in range(n_mutants):
+        row = 2 * pairs + k
+        i = min(int(u[c] * N), N - 1)
+        c += 1
+        for d in range(D):
+            Y[row, d] = P[i, d]
+        # nMu distinct genes: a partial Fisher-Yates shuffle (MATLAB randsample)
+        for d in range(D):
+            genes[d] = d
+        for g in range(n_mu):
+            r = g + min(int(u[c] * (D - g)), D - g - 1)
+            c += 1
+            genes[g], genes[r] = genes[r], genes[g]
+            j = genes[g]
+            Y[row, j] += sigma[j] * z[k * n_mu + g]
+            if clamp:
+                Y[row, j] = min(max(Y[row, j], lower[j]), upper[j])
+    return Y
+
+
+def budget_cap(variant: str, pop_size: int, iterations: int, needed: int) -> int:
+    """The evaluator's cap: exactly ``N T`` in clean; 6000 at 50 x 100 in reference (section 8),
+    scaled with N T for other sizes and never below what the run needs."""
+    if variant == "clean":
+        return pop_size * iterations
+    scaled = math.ceil(BUDGET_CAP["reference"] * pop_size * iterations / 5000)
+    return max(scaled, needed)
+
+
+def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
+        rng: np.random.Generator, variant: str = "reference", x0=None,
+        **params) -> OptimizeResult:
+    """One NSGA-II run (section 7); the output is F1 of the final population."""
+    prm = check_params("nsga2", params, DEFAULTS)
+    clean = variant == "clean"
+    N, D, T = pop_size, len(lower), iterations
+    n_c, n_m, n_mu = offspring_counts(N, D, prm["p_crossover"], prm["p_mutation"],
+                                      prm["mutation_rate"])
+    sigma = prm["sigma"] * (upper - lower)
+    clamp_mutants = clean if prm["clamp_mutants"] is None else bool(prm["clamp_mutants"])
+    schedule = clean_schedule(N, T, n_c, n_m) if clean else [(n_c, n_m)] * T
+    needed = N + sum(c + m for c, m in schedule)
+    evaluate = Evaluator(fun, budget_cap(variant, N, T, needed))
+
+    X = initial_population(rng, lower, upper, N, x0)
+    F = evaluate(X)
+    perm, rank, _ = _sort_population(F)
+    X, F = X[perm], F[perm]
+    for n_children, n_mutants in schedule:
+        pairs = n_children // 2
+        # all the generation's draws in two calls: parents and blend weights, mutant parents
+        # and genes (uniform), mutation steps (normal)
+        u = rng.random(pairs * (2 + D) + n_mutants * (1 + n_mu))
+        z = rng.standard_normal(n_mutants * n_mu)
+        Y = _make_offspring(X, pairs, n_mutants, n_mu, sigma, u, z, lower, upper,
+                            clamp_mutants)
+        XM = np.concatenate((X, Y))
+        FM = np.concatenate((F, evaluate(Y)))
+        idx, rank = _survive(FM, N)
+        X, F = XM[idx], FM[idx]
+    first = rank == 1
+    XF, FF = X[first], F[first]
+    if clean:  # the Yarpiz-family duplicate rule for the native output (section 2.1)
+        keep = A.dedupe_mask(FF, prm["dedupe_tol"])
+        XF, FF = XF[keep], FF[keep]
+    if clean and evaluate.n_evals != N * T:
+        raise AssertionError(f"nsga2 clean spent {evaluate.n_evals} evaluations, not {N * T}")
+    return OptimizeResult(XF, FF, evaluate.n_evals, "nsga2", variant, prm)
