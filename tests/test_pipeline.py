@@ -1,0 +1,270 @@
+"""The study pipeline: configs, the store, the catalog, executors, resume, faults, security."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import duckdb
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline import store
+from pipeline.catalog import connect, query
+from pipeline.config import config_from_dict, load_config
+from pipeline.runner import run_study
+from pipeline.tasks import FAULT_ENV, RUN_TABLES
+from pipeline.verify import verify
+from planner.world import ConfigError
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ROOT / "tests" / "data" / "tiny.toml"
+ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled",
+       "RAY_USAGE_STATS_ENABLED": "0", "OMP_NUM_THREADS": "1"}
+
+
+def cli(*argv, cwd=ROOT, env=None, **kw):
+    return subprocess.run([sys.executable, "-m", "pipeline", *map(str, argv)], cwd=cwd,
+                          capture_output=True, text=True, env=env or ENV, **kw)
+
+
+@pytest.fixture(scope="module")
+def serial_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    summary = run_study(load_config(TINY), out, executor="serial")
+    assert summary.done == 6 and not summary.failed
+    return out, summary.content_sha256
+
+
+# ----------------------------------------------------------------------------------- configs
+
+@pytest.mark.parametrize("change, needle", [
+    ({"colour": 1}, "colour: unknown key"),
+    ({"runs": "3"}, "runs: expected int"),
+    ({"runs": 0}, "runs: must be >= 1"),
+    ({"scenarios": ["s1", "s7"]}, "scenarios: unknown id 's7'"),
+    ({"algorithms": ["momvo", "pso"]}, "algorithms: unknown id 'pso'"),
+    ({"world": {"radius_km": -1}}, "world.radius_km: must be > 0"),
+    ({"algorithm": {"momvo": {"wep_mx": 1}}}, "algorithm.momvo.wep_mx: unknown parameter"),
+    ({"variant": "fast"}, "variant: unknown 'fast'"),
+])
+def test_bad_config_fails_with_one_line(change, needle, tmp_path):
+    data = {"name": "t", "seed": 1, "scenarios": ["s1"], "algorithms": ["momvo"], "runs": 1,
+            "pop_size": 10, "iterations": 5, **change}
+    with pytest.raises(ConfigError, match=needle.replace("(", r"\(")):
+        config_from_dict(data, "bad.toml")
+
+
+def test_bad_config_on_the_command_line_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.read_text().replace("runs = 6", "runs = 0"))
+    r = cli("run", bad, "--out", tmp_path / "out", "--executor", "serial")
+    assert r.returncode == 2 and "runs: must be >= 1" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_shipped_configs_load():
+    for name in ("paper", "clean", "smoke"):
+        cfg = load_config(ROOT / "configs" / f"{name}.toml")
+        assert cfg.name == name
+    paper = load_config(ROOT / "configs" / "paper.toml")
+    assert (len(paper.scenarios), len(paper.algorithms), paper.runs) == (5, 5, 10)
+    assert (paper.pop_size, paper.iterations, paper.variant) == (50, 100, "reference")
+
+
+# ------------------------------------------------------------------------------------ store
+
+def test_store_layout_and_contents(serial_study):
+    out, content = serial_study
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["content_sha256"] == content and manifest["complete"]
+    assert manifest["scenarios"]["s1"]["radius_km"] == [1.25] * 5
+    assert set(manifest["versions"]) >= {"numpy", "pyarrow", "duckdb", "ray"}
+    for t in RUN_TABLES:
+        files = sorted((out / "tables" / t).rglob("*.parquet"))
+        assert [f.relative_to(out).as_posix() for f in files] == [
+            f"tables/{t}/scenario=s1/algorithm=momvo/run={r:03d}.parquet" for r in range(6)]
+        table = pq.read_table(files[0])
+        assert table.schema.metadata is None or b"pandas" not in table.schema.metadata
+        assert "scenario" not in table.column_names and "run" in table.column_names
+    m = pq.read_table(out / "tables/missions/scenario=s1/algorithm=momvo/run=000.parquet")
+    row = m.to_pylist()[0]
+    assert row["status"] == "done" and row["reached_goal"]
+    assert row["path_length_km"] >= row["straight_line_km"]
+    assert row["planned_min_clearance_km"] > 0 and row["collisions_flown"] == 0
+    assert row["mission_time_wall_s"] >= row["flight_time_s"]
+    steps = pq.read_table(out / "tables/steps/scenario=s1/algorithm=momvo/run=000.parquet")
+    assert steps["step"].to_pylist() == list(range(1, 20))
+    assert steps["forced"].to_pylist() == [False] * 18 + [True]
+
+
+def test_content_hash_ignores_wall_clock_columns(serial_study, tmp_path):
+    out, content = serial_study
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    path = copy / "tables/missions/scenario=s1/algorithm=momvo/run=002.parquet"
+    t = pq.read_table(path)
+    t = t.set_column(t.column_names.index("planning_wall_s"), "planning_wall_s",
+                     [[123.0]])
+    store.write_table(t, path)
+    assert store.combine(store.content_digests(copy)) == content
+
+
+def test_sql_from_any_directory_and_read_only(serial_study, tmp_path):
+    out, _ = serial_study
+    r = cli("sql", out, "SELECT algorithm, count(*) AS n, round(avg(path_length_km), 3) AS pl "
+            "FROM missions GROUP BY ALL ORDER BY ALL", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "momvo" in r.stdout and "(1 row)" in r.stdout
+    cols, rows = query(out, "SELECT count(*) FROM fronts")
+    assert rows[0][0] > 0
+    for stmt in ("CREATE TABLE x (a INT)", "DROP VIEW missions"):
+        with pytest.raises(duckdb.Error):
+            connect(out).execute(stmt)
+    r = cli("sql", out, "DELETE FROM missions", cwd=tmp_path)
+    assert r.returncode == 2 and "sql:" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_resume_skips_complete_missions(serial_study, tmp_path):
+    out, content = serial_study
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    (copy / "tables/steps/scenario=s1/algorithm=momvo/run=004.parquet").unlink()
+    stray = copy / "tables/fronts/scenario=s1/algorithm=momvo/run=001.parquet.tmp.999"
+    stray.write_bytes(b"partial")
+    summary = run_study(load_config(TINY), copy, executor="serial")
+    assert (summary.skipped, summary.done) == (5, 1)
+    assert summary.content_sha256 == content and not stray.exists()
+
+
+# --------------------------------------------------------------------------------- verify
+
+def test_verify_names_what_is_wrong_and_run_repairs_it(serial_study, tmp_path):
+    out, content = serial_study
+    assert verify(out) == []
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    base = "tables/{}/scenario=s1/algorithm=momvo/run={:03d}.parquet"
+    (bad / base.format("trajectories", 1)).unlink()
+    truncated = bad / base.format("fronts", 2)
+    truncated.write_bytes(truncated.read_bytes()[:200])
+    altered = bad / base.format("missions", 3)
+    t = pq.read_table(altered)
+    t = t.set_column(t.column_names.index("flown_min_clearance_km"), "flown_min_clearance_km",
+                     [[5.0]])
+    store.write_table(t, altered)
+    problems = verify(bad)
+    text = "\n".join(problems)
+    assert base.format("trajectories", 1) + ": missing" in text
+    assert base.format("fronts", 2) + ": unreadable" in text
+    assert base.format("missions", 3) + ": content does not match" in text
+    assert "s1/momvo/run=003: flown clearance 5.000000 km" in text
+    r = cli("verify", bad)
+    assert r.returncode == 1
+    summary = run_study(load_config(TINY), bad, executor="serial")
+    assert summary.done == 3 and summary.content_sha256 == content and verify(bad) == []
+
+
+# ------------------------------------------------------------------------------ executors
+
+def test_ray_matches_serial_on_one_and_two_workers(serial_study, tmp_path):
+    _, content = serial_study
+    for workers in (1, 2):
+        r = cli("run", TINY, "--out", tmp_path / f"ray{workers}", "--workers", workers)
+        assert r.returncode == 0, r.stderr
+        manifest = json.loads((tmp_path / f"ray{workers}" / "manifest.json").read_text())
+        assert manifest["content_sha256"] == content
+
+
+def _listeners(pids: set[int]) -> list[str]:
+    """Local addresses of TCP sockets in LISTEN state owned by ``pids``."""
+    inodes = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if link.startswith("socket:["):
+                    inodes.add(link[8:-1])
+        except OSError:
+            continue
+    out = []
+    for name in ("tcp", "tcp6"):
+        for line in Path(f"/proc/net/{name}").read_text().splitlines()[1:]:
+            f = line.split()
+            if f[3] == "0A" and f[9] in inodes:
+                out.append(f"{name}:{f[1]}")
+    return out
+
+
+def _descendants(root: int) -> set[int]:
+    parents = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                parents[int(d)] = int(Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1]
+                                      .split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    found, frontier = {root}, [root]
+    while frontier:
+        p = frontier.pop()
+        kids = [c for c, pp in parents.items() if pp == p and c not in found]
+        found.update(kids)
+        frontier.extend(kids)
+    return found
+
+
+LOOPBACK = ("0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000")
+
+
+def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(serial_study,
+                                                                      tmp_path):
+    _, content = serial_study
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "run", str(TINY), "--out",
+                             str(out)], cwd=ROOT, env=ENV, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: list[str] = []
+    deadline = time.time() + 120
+    first = out / "tables/missions/scenario=s1/algorithm=momvo"
+    while time.time() < deadline:
+        seen += _listeners(_descendants(proc.pid))
+        if first.exists() and any(first.glob("*.parquet")):
+            break
+        time.sleep(0.2)
+    assert seen, "no Ray listener was found while the study ran"
+    bad = [s for s in seen if s.split(":")[1] not in LOOPBACK]
+    assert not bad, f"non-loopback listeners: {bad}"
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    done = len(list((out / "tables/missions").rglob("*.parquet")))
+    assert 1 <= done < 6, f"{done} missions were complete at the interrupt"
+    r = cli("run", TINY, "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "manifest.json").read_text())["content_sha256"] == content
+
+
+def test_a_worker_that_dies_is_retried_with_the_same_result(serial_study, tmp_path):
+    _, content = serial_study
+    marker = tmp_path / "died-once"
+    r = cli("run", TINY, "--out", tmp_path / "fault", env={**ENV, FAULT_ENV: str(marker)})
+    assert r.returncode == 0, r.stderr
+    assert marker.exists()  # a worker really died
+    assert json.loads((tmp_path / "fault" / "manifest.json").read_text())[
+        "content_sha256"] == content
+
+
+def test_a_failing_mission_is_recorded_and_the_others_go_on(tmp_path):
+    cfg = load_config(TINY)
+    bad = config_from_dict({**cfg.to_dict(), "flight": {"cruise_speed_mps": -1.0}}, "x")
+    summary = run_study(bad, tmp_path / "f", executor="serial")
+    assert len(summary.failed) == 6 and summary.done == 0
+    assert "cruise_speed_mps" in summary.failed[0][1]
+    assert len(list((tmp_path / "f" / "failed").glob("*.json"))) == 6
+    np.testing.assert_equal(len(list((tmp_path / "f").rglob("*.parquet"))), 0)
