@@ -1,0 +1,194 @@
+"""Cascade PID of Eqs. 27-31: position loop, desired attitude, attitude loop.
+
+All functions take and return plain floats or write into small arrays, so that numba compiles
+them and the same source runs as Python.  Gains come from ``Gains.as_array()`` (``G_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .jit import maybe_njit
+from .params import (
+    G_ATT_INT_CLAMP,
+    G_FZ_MIN,
+    G_INT_CLAMP,
+    G_KD_ATT,
+    G_KD_XY,
+    G_KD_YAW,
+    G_KD_Z,
+    G_KI_ATT,
+    G_KI_XY,
+    G_KI_YAW,
+    G_KI_Z,
+    G_KP_ATT,
+    G_KP_XY,
+    G_KP_YAW,
+    G_KP_Z,
+    G_RATE_LIMITED,
+    G_RATE_MAX,
+    G_THRUST_FRAC,
+    G_TILT_MAX,
+    Q_B,
+    Q_G,
+    Q_IX,
+    Q_IY,
+    Q_IZ,
+    Q_K1,
+    Q_K2,
+    Q_K3,
+    Q_M,
+    Q_WMAX,
+)
+
+FF_NONE, FF_REFERENCE, FF_SETPOINT = 0, 1, 2
+
+
+@maybe_njit
+def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
+    """Eq. 27 on x, y, z in the P -> clipped V -> PI-D form; returns (ax, ay, az, clipped).
+
+    ``ref`` holds the reference position, velocity and acceleration (9 values).  The velocity
+    setpoint is v_sp = v_ref + (Kp/Kd) e, so Kd (v_sp - v) + Ki int(e) is exactly
+    Kp e + Ki int(e) + Kd de/dt with de/dt = v_ref - v: D acts on the measured velocity, never on
+    a differenced error (no derivative kick at waypoint steps).  |v_sp| <= vmax; the integrator
+    is frozen while the setpoint clips or ``freeze`` (the thrust was limited last tick) is set,
+    and clamped, because waypoint steps are hundreds of metres (windup).
+    Feed-forward: FF_REFERENCE adds a_ref + kappa/m v_ref, FF_SETPOINT adds kappa/m v_sp (the
+    waypoint_step mode, where the reference has no velocity).
+    """
+    ex, ey, ez = ref[0] - X[0], ref[1] - X[1], ref[2] - X[2]
+    kdx, kdz = G[G_KD_XY], G[G_KD_Z]
+    vsx = ref[3] + G[G_KP_XY] / kdx * ex
+    vsy = ref[4] + G[G_KP_XY] / kdx * ey
+    vsz = ref[5] + G[G_KP_Z] / kdz * ez
+    vn = math.sqrt(vsx * vsx + vsy * vsy + vsz * vsz)
+    clipped = vn > vmax
+    if clipped:
+        k = vmax / vn
+        vsx *= k
+        vsy *= k
+        vsz *= k
+    if not clipped and not freeze:
+        c = G[G_INT_CLAMP]
+        integ[0] = min(max(integ[0] + ex * dt, -c), c)
+        integ[1] = min(max(integ[1] + ey * dt, -c), c)
+        integ[2] = min(max(integ[2] + ez * dt, -c), c)
+    ax = kdx * (vsx - X[3]) + G[G_KI_XY] * integ[0]
+    ay = kdx * (vsy - X[4]) + G[G_KI_XY] * integ[1]
+    az = kdz * (vsz - X[5]) + G[G_KI_Z] * integ[2]
+    m = P[Q_M]
+    if ff_mode == FF_REFERENCE:
+        ax += ref[6] + P[Q_K1] / m * ref[3]
+        ay += ref[7] + P[Q_K2] / m * ref[4]
+        az += ref[8] + P[Q_K3] / m * ref[5]
+    elif ff_mode == FF_SETPOINT:
+        ax += P[Q_K1] / m * vsx
+        ay += P[Q_K2] / m * vsy
+        az += P[Q_K3] / m * vsz
+    return ax, ay, az, clipped
+
+
+@maybe_njit
+def thrust_vector(ax, ay, az, G, P):
+    """Desired force F = m (a + g e_z) within the limits; returns (fx, fy, fz, u1, limited).
+
+    Vertical first: F_z >= fz_min m g (rotors cannot pull down), then the horizontal part is
+    shortened to the tilt limit, then |F| <= thrust_frac 4 b w_max^2 again by shortening the
+    horizontal part, so altitude is the last thing given up.
+    """
+    m, g = P[Q_M], P[Q_G]
+    fx, fy, fz = m * ax, m * ay, m * (az + g)
+    limited = False
+    fz_min = G[G_FZ_MIN] * m * g
+    if fz < fz_min:
+        fz = fz_min
+        limited = True
+    u1_max = G[G_THRUST_FRAC] * 4.0 * P[Q_B] * P[Q_WMAX] * P[Q_WMAX]
+    if fz > u1_max:
+        fz = u1_max
+        limited = True
+    fh = math.sqrt(fx * fx + fy * fy)
+    fh_max = fz * math.tan(G[G_TILT_MAX])
+    fh_max = min(fh_max, math.sqrt(max(u1_max * u1_max - fz * fz, 0.0)))
+    if fh > fh_max:
+        k = fh_max / fh
+        fx *= k
+        fy *= k
+        limited = True
+    u1 = math.sqrt(fx * fx + fy * fy + fz * fz)
+    return fx, fy, fz, u1, limited
+
+
+@maybe_njit
+def desired_attitude(fx, fy, fz, psi):
+    """Eqs. 28-31 in the atan2 form: the roll and pitch that point body z along F at yaw psi.
+
+    With u = F/|F| (Eqs. 28-29 are the x and y components of the unit body z axis), the square
+    root of Eqs. 30-31 is cos(phi_d), so
+        phi_d   = atan2(ux sin psi - uy cos psi, sqrt((ux cos psi + uy sin psi)^2 + uz^2))
+        theta_d = atan2(ux cos psi + uy sin psi, uz),
+    free of the square root of a possibly negative number and of the division by cos(phi_d).
+    """
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if n <= 0.0:
+        return 0.0, 0.0
+    ux, uy, uz = fx / n, fy / n, fz / n
+    sp, cp = math.sin(psi), math.cos(psi)
+    a = ux * sp - uy * cp
+    b = ux * cp + uy * sp
+    return math.atan2(a, math.sqrt(b * b + uz * uz)), math.atan2(b, uz)
+
+
+@maybe_njit
+def desired_attitude_literal(ux, uy, psi):
+    """Eqs. 30-31 exactly as printed (kept for the equality test); (ux, uy) from a unit vector.
+
+    The radicand is 1 - (ux sin psi - uy cos psi)^2 = cos^2(phi_d); it is clamped at a tiny
+    positive value and the arcsin argument to [-1, 1] so rounding cannot make NaN.
+    """
+    sp, cp = math.sin(psi), math.cos(psi)
+    rad = 1.0 - ux * ux * sp * sp + 2.0 * ux * uy * cp * sp + uy * uy * sp * sp - uy * uy
+    den = math.sqrt(max(rad, 1e-300))
+    phi_d = math.atan((ux * sp - uy * cp) / den)
+    s = (ux * cp + uy * sp) / den
+    theta_d = math.asin(min(max(s, -1.0), 1.0))
+    return phi_d, theta_d
+
+
+@maybe_njit
+def wrap_angle(a):
+    """Angle in [-pi, pi): used on the yaw *error* only (phi, theta, psi are never wrapped)."""
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@maybe_njit
+def _axis(e, rate, kp, ki, kd, integ, rate_max, limited):
+    """One attitude axis of Eq. 27 as an angular acceleration, D on the measured body rate."""
+    if limited:
+        # angle P -> rate setpoint clipped to +-rate_max -> rate P (PX4-style); equal to the
+        # plain PD while the clip is inactive, but a 60-deg setpoint jump cannot spin it up
+        rsp = min(max(kp / kd * e, -rate_max), rate_max)
+        return kd * (rsp - rate) + ki * integ
+    return kp * e - kd * rate + ki * integ
+
+
+@maybe_njit
+def attitude_loop(phi_d, theta_d, psi_d, X, aint, G, P, dt):
+    """Inner loop of Eq. 27 on (phi, theta, psi): returns the torques (u2, u3, u4)."""
+    e_phi = phi_d - X[6]
+    e_theta = theta_d - X[7]
+    e_psi = wrap_angle(psi_d - X[8])
+    c = G[G_ATT_INT_CLAMP]
+    if G[G_KI_ATT] != 0.0:
+        aint[0] = min(max(aint[0] + e_phi * dt, -c), c)
+        aint[1] = min(max(aint[1] + e_theta * dt, -c), c)
+    if G[G_KI_YAW] != 0.0:
+        aint[2] = min(max(aint[2] + e_psi * dt, -c), c)
+    lim = G[G_RATE_LIMITED] > 0.5
+    rmax = G[G_RATE_MAX]
+    kp, ki, kd = G[G_KP_ATT], G[G_KI_ATT], G[G_KD_ATT]
+    alpha_p = _axis(e_phi, X[9], kp, ki, kd, aint[0], rmax, lim)
+    alpha_q = _axis(e_theta, X[10], kp, ki, kd, aint[1], rmax, lim)
+    alpha_r = _axis(e_psi, X[11], G[G_KP_YAW], G[G_KI_YAW], G[G_KD_YAW], aint[2], rmax, lim)
+    return P[Q_IX] * alpha_p, P[Q_IY] * alpha_q, P[Q_IZ] * alpha_r

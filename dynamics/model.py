@@ -1,0 +1,94 @@
+"""Newton-Euler model of Eq. 25 with ZYX Euler kinematics, and a fixed-step RK4 step.
+
+State X = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r] in SI, earth frame z up (z'' contains
+-g), ZYX Euler angles, (p, q, r) body rates.  Rotor speeds W[0..3] are algebraic and held over a
+step (zero-order hold): the paper has no motor lag.
+
+The paper gives no relation between the Euler rates and (p, q, r).  ``zyx`` uses the full one,
+    phi'   = p + (q sin(phi) + r cos(phi)) tan(theta)
+    theta' = q cos(phi) - r sin(phi)
+    psi'   = (q sin(phi) + r cos(phi)) / cos(theta),
+``small_angle`` sets eta' = (p, q, r) as the Bouabdallah-style sources do.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .jit import maybe_njit
+from .mixer import forces_from_omega
+from .params import (
+    Q_G,
+    Q_GYRO,
+    Q_IX,
+    Q_IY,
+    Q_IZ,
+    Q_JR,
+    Q_K1,
+    Q_K2,
+    Q_K3,
+    Q_K4,
+    Q_K5,
+    Q_K6,
+    Q_M,
+    Q_SMALL_ANGLE,
+)
+
+N_STATE = 12
+
+
+@maybe_njit
+def deriv(X, W, P, out):
+    """Eq. 25 (+ Eq. 26 for the inputs, + kinematics): writes dX/dt into ``out``."""
+    m, g = P[Q_M], P[Q_G]
+    ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]  # residual rotor speed omega_r
+    phi, theta, psi = X[6], X[7], X[8]
+    p, q, r = X[9], X[10], X[11]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    out[0] = X[3]
+    out[1] = X[4]
+    out[2] = X[5]
+    # third column of R = Rz(psi) Ry(theta) Rx(phi) times the collective thrust
+    out[3] = (cf * cp * st + sf * sp) * u1 / m - P[Q_K1] / m * X[3]
+    out[4] = (cf * sp * st - sf * cp) * u1 / m - P[Q_K2] / m * X[4]
+    out[5] = cf * ct * u1 / m - g - P[Q_K3] / m * X[5]
+    if P[Q_SMALL_ANGLE] > 0.5:
+        out[6] = p
+        out[7] = q
+        out[8] = r
+    else:
+        # keep 1/cos(theta) finite at the +-90 deg singularity; a flight there is diverging
+        # anyway and the kernel stops it, but the step must not produce inf first
+        if abs(ct) < 1e-9:
+            ct = 1e-9 if ct >= 0.0 else -1e-9
+        qr = q * sf + r * cf
+        out[6] = p + qr * st / ct
+        out[7] = q * cf - r * sf
+        out[8] = qr / ct
+    out[9] = ((iy - iz) * q * r - jr * wr * q - P[Q_K4] * p + u2) / ix
+    out[10] = ((iz - ix) * p * r + jr * wr * p - P[Q_K5] * q + u3) / iy
+    out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
+
+
+@maybe_njit
+def rk4_step(X, W, P, dt, work):
+    """Advance X in place by one classic RK4 step of ``dt`` with W held; ``work`` is (5, 12)."""
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    n = X.shape[0]
+    deriv(X, W, P, k1)
+    for i in range(n):
+        tmp[i] = X[i] + 0.5 * dt * k1[i]
+    deriv(tmp, W, P, k2)
+    for i in range(n):
+        tmp[i] = X[i] + 0.5 * dt * k2[i]
+    deriv(tmp, W, P, k3)
+    for i in range(n):
+        tmp[i] = X[i] + dt * k3[i]
+    deriv(tmp, W, P, k4)
+    h6 = dt / 6.0
+    for i in range(n):
+        X[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -1,0 +1,253 @@
+"""Configuration of the quadrotor, its controller, the reference and the simulation.
+
+Four frozen dataclasses.  Each has ``as_array()`` giving the flat float64 vector the numba kernel
+reads; the module-level ``Q_*``, ``G_*``, ``R_*`` and ``S_*`` integers are the indices into those
+vectors (numba folds module globals into constants at compile time).
+
+Units are SI throughout (m, s, rad, N).  Gains are in acceleration units (s^-2, s^-3, s^-1), so
+they are independent of mass and inertia: the controller multiplies by m or I.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# ---------------------------------------------------------------------------------------------
+# QuadParams layout
+(Q_M, Q_G, Q_B, Q_D, Q_L, Q_JR, Q_IX, Q_IY, Q_IZ,
+ Q_K1, Q_K2, Q_K3, Q_K4, Q_K5, Q_K6, Q_WMIN, Q_WMAX, Q_SMALL_ANGLE, Q_GYRO) = range(19)  # fmt: skip
+Q_SIZE = 19
+
+KINEMATICS = ("zyx", "small_angle")
+
+
+@dataclass(frozen=True)
+class QuadParams:
+    """The vehicle of the paper's Appendix A plus what the paper leaves open.
+
+    Appendix A labels the kappas backwards: kappa_1..3 ("aerodynamic friction") multiply the
+    translational velocities in Eq. 25, kappa_4..6 ("translational drag") the body rates.
+    ``omega_max`` = 600 rad/s (thrust/weight 8.8) is the project's decision (specs/dynamics.md
+    section 6); ``kinematics`` picks the Euler-rate relation the paper does not give.
+    """
+
+    mass_kg: float = 0.5
+    g_mps2: float = 9.81
+    b: float = 2.984e-5  # lift coefficient, N s^2 / rad^2
+    d: float = 3.30e-7  # rotor drag coefficient, N m s^2 / rad^2
+    arm_m: float = 0.50
+    jr_kgm2: float = 2.8385e-5  # rotor inertia about z
+    ix_kgm2: float = 0.005
+    iy_kgm2: float = 0.005
+    iz_kgm2: float = 0.010
+    kappa_trans: tuple[float, float, float] = (0.3729, 0.3729, 0.3729)  # N s / m
+    kappa_rot: tuple[float, float, float] = (5.56e-4, 5.56e-4, 5.56e-4)  # N m s / rad
+    omega_min_radps: float = 0.0
+    omega_max_radps: float = 600.0
+    kinematics: str = "zyx"  # "zyx" (full) or "small_angle" (eta_dot = (p, q, r))
+    gyro: bool = True  # keep the rotor gyroscopic term J_r * omega_r of Eq. 25
+
+    def __post_init__(self) -> None:
+        if self.kinematics not in KINEMATICS:
+            raise ValueError(f"kinematics must be one of {KINEMATICS}, got {self.kinematics!r}")
+        if not (0.0 <= self.omega_min_radps < self.omega_max_radps):
+            raise ValueError("need 0 <= omega_min_radps < omega_max_radps")
+
+    @property
+    def hover_omega_radps(self) -> float:
+        """Rotor speed at which four rotors carry the weight: sqrt(m g / (4 b))."""
+        return math.sqrt(self.mass_kg * self.g_mps2 / (4.0 * self.b))
+
+    def as_array(self) -> np.ndarray:
+        a = np.empty(Q_SIZE)
+        a[Q_M], a[Q_G], a[Q_B], a[Q_D], a[Q_L] = (
+            self.mass_kg, self.g_mps2, self.b, self.d, self.arm_m)  # fmt: skip
+        a[Q_JR], a[Q_IX], a[Q_IY], a[Q_IZ] = self.jr_kgm2, self.ix_kgm2, self.iy_kgm2, self.iz_kgm2
+        a[Q_K1:Q_K3 + 1] = self.kappa_trans
+        a[Q_K4:Q_K6 + 1] = self.kappa_rot
+        a[Q_WMIN], a[Q_WMAX] = self.omega_min_radps, self.omega_max_radps
+        a[Q_SMALL_ANGLE] = 1.0 if self.kinematics == "small_angle" else 0.0
+        a[Q_GYRO] = 1.0 if self.gyro else 0.0
+        return a
+
+
+# ---------------------------------------------------------------------------------------------
+# Gains layout
+(G_KP_XY, G_KI_XY, G_KD_XY, G_KP_Z, G_KI_Z, G_KD_Z, G_INT_CLAMP, G_VCLIP_CARROT, G_VCLIP_STEP,
+ G_FZ_MIN, G_TILT_MAX, G_THRUST_FRAC, G_KP_ATT, G_KI_ATT, G_KD_ATT, G_KP_YAW, G_KI_YAW, G_KD_YAW,
+ G_ATT_INT_CLAMP, G_RATE_MAX, G_FF, G_RATE_LIMITED) = range(22)  # fmt: skip
+G_SIZE = 22
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Cascade PID of Eq. 27 (specs/dynamics.md section 3.2), in acceleration units.
+
+    Position loop (100 Hz): P -> clipped velocity setpoint -> PI-D, which equals Eq. 27 while
+    nothing clips.  Attitude loop (200 Hz): angle P -> rate setpoint clipped to ``rate_max`` ->
+    rate P with D on the measured body rates (``rate_limited``), or the plain PD of Eq. 27.
+    ``feedforward`` adds the reference acceleration and the drag of the reference velocity.
+    """
+
+    kp_xy: float = 1.0  # s^-2  (omega_n = 1 rad/s, zeta = 0.9)
+    ki_xy: float = 0.1  # s^-3
+    kd_xy: float = 1.8  # s^-1
+    kp_z: float = 1.5
+    ki_z: float = 0.15
+    kd_z: float = 2.2
+    int_clamp_ms: float = 50.0  # |integral of position error| bound, m s
+    vel_clip_carrot: float = 1.5  # velocity setpoint bound, multiple of the cruise speed
+    vel_clip_step: float = 1.0  # the same in waypoint_step mode (the speed cap)
+    fz_min_frac: float = 0.2  # vertical thrust >= this * m g (rotors cannot pull down)
+    tilt_max_deg: float = 70.0
+    thrust_frac: float = 0.8  # u1 <= this * 4 b omega_max^2, headroom for the torques
+    kp_att: float = 625.0  # roll/pitch, s^-2 (omega_n = 25 rad/s)
+    ki_att: float = 0.0
+    kd_att: float = 40.0  # s^-1 (zeta = 0.8)
+    kp_yaw: float = 156.0
+    ki_yaw: float = 0.0
+    kd_yaw: float = 20.0
+    att_int_clamp: float = 0.5  # rad s
+    rate_max_radps: float = 3.0
+    feedforward: bool = True
+    rate_limited: bool = True
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.tilt_max_deg < 90.0):
+            raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg}")
+        if not (0.0 < self.thrust_frac <= 1.0):
+            raise ValueError("thrust_frac must be in (0, 1]")
+        for name in ("kd_xy", "kd_z", "kd_att", "kd_yaw"):
+            # the P->V factorisation divides by the D gain
+            if getattr(self, name) == 0.0:
+                raise ValueError(f"{name} must be non-zero")
+
+    @classmethod
+    def paper_literal(cls, **overrides: float) -> Gains:
+        """The pure cascade PID of Eqs. 27-31: no feed-forward, no rate clip on attitude."""
+        return cls(**{"feedforward": False, "rate_limited": False, **overrides})
+
+    def as_array(self) -> np.ndarray:
+        a = np.empty(G_SIZE)
+        a[G_KP_XY], a[G_KI_XY], a[G_KD_XY] = self.kp_xy, self.ki_xy, self.kd_xy
+        a[G_KP_Z], a[G_KI_Z], a[G_KD_Z] = self.kp_z, self.ki_z, self.kd_z
+        a[G_INT_CLAMP] = self.int_clamp_ms
+        a[G_VCLIP_CARROT], a[G_VCLIP_STEP] = self.vel_clip_carrot, self.vel_clip_step
+        a[G_FZ_MIN], a[G_TILT_MAX] = self.fz_min_frac, math.radians(self.tilt_max_deg)
+        a[G_THRUST_FRAC] = self.thrust_frac
+        a[G_KP_ATT], a[G_KI_ATT], a[G_KD_ATT] = self.kp_att, self.ki_att, self.kd_att
+        a[G_KP_YAW], a[G_KI_YAW], a[G_KD_YAW] = self.kp_yaw, self.ki_yaw, self.kd_yaw
+        a[G_ATT_INT_CLAMP], a[G_RATE_MAX] = self.att_int_clamp, self.rate_max_radps
+        a[G_FF] = 1.0 if self.feedforward else 0.0
+        a[G_RATE_LIMITED] = 1.0 if self.rate_limited else 0.0
+        return a
+
+
+# ---------------------------------------------------------------------------------------------
+# RefConfig layout
+(R_MODE, R_CRUISE, R_ACCEL, R_CORNER_DV, R_FEAS_MARGIN, R_TZ_MIN, R_LEASH, R_ACCEPT,
+ R_DONE_POS, R_DONE_VEL, R_DIVERGE) = range(11)  # fmt: skip
+R_SIZE = 11
+
+REFERENCE_MODES = ("carrot", "waypoint_step")
+MODE_CARROT, MODE_STEP = 0, 1
+
+
+@dataclass(frozen=True)
+class RefConfig:
+    """How the planned polyline becomes a position reference (specs/dynamics.md section 4.5).
+
+    ``carrot``: a point moving along the polyline at up to ``cruise_mps``, slowed at vertices so
+    the velocity jumps by at most ``corner_dv_mps``, held to the steady-flight feasible speed of
+    each segment, braking ahead at ``accel_mps2`` and waiting (the leash) for a lagging drone.
+    ``waypoint_step``: the setpoint is the next waypoint, switched within ``accept_radius_m``.
+    ``min_altitude_m`` raises every waypoint to at least that height (ground handling, see fly).
+    """
+
+    mode: str = "carrot"
+    cruise_mps: float = 20.0
+    accel_mps2: float = 3.0
+    corner_dv_mps: float = 3.0
+    feas_margin: float = 0.85  # fraction of tilt and thrust limits a steady segment may use
+    tz_min_frac: float = 0.3  # steady vertical thrust >= this * m g (caps the descent speed)
+    leash_m: float = 10.0  # carrot slows beyond this lag and stops at twice it
+    accept_radius_m: float = 20.0
+    done_pos_m: float = 1.0
+    done_vel_mps: float = 0.5
+    diverge_m: float = 1000.0  # lag or cross-track beyond this ends the flight as "diverged"
+    min_altitude_m: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in REFERENCE_MODES:
+            raise ValueError(f"reference must be one of {REFERENCE_MODES}, got {self.mode!r}")
+        for name in ("cruise_mps", "accel_mps2", "corner_dv_mps", "leash_m", "accept_radius_m"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+        if not (0.0 < self.feas_margin <= 1.0):
+            raise ValueError("feas_margin must be in (0, 1]")
+        if not (math.isfinite(self.min_altitude_m) and self.min_altitude_m >= 0.0):
+            raise ValueError(f"min_altitude_m must be >= 0, got {self.min_altitude_m!r}")
+
+    def as_array(self) -> np.ndarray:
+        a = np.empty(R_SIZE)
+        a[R_MODE] = MODE_CARROT if self.mode == "carrot" else MODE_STEP
+        a[R_CRUISE], a[R_ACCEL] = self.cruise_mps, self.accel_mps2
+        a[R_CORNER_DV] = self.corner_dv_mps
+        a[R_FEAS_MARGIN], a[R_TZ_MIN], a[R_LEASH] = self.feas_margin, self.tz_min_frac, self.leash_m
+        a[R_ACCEPT], a[R_DONE_POS], a[R_DONE_VEL] = (
+            self.accept_radius_m, self.done_pos_m, self.done_vel_mps)  # fmt: skip
+        a[R_DIVERGE] = self.diverge_m
+        return a
+
+
+# ---------------------------------------------------------------------------------------------
+# SimConfig layout
+S_DT, S_POS_DECIM, S_LOG_DECIM, S_MAX_STEPS = range(4)
+S_SIZE = 4
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Fixed-step RK4 at ``dt_s``; attitude loop and mixer every step, position loop and
+    reference every ``pos_period_s``, a log row every 1/``log_hz`` s (specs/dynamics.md 4.3)."""
+
+    dt_s: float = 0.005
+    pos_period_s: float = 0.01
+    log_hz: float = 10.0
+    t_max_s: float = 3600.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.dt_s) and 0.0 < self.dt_s <= 0.05):
+            raise ValueError(f"dt_s must be in (0, 0.05], got {self.dt_s!r}")
+        if not (math.isfinite(self.t_max_s) and self.t_max_s > 0.0):
+            raise ValueError(f"t_max_s must be positive, got {self.t_max_s!r}")
+        if not (math.isfinite(self.log_hz) and self.log_hz > 0.0):
+            raise ValueError(f"log_hz must be positive, got {self.log_hz!r}")
+        steps = 1.0 / (self.log_hz * self.dt_s)
+        if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-6:
+            raise ValueError(
+                f"log_hz={self.log_hz} needs a whole number of dt_s={self.dt_s} steps per row")
+
+    @property
+    def pos_decimation(self) -> int:
+        return max(1, round(self.pos_period_s / self.dt_s))
+
+    @property
+    def log_decimation(self) -> int:
+        return max(1, round(1.0 / (self.log_hz * self.dt_s)))
+
+    @property
+    def max_steps(self) -> int:
+        return math.ceil(self.t_max_s / self.dt_s - 1e-9)
+
+    def as_array(self) -> np.ndarray:
+        a = np.empty(S_SIZE)
+        a[S_DT] = self.dt_s
+        a[S_POS_DECIM] = self.pos_decimation
+        a[S_LOG_DECIM] = self.log_decimation
+        a[S_MAX_STEPS] = self.max_steps
+        return a

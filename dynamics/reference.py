@@ -1,0 +1,210 @@
+"""The position reference between waypoints (the paper leaves it open; specs/dynamics.md 4.5).
+
+Two modes:
+
+* ``carrot`` (default): a point moves along the planned polyline.  Its speed is limited by
+  the cruise speed, by each segment's steady-flight feasibility (drag dominates this vehicle: it
+  cannot descend faster than about 10-13 m/s because rotors cannot push down, and the tilt limit
+  caps level speed), and at each vertex so the velocity jumps by at most ``corner_dv``.  It looks
+  ahead and brakes at ``accel`` for the next limits, and it waits for a lagging drone (the leash:
+  slower beyond ``leash`` m of lag, stopped at twice that).  A hold at a waypoint stops the
+  carrot there for that long after it arrives (stop-and-plan).
+* ``waypoint_step`` (ablation): the setpoint jumps to the next waypoint once the drone is within
+  ``accept_radius``; the speed cap is the position loop's velocity clip.
+
+The geometry and the speed limits are computed once in numpy; the per-tick updates are jitted.
+Both updates write the reference position, velocity and acceleration into ``out[0:9]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import maybe_njit
+from .params import (
+    R_ACCEL,
+    R_ACCEPT,
+    R_CRUISE,
+    R_LEASH,
+    Gains,
+    QuadParams,
+    RefConfig,
+)
+
+# layout of the reference state vector carried by the kernel
+ST_IDX, ST_S, ST_VC, ST_HOLD, ST_DONE = range(5)
+ST_SIZE = 5
+
+
+def prepare_waypoints(
+    waypoints_m: np.ndarray, hold_s: np.ndarray, min_altitude_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Raise every waypoint to ``min_altitude_m`` and merge consecutive duplicates.
+
+    A zero-length segment has no direction; its hold is added to the point that remains.
+    """
+    wp = np.array(waypoints_m, dtype=np.float64, copy=True)
+    wp[:, 2] = np.maximum(wp[:, 2], min_altitude_m)
+    keep = [0]
+    holds = [float(hold_s[0])]
+    for i in range(1, wp.shape[0]):
+        if np.linalg.norm(wp[i] - wp[keep[-1]]) > 1e-9:
+            keep.append(i)
+            holds.append(float(hold_s[i]))
+        else:
+            holds[-1] += float(hold_s[i])
+    return np.ascontiguousarray(wp[keep]), np.asarray(holds, dtype=np.float64)
+
+
+def segment_geometry(wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lengths (n-1,) and unit directions (n-1, 3) of the polyline's segments."""
+    delta = np.diff(wp, axis=0)
+    length = np.linalg.norm(delta, axis=1)
+    return length, np.ascontiguousarray(delta / length[:, None])
+
+
+def segment_speed_limits(
+    segdir: np.ndarray, quad: QuadParams, gains: Gains, ref: RefConfig
+) -> np.ndarray:
+    """Largest steady speed along each segment direction t, capped at the cruise speed.
+
+    Steady flight along t at speed v needs the thrust T = m g e_z + kappa v t (drag balanced).
+    With the margin ``feas_margin`` on the limits:  T_z >= tz_min m g (this caps descent),
+    tilt(T) <= margin * tilt_max, |T| <= margin * thrust_frac 4 b w_max^2.
+    """
+    mg = quad.mass_kg * quad.g_mps2
+    kap = np.asarray(quad.kappa_trans, dtype=np.float64)
+    tan_b = math.tan(ref.feas_margin * math.radians(gains.tilt_max_deg))
+    t_max = ref.feas_margin * gains.thrust_frac * 4.0 * quad.b * quad.omega_max_radps**2
+    out = np.empty(segdir.shape[0])
+    for i, t in enumerate(segdir):
+        k = kap * t  # T(v) = (0, 0, mg) + v k
+        v = ref.cruise_mps
+        if k[2] < 0.0:  # descending: vertical thrust would fall below the floor
+            v = min(v, (1.0 - ref.tz_min_frac) * mg / -k[2])
+        h = math.hypot(k[0], k[1])
+        den = h - tan_b * k[2]
+        if den > 0.0:  # tilt
+            v = min(v, tan_b * mg / den)
+        a, b, c = float(k @ k), mg * k[2], mg * mg - t_max * t_max
+        disc = b * b - a * c
+        if c >= 0.0 or disc < 0.0:
+            v = 0.0  # cannot even hover within the margin
+        elif a > 0.0:
+            v = min(v, (-b + math.sqrt(disc)) / a)
+        out[i] = max(v, 0.0)
+    return out
+
+
+def vertex_speed_limits(
+    segdir: np.ndarray, vseg: np.ndarray, hold: np.ndarray, ref: RefConfig
+) -> np.ndarray:
+    """Carrot speed allowed at each vertex (n,): the corner rule |dv| <= corner_dv, i.e.
+    v <= corner_dv / (2 sin(alpha/2)) for a turn of alpha, the neighbouring segments' limits,
+    0 where the carrot holds and at the goal.  Entry 0 (the start) is unused."""
+    n = segdir.shape[0] + 1
+    out = np.zeros(n)
+    for j in range(1, n - 1):
+        c = float(np.clip(segdir[j - 1] @ segdir[j], -1.0, 1.0))
+        half = math.sin(0.5 * math.acos(c))
+        v = ref.cruise_mps if half <= 1e-12 else min(ref.cruise_mps, ref.corner_dv_mps / (2 * half))
+        out[j] = 0.0 if hold[j] > 0.0 else min(v, vseg[j - 1], vseg[j])
+    return out
+
+
+@maybe_njit
+def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, out):
+    """Advance the carrot by one reference tick ``dt``; returns True once it rests at the goal."""
+    n = wp.shape[0]
+    i = int(st[ST_IDX])
+    s = st[ST_S]
+    vc = st[ST_VC]
+    acc = 0.0
+    amax = R[R_ACCEL]
+    if st[ST_DONE] > 0.5:
+        vc = 0.0
+    elif st[ST_HOLD] > 0.0:
+        st[ST_HOLD] = max(st[ST_HOLD] - dt, 0.0)
+        vc = 0.0
+    else:
+        vmax = vseg[i]
+        # braking look-ahead: the speed from which the vertex limits ahead are reachable at amax
+        reach = R[R_CRUISE] * R[R_CRUISE] / (2.0 * amax)
+        dist = seglen[i] - s
+        j = i + 1
+        while j < n:
+            cand = math.sqrt(vvert[j] * vvert[j] + 2.0 * amax * max(dist, 0.0))
+            if cand < vmax:
+                vmax = cand
+            if j == n - 1 or dist > reach:
+                break
+            dist += seglen[j]
+            j += 1
+        # leash: the carrot waits for a drone that lags behind
+        cx = wp[i, 0] + s * segdir[i, 0]
+        cy = wp[i, 1] + s * segdir[i, 1]
+        cz = wp[i, 2] + s * segdir[i, 2]
+        lag = math.sqrt((cx - px) ** 2 + (cy - py) ** 2 + (cz - pz) ** 2)
+        leash = R[R_LEASH]
+        if lag > leash:
+            vmax = min(vmax, max(0.0, (2.0 * leash - lag) / leash) * vseg[i])
+        vnew = max(min(vc + amax * dt, vmax), 0.0)
+        # along-track acceleration for the feed-forward; a leash cut can be abrupt, the
+        # feed-forward need not follow it
+        acc = min(max((vnew - vc) / dt, -amax), amax)
+        vc = vnew
+        s += vc * dt
+        while s >= seglen[i]:
+            if i == n - 2:  # at the goal
+                s = seglen[i]
+                vc = 0.0
+                acc = 0.0
+                st[ST_DONE] = 1.0
+                break
+            if hold[i + 1] > 0.0:  # stop exactly at the waypoint and wait there
+                i += 1
+                s = 0.0
+                vc = 0.0
+                acc = 0.0
+                st[ST_HOLD] = hold[i]
+                break
+            s -= seglen[i]
+            i += 1
+    st[ST_IDX] = i
+    st[ST_S] = s
+    st[ST_VC] = vc
+    for k in range(3):
+        out[k] = wp[i, k] + s * segdir[i, k]
+        out[3 + k] = vc * segdir[i, k]
+        out[6 + k] = acc * segdir[i, k]
+    return st[ST_DONE] > 0.5
+
+
+@maybe_njit
+def waypoint_step_update(st, wp, hold, R, px, py, pz, dt, out):
+    """Setpoint = current target waypoint; next one within the acceptance radius (after the
+    target's hold).  Returns True once the target is the goal."""
+    n = wp.shape[0]
+    k = int(st[ST_IDX])
+    if st[ST_HOLD] > 0.0:
+        st[ST_HOLD] -= dt
+        if st[ST_HOLD] <= 0.0:
+            st[ST_HOLD] = 0.0
+            k += 1
+    elif k < n - 1:
+        d = math.sqrt((wp[k, 0] - px) ** 2 + (wp[k, 1] - py) ** 2 + (wp[k, 2] - pz) ** 2)
+        if d < R[R_ACCEPT]:
+            if hold[k] > 0.0:
+                st[ST_HOLD] = hold[k]
+            else:
+                k += 1
+    st[ST_IDX] = k
+    done = k == n - 1
+    st[ST_DONE] = 1.0 if done else 0.0
+    for j in range(3):
+        out[j] = wp[k, j]
+        out[3 + j] = 0.0
+        out[6 + j] = 0.0
+    return done

@@ -1,0 +1,354 @@
+"""The fixed-step simulation: one jitted loop over RK4 steps (specs/dynamics.md 4.3).
+
+Per step of ``dt`` (default 5 ms): every ``pos_decimation`` steps the reference and the position
+loop run (100 Hz), every step the attitude loop and the mixer (200 Hz), then the flight metrics
+are accumulated at the current state (tracking error, cross-track distance, clearance to every
+moving obstacle, energy, ...), a log row is written every ``log_decimation`` steps (10 Hz), the
+termination tests run, and RK4 advances the state with the rotor speeds held.
+
+The kernel takes only float64 arrays and returns ints; ``simulate`` wraps it for Python.
+Distances are metres inside; obstacles come in metres too (``fly`` converts from km).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .control import (
+    FF_NONE,
+    FF_REFERENCE,
+    FF_SETPOINT,
+    attitude_loop,
+    desired_attitude,
+    position_loop,
+    thrust_vector,
+)
+from .jit import maybe_njit
+from .mixer import omega_from_forces
+from .model import N_STATE, rk4_step
+from .params import (
+    G_FF,
+    G_VCLIP_CARROT,
+    G_VCLIP_STEP,
+    MODE_CARROT,
+    Q_B,
+    Q_D,
+    Q_G,
+    Q_M,
+    R_CRUISE,
+    R_DIVERGE,
+    R_DONE_POS,
+    R_DONE_VEL,
+    R_MODE,
+    S_DT,
+    S_LOG_DECIM,
+    S_MAX_STEPS,
+    S_POS_DECIM,
+    Gains,
+    QuadParams,
+    RefConfig,
+    SimConfig,
+)
+from .reference import (
+    ST_HOLD,
+    ST_SIZE,
+    carrot_update,
+    prepare_waypoints,
+    segment_geometry,
+    segment_speed_limits,
+    vertex_speed_limits,
+    waypoint_step_update,
+)
+
+# log columns, in the order of the kernel's log buffer
+LOG_COLUMNS = (
+    "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps",
+    "phi_rad", "theta_rad", "psi_rad", "p_radps", "q_radps", "r_radps",
+    "x_ref_m", "y_ref_m", "z_ref_m", "w1_radps", "w2_radps", "w3_radps", "w4_radps", "saturated",
+)  # fmt: skip
+N_LOG = len(LOG_COLUMNS)
+
+# kernel accumulators
+(M_T, M_SAMPLES, M_SSE_X, M_SSE_Y, M_SSE_Z, M_MAX_X, M_MAX_Y, M_MAX_Z, M_SSE_XT, M_MAX_XT,
+ M_ENERGY, M_PATH, M_TILT, M_WPEAK, M_SAT_STEPS, M_STEPS, M_MIN_Z,
+ M_INT_W2) = range(18)  # fmt: skip
+N_MET = 18
+
+STATUS_RUNNING, STATUS_DONE, STATUS_TIMEOUT, STATUS_DIVERGED = 0, 1, 2, 3
+STATUS_NAMES = {STATUS_DONE: "done", STATUS_TIMEOUT: "timeout", STATUS_DIVERGED: "diverged"}
+
+# obstacle rows: centre (3), velocity (3), acceleration (3), radius, all in metres and seconds
+N_OBST_COLS = 10
+
+
+def _source_fingerprint() -> int:
+    """Hash of every dynamics source file.
+
+    numba's on-disk cache is keyed by the kernel's own file only, so an edit to model.py or
+    control.py would otherwise reload a stale compiled kernel.  The index key does include the
+    values a function closes over, so the kernel is built in a closure that captures this hash.
+    """
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.read_bytes())
+    return int.from_bytes(h.digest()[:7], "little")
+
+
+@maybe_njit
+def polyline_distance(wp, seglen, segdir, x, y, z):
+    """Distance from (x, y, z) to the polyline (the cross-track error)."""
+    best = math.inf
+    for i in range(seglen.shape[0]):
+        dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
+        s = dx * segdir[i, 0] + dy * segdir[i, 1] + dz * segdir[i, 2]
+        s = min(max(s, 0.0), seglen[i])
+        ex, ey, ez = dx - s * segdir[i, 0], dy - s * segdir[i, 1], dz - s * segdir[i, 2]
+        d2 = ex * ex + ey * ey + ez * ez
+        if d2 < best:
+            best = d2
+    return math.sqrt(best)
+
+
+def _make_kernel(fingerprint: int):
+    @maybe_njit
+    def kernel(wp, seglen, segdir, vseg, vvert, hold, obst, P, G, R, S, X, log, met, clear):
+        """Fly until done, timeout or divergence; returns (log rows written, status)."""
+        n = wp.shape[0]
+        n_obst = obst.shape[0]
+        dt = S[S_DT]
+        npos = int(S[S_POS_DECIM])
+        nlog = int(S[S_LOG_DECIM])
+        kmax = int(S[S_MAX_STEPS])
+        mode = int(R[R_MODE])
+        carrot = mode == MODE_CARROT
+        m, g = P[Q_M], P[Q_G]
+        vclip = R[R_CRUISE] * (G[G_VCLIP_CARROT] if carrot else G[G_VCLIP_STEP])
+        ff_mode = FF_NONE
+        if G[G_FF] > 0.5:
+            ff_mode = FF_REFERENCE if carrot else FF_SETPOINT
+        dpos = npos * dt
+        diverge = R[R_DIVERGE]
+
+        W = np.empty(4)
+        w_hover = math.sqrt(m * g / (4.0 * P[Q_B]))
+        for j in range(4):
+            W[j] = w_hover
+        work = np.empty((5, X.shape[0]))
+        ref = np.zeros(9)
+        st = np.zeros(ST_SIZE)
+        integ = np.zeros(3)
+        aint = np.zeros(3)
+        for j in range(3):
+            ref[j] = wp[0, j]
+        if carrot:
+            st[ST_HOLD] = hold[0]
+        for j in range(n_obst):
+            clear[j] = math.inf
+        for j in range(met.shape[0]):
+            met[j] = 0.0
+        met[M_MIN_Z] = math.inf
+
+        u1 = m * g
+        phi_d = 0.0
+        theta_d = 0.0
+        freeze = False
+        ref_done = False
+        sat_since_log = 0
+        status = STATUS_RUNNING
+        row = 0
+        k = 0
+        if fingerprint < 0:  # never true: keeps the source hash in the cache key (see above)
+            status = STATUS_DIVERGED
+        while status == STATUS_RUNNING:
+            t = k * dt
+            finite = True
+            for j in range(X.shape[0]):
+                if not math.isfinite(X[j]):
+                    finite = False
+            if not finite:
+                status = STATUS_DIVERGED
+                met[M_T] = t
+                break
+            x, y, z = X[0], X[1], X[2]
+            # ---- outer loop and reference (100 Hz) --------------------------------------
+            if k % npos == 0:
+                if carrot:
+                    ref_done = carrot_update(
+                        st, wp, seglen, segdir, vseg, vvert, hold, R, x, y, z, dpos, ref)
+                else:
+                    ref_done = waypoint_step_update(st, wp, hold, R, x, y, z, dpos, ref)
+                ax, ay, az, _clip = position_loop(X, ref, integ, G, P, vclip, ff_mode, freeze,
+                                                  dpos)
+                fx, fy, fz, u1, freeze = thrust_vector(ax, ay, az, G, P)
+                phi_d, theta_d = desired_attitude(fx, fy, fz, X[8])  # measured yaw
+            # ---- inner loop and mixer (every step) ---------------------------------------
+            u2, u3, u4 = attitude_loop(phi_d, theta_d, 0.0, X, aint, G, P, dt)
+            sat = omega_from_forces(u1, u2, u3, u4, P, W)
+            # ---- metrics at the state of time t ----------------------------------------
+            ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
+            met[M_SAMPLES] += 1.0
+            met[M_SSE_X] += ex * ex
+            met[M_SSE_Y] += ey * ey
+            met[M_SSE_Z] += ez * ez
+            met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
+            met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
+            met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
+            xt = polyline_distance(wp, seglen, segdir, x, y, z)
+            met[M_SSE_XT] += xt * xt
+            met[M_MAX_XT] = max(met[M_MAX_XT], xt)
+            met[M_MIN_Z] = min(met[M_MIN_Z], z)
+            ctilt = math.cos(X[6]) * math.cos(X[7])
+            met[M_TILT] = max(met[M_TILT], math.acos(min(max(ctilt, -1.0), 1.0)))
+            for j in range(n_obst):
+                h = 0.5 * t * t
+                cx = obst[j, 0] + obst[j, 3] * t + obst[j, 6] * h
+                cy = obst[j, 1] + obst[j, 4] * t + obst[j, 7] * h
+                cz = obst[j, 2] + obst[j, 5] * t + obst[j, 8] * h
+                dc = math.sqrt((x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2) - obst[j, 9]
+                if dc < clear[j]:
+                    clear[j] = dc
+            # ---- log (10 Hz) ------------------------------------------------------------
+            if sat:
+                sat_since_log = 1
+            if k % nlog == 0:
+                _log_row(log, row, t, X, ref, W, sat_since_log)
+                row += 1
+                sat_since_log = 0
+            # ---- termination --------------------------------------------------------------
+            speed = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
+            lag = math.sqrt(ex * ex + ey * ey + ez * ez)
+            dgx, dgy, dgz = x - wp[n - 1, 0], y - wp[n - 1, 1], z - wp[n - 1, 2]
+            if (ref_done and math.sqrt(dgx * dgx + dgy * dgy + dgz * dgz) < R[R_DONE_POS]
+                    and speed < R[R_DONE_VEL]):
+                status = STATUS_DONE
+            elif ctilt <= 0.0 or xt > diverge or (carrot and lag > diverge):
+                status = STATUS_DIVERGED  # upside down, or far off the path
+            elif k >= kmax:
+                status = STATUS_TIMEOUT
+            if status != STATUS_RUNNING:
+                if k % nlog != 0:  # the final state is always the last row
+                    _log_row(log, row, t, X, ref, W, sat_since_log)
+                    row += 1
+                met[M_T] = t
+                break
+            # ---- integrate [t, t + dt] with W held ----------------------------------------
+            w3 = 0.0
+            w2 = 0.0
+            for j in range(4):
+                w2 += W[j] * W[j]
+                w3 += W[j] * W[j] * W[j]
+                met[M_WPEAK] = max(met[M_WPEAK], W[j])
+            met[M_ENERGY] += P[Q_D] * w3 * dt  # rotor shaft power = drag torque * omega
+            met[M_INT_W2] += w2 * dt
+            met[M_SAT_STEPS] += sat
+            met[M_STEPS] += 1.0
+            rk4_step(X, W, P, dt, work)
+            speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
+            met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
+            k += 1
+        return row, status
+
+    return kernel
+
+
+@maybe_njit
+def _log_row(log, row, t, X, ref, W, sat):
+    log[row, 0] = t
+    for j in range(12):
+        log[row, 1 + j] = X[j]
+    for j in range(3):
+        log[row, 13 + j] = ref[j]
+    for j in range(4):
+        log[row, 16 + j] = W[j]
+    log[row, 20] = sat
+
+
+_kernel = _make_kernel(_source_fingerprint())
+
+
+def _obstacle_array(obstacles_m: np.ndarray | None) -> np.ndarray:
+    if obstacles_m is None:
+        return np.zeros((0, N_OBST_COLS))
+    a = np.ascontiguousarray(obstacles_m, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != N_OBST_COLS:
+        raise ValueError(f"obstacles_m must be (m, {N_OBST_COLS}), got shape {a.shape}")
+    return a
+
+
+def simulate(
+    waypoints_m: np.ndarray,
+    *,
+    hold_s: np.ndarray | float = 0.0,
+    obstacles_m: np.ndarray | None = None,
+    quad: QuadParams | None = None,
+    gains: Gains | None = None,
+    ref: RefConfig | None = None,
+    sim: SimConfig | None = None,
+) -> tuple[dict[str, np.ndarray], dict[str, float], np.ndarray]:
+    """Fly ``waypoints_m`` ((n, 3), metres, z up) and return (log, raw metrics, clearance).
+
+    ``hold_s`` is a delay per waypoint (scalar, or one value for each of the n waypoints; the
+    goal's is ignored), served when the reference reaches that waypoint.  ``obstacles_m`` has
+    rows (c0, v, a, radius) in m, m/s, m/s^2, m with t = 0 at the start.  The waypoints are
+    raised to ``ref.min_altitude_m`` first.  Returns the log (10 Hz arrays keyed by
+    LOG_COLUMNS), the kernel's metrics in SI, and the per-obstacle minimum clearance in metres.
+    No validation beyond shapes: ``dynamics.fly`` is the checked entry point.
+    """
+    quad = quad or QuadParams()
+    gains = gains or Gains()
+    ref = ref or RefConfig()
+    sim = sim or SimConfig()
+    wp0 = np.asarray(waypoints_m, dtype=np.float64)
+    holds = np.broadcast_to(np.asarray(hold_s, dtype=np.float64), (wp0.shape[0],)).copy()
+    holds[-1] = 0.0
+    wp, holds = prepare_waypoints(wp0, holds, ref.min_altitude_m)
+    if wp.shape[0] < 2:
+        raise ValueError("waypoints: the path has zero length")
+    seglen, segdir = segment_geometry(wp)
+    vseg = segment_speed_limits(segdir, quad, gains, ref)
+    vvert = vertex_speed_limits(segdir, vseg, holds, ref)
+    obst = _obstacle_array(obstacles_m)
+    X = np.zeros(N_STATE)
+    X[0:3] = wp[0]
+    S = sim.as_array()
+    log = np.zeros((sim.max_steps // sim.log_decimation + 2, N_LOG))
+    met = np.zeros(N_MET)
+    clear = np.zeros(obst.shape[0])
+    rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, obst, quad.as_array(),
+                           gains.as_array(), ref.as_array(), S, X, log, met, clear)
+    logd = {name: log[:rows, j].copy() for j, name in enumerate(LOG_COLUMNS)}
+    logd["saturated"] = logd["saturated"] > 0.5
+    metrics = _summarise(met, int(status), wp, seglen)
+    return logd, metrics, clear
+
+
+def _summarise(met: np.ndarray, status: int, wp: np.ndarray, seglen: np.ndarray) -> dict:
+    samples = max(float(met[M_SAMPLES]), 1.0)
+    steps = max(float(met[M_STEPS]), 1.0)
+    t = float(met[M_T])
+    return {
+        "status": STATUS_NAMES.get(status, "diverged"),
+        "flight_time_s": t,
+        "path_length_flown_km": float(met[M_PATH]) / 1000.0,
+        "path_length_planned_km": float(seglen.sum()) / 1000.0,
+        "rms_x_m": math.sqrt(met[M_SSE_X] / samples),
+        "rms_y_m": math.sqrt(met[M_SSE_Y] / samples),
+        "rms_z_m": math.sqrt(met[M_SSE_Z] / samples),
+        "max_err_x_m": float(met[M_MAX_X]),
+        "max_err_y_m": float(met[M_MAX_Y]),
+        "max_err_z_m": float(met[M_MAX_Z]),
+        "xtrack_rms_m": math.sqrt(met[M_SSE_XT] / samples),
+        "xtrack_max_m": float(met[M_MAX_XT]),
+        "energy_J": float(met[M_ENERGY]),
+        "mean_power_W": float(met[M_ENERGY]) / t if t > 0 else math.nan,
+        "int_omega2_rad2ps": float(met[M_INT_W2]),
+        "tilt_max_deg": math.degrees(met[M_TILT]),
+        "omega_peak_radps": float(met[M_WPEAK]),
+        "saturated_fraction": float(met[M_SAT_STEPS]) / steps,
+        "min_z_m": float(met[M_MIN_Z]),
+        "n_steps": int(met[M_STEPS]),
+    }
