@@ -55,7 +55,34 @@ def _mission(args: argparse.Namespace) -> int:
           f"{scenario.world.cruise_speed_mps} m/s")
     if np.any(plan.clearance_km < 0):
         print("  WARNING: the planned path enters an obstacle")
-    return 0
+    if args.no_flight:
+        return 0
+    from dynamics import fly
+
+    options = {**cfg.flight}
+    if args.paper_literal:
+        options["paper_literal"] = True
+    if args.waypoint_step:
+        options["reference"] = "waypoint_step"
+    flight = fly(plan.waypoints_km, scenario.obstacles(), **options)
+    m = flight.metrics
+    mode = ("paper-literal PID" if options.get("paper_literal") else "PID + feed-forward") + \
+        (", waypoint-step" if options.get("reference") == "waypoint_step" else ", carrot")
+    print(f"flight ({mode})")
+    print(f"  status                {m['status']}")
+    print(f"  flight time           {m['flight_time_s']:.1f} s "
+          f"(planned arrival {plan.times_s[-1]:.1f} s)")
+    print(f"  path length flown     {m['path_length_flown_km']:.3f} km")
+    print(f"  tracking RMS x/y/z    {m['rms_x_m']:.2f} / {m['rms_y_m']:.2f} / "
+          f"{m['rms_z_m']:.2f} m (max {m['max_err_x_m']:.2f} / {m['max_err_y_m']:.2f} / "
+          f"{m['max_err_z_m']:.2f} m)")
+    print(f"  cross-track RMS / max {m['xtrack_rms_m']:.2f} / {m['xtrack_max_m']:.2f} m")
+    print(f"  flown min clearance   {m['flown_min_clearance_km']:.3f} km "
+          f"({m['collisions_flown']} obstacles entered)")
+    print(f"  energy, peak tilt     {m['energy_J'] / 1e3:.1f} kJ, {m['tilt_max_deg']:.1f} deg")
+    print(f"  mission time (ET)     {m['flight_time_s'] + plan.planning_wall_s:.1f} s "
+          "(flight + planning)")
+    return 0 if m["status"] == "done" else 1
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -117,6 +144,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("algorithm", help="momvo, mssa, mogwo, mopso or nsga2")
     m.add_argument("--run", type=int, default=0, help="run number (seeds are keyed by it)")
     m.add_argument("--config", default=DEFAULT_CONFIG, help="study config for the protocol")
+    m.add_argument("--paper-literal", action="store_true",
+                   help="fly with the pure cascade PID of Eq. 27-31 (no feed-forward)")
+    m.add_argument("--waypoint-step", action="store_true",
+                   help="step the position setpoint from waypoint to waypoint (ablation)")
+    m.add_argument("--no-flight", action="store_true", help="plan only")
     m.set_defaults(func=_mission)
     r = sub.add_parser("run", help="run every mission of a study config not yet complete")
     r.add_argument("config", help="study config, e.g. configs/paper.toml")

@@ -60,8 +60,9 @@ def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, sa
     p1 = np.empty(3)
     for i in range(n):
         P[i, 0] = x_next
-        P[i, 1] = lo[0] + U[i, 0] * (hi[0] - lo[0])
-        P[i, 2] = lo[1] + U[i, 1] * (hi[1] - lo[1])
+        # outside the unit box is clamped onto it, as in WaypointProblem.to_physical
+        P[i, 1] = lo[0] + min(max(U[i, 0], 0.0), 1.0) * (hi[0] - lo[0])
+        P[i, 2] = lo[1] + min(max(U[i, 1], 0.0), 1.0) * (hi[1] - lo[1])
         sx, sy, sz = P[i, 0] - current[0], P[i, 1] - current[1], P[i, 2] - current[2]
         leg1 = math.sqrt(sx * sx + sy * sy + sz * sz)
         gx, gy, gz = goal[0] - P[i, 0], goal[1] - P[i, 1], goal[2] - P[i, 2]

@@ -59,9 +59,13 @@ class WaypointProblem:
         return np.ones(2)
 
     def to_physical(self, U: np.ndarray) -> np.ndarray:
-        """Unit-box decision variables (n, 2) to candidate waypoints (n, 3) in km."""
+        """Unit-box decision variables (n, 2) to candidate waypoints (n, 3) in km.
+
+        Points outside the unit box (NSGA-II's unclamped mutants, a [quirk]) are clamped onto
+        it: the search space F of Eq. 14 is the box, and below z = 0 is the ground.
+        """
         lo, hi = self.scenario.box_km()
-        U = np.atleast_2d(np.asarray(U, dtype=np.float64))
+        U = np.clip(np.atleast_2d(np.asarray(U, dtype=np.float64)), 0.0, 1.0)
         yz = lo + U * (hi - lo)
         return np.column_stack([np.full(len(U), self.x_next_km), yz])
 

@@ -18,8 +18,10 @@ def problem(sid="s5", constraint="swept", t_s=0.0, goal_leg=False, **world):
 @pytest.mark.parametrize("goal_leg", [False, True])
 def test_kernel_matches_numpy_path(constraint, goal_leg):
     pb = problem(constraint=constraint, t_s=123.0, goal_leg=goal_leg)
-    U = np.random.default_rng(0).random((64, 2))
+    U = np.random.default_rng(0).uniform(-0.2, 1.2, (64, 2))  # some outside the box
     a, b = pb.evaluate(U), pb.evaluate_numpy(U)
+    lo, hi = pb.scenario.box_km()
+    assert np.all((a.points_km[:, 1:] >= lo) & (a.points_km[:, 1:] <= hi))
     for name in ("points_km", "t_next_s", "f", "g", "phi"):
         assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-12), name
 

@@ -1,0 +1,60 @@
+"""Wall time, missions per second and the 1 -> 2 worker speed-up of a whole study.
+
+    .venv/bin/python benchmarks/bench_study.py            # configs/smoke.toml
+    .venv/bin/python benchmarks/bench_study.py --paper    # configs/paper.toml (250 missions)
+
+Each configuration runs from an empty folder with Ray on 1 and then 2 local workers (and, with
+--serial, in-process too), and the content hashes are compared. Targets on the 2-core machine:
+smoke under 60 s, the paper study under 120 s, speed-up at least 1.8x.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from pipeline.config import load_config
+from pipeline.runner import LOCAL_RAY_ENV, run_study
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--paper", action="store_true", help="the paper config instead of smoke")
+    ap.add_argument("--serial", action="store_true", help="also time the serial executor")
+    args = ap.parse_args()
+    for k, v in LOCAL_RAY_ENV.items():
+        os.environ.setdefault(k, v)
+    cfg = load_config(ROOT / "configs" / ("paper.toml" if args.paper else "smoke.toml"))
+    n = len(cfg.scenarios) * len(cfg.algorithms) * cfg.runs
+    runs = [("ray", 1), ("ray", 2)] + ([("serial", 1)] if args.serial else [])
+    results = {}
+    with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
+        for executor, workers in runs:
+            out = Path(tmp) / f"{executor}{workers}"
+            t0 = time.perf_counter()
+            summary = run_study(cfg, out, executor=executor, workers=workers,
+                                stream=open(os.devnull, "w"))
+            wall = time.perf_counter() - t0
+            if summary.failed:
+                sys.exit(f"{len(summary.failed)} missions failed: {summary.failed[0]}")
+            results[(executor, workers)] = (wall, summary.content_sha256)
+    print(f"study {cfg.name}: {n} missions, N={cfg.pop_size}, T={cfg.iterations}, with flights")
+    print(f"{'executor':<10}{'workers':>8}{'wall s':>9}{'missions/s':>12}  content_sha256")
+    for (executor, workers), (wall, sha) in results.items():
+        print(f"{executor:<10}{workers:>8}{wall:>9.1f}{n / wall:>12.2f}  {sha[:16]}")
+    speedup = results[("ray", 1)][0] / results[("ray", 2)][0]
+    same = len({sha for _, sha in results.values()}) == 1
+    target = 120.0 if args.paper else 60.0
+    print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.8x); "
+          f"2-worker wall {results[('ray', 2)][0]:.1f} s (target < {target:.0f} s); "
+          f"hashes {'identical' if same else 'DIFFER'}")
+
+
+if __name__ == "__main__":
+    main()
