@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dynamics import fly
 from pipeline.config import load_config
 from pipeline.seeds import mission_entropy, step_rng
 from planner.collision import closest_approach
 from planner.mission import choose, plan_mission
+from planner.optimizers import available
 from planner.world import find_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -90,5 +92,27 @@ def test_mission_command_prints_a_summary():
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     for needle in ("path length", "straight line 12.042 km", "planned min clearance",
-                   "infeasible steps", "planning time"):
+                   "infeasible steps", "planning time", "status                done",
+                   "tracking RMS", "flown min clearance", "mission time (ET)"):
         assert needle in r.stdout
+
+
+@pytest.mark.parametrize("algorithm", available())
+def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
+    """Issue 4's acceptance: status done, tracking RMS under 1 m with feed-forward, no obstacle
+    entered, and the flown clearance re-checked independently from the 10 Hz log."""
+    p = plan(algorithm=algorithm)
+    assert p.reached_goal and p.planned_min_clearance_km > 0
+    sc = p.scenario
+    flight = fly(p.waypoints_km, sc.obstacles())
+    m = flight.metrics
+    assert m["status"] == "done"
+    assert max(m["rms_x_m"], m["rms_y_m"], m["rms_z_m"]) < 1.0
+    assert m["collisions_flown"] == 0 and m["flown_min_clearance_km"] > 0
+    log = flight.log
+    pos = np.column_stack([log["x_m"], log["y_m"], log["z_m"]]) * 1e-3
+    dense = min(float(np.min(np.linalg.norm(pos - (sc.center_km[j] + np.outer(
+        log["t_s"], sc.velocity_kmps[j])), axis=1)) - sc.radius_km[j])
+        for j in range(sc.n_obstacles))
+    # the 10 Hz log can only miss the minimum by what the drone moves in half a sample
+    assert m["flown_min_clearance_km"] - 1e-9 <= dense <= m["flown_min_clearance_km"] + 0.003
