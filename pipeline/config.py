@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dynamics.flight import resolve_options
 from planner.optimizers import REGISTRY, VARIANTS
 from planner.world import SCENARIO_DIR, ConfigError, Scenario, find_scenario
 
@@ -101,6 +102,11 @@ def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
             if pname not in defaults:
                 raise ConfigError(f"{where}: algorithm.{aid}.{pname}: unknown parameter "
                                   f"(known: {', '.join(sorted(defaults))})")
+    flight = data.get("flight", {})
+    try:
+        resolve_options(20, 1e4, flight)  # the same checks fly() makes, before any work
+    except ValueError as e:
+        raise ConfigError(f"{where}: flight: {e}") from None
     cfg = StudyConfig(
         name=name, seed=data["seed"], scenarios=tuple(data["scenarios"]),
         algorithms=tuple(data["algorithms"]), runs=data["runs"], pop_size=data["pop_size"],

@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 import duckdb
-import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -52,6 +51,8 @@ def serial_study(tmp_path_factory):
     ({"world": {"radius_km": -1}}, "world.radius_km: must be > 0"),
     ({"algorithm": {"momvo": {"wep_mx": 1}}}, "algorithm.momvo.wep_mx: unknown parameter"),
     ({"variant": "fast"}, "variant: unknown 'fast'"),
+    ({"flight": {"tilt_max_deg": 95}}, "flight: tilt_max_deg must be below 90"),
+    ({"flight": {"cruise_speed_mps": -1}}, "flight: cruise_speed_mps"),
 ])
 def test_bad_config_fails_with_one_line(change, needle, tmp_path):
     data = {"name": "t", "seed": 1, "scenarios": ["s1"], "algorithms": ["momvo"], "runs": 1,
@@ -260,11 +261,24 @@ def test_a_worker_that_dies_is_retried_with_the_same_result(serial_study, tmp_pa
         "content_sha256"] == content
 
 
-def test_a_failing_mission_is_recorded_and_the_others_go_on(tmp_path):
-    cfg = load_config(TINY)
-    bad = config_from_dict({**cfg.to_dict(), "flight": {"cruise_speed_mps": -1.0}}, "x")
-    summary = run_study(bad, tmp_path / "f", executor="serial")
-    assert len(summary.failed) == 6 and summary.done == 0
-    assert "cruise_speed_mps" in summary.failed[0][1]
-    assert len(list((tmp_path / "f" / "failed").glob("*.json"))) == 6
-    np.testing.assert_equal(len(list((tmp_path / "f").rglob("*.parquet"))), 0)
+def test_a_failing_mission_is_recorded_and_the_others_go_on(tmp_path, monkeypatch):
+    import pipeline.runner as runner
+
+    real = runner.run_mission
+
+    def flaky(spec):
+        if spec.run == 2:
+            raise RuntimeError("boom in mission 2")
+        return real(spec)
+
+    monkeypatch.setattr(runner, "run_mission", flaky)
+    summary = run_study(load_config(TINY), tmp_path / "f", executor="serial")
+    assert summary.done == 5 and summary.failed == [("s1/momvo/run=002", "RuntimeError: boom "
+                                                     "in mission 2")]
+    assert [p.name for p in (tmp_path / "f" / "failed").glob("*.json")] == [
+        "s1__momvo__run=002.json"]
+    assert not json.loads((tmp_path / "f" / "manifest.json").read_text())["complete"]
+    monkeypatch.setattr(runner, "run_mission", real)
+    summary = run_study(load_config(TINY), tmp_path / "f", executor="serial")
+    assert summary.done == 1 and not (tmp_path / "f" / "failed" / "s1__momvo__run=002.json"
+                                      ).exists()
