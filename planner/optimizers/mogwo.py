@@ -106,53 +106,119 @@ def grid_index_jit(F, edges):
     """Cell id per row: per objective the number of edges <= value (``searchsorted`` right),
     mixed radix with ``n_edges + 1`` cells per objective, first objective most significant."""
     n, m = F.shape
-    n_cells = edges.shape[1] + 1
+    n_edges = edges.shape[1]
     cells = np.zeros(n, dtype=np.int64)
     for k in range(m):
-        sub = np.searchsorted(edges[k], F[:, k], side="right")
         for i in range(n):
-            cells[i] = cells[i] * n_cells + sub[i]
+            v = F[i, k]
+            if np.isnan(v):  # numpy sorts NaN after everything
+                sub = n_edges
+            else:  # binary search for the number of edges <= v
+                lo, hi = 0, n_edges
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if edges[k, mid] <= v:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                sub = lo
+            cells[i] = cells[i] * (n_edges + 1) + sub
     return cells
 
 
 @njit(cache=True)
 def _cell_slots(cells):
-    """Occupied cells in ascending id order, and each member's slot in that list."""
-    occupied = np.unique(cells)
-    return occupied, np.searchsorted(occupied, cells)
+    """Occupied cells as slots 0..K-1 (ascending cell id): each member's slot, the occupancy
+    per slot, and the members grouped by slot in archive order (``by_slot[start[k]:start[k+1]]``).
+
+    A counting sort over the cell ids (nGrid^M of them, 100 here) when that table is small, which
+    is several times faster than ``np.unique`` on an archive of 150.
+    """
+    n = cells.shape[0]
+    top = 0
+    for i in range(n):
+        top = max(top, cells[i] + 1)
+    if top > 1 << 16:  # a fine grid in many objectives: sort instead of a table
+        occupied = np.unique(cells)
+        slot = np.searchsorted(occupied, cells)
+        K = occupied.shape[0]
+    else:
+        slot_of_cell = np.full(top, -1, dtype=np.int64)
+        for i in range(n):
+            slot_of_cell[cells[i]] = 0
+        K = 0
+        for c in range(top):
+            if slot_of_cell[c] == 0:
+                slot_of_cell[c] = K
+                K += 1
+        slot = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            slot[i] = slot_of_cell[cells[i]]
+    counts = np.zeros(K)
+    for i in range(n):
+        counts[slot[i]] += 1.0
+    start = np.zeros(K + 1, dtype=np.int64)
+    for k in range(K):
+        start[k + 1] = start[k] + int(counts[k])
+    by_slot = np.empty(n, dtype=np.int64)
+    fill = start[:K].copy()
+    for i in range(n):  # stable: archive order within each slot
+        by_slot[fill[slot[i]]] = i
+        fill[slot[i]] += 1
+    return slot, counts, start, by_slot
 
 
 @njit(cache=True)
-def wheel_yarpiz(counts, power, u):
-    """``RouletteWheelSelection`` over the slots with ``counts > 0``, weight ``counts^power``:
-    normalise, then the first slot with ``u <= cumsum``; the first occupied slot when that is
-    undefined (the Yarpiz fallback of 2.4).  -1 only when no slot is occupied."""
-    K = counts.shape[0]
+def wheel_yarpiz(weights, u):
+    """``RouletteWheelSelection``: normalise, then the first slot with ``u <= cumsum``.
+
+    Slots of weight 0 are not occupied and never chosen.  When the wheel is undefined (no
+    positive finite total) or rounding leaves ``u`` above the last sum, the first occupied slot
+    (the Yarpiz fallback of 2.4).  -1 only when no slot has weight.
+    """
+    K = weights.shape[0]
     first = -1
     total = 0.0
     for k in range(K):
-        if counts[k] > 0:
+        if weights[k] > 0:
             if first < 0:
                 first = k
-            total += counts[k] ** power
+            total += weights[k]
     if not (np.isfinite(total) and total > 0):
         return first
     acc = 0.0
     for k in range(K):
-        if counts[k] > 0:
-            acc += counts[k] ** power / total
+        if weights[k] > 0:
+            acc += weights[k] / total
             if u <= acc:
                 return k
     return first
 
 
 @njit(cache=True)
-def _member(slot, include, chosen, n_in_cell, u):
-    """The ``floor(u n)``-th included member of slot ``chosen``, in archive order (``randi``)."""
+def _power_table(n, power):
+    """``c^power`` for occupancies c = 0..n, with 0 for an empty cell."""
+    table = np.zeros(n + 1)
+    for c in range(1, n + 1):
+        table[c] = float(c) ** power
+    return table
+
+
+@njit(cache=True)
+def _weights(counts, table, out):
+    for k in range(counts.shape[0]):
+        out[k] = table[int(counts[k])]
+    return out
+
+
+@njit(cache=True)
+def _member(start, by_slot, out, stamp, chosen, n_in_cell, u):
+    """The ``floor(u n)``-th member of slot ``chosen`` not stamped ``stamp`` (``randi``)."""
     j = min(int(u * n_in_cell), int(n_in_cell) - 1)
     seen = 0
-    for i in range(slot.shape[0]):
-        if include[i] and slot[i] == chosen:
+    for q in range(start[chosen], start[chosen + 1]):
+        i = by_slot[q]
+        if out[i] != stamp:
             if seen == j:
                 return i
             seen += 1
@@ -160,40 +226,31 @@ def _member(slot, include, chosen, n_in_cell, u):
 
 
 @njit(cache=True)
-def _draw(slot, include, counts, beta, u_cell, u_member):
-    chosen = wheel_yarpiz(counts, -beta, u_cell)
-    return _member(slot, include, chosen, counts[chosen], u_member)
-
-
-@njit(cache=True)
-def _exclude(XA, slot, include, counts, leader):
-    """Drop the members at ``leader``'s position from ``include`` / ``counts`` (rep2, rep3).
-
-    When nothing would be left (positional duplicates only) the full archive comes back: the
-    reference indexes an empty ``rep`` there [bug]; the fix falls back to the whole archive.
-    """
+def _position_groups(XA):
+    """Group id per member: members at identical positions share one (rows sorted
+    lexicographically), plus the members of each group (``members[gstart[g]:gstart[g+1]]``)."""
     n, D = XA.shape
-    inc = include.copy()
-    cnt = counts.copy()
-    left = 0
-    for i in range(n):
-        if inc[i]:
-            same = True
+    order = np.arange(n)
+    for j in range(D - 1, -1, -1):
+        order = order[np.argsort(XA[order, j], kind="mergesort")]
+    group = np.empty(n, dtype=np.int64)
+    gstart = np.zeros(n + 1, dtype=np.int64)
+    g = -1
+    for q in range(n):
+        i = order[q]
+        new = q == 0
+        if not new:
+            p = order[q - 1]
             for j in range(D):
-                if XA[i, j] != XA[leader, j]:
-                    same = False
+                if XA[i, j] != XA[p, j]:
+                    new = True
                     break
-            if same:
-                inc[i] = False
-                cnt[slot[i]] -= 1.0
-            else:
-                left += 1
-    if left == 0:
-        inc[:] = True
-        cnt[:] = 0.0
-        for i in range(n):
-            cnt[slot[i]] += 1.0
-    return inc, cnt
+        if new:
+            g += 1
+            gstart[g] = q
+        group[i] = g
+    gstart[g + 1] = n
+    return group, gstart[:g + 2], order
 
 
 @njit(cache=True)
@@ -203,31 +260,70 @@ def select_leaders(XA, cells, u, beta):
     Delta from the full archive; beta from rep2 (without delta's position) when the archive
     has more than one member; alpha from rep3 (rep2 without beta's position) when it has more
     than two.  Otherwise the draw is an independent one from the full archive (section 5).
+    A cell is chosen by ``occupancy^(-beta)`` over the cells occupied by the candidates, then a
+    candidate of it uniformly.  An empty rep2 or rep3 (only positional duplicates left) falls
+    back to the full archive: the reference indexes an empty ``rep`` there [bug].
     """
     n = XA.shape[0]
-    occupied, slot = _cell_slots(cells)
-    counts = np.zeros(occupied.shape[0])
-    for i in range(n):
-        counts[slot[i]] += 1.0
-    everyone = np.ones(n, dtype=np.bool_)
-    out = np.empty((u.shape[0], 3), dtype=np.int64)
-    for w in range(u.shape[0]):
-        delta = _draw(slot, everyone, counts, beta, u[w, 0], u[w, 1])
-        if n > 1:
-            inc2, cnt2 = _exclude(XA, slot, everyone, counts, delta)
-            beta_w = _draw(slot, inc2, cnt2, beta, u[w, 2], u[w, 3])
+    slot, counts, start, by_slot = _cell_slots(cells)
+    K = counts.shape[0]
+    table = _power_table(n, -beta)
+    w_all = _weights(counts, table, np.empty(K))
+    group, gstart, members = _position_groups(XA)
+    # out[i] == stamp: member i is not a candidate for the current draw.  Stamps are fresh per
+    # wolf and per draw (2v for rep2, 2v + 1 for rep3), so nothing needs resetting; NONE is
+    # never written and stands for the full archive.
+    NONE = -2
+    out = np.full(n, -1, dtype=np.int64)
+    cnt = np.empty(K)
+    w = np.empty(K)
+    picks = np.empty((u.shape[0], 3), dtype=np.int64)
+    for v in range(u.shape[0]):
+        c = wheel_yarpiz(w_all, u[v, 0])
+        delta = _member(start, by_slot, out, NONE, c, counts[c], u[v, 1])
+        if n > 1:  # beta from rep2: without delta's position
+            stamp2 = 2 * v
+            cnt[:] = counts
+            g = group[delta]
+            for q in range(gstart[g], gstart[g + 1]):
+                out[members[q]] = stamp2
+                cnt[slot[members[q]]] -= 1.0
+            left = n - (gstart[g + 1] - gstart[g])
+            if left == 0:  # rep2 empty: the full archive
+                stamp2 = NONE
+                cnt[:] = counts
+                left = n
+            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 2])
+            beta_w = _member(start, by_slot, out, stamp2, c, cnt[c], u[v, 3])
         else:
-            inc2, cnt2 = everyone, counts
-            beta_w = _draw(slot, everyone, counts, beta, u[w, 2], u[w, 3])
-        if n > 2:
-            inc3, cnt3 = _exclude(XA, slot, inc2, cnt2, beta_w)
-            alpha_w = _draw(slot, inc3, cnt3, beta, u[w, 4], u[w, 5])
+            stamp2 = NONE
+            left = n
+            c = wheel_yarpiz(w_all, u[v, 2])
+            beta_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 3])
+        if n > 2:  # alpha from rep3: rep2 without beta's position
+            stamp3 = 2 * v + 1
+            if stamp2 != NONE:
+                g = group[delta]
+                for q in range(gstart[g], gstart[g + 1]):
+                    out[members[q]] = stamp3
+            g = group[beta_w]
+            for q in range(gstart[g], gstart[g + 1]):
+                if out[members[q]] != stamp3:
+                    out[members[q]] = stamp3
+                    cnt[slot[members[q]]] -= 1.0
+                    left -= 1
+            if left == 0:  # rep3 empty: the full archive
+                stamp3 = NONE
+                cnt[:] = counts
+            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 4])
+            alpha_w = _member(start, by_slot, out, stamp3, c, cnt[c], u[v, 5])
         else:
-            alpha_w = _draw(slot, everyone, counts, beta, u[w, 4], u[w, 5])
-        out[w, 0] = delta
-        out[w, 1] = beta_w
-        out[w, 2] = alpha_w
-    return out
+            c = wheel_yarpiz(w_all, u[v, 4])
+            alpha_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 5])
+        picks[v, 0] = delta
+        picks[v, 1] = beta_w
+        picks[v, 2] = alpha_w
+    return picks
 
 
 @njit(cache=True)
@@ -255,16 +351,19 @@ def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
 def delete_by_grid_jit(cells, n_remove, u, gamma):
     """Survivor mask after ``n_remove`` deletions (``DeleteFromRep``): each a cell by roulette
     with ``occupancy^gamma`` over the current occupancy, then a uniform member of it."""
-    occupied, slot = _cell_slots(cells)
-    counts = np.zeros(occupied.shape[0])
-    for i in range(cells.shape[0]):
-        counts[slot[i]] += 1.0
-    alive = np.ones(cells.shape[0], dtype=np.bool_)
+    n = cells.shape[0]
+    slot, counts, start, by_slot = _cell_slots(cells)
+    table = _power_table(n, gamma)
+    w = _weights(counts, table, np.empty(counts.shape[0]))
+    dead = np.zeros(n, dtype=np.int64)  # 1: removed (the stamp _member skips)
+    alive = np.ones(n, dtype=np.bool_)
     for s in range(n_remove):
-        chosen = wheel_yarpiz(counts, gamma, u[2 * s])
-        victim = _member(slot, alive, chosen, counts[chosen], u[2 * s + 1])
+        c = wheel_yarpiz(w, u[2 * s])
+        victim = _member(start, by_slot, dead, 1, c, counts[c], u[2 * s + 1])
+        dead[victim] = 1
         alive[victim] = False
-        counts[chosen] -= 1.0
+        counts[c] -= 1.0
+        w[c] = table[int(counts[c])]
     return alive
 
 

@@ -88,17 +88,27 @@ def _near(F, i, j, r):
 
 @njit(cache=True)
 def _counts(F, alive, r):
-    """Mirjalili's ``RankingProcess`` over the alive rows (0 for dead rows)."""
+    """Mirjalili's ``RankingProcess`` over the alive rows (0 for dead rows).
+
+    The same counts as the all-pairs loop: rows are visited in f1 order and each row is only
+    compared with the rows after it whose f1 lies within ``r_1`` (``fl(a - b)`` is monotone in
+    ``a``, so the window ends exactly where the all-pairs test would start failing in f1).
+    """
     n = F.shape[0]
+    idx = np.flatnonzero(alive)
+    order = idx[np.argsort(F[idx, 0])]
     counts = np.zeros(n)
-    for i in range(n):
-        if not alive[i]:
-            continue
-        for j in range(i, n):
-            if alive[j] and _near(F, i, j, r):
+    for p in range(order.shape[0]):
+        i = order[p]
+        if _near(F, i, i, r):
+            counts[i] += 1.0
+        for q in range(p + 1, order.shape[0]):
+            j = order[q]
+            if not F[j, 0] - F[i, 0] < r[0]:
+                break
+            if _near(F, i, j, r):
                 counts[i] += 1.0
-                if j != i:
-                    counts[j] += 1.0
+                counts[j] += 1.0
     return counts
 
 
@@ -137,43 +147,67 @@ def delete_by_niche_jit(F, n_remove, u, divisor, refresh):
     ``refresh=True`` (clean): counts of the survivors, at least 1, after every removal - kept
     up to date by decrementing the removed member's neighbours, with a full recount only when
     the removal changed the objective range (and so the niche radius).
-    A failed spin (all-zero weights) removes the first survivor, as the reference falls back.
+    Each spin is the Mirjalili wheel over the survivors in archive order; the weights are
+    whole numbers, so the running sums are exact and equal ``np.cumsum``'s.  A failed spin
+    (all-zero weights) removes the first survivor, as the reference falls back to index 1.
     """
-    n = F.shape[0]
+    n, m = F.shape
     alive = np.ones(n, dtype=np.bool_)
     r = _niche_radius(F, alive, divisor)
     counts = _counts(F, alive, r)
-    w = np.empty(n)
+    w = np.maximum(counts, 1.0) if refresh else counts.copy()
+    total = 0.0
+    for i in range(n):
+        total += w[i]
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for k in range(m):
+        lo[k] = F[:, k].min()
+        hi[k] = F[:, k].max()
     for s in range(n_remove):
-        k = 0
-        for i in range(n):
-            if alive[i]:
-                w[k] = max(counts[i], 1.0) if refresh else counts[i]
-                k += 1
-        pick = wheel_mirjalili(w[:k], u[s])
-        pick = max(pick, 0)
+        threshold = u[s] * total
+        acc = 0.0
         victim = -1
-        k = 0
+        first = -1
         for i in range(n):
             if alive[i]:
-                if k == pick:
+                if first < 0:
+                    first = i
+                acc += w[i]
+                if acc > threshold:
                     victim = i
                     break
-                k += 1
+        if victim < 0:
+            victim = first
         alive[victim] = False
-        if refresh:
-            r_new = _niche_radius(F, alive, divisor)
-            same = True
-            for q in range(r.shape[0]):
-                if r_new[q] != r[q]:
-                    same = False
-            if same:
-                for j in range(n):
-                    if alive[j] and _near(F, victim, j, r):
-                        counts[j] -= 1.0
-            else:
-                r = r_new
-                counts = _counts(F, alive, r)
+        total -= w[victim]
+        if not refresh:
+            continue
+        same_radius = True
+        for k in range(m):
+            if not lo[k] < F[victim, k] < hi[k]:  # the victim held a bound: re-measure
+                lo[k] = np.inf
+                hi[k] = -np.inf
+                for i in range(n):
+                    if alive[i]:
+                        lo[k] = min(lo[k], F[i, k])
+                        hi[k] = max(hi[k], F[i, k])
+                if (hi[k] - lo[k]) / divisor != r[k]:
+                    same_radius = False
+        if same_radius:  # only the victim's neighbours lose one
+            for j in range(n):
+                if alive[j] and _near(F, victim, j, r):
+                    counts[j] -= 1.0
+                    new_w = max(counts[j], 1.0)
+                    total -= w[j] - new_w
+                    w[j] = new_w
+        else:
+            r = _niche_radius(F, alive, divisor)
+            counts = _counts(F, alive, r)
+            total = 0.0
+            for i in range(n):
+                w[i] = max(counts[i], 1.0) if alive[i] else 0.0
+                total += w[i]
     return alive
 
 

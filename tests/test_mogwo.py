@@ -1,0 +1,342 @@
+"""MOGWO (specs/optimizers.md section 5): grid, leaders, deletion, budgets, seeds, ZDT1 quality.
+
+The compiled kernels of planner/optimizers/mogwo.py are checked against the numpy machinery of
+planner/optimizers/archive.py (section 2.3) where both compute the same thing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis.metrics import igd_plus
+from planner.optimizers import archive as A
+from planner.optimizers import minimize
+from planner.optimizers import mogwo as G
+from planner.optimizers.base import BudgetExceeded
+
+
+class ScriptedRng:
+    """Stands in for a Generator where archive.py spins ``rng.random()`` one value at a time."""
+
+    def __init__(self, values):
+        self.values = iter(values)
+
+    def random(self, size=None):
+        assert size is None
+        return next(self.values)
+
+
+def zdt1(U: np.ndarray) -> np.ndarray:
+    """ZDT1 on any number of variables; the front is x2.. = 0, f2 = 1 - sqrt(f1)."""
+    f1 = U[:, 0]
+    g = 1.0 + 9.0 * np.mean(U[:, 1:], axis=1)
+    return np.column_stack([f1, g * (1.0 - np.sqrt(f1 / g))])
+
+
+def coarse(U: np.ndarray) -> np.ndarray:
+    """ZDT1 rounded to 1/8: many exact duplicates and ties, the case 2.1 is about."""
+    return np.round(zdt1(U) * 8.0) / 8.0
+
+
+ZDT1_FRONT = np.column_stack([np.linspace(0, 1, 1001), 1 - np.sqrt(np.linspace(0, 1, 1001))])
+DEFAULT_N_GRID = G.DEFAULTS["n_grid"]
+
+
+def random_search_igd_plus(seed: int, n: int = 5000) -> float:
+    """IGD+ of the non-dominated set of n uniform points: the no-skill baseline at equal budget."""
+    F = zdt1(np.random.default_rng(seed).random((n, 2)))
+    return igd_plus(F[A.nondominated_mask(F)], ZDT1_FRONT)
+
+
+def spins(n: int) -> np.ndarray:
+    """Evenly spread spins (n, 6): frequencies then follow the wheel's weights closely."""
+    rng = np.random.default_rng(n)
+    u = (np.arange(n) + 0.5) / n
+    return np.column_stack([rng.permutation(u) for _ in range(G.N_SPINS)])
+
+
+# ------------------------------------------------------------------------------------------
+# hypercube grid (2.3, MOGWO column)
+
+
+def test_grid_has_nine_edges_and_ten_cells_per_objective():
+    F = np.array([[0.0, 10.0], [1.0, 5.0], [2.0, 0.0]])
+    n_edges = DEFAULT_N_GRID - 1
+    edges = G.grid_edges_jit(F, n_edges, 0.1)
+    assert edges.shape == (2, 9)
+    np.testing.assert_array_equal(edges, A.grid_edges(F, 9, 0.1))  # bit for bit
+    # inflated range: [min - 0.1 range, max + 0.1 range]
+    np.testing.assert_allclose(edges[0, [0, -1]], [-0.2, 2.2])
+    np.testing.assert_allclose(edges[1, [0, -1]], [-1.0, 11.0])
+    e = edges[0]
+    values = np.array([e[0] - 1.0, e[0], (e[0] + e[1]) / 2, e[1], e[4], e[-2], e[-1], 1e9])
+    sub = G.grid_index_jit(np.column_stack([values, np.full(len(values), e[0] - 5)]),
+                           np.vstack([e, e])) // 10
+    # below the first edge: open cell 0; at an edge: the cell above it (side="right");
+    # at or beyond the last edge: open cell 9.  10 cells: 8 inner + 2 open.
+    np.testing.assert_array_equal(sub, [0, 1, 1, 2, 5, 8, 9, 9])
+    assert G.grid_index_jit(np.array([[e[0] - 1, 1e9]]), np.vstack([e, e]))[0] == 0 * 10 + 9
+
+
+def test_grid_index_matches_archive():
+    rng = np.random.default_rng(0)
+    for n in (1, 3, 50, 150):
+        F = rng.random((n, 2)) * [3.0, 7.0]
+        edges = G.grid_edges_jit(F, 9, 0.1)
+        np.testing.assert_array_equal(edges, A.grid_edges(F, 9, 0.1))
+        probe = np.vstack([F, rng.random((40, 2)) * 12 - 3, edges.T])
+        np.testing.assert_array_equal(G.grid_index_jit(probe, edges), A.grid_index(probe, edges))
+    # a single member: zero range, every edge at the value, which lands in the top open cell
+    one = np.array([[0.5, 0.5]])
+    assert G.grid_index_jit(one, G.grid_edges_jit(one, 9, 0.1))[0] == 9 * 10 + 9
+
+
+# ------------------------------------------------------------------------------------------
+# roulettes (2.4) and leader selection
+
+
+def test_yarpiz_wheel_matches_archive_and_falls_back():
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        w = rng.integers(1, 9, int(rng.integers(1, 7))).astype(float) ** -4.0
+        u = rng.random()
+        assert G.wheel_yarpiz(w, u) == A.roulette_yarpiz(w, ScriptedRng([u]))
+    # undefined wheels fall back to the first occupied cell, as roulette_yarpiz returns 0
+    assert G.wheel_yarpiz(np.array([np.inf, 1.0]), 0.5) == 0
+    assert A.roulette_yarpiz(np.array([np.inf, 1.0]), ScriptedRng([0.5])) == 0
+    assert A.roulette_yarpiz(np.zeros(3), ScriptedRng([0.5])) == 0
+    assert G.wheel_yarpiz(np.array([0.0, np.inf, 2.0]), 0.5) == 1  # first *occupied* slot
+    assert G.wheel_yarpiz(np.array([0.0, 2.0, 2.0]), 1.0) == 2  # u = 1 is the last sum
+    assert G.wheel_yarpiz(np.zeros(3), 0.5) == -1  # nothing occupied: no cell at all
+
+
+def test_leader_weights_favour_sparse_cells():
+    """Delta: cell weight occupancy^-beta, then a uniform member (2.3)."""
+    XA = np.array([[0.1, 0.0], [0.2, 0.0], [0.3, 0.0]])
+    cells = np.array([4, 7, 7])  # one lone member, two sharing a cell
+    picks = G.select_leaders(XA, cells, spins(17000), 4.0)
+    share = np.bincount(picks[:, 0], minlength=3) / len(picks)
+    np.testing.assert_allclose(share, [16 / 17, 1 / 34, 1 / 34], atol=2e-3)
+
+
+def test_three_distinct_leaders_when_possible():
+    rng = np.random.default_rng(2)
+    XA = rng.random((12, 2))
+    cells = rng.integers(0, 5, 12)
+    picks = G.select_leaders(XA, cells, rng.random((500, 6)), 4.0)
+    assert np.all(picks[:, 0] != picks[:, 1])
+    assert np.all(picks[:, 1] != picks[:, 2])
+    assert np.all(picks[:, 0] != picks[:, 2])
+
+
+def test_leader_exclusion_with_positional_duplicates_falls_back_to_full_archive():
+    """rep2 / rep3 empty (every member at delta's position) -> the full archive [bug fixed]."""
+    XA = np.array([[0.5, 0.5]] * 3)
+    picks = G.select_leaders(XA, np.array([3, 3, 3]), spins(300), 4.0)
+    for q in range(3):  # all three draws range over the whole archive
+        assert set(picks[:, q]) == {0, 1, 2}
+    # [p, p, q]: delta at p -> beta is q; delta at q -> beta among the p's.  rep3 is then empty
+    # in both cases, so alpha comes from the full archive.
+    XA = np.array([[0.1, 0.1], [0.1, 0.1], [0.9, 0.9]])
+    picks = G.select_leaders(XA, np.array([0, 0, 8]), spins(3000), 4.0)
+    for d, b in picks[:, :2]:
+        assert not np.array_equal(XA[d], XA[b])
+    assert set(picks[:, 2]) == {0, 1, 2}
+    # two members: beta from rep2 (the other one), alpha independent from the full archive
+    XA = np.array([[0.1, 0.1], [0.9, 0.9]])
+    picks = G.select_leaders(XA, np.array([0, 8]), spins(400), 4.0)
+    assert np.all(picks[:, 0] != picks[:, 1])
+    assert set(picks[:, 2]) == {0, 1}
+    # one member: all three coincide
+    picks = G.select_leaders(XA[:1], np.array([0]), spins(10), 4.0)
+    assert np.all(picks == 0)
+
+
+def test_wolf_move_by_hand():
+    XA = np.array([[0.2, 0.4], [0.6, 0.8], [0.5, 0.5]])
+    X = np.array([[0.3, 0.3]])
+    leaders = np.array([[0, 1, 2]])
+    uC = np.array([[[0.5, 0.25], [0.75, 1.0], [0.0, 0.5]]])
+    uA = np.array([[[0.1, 0.9], [0.3, 0.6], [0.8, 0.2]]])
+    a = 1.5
+    lo, hi = np.zeros(2), np.ones(2)
+
+    def expected(scalar):
+        acc = np.zeros(2)
+        for q in range(3):
+            L = XA[leaders[0, q]]
+            D = np.abs(2 * uC[0, q] * L - X[0])
+            r = np.full(2, uA[0, q, 0]) if (scalar and q > 0) else uA[0, q]
+            acc += L - (2 * a * r - a) * D
+        return np.clip(acc / 3, lo, hi)
+
+    for scalar in (True, False):
+        out = G.move_wolves(X, XA, leaders, uC, uA, a, lo, hi, scalar)
+        np.testing.assert_allclose(out[0], expected(scalar))
+    assert not np.allclose(expected(True), expected(False))
+
+
+def test_grid_deletion_thins_crowded_cells():
+    cells = np.array([1] * 8 + [2, 3])
+    u = np.random.default_rng(3).random(2 * 3)
+    alive = G.delete_by_grid_jit(cells, 3, u, 2.0)
+    assert alive.sum() == 7
+    survivors = np.bincount(cells[alive], minlength=4)
+    assert survivors[1] >= 5  # weights 64:1:1, then 49:1:1, 36:1:1
+    assert G.delete_by_grid_jit(cells, 10, np.full(20, 0.5), 2.0).sum() == 0
+
+
+# ------------------------------------------------------------------------------------------
+# archive update: duplicates, grid lag
+
+
+def test_reference_keeps_duplicates_clean_dedupes():
+    X = np.array([[0.0, 0.0], [0.0, 0.0], [0.5, 0.0], [0.5, 1e-15]])
+    F = np.array([[0.0, 1.0], [0.0, 1.0], [0.5, 0.3], [0.5, 0.3 + 1e-13]])
+    empty_X, empty_F, no_edges = np.empty((0, 2)), np.empty((0, 2)), np.empty((2, 9))
+    u = np.zeros(8)
+    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 9, 0.1, 2.0,
+                                   False, 1e-12, True)
+    assert len(FA) == 3  # DetermineDomination: the copies stand [quirk]; 0.3 + 1e-13 dominated
+    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 9, 0.1, 2.0,
+                                   True, 1e-12, True)
+    assert len(FA) == 2
+    # near-duplicates within the tolerance: the earliest one (the archive's) stays
+    Xa, Fa = X[2:3], F[2:3]
+    Fn = np.array([[0.5 - 1e-13, 0.3 + 5e-13], [0.2, 0.6]])
+    keep = A.nondominated_mask(np.vstack([Fa, Fn]), "keep")
+    _, FA, _, _ = G.update_archive(Xa, Fa, G.grid_edges_jit(Fa, 9, 0.1), X[:2], Fn, u, 100, 9,
+                                   0.1, 2.0, True, 1e-12, True)
+    survivors = np.vstack([Fa, Fn])[keep]
+    np.testing.assert_array_equal(FA, survivors[A.dedupe_mask(survivors, 1e-12)])
+    np.testing.assert_array_equal(FA, [[0.5, 0.3], [0.2, 0.6]])
+
+
+def test_grid_rebuilt_after_overflow_and_reference_indices_lag():
+    rng = np.random.default_rng(4)
+    x = np.sort(rng.random(30))
+    F = np.column_stack([x, 1 - np.sqrt(x)])
+    X = np.column_stack([x, np.zeros(30)])
+    old = G.grid_edges_jit(F[:5] * 0.5, 9, 0.1)  # a stale grid, as after early iterations
+    u = rng.random(60)
+    for clean in (False, True):
+        XA, FA, cells, edges = G.update_archive(np.empty((0, 2)), np.empty((0, 2)), old, X, F,
+                                                u, 10, 9, 0.1, 2.0, clean, 1e-12, clean)
+        assert len(FA) == 10
+        np.testing.assert_array_equal(edges, A.grid_edges(FA, 9, 0.1))  # rebuilt on overflow
+        if clean:
+            np.testing.assert_array_equal(cells, A.grid_index(FA, edges))
+        else:  # indexed on the grid of the merge, re-indexed only next iteration [quirk]
+            np.testing.assert_array_equal(cells, A.grid_index(FA, old))
+
+
+# ------------------------------------------------------------------------------------------
+# budgets, seeds, parameters
+
+
+def test_schedules():
+    assert G.a_schedule(1, 100) == pytest.approx(1.98)
+    assert G.a_schedule(100, 100) == 0.0
+    assert G.update_iterations(100, "reference") == 100
+    assert G.update_iterations(100, "clean") == 99
+    assert G.a_schedule(99, 99) == 0.0
+    assert G.a_schedule(1, 99) == pytest.approx(2 - 2 / 99)
+
+
+@pytest.mark.parametrize(("variant", "evals"), [("reference", 5050), ("clean", 5000)])
+def test_budget(variant, evals):
+    calls = []
+
+    def counted(U):
+        calls.append(len(U))
+        return zdt1(U)
+
+    res = minimize("mogwo", counted, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
+                   rng=np.random.default_rng(0), variant=variant)
+    assert res.n_evals == evals == sum(calls)
+    assert len(calls) == evals // 50  # the initial wolves, then one sweep per iteration
+    assert 1 <= len(res.X) <= 100
+
+
+def test_reference_cap_is_enforced():
+    with pytest.raises(BudgetExceeded):
+        minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=100, iterations=60,
+                 rng=np.random.default_rng(0))
+
+
+def test_clean_single_iteration_is_the_initial_archive():
+    res = minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=1,
+                   rng=np.random.default_rng(0), variant="clean")
+    assert res.n_evals == 20
+
+
+@pytest.mark.parametrize("variant", ["reference", "clean"])
+def test_same_seed_same_archive(variant):
+    runs = [minimize("mogwo", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
+                     rng=np.random.default_rng(np.random.SeedSequence(7)), variant=variant)
+            for _ in range(2)]
+    assert runs[0].X.tobytes() == runs[1].X.tobytes()
+    assert runs[0].F.tobytes() == runs[1].F.tobytes()
+    other = minimize("mogwo", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
+                     rng=np.random.default_rng(8), variant=variant)
+    assert other.F.tobytes() != runs[0].F.tobytes()
+
+
+def test_parameters_by_name():
+    res = minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
+                   rng=np.random.default_rng(0), archive_size=7, n_grid=5, alpha=0.2,
+                   beta=2.0, gamma=1.0)
+    assert len(res.X) <= 7
+    assert res.params["n_grid"] == 5 and res.params["beta"] == 2.0
+    with pytest.raises(ValueError, match="unknown parameter"):
+        minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=2,
+                 rng=np.random.default_rng(0), nGrid=3)
+
+
+# ------------------------------------------------------------------------------------------
+# archive invariants (hypothesis)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), pop=st.integers(2, 16), iters=st.integers(1, 12),
+       cap=st.integers(1, 12), variant=st.sampled_from(["reference", "clean"]),
+       fun=st.sampled_from([zdt1, coarse]))
+def test_archive_invariants(seed, pop, iters, cap, variant, fun):
+    res = minimize("mogwo", fun, np.zeros(2), np.ones(2), pop_size=pop, iterations=iters,
+                   rng=np.random.default_rng(seed), variant=variant, archive_size=cap)
+    assert 1 <= len(res.F) <= cap
+    assert res.n_evals == pop * (iters if variant == "clean" else iters + 1)
+    assert A.nondominated_mask(res.F, "keep").all()  # no member dominated by another
+    if variant == "clean":
+        assert A.dedupe_mask(res.F, 1e-12).all()
+    np.testing.assert_array_equal(fun(res.X), res.F)  # X and F stay paired
+    assert np.all((res.X >= 0) & (res.X <= 1))
+
+
+# ------------------------------------------------------------------------------------------
+# quality on ZDT1 with 2 variables, 50 x 100
+
+SEEDS = (0, 1, 2, 3, 4)
+# Measured IGD+ against 1001 points of the true front, seeds 0-4:
+#   reference (5050 evals) 0.0105 0.0073 0.0063 0.0081 0.0096 (median 0.0081)
+#   clean     (5000 evals) 0.0062 0.0084 0.0073 0.0084 0.0084 (median 0.0084)
+#   random search, 5000 uniform points, non-dominated: 0.0207 0.0264 0.0197 0.0215 0.0249
+#   (median 0.0215; over 20 seeds never below 0.019).
+# The bound 0.012 on the median leaves MOGWO ~45 % headroom and random search nearly twice the
+# bound; each seed must also beat random search on the same seed.
+MEDIAN_BOUND = 0.012
+
+
+@pytest.mark.parametrize("variant", ["reference", "clean"])
+def test_zdt1_quality(variant):
+    ours, rand = [], []
+    for seed in SEEDS:
+        res = minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
+                       rng=np.random.default_rng(seed), variant=variant)
+        ours.append(igd_plus(res.F, ZDT1_FRONT))
+        rand.append(random_search_igd_plus(seed))
+    assert np.median(ours) < MEDIAN_BOUND < np.median(rand)
+    assert all(a < b for a, b in zip(ours, rand, strict=True))
