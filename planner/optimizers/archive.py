@@ -255,7 +255,8 @@ def grid_index(F: np.ndarray, edges: np.ndarray) -> np.ndarray:
 def grid_select(cells: np.ndarray, rng: np.random.Generator, weight, wheel: str) -> int:
     """A member chosen by roulette over occupied cells with ``weight(occupancy)``, then uniformly.
 
-    ``wheel`` is ``"yarpiz"`` (MOPSO) or ``"mirjalili"`` (MOGWO; a failed spin gives cell 0).
+    ``wheel`` is ``"yarpiz"`` (normalise, then the first ``r <= cumsum``: MOPSO, and MOGWO's own
+    ``RouletteWheelSelection``) or ``"mirjalili"`` (a failed spin gives cell 0).
     """
     occupied, counts = np.unique(cells, return_counts=True)
     w = weight(counts.astype(np.float64))

@@ -94,6 +94,45 @@ def clean_schedule(pop_size: int, iterations: int, n_c: int, n_m: int
 # stable sort puts at a front's ends.  Tests check that the two paths agree exactly.
 
 
+_SMALL = 32  # below this many items an insertion sort beats np.argsort's call and allocation
+
+
+@njit(cache=True, inline="always")
+def _stable_argsort(vals, out):
+    """Stable argsort of ``vals`` into ``out`` (an insertion sort for small inputs)."""
+    size = len(vals)
+    if size > _SMALL:
+        out[:] = np.argsort(vals, kind="mergesort")
+        return
+    for p in range(size):
+        v = vals[p]
+        q = p
+        while q > 0 and vals[out[q - 1]] > v:
+            out[q] = out[q - 1]
+            q -= 1
+        out[q] = p
+
+
+@njit(cache=True)
+def _lex_order(F):
+    """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
+    (rare with real objectives) re-sorted stably by f2."""
+    n = F.shape[0]
+    o = np.argsort(F[:, 0], kind="mergesort")
+    p = 0
+    while p < n:
+        q = p + 1
+        while q < n and F[o[q], 0] == F[o[p], 0]:
+            q += 1
+        if q - p > 1:
+            run = o[p:q].copy()
+            sub = np.argsort(F[run, 1], kind="mergesort")
+            for r in range(q - p):
+                o[p + r] = run[sub[r]]
+        p = q
+    return o
+
+
 @njit(cache=True)
 def _fronts_general(F):
     """Yarpiz ``NonDominatedSorting`` as written: Deb's O(M n^2) sort, any number of objectives.
@@ -165,8 +204,7 @@ def _fronts_2d(F):
     position, in front k's order, of each member's last dominator there, then by index.
     """
     n = F.shape[0]
-    o = np.argsort(F[:, 1], kind="mergesort")
-    o = o[np.argsort(F[o, 0], kind="mergesort")]  # lexicographic, ties by index
+    o = _lex_order(F)
     rank = np.zeros(n, dtype=np.int64)
     tail1 = np.empty(n)
     tail2 = np.empty(n)
@@ -210,20 +248,33 @@ def _fronts_2d(F):
     for p in range(s1 - s0):
         order[s0 + p] = first[p]
         pos[first[p]] = p
+    key = np.empty(n, dtype=np.int64)
+    srt = np.empty(n, dtype=np.int64)
     for k in range(1, n_fronts):
         ps, pe = starts[k - 1], starts[k]
         s0, s1 = starts[k], starts[k + 1]
-        key = np.empty(s1 - s0, dtype=np.int64)
+        size = s1 - s0
+        if size == 1:  # nothing to order (common: penalised problems give chains of fronts)
+            order[s0] = lex[s0]
+            pos[lex[s0]] = 0
+            continue
+        # Along front k-1 in lexicographic order f1 rises and f2 falls, so j's dominators
+        # there (f1 and f2 no larger than j's) are a window [b, a); both ends only move
+        # forward as j walks front k in the same order.
+        a = ps
+        b = ps
         for p in range(s0, s1):
             j = lex[p]
+            while a < pe and F[lex[a], 0] <= F[j, 0]:
+                a += 1
+            while b < pe and F[lex[b], 1] > F[j, 1]:
+                b += 1
             last = -1
-            for q in range(ps, pe):  # every member of front k-1 that dominates j
-                i = order[q]
-                if F[i, 0] <= F[j, 0] and F[i, 1] <= F[j, 1] and pos[i] > last:
-                    last = pos[i]
+            for q in range(b, a):
+                last = max(last, pos[lex[q]])
             key[p - s0] = last * n + j
-        srt = np.argsort(key, kind="mergesort")
-        for p in range(s1 - s0):
+        _stable_argsort(key[:size], srt[:size])
+        for p in range(size):
             j = lex[s0 + srt[p]]
             order[s0 + p] = j
             pos[j] = p
@@ -235,27 +286,33 @@ def _crowding(F, order, starts):
     """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded."""
     n, m = F.shape
     crowd = np.zeros(n)
+    vals = np.empty(n)
+    so = np.empty(n, dtype=np.int64)
     for f in range(len(starts) - 1):
         members = order[starts[f]:starts[f + 1]]
         size = len(members)
-        vals = np.empty(size)
+        if size <= 2:  # both ends of every objective: infinite
+            for p in range(size):
+                crowd[members[p]] = np.inf
+            continue
         for k in range(m):
             for p in range(size):
                 vals[p] = F[members[p], k]
-            so = np.argsort(vals, kind="mergesort")  # MATLAB's sort is stable
+            _stable_argsort(vals[:size], so[:size])  # MATLAB's sort is stable
             span = abs(vals[so[0]] - vals[so[size - 1]])
             crowd[members[so[0]]] += np.inf
             if span > 0.0:  # a zero range (only clones) leaves interiors at 0, not 0/0 = NaN
                 for p in range(1, size - 1):
                     crowd[members[so[p]]] += abs(vals[so[p + 1]] - vals[so[p - 1]]) / span
-            if size > 1:
-                crowd[members[so[size - 1]]] += np.inf
+            crowd[members[so[size - 1]]] += np.inf
     return crowd
 
 
 @njit(cache=True)
 def _rank_and_crowding(F):
-    if F.shape[1] == 2:
+    # NaN objectives never dominate nor are dominated in Yarpiz's test; the sweep's ordering
+    # cannot express that, so such sets take the literal path
+    if F.shape[1] == 2 and not np.isnan(F).any():
         rank, order, starts = _fronts_2d(F)
     else:
         rank, order, starts = _fronts_general(F)
@@ -303,7 +360,7 @@ def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray,
 def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
     """The fronts of F as index arrays, each in Yarpiz's order."""
     F = np.ascontiguousarray(F, dtype=np.float64)
-    use_2d = F.shape[1] == 2 and not general
+    use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
     _, order, starts = _fronts_2d(F) if use_2d else _fronts_general(F)
     return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
 
