@@ -29,6 +29,7 @@ def first_step_problem(sid: str = "s5") -> WaypointProblem:
 
 def zero_cost(U: np.ndarray) -> np.ndarray:
     """A free two-objective function (ZDT1-like on two variables)."""
+    U = np.clip(U, 0.0, 1.0)  # NSGA-II reference mutants may leave the box
     g = 1.0 + 9.0 * U[:, 1]
     return np.column_stack([U[:, 0], g * (1.0 - np.sqrt(U[:, 0] / g))])
 

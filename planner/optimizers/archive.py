@@ -30,28 +30,6 @@ def nondominated_mask_general(F: np.ndarray) -> np.ndarray:
     return ~np.any(le & lt, axis=0)
 
 
-def _nondominated_groups_2d(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Lexicographic sort of a 2-objective set and the non-dominance of each duplicate group.
-
-    Returns ``order`` (the sort), ``group`` (group id of each sorted row; identical objective
-    vectors share a group) and ``keep`` (per sorted row: no row of an earlier group dominates it).
-    A row is dominated iff some earlier group has f2 <= its f2 (equal vectors never dominate).
-    """
-    order = np.lexsort((F[:, 1], F[:, 0]))
-    S = F[order]
-    n = len(S)
-    new = np.ones(n, dtype=bool)
-    new[1:] = np.any(S[1:] != S[:-1], axis=1)
-    group = np.cumsum(new) - 1
-    starts = np.flatnonzero(new)
-    prefix_min = np.minimum.accumulate(S[:, 1])
-    # minimum f2 over all rows strictly before each group's first row
-    before = np.full(len(starts), np.inf)
-    before[1:] = prefix_min[starts[1:] - 1]
-    keep = S[:, 1] < before[group]
-    return order, group, keep
-
-
 def nondominated_mask(F: np.ndarray, duplicates: str = "keep") -> np.ndarray:
     """Mask of the non-dominated rows of F, in F's order.
 
@@ -59,34 +37,12 @@ def nondominated_mask(F: np.ndarray, duplicates: str = "keep") -> np.ndarray:
     ``"keep"`` keeps every copy (Yarpiz ``DetermineDomination``, [quirk]); ``"first"`` keeps the
     first copy in F's order (the fix of Mirjalili's ``UpdateArchive`` [bug]); ``"drop"`` removes
     every copy (the bug itself, for bug-compatibility only).  Two objectives use an
-    O(n log n) sweep; more use the O(n^2) test.
+    O(n log n) sweep; more use the O(n^2) test (:func:`nondominated_mask_jit`).
     """
-    F = np.asarray(F, dtype=np.float64)
-    n = len(F)
-    if n == 0:
+    F = np.ascontiguousarray(np.atleast_2d(F), dtype=np.float64)
+    if F.shape[0] == 0:
         return np.zeros(0, dtype=bool)
-    if F.shape[1] != 2:
-        mask = nondominated_mask_general(F)
-        if duplicates == "keep":
-            return mask
-        _, first_idx, inverse, counts = np.unique(F, axis=0, return_index=True,
-                                                  return_inverse=True, return_counts=True)
-        inverse = inverse.ravel()
-        if duplicates == "first":
-            return mask & (np.arange(n) == first_idx[inverse])
-        return mask & (counts[inverse] == 1)
-    order, group, keep = _nondominated_groups_2d(F)
-    if duplicates == "first":
-        # the first copy in F's order is the smallest original index within its group
-        first = np.full(group[-1] + 1, n)
-        np.minimum.at(first, group, order)
-        keep = keep & (order == first[group])
-    elif duplicates == "drop":
-        sizes = np.bincount(group)
-        keep = keep & (sizes[group] == 1)
-    mask = np.zeros(n, dtype=bool)
-    mask[order[keep]] = True
-    return mask
+    return nondominated_mask_jit(F, DUPLICATE_MODES[duplicates])
 
 
 def dedupe_mask(F: np.ndarray, tol: float = 1e-12) -> np.ndarray:
