@@ -46,6 +46,18 @@ class Evaluator:
         return F
 
 
+REFERENCE_CAP_AT_5000 = 6000  # the evaluator's cap in reference mode at 50 x 100 (section 8)
+
+
+def budget_cap(variant: str, pop_size: int, iterations: int, needed: int = 0) -> int:
+    """The evaluator's cap: exactly ``N T`` in clean; in reference 6000 at 50 x 100, scaled
+    with ``N T`` for other sizes and never below what the run is known to need."""
+    if variant == "clean":
+        return pop_size * iterations
+    scaled = -(-REFERENCE_CAP_AT_5000 * pop_size * iterations // 5000)
+    return max(scaled, needed)
+
+
 def initial_population(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
                        pop_size: int, x0: np.ndarray | None = None) -> np.ndarray:
     """Uniform population in the box, or ``x0`` when the caller shares one across algorithms."""

@@ -44,7 +44,13 @@ import numpy as np
 from numba import njit
 
 from planner.optimizers import archive as A
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+from planner.optimizers.base import (
+    Evaluator,
+    OptimizeResult,
+    budget_cap,
+    check_params,
+    initial_population,
+)
 
 DEFAULTS = {
     "alpha": 0.1,  # grid inflation, Table 2
@@ -54,7 +60,6 @@ DEFAULTS = {
     "archive_size": 100,  # code default (section 9)
     "dedupe_tol": 1e-12,  # clean mode only (2.1)
 }
-BUDGET_CAP = {"reference": 6000}
 
 N_SPINS = 6  # per wolf: cell and member spins for the delta, beta and alpha wolves
 
@@ -452,7 +457,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     T = update_iterations(iterations, variant)
     lower = np.ascontiguousarray(lower, dtype=np.float64)
     upper = np.ascontiguousarray(upper, dtype=np.float64)
-    evaluate = Evaluator(fun, BUDGET_CAP.get(variant, N * iterations))
+    evaluate = Evaluator(fun, budget_cap(variant, N, iterations, N * (iterations + 1)))
     X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
     F = np.ascontiguousarray(evaluate(X))
     n_edges = n_grid - 1

@@ -13,7 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 from planner.optimizers import archive as A
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+from planner.optimizers.base import (
+    Evaluator,
+    OptimizeResult,
+    budget_cap,
+    check_params,
+    initial_population,
+)
 
 DEFAULTS = {
     "wep_min": 0.2,  # rho_min, Table 2
@@ -24,7 +30,6 @@ DEFAULTS = {
     "step_form": "canonical",  # "canonical": TDR*((ub-lb) r4 + lb); "range": TDR*(ub-lb) r4
     "duplicates": "first",  # Mirjalili's merge drops all copies [bug]; "drop" restores that
 }
-BUDGET_CAP = {"reference": 6000}
 
 
 def wep(t: int, T: int, wep_min: float = 0.2, wep_max: float = 1.0) -> float:
@@ -73,7 +78,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     clean = variant == "clean"
     N, D, T = pop_size, len(lower), iterations
     span = upper - lower
-    evaluate = Evaluator(fun, BUDGET_CAP.get(variant, N * T))
+    evaluate = Evaluator(fun, budget_cap(variant, N, T))
     U = initial_population(rng, lower, upper, N, x0)
     XA = FA = None
     for t in range(1, T + 1):

@@ -33,7 +33,13 @@ import numpy as np
 from numba import njit
 
 from planner.optimizers import archive as A
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+from planner.optimizers.base import (
+    Evaluator,
+    OptimizeResult,
+    budget_cap,
+    check_params,
+    initial_population,
+)
 
 DEFAULTS = {
     # Table 2 calls MSSA "parameter-free"; these are the values the paper leaves out (section 9).
@@ -45,7 +51,6 @@ DEFAULTS = {
     "step_form": "canonical",  # "canonical": c1*((ub-lb) c2 + lb) [quirk]; "range": c1*(ub-lb) c2
     "duplicates": "first",  # Mirjalili's merge drops all copies [bug]; "drop" restores that
 }
-BUDGET_CAP = {"reference": 6000}
 
 
 def c1_schedule(t: int, T: int, scale: float = 2.0, decay: float = 4.0) -> float:
@@ -278,7 +283,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     n_lead = n_leaders(N, prm["leader_share"])
     lower = np.ascontiguousarray(lower, dtype=np.float64)
     upper = np.ascontiguousarray(upper, dtype=np.float64)
-    evaluate = Evaluator(fun, BUDGET_CAP.get(variant, N * T))
+    evaluate = Evaluator(fun, budget_cap(variant, N, T))
     X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
     XA = np.empty((0, D))
     FA = None

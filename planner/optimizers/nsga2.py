@@ -16,8 +16,10 @@ Variants (section 8):
   output F1 is de-duplicated with the Yarpiz-family tolerance 1e-12.
 
 The zero-range crowding division (NaN in the reference) is a [bug], guarded in both variants.
-Ranking, crowding and sorting run in one numba kernel that follows Yarpiz's order of fronts and
-its stable sorts, so ties (clones are common here) break as in the MATLAB code.
+Ranking, crowding and sorting are numba kernels (an O(n log n) sweep for two objectives, Deb's
+O(M n^2) sort otherwise) that list each front in Yarpiz's order and sort stably as MATLAB
+does, so ties (clones are common here) break as in the reference code.  Random draws stay in
+numpy: two calls per generation.
 """
 
 from __future__ import annotations
@@ -28,7 +30,13 @@ import numpy as np
 from numba import njit
 
 from planner.optimizers import archive as A
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
+from planner.optimizers.base import (
+    Evaluator,
+    OptimizeResult,
+    budget_cap,
+    check_params,
+    initial_population,
+)
 
 DEFAULTS = {
     "p_crossover": 0.7,  # Table 2 "pc": crossover percentage -> nC = 2 round(pc N / 2)
@@ -38,7 +46,6 @@ DEFAULTS = {
     "clamp_mutants": None,  # None: the variant decides (reference no [quirk], clean yes)
     "dedupe_tol": 1e-12,  # clean mode's duplicate tolerance on the output F1 (section 2.1)
 }
-BUDGET_CAP = {"reference": 6000}  # at the paper's 50 x 100; scaled for other sizes
 
 
 def matlab_round(x: float) -> int:
@@ -114,7 +121,7 @@ def _stable_argsort(vals, out):
 
 
 @njit(cache=True)
-def _lex_order(F):
+def lex_order(F):
     """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
     (rare with real objectives) re-sorted stably by f2."""
     n = F.shape[0]
@@ -194,7 +201,7 @@ def _fronts_general(F):
 
 
 @njit(cache=True)
-def _fronts_2d(F):
+def _fronts_2d(F, limit):
     """The same output as :func:`_fronts_general` for two objectives, in about O(n log n).
 
     Ranks: sweep the points in lexicographic (f1, f2) order; front k dominates the next point
@@ -202,9 +209,11 @@ def _fronts_2d(F):
     smaller f1, and that test is monotone in k, so a binary search finds the rank.  Identical
     points never dominate each other and share a rank.  Yarpiz's order of front k+1 is by the
     position, in front k's order, of each member's last dominator there, then by index.
+    Fronts that start at or after position ``limit`` (cut by truncation anyway) keep their
+    lexicographic order.
     """
     n = F.shape[0]
-    o = _lex_order(F)
+    o = lex_order(F)
     rank = np.zeros(n, dtype=np.int64)
     tail1 = np.empty(n)
     tail2 = np.empty(n)
@@ -253,6 +262,9 @@ def _fronts_2d(F):
     for k in range(1, n_fronts):
         ps, pe = starts[k - 1], starts[k]
         s0, s1 = starts[k], starts[k + 1]
+        if s0 >= limit:
+            order[s0:] = lex[s0:]
+            break
         size = s1 - s0
         if size == 1:  # nothing to order (common: penalised problems give chains of fronts)
             order[s0] = lex[s0]
@@ -282,13 +294,16 @@ def _fronts_2d(F):
 
 
 @njit(cache=True)
-def _crowding(F, order, starts):
-    """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded."""
+def _crowding(F, order, starts, limit):
+    """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded; fronts
+    starting at or after ``limit`` are skipped (left at 0)."""
     n, m = F.shape
     crowd = np.zeros(n)
     vals = np.empty(n)
     so = np.empty(n, dtype=np.int64)
     for f in range(len(starts) - 1):
+        if starts[f] >= limit:
+            break
         members = order[starts[f]:starts[f + 1]]
         size = len(members)
         if size <= 2:  # both ends of every objective: infinite
@@ -309,26 +324,48 @@ def _crowding(F, order, starts):
 
 
 @njit(cache=True)
-def _rank_and_crowding(F):
+def _rank_and_crowding(F, limit):
+    """Rank and crowding, exact for every front that starts before position ``limit``."""
     # NaN objectives never dominate nor are dominated in Yarpiz's test; the sweep's ordering
     # cannot express that, so such sets take the literal path
     if F.shape[1] == 2 and not np.isnan(F).any():
-        rank, order, starts = _fronts_2d(F)
+        rank, order, starts = _fronts_2d(F, limit)
     else:
         rank, order, starts = _fronts_general(F)
-    return rank, _crowding(F, order, starts)
+    return rank, _crowding(F, order, starts, limit), starts
 
 
 @njit(cache=True)
-def _sort_population(F):
+def _sort_population(F, limit):
     """Yarpiz ``SortPopulation``: stable sort by crowding descending, then stable by rank.
 
+    Equivalently: the fronts in rank order, each in index order and then stably by crowding
+    descending.  Only the first ``limit`` positions are guaranteed (truncation cuts the rest).
     Returns the permutation, and rank and crowding in the new order.
     """
-    rank, crowd = _rank_and_crowding(F)
-    by_crowd = np.argsort(-crowd, kind="mergesort")
-    by_rank = np.argsort(rank[by_crowd], kind="mergesort")
-    perm = by_crowd[by_rank]
+    n = F.shape[0]
+    rank, crowd, starts = _rank_and_crowding(F, limit)
+    perm = np.empty(n, dtype=np.int64)
+    fill = starts[:-1].copy()
+    for i in range(n):
+        perm[fill[rank[i] - 1]] = i
+        fill[rank[i] - 1] += 1
+    vals = np.empty(n)
+    so = np.empty(n, dtype=np.int64)
+    seg = np.empty(n, dtype=np.int64)
+    for k in range(len(starts) - 1):
+        s0, s1 = starts[k], starts[k + 1]
+        if s0 >= limit:
+            break
+        size = s1 - s0
+        if size < 2:
+            continue
+        for p in range(size):
+            seg[p] = perm[s0 + p]
+            vals[p] = -crowd[seg[p]]
+        _stable_argsort(vals[:size], so[:size])
+        for p in range(size):
+            perm[s0 + p] = seg[so[p]]
     return perm, rank[perm], crowd[perm]
 
 
@@ -336,12 +373,12 @@ def _sort_population(F):
 def _survive(F, n_keep):
     """One generation's selection: sort the merged set, keep the first ``n_keep``, then rank,
     crowd and sort the survivors again (Yarpiz does both).  Indices into F, and their ranks."""
-    perm, _, _ = _sort_population(F)
+    perm, _, _ = _sort_population(F, n_keep)
     keep = perm[:n_keep]
     Fk = np.empty((n_keep, F.shape[1]))
     for p in range(n_keep):
         Fk[p] = F[keep[p]]
-    perm2, rank, _ = _sort_population(Fk)
+    perm2, rank, _ = _sort_population(Fk, n_keep)
     return keep[perm2], rank
 
 
@@ -353,21 +390,23 @@ def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray,
     F = np.ascontiguousarray(F, dtype=np.float64)
     if general:
         rank, order, starts = _fronts_general(F)
-        return rank, _crowding(F, order, starts)
-    return _rank_and_crowding(F)
+        return rank, _crowding(F, order, starts, len(F))
+    rank, crowd, _ = _rank_and_crowding(F, len(F))
+    return rank, crowd
 
 
 def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
     """The fronts of F as index arrays, each in Yarpiz's order."""
     F = np.ascontiguousarray(F, dtype=np.float64)
     use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
-    _, order, starts = _fronts_2d(F) if use_2d else _fronts_general(F)
+    _, order, starts = _fronts_2d(F, len(F)) if use_2d else _fronts_general(F)
     return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
 
 
 def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
-    return _sort_population(np.ascontiguousarray(F, dtype=np.float64))
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    return _sort_population(F, len(F))
 
 
 # ------------------------------------------------------------------------------------------
@@ -417,15 +456,6 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
     return Y
 
 
-def budget_cap(variant: str, pop_size: int, iterations: int, needed: int) -> int:
-    """The evaluator's cap: exactly ``N T`` in clean; 6000 at 50 x 100 in reference (section 8),
-    scaled with N T for other sizes and never below what the run needs."""
-    if variant == "clean":
-        return pop_size * iterations
-    scaled = math.ceil(BUDGET_CAP["reference"] * pop_size * iterations / 5000)
-    return max(scaled, needed)
-
-
 def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
         rng: np.random.Generator, variant: str = "reference", x0=None,
         **params) -> OptimizeResult:
@@ -443,7 +473,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
 
     X = initial_population(rng, lower, upper, N, x0)
     F = evaluate(X)
-    perm, rank, _ = _sort_population(F)
+    perm, rank, _ = _sort_population(F, N)
     X, F = X[perm], F[perm]
     for n_children, n_mutants in schedule:
         pairs = n_children // 2

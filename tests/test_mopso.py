@@ -1,0 +1,206 @@
+"""MOPSO, Yarpiz YPEA121 (specs/optimizers.md section 6) and its section 12 unit checks.
+
+The compiled kernels are checked against the shared, plain-numpy machinery of
+``planner.optimizers.archive`` (given the same uniform draws, the same answers).
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+from analysis.metrics import igd_plus
+from planner.optimizers import archive as A
+from planner.optimizers import minimize
+from planner.optimizers.mopso import (
+    DEFAULTS,
+    Repository,
+    _dedupe,
+    _delete_members,
+    _fly,
+    _grid_cells,
+    _nondominated_keep,
+    _select_leaders,
+    budget_cap,
+    expected_mutants,
+    mutation_probability,
+)
+from planner.zdt import zdt1, zdt_front
+
+
+def test_mutation_schedule():
+    assert mutation_probability(1, 100) == 1.0
+    assert mutation_probability(10, 100) == pytest.approx(0.39, abs=0.005)
+    assert mutation_probability(30, 100) == pytest.approx(0.03, abs=0.002)
+    assert mutation_probability(100, 100) == 0.0
+    assert mutation_probability(1, 1) == 1.0  # T = 1: 0/0 in the formula
+    # about 9.5 N extra evaluations over 100 iterations (section 6), so about 5525 in all
+    assert 50 + 5000 + expected_mutants(50, 100) == pytest.approx(5525, abs=5)
+    assert budget_cap("reference", 50, 100) == 6000 and budget_cap("clean", 50, 100) == 5000
+
+
+def test_grid_has_8_edges_and_9_cells_per_objective():
+    rng = np.random.default_rng(0)
+    F = rng.random((30, 2))
+    edges = A.grid_edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"])
+    assert edges.shape == (2, 8)
+    cells = _grid_cells(F, DEFAULTS["n_grid"], DEFAULTS["alpha"])
+    assert np.array_equal(cells, A.grid_index(F, edges))
+    sub = np.column_stack([cells // 9, cells % 9])
+    assert sub.min() >= 1 and sub.max() <= 7  # members fill the 7 inner cells only
+    # the inflated minimum is in the first inner cell; beyond the range, the open cells
+    probe = np.vstack([edges[:, 0], edges[:, 0] - 1.0, edges[:, -1] + 1.0])
+    assert list(A.grid_index(probe, edges)) == [1 * 9 + 1, 0, 8 * 9 + 8]
+
+
+finite = st.floats(-3, 3, allow_nan=False, width=32)
+coarse = st.integers(0, 4).map(float)
+fronts2 = hnp.arrays(np.float64, st.tuples(st.integers(1, 60), st.just(2)),
+                     elements=st.one_of(finite, coarse))
+
+
+@settings(max_examples=120, deadline=None)
+@given(fronts2)
+def test_kernels_match_the_shared_machinery(F):
+    assert np.array_equal(_nondominated_keep(F), A.nondominated_mask(F, "keep"))
+    assert np.array_equal(_dedupe(F, 1e-12), A.dedupe_mask(F, 1e-12))
+    assert np.array_equal(_dedupe(F, 0.5), A.dedupe_mask(F, 0.5))
+    assert np.array_equal(_grid_cells(F, 7, 0.1), A.grid_index(F, A.grid_edges(F, 8, 0.1)))
+    F3 = np.column_stack([F, F[:, ::-1].sum(axis=1)])
+    assert np.array_equal(_nondominated_keep(F3), A.nondominated_mask(F3, "keep"))
+
+
+class Scripted:
+    """Stands in for a Generator: replays uniforms, ``integers(n)`` as ``floor(u n)``."""
+
+    def __init__(self, u):
+        self.u = list(u)
+
+    def random(self):
+        return self.u.pop(0)
+
+    def integers(self, n):
+        return min(int(self.u.pop(0) * n), n - 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 6), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
+def test_leader_and_deletion_roulettes_match_the_shared_ones(cells, seed):
+    cells = np.array(cells, dtype=np.int64)
+    u = np.random.default_rng(seed).random(2 * len(cells))
+    leaders = _select_leaders(cells, 2.0, u)
+    rng = Scripted(u)
+    for k in leaders:
+        assert k == A.grid_select(cells, rng, lambda n: np.exp(-2.0 * n), "yarpiz")
+    n_remove = len(cells) // 2
+    alive = _delete_members(cells, n_remove, 2.0, u)
+    assert np.array_equal(alive, A.grid_delete(cells, n_remove, Scripted(u),
+                                               lambda n: np.exp(2.0 * n), "yarpiz"))
+
+
+def test_velocity_reflection_flag():
+    X = np.array([[0.9, 0.5]])
+    V = np.array([[0.5, 0.0]])
+    u = np.zeros(4)  # r1 = r2 = 0: only inertia moves the particle
+    for reflect, sign in [(False, 1.0), (True, -1.0)]:
+        Vc = V.copy()
+        Xn = _fly(X, Vc, X, X, 1.0, 2.0, 2.0, np.zeros(2), np.ones(2), reflect, u)
+        assert np.array_equal(Xn, [[1.0, 0.5]]) and Vc[0, 0] == sign * 0.5
+
+
+swarms = st.lists(hnp.arrays(np.float64, st.tuples(st.integers(1, 25), st.just(2)),
+                             elements=st.one_of(coarse, st.floats(0, 4, width=32))),
+                  min_size=1, max_size=8)
+
+
+@settings(max_examples=80, deadline=None)
+@given(swarms, st.integers(2, 12), st.sampled_from(["reference", "clean"]),
+       st.integers(0, 2**32 - 1))
+def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap, variant,
+                                                                        seed):
+    prm = {**DEFAULTS, "repository_size": cap}
+    tol = 1e-12 if variant == "clean" else -1.0
+    rng = np.random.default_rng(seed)
+    rep = Repository(1, 2)
+    for F in seq:
+        rep.update(F[:, :1].copy(), F, prm, tol, rng)
+        assert 1 <= len(rep.F) <= cap
+        assert A.nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
+        assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting
+        if variant == "clean":
+            assert A.dedupe_mask(rep.F, 1e-12).all()
+        assert np.array_equal(rep.X[:, 0], rep.F[:, 0])  # X and F rows stay paired
+
+
+def test_reference_repository_keeps_exact_duplicates_clean_drops_them():
+    # every particle lands on the same two objective vectors: Yarpiz keeps every copy [quirk]
+    def coarse_fun(X):
+        return np.column_stack([X[:, 0] > 0.5, X[:, 0] <= 0.5]).astype(float)
+
+    sizes = {}
+    for variant in ("reference", "clean"):
+        res = minimize("mopso", coarse_fun, np.zeros(2), np.ones(2), pop_size=20,
+                       iterations=10, rng=np.random.default_rng(0), variant=variant,
+                       repository_size=30)
+        assert A.nondominated_mask(res.F, "keep").all() and len(res.F) <= 30
+        sizes[variant] = len(np.unique(res.F, axis=0)), len(res.F)
+    assert sizes["reference"][1] > sizes["reference"][0]  # duplicates piled up
+    assert sizes["clean"][0] == sizes["clean"][1] == 2
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31), st.integers(2, 30), st.integers(1, 15),
+       st.sampled_from(["reference", "clean"]), st.integers(2, 15))
+def test_run_invariants(seed, pop, iters, variant, cap):
+    res = minimize("mopso", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
+                   rng=np.random.default_rng(seed), variant=variant, repository_size=cap)
+    assert 1 <= len(res.F) <= cap
+    assert A.nondominated_mask(res.F, "keep").all()
+    assert np.allclose(zdt1(res.X), res.F)
+    if variant == "clean":
+        assert res.n_evals == pop * iters
+    else:
+        assert pop * (1 + iters) <= res.n_evals <= budget_cap("reference", pop, iters)
+
+
+def test_same_seed_same_repository():
+    runs = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
+                     rng=np.random.default_rng(7), variant=v) for v in ("clean", "clean")]
+    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
+    ref = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
+                    rng=np.random.default_rng(7)) for _ in range(2)]
+    assert np.array_equal(ref[0].X, ref[1].X) and ref[0].n_evals == ref[1].n_evals
+
+
+def test_parameters_are_overridable():
+    res = minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
+                   rng=np.random.default_rng(0), c1=1.0, n_grid=10, repository_size=12,
+                   reflect_velocity=True, dedupe_tol=1e-9)
+    assert res.params["c1"] == 1.0 and res.params["n_grid"] == 10 and len(res.F) <= 12
+    with pytest.raises(ValueError, match="unknown parameter"):
+        minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=10, iterations=2,
+                 rng=np.random.default_rng(0), inertia=0.4)
+
+
+@pytest.mark.parametrize("variant", ["reference", "clean"])
+def test_quality_on_zdt1_beats_random_search(variant):
+    """IGD+ on 2-variable ZDT1 at 50 x 100, seeds 0-9, against a 1000-point front.
+
+    Measured: reference median 0.0055 (seeds 0.0050-0.0065), clean 0.0056 (0.0050-0.0071).
+    The repository holds 100 members; 100 points spread perfectly along the front would score
+    0.0023, and grid-based deletion keeps a less even spread.  A random search with the same
+    5000 evaluations (its non-dominated subset) scores 0.0175-0.0229, median 0.0204.  The
+    bound 0.009 is met by every seed of ours and by no seed of random search; the median bound
+    0.0065 is a third of random search's median.
+    """
+    Z = zdt_front("zdt1", 1000)
+    ours, rand = [], []
+    for seed in range(10):
+        res = minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
+                       rng=np.random.default_rng(seed), variant=variant)
+        ours.append(igd_plus(res.F, Z))
+        F = zdt1(np.random.default_rng(100 + seed).random((5000, 2)))
+        rand.append(igd_plus(F[A.nondominated_mask(F)], Z))
+    assert max(ours) < 0.009 < min(rand)
+    assert np.median(ours) < 0.0065
