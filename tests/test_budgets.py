@@ -72,3 +72,15 @@ def test_mopso_reference_count_is_random_but_reproducible():
                        rng=np.random.default_rng(s)).n_evals for s in (0, 0, 1, 2)]
     assert counts[0] == counts[1]
     assert len(set(counts)) > 1
+
+
+def test_the_evaluator_enforces_its_cap_and_reference_caps_scale():
+    from planner.optimizers.base import BudgetExceeded, Evaluator, budget_cap
+
+    ev = Evaluator(lambda X: np.zeros((len(X), 2)), cap=10)
+    ev(np.zeros((10, 2)))
+    with pytest.raises(BudgetExceeded):
+        ev(np.zeros((1, 2)))
+    assert budget_cap("reference", 50, 100) == 6000 and budget_cap("clean", 50, 100) == 5000
+    assert budget_cap("reference", 100, 100) == 12000  # 100 x 100 runs are not refused
+    assert budget_cap("reference", 2, 1, needed=50) == 50

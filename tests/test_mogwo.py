@@ -15,7 +15,6 @@ from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mogwo as G
-from planner.optimizers.base import BudgetExceeded
 
 
 class ScriptedRng:
@@ -259,12 +258,6 @@ def test_budget(variant, evals):
     assert res.n_evals == evals == sum(calls)
     assert len(calls) == evals // 50  # the initial wolves, then one sweep per iteration
     assert 1 <= len(res.X) <= 100
-
-
-def test_reference_cap_is_enforced():
-    with pytest.raises(BudgetExceeded):
-        minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=100, iterations=60,
-                 rng=np.random.default_rng(0))
 
 
 def test_clean_single_iteration_is_the_initial_archive():

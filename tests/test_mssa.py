@@ -16,7 +16,6 @@ from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mssa as S
-from planner.optimizers.base import BudgetExceeded
 
 
 class ScriptedRng:
@@ -169,12 +168,6 @@ def test_budget_is_5000(variant):
     assert res.n_evals == 5000
     assert res.algorithm == "mssa" and res.variant == variant
     assert 1 <= len(res.X) <= 100
-
-
-def test_reference_cap_is_enforced():
-    with pytest.raises(BudgetExceeded):
-        minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=100, iterations=61,
-                 rng=np.random.default_rng(0))
 
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])
