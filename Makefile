@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install test lint study smoke report sql bench clean
+.PHONY: install test lint study smoke report sql bench verify clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -43,10 +43,17 @@ report: $(STAMP)
 	$(PY) -m pipeline report $(STUDY)
 
 sql: $(STAMP)
+	@test -n "$(Q)" || { echo 'usage: make sql Q="SELECT ..." [STUDY=results/paper]'; exit 2; }
 	$(PY) -m pipeline sql $(STUDY) "$(Q)"
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_waypoint.py
+	$(PY) benchmarks/bench_flight.py
+	$(PY) benchmarks/validate_zdt.py
+	$(PY) benchmarks/bench_study.py
+
+verify: $(STAMP)
+	$(PY) -m pipeline verify $(STUDY)
 
 clean:
 	rm -rf results build .pytest_cache .ruff_cache
