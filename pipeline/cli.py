@@ -136,6 +136,14 @@ def _verify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from analysis.report import build_report, status_line
+
+    path = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
+    print(f"report: {path} ({status_line(Path(args.dir))})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -166,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("verify", help="re-check a finished study from its files")
     v.add_argument("dir", help="study folder")
     v.set_defaults(func=_verify)
+    p = sub.add_parser("report", help="build DIR/report/ (report.md, tables, figures)")
+    p.add_argument("dir", help="study folder")
+    p.set_defaults(func=_report)
     return parser
 
 

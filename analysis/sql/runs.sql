@@ -1,0 +1,13 @@
+-- Run-level values behind Tables 6-8: one row per mission, for the per-scenario
+-- Kruskal-Wallis / Mann-Whitney tests, the box plots and the mean-case runs.
+SELECT
+    scenario,
+    algorithm,
+    run,
+    path_length_km,
+    flight_time_s,
+    planning_wall_s,
+    mission_time_wall_s
+FROM missions
+ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+         algorithm, run;

@@ -1,0 +1,257 @@
+"""The report: SQL tables over a tiny real study, statistics from the SQL scores, figures,
+report.md, partial and empty stores, the `report` command, the literal ablation config."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from analysis import paper, report
+from analysis import stats as st
+from analysis.figures import cd_groups
+from pipeline import store
+from pipeline.catalog import connect
+from pipeline.config import load_config
+from pipeline.runner import run_study
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "tests" / "data" / "report_tiny.toml"
+CFG = load_config(CONFIG)
+N_SCEN, N_ALG, N_RUNS = len(CFG.scenarios), len(CFG.algorithms), CFG.runs
+FRAMES = 4  # the GIF is checked, not watched
+ENV = {**os.environ, "OMP_NUM_THREADS": "1"}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory) -> Path:
+    """The tiny study, with a `clean` sibling (a copy) so the comparison section is built."""
+    base = tmp_path_factory.mktemp("report")
+    out = base / "report_tiny"
+    summary = run_study(CFG, out, executor="serial")
+    assert summary.done == N_SCEN * N_ALG * N_RUNS and not summary.failed
+    shutil.copytree(out, base / "clean")
+    return out
+
+
+@pytest.fixture(scope="module")
+def built(study) -> Path:
+    return report.build_report(study, gif_frames=FRAMES)
+
+
+# ----------------------------------------------------------------------------------- SQL
+
+EXPECTED_ROWS = {
+    "table3_ms": N_SCEN * N_ALG, "table4_hv": N_SCEN * N_ALG,
+    "table5_c": N_SCEN * N_ALG * (N_ALG - 1), "table6_pl_et": N_SCEN * N_ALG,
+    "table7_pl_ranks": N_SCEN * N_ALG, "table8_time_ranks": N_SCEN * N_ALG,
+    "table9_pl_pairs": N_ALG * (N_ALG - 1) // 2, "table10_time_pairs": N_ALG * (N_ALG - 1) // 2,
+    "runs": N_SCEN * N_ALG * N_RUNS, "front_runs": N_SCEN * N_ALG * N_RUNS,
+    "mean_case": N_SCEN * N_ALG, "z_fluctuation": N_SCEN * N_ALG,
+}
+
+
+def _ends_with_order_by(sql: str) -> bool:
+    """Whether the outermost query's last clause is ORDER BY (not one inside a window)."""
+    body = re.sub(r"--[^\n]*", "", sql).upper()
+    depth, top = 0, []
+    for ch in body:  # keep only the text at parenthesis depth 0
+        depth += ch == "("
+        top.append(ch if depth == 0 else " ")
+        depth -= ch == ")"
+    flat = " ".join("".join(top).split())
+    at = flat.rfind("ORDER BY")
+    return at >= 0 and not re.search(r"\b(SELECT|FROM|WHERE|GROUP|QUALIFY|LIMIT)\b", flat[at:])
+
+
+def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(built, study):
+    files = {p.stem: p for p in report.sql_files()}
+    assert set(files) == set(EXPECTED_ROWS)
+    con = connect(study)
+    try:
+        for name, path in files.items():
+            assert _ends_with_order_by(path.read_text()), name
+            df = report.run_sql(con, name)
+            assert len(df) == EXPECTED_ROWS[name], name
+            assert df.notna().any(axis=None), name
+    finally:
+        con.close()
+
+
+def test_ranks_and_rank_sums_from_sql_match_analysis_stats(built, study):
+    con = connect(study)
+    try:
+        t7 = report.run_sql(con, "table7_pl_ranks")
+        t9 = report.run_sql(con, "table9_pl_pairs")
+        missions = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m "
+                               "FROM missions GROUP BY ALL ORDER BY ALL").df()
+    finally:
+        con.close()
+    algs = report.alg_order(t7["algorithm"])
+    X = t7.pivot(index="scenario", columns="algorithm", values="score")[algs].to_numpy()
+    # Scores are the SQL means of the missions table.
+    want = missions.pivot(index="scenario", columns="algorithm", values="m")[algs].to_numpy()
+    np.testing.assert_allclose(X, want, rtol=1e-12)
+    res = st.friedman(X)
+    sql_ranks = t7.pivot(index="scenario", columns="algorithm", values="rank")[algs]
+    np.testing.assert_array_equal(sql_ranks.to_numpy(dtype=float), res.ranks)
+    sums = dict(zip(algs, res.rank_sums, strict=True))
+    for r in t9.itertuples():
+        assert r.difference == pytest.approx(abs(sums[r.algorithm_i] - sums[r.algorithm_j]))
+
+
+def test_average_ranks_in_sql_for_ties():
+    """rank() + (ties - 1) / 2 is scipy's average rank (checked on a tied block)."""
+    import duckdb
+
+    x = [1.0, 2.0, 2.0, 3.0, 2.0]
+    got = duckdb.sql(
+        "SELECT v, rank() OVER (ORDER BY v) + (count(*) OVER (PARTITION BY v) - 1) / 2.0 AS r "
+        f"FROM (SELECT unnest({x}) AS v, generate_subscripts({x}, 1) AS i) ORDER BY i").fetchall()
+    from scipy.stats import rankdata
+    assert [r for _, r in got] == list(rankdata(x))
+
+
+# ----------------------------------------------------------------------------------- report
+
+
+def test_report_builds_tables_figures_and_the_verdict(built, study):
+    text = built.read_text()
+    out = built.parent
+    for name in ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "table7_pl_ranks",
+                 "table8_time_ranks", "table9_pl_pairs", "table10_time_pairs"):
+        assert (out / "tables" / f"{name}.csv").stat().st_size > 0
+        assert (out / "tables" / f"{name}.md").read_text().startswith("## Table")
+    for heading in ("## 1. What the study finds", "## 2. The store", "## 3. Tables 3-10",
+                    "## 4. Statistics", "## 5. Figures", "## 6. Paper protocol beside the clean",
+                    "## 7. The paper's errata"):
+        assert heading in text
+    manifest = store.read_manifest(study)
+    assert manifest["content_sha256"] in text and "(matches the files)" in text
+    assert "Complete: all 30 missions" in text and "PARTIAL" not in text
+    # Every figure the report links exists and is a real image.
+    linked = re.findall(r"\]\(figures/([^)]+)\)", text)
+    names = set(linked)
+    assert {"box_path_length_km.png", "box_flight_time_s.png", "cd_path_length.png",
+            "fig3_fronts_s1.png", "fig4_path_s5_momvo.png", "fig5_tracking_s5_momvo.png",
+            "fig9_tracking_s5_mopso.png", "animation_s5_momvo.gif"} <= names
+    for name in linked:
+        with Image.open(out / "figures" / name) as im:
+            assert im.size[0] > 200
+            if name.endswith(".gif"):
+                assert im.n_frames == FRAMES
+    # The errata are listed, and the paper's own statistics recomputed.
+    assert text.count("\n10. ") == 1 and "F_F = 27.2500 (printed 27.25)" in text
+
+
+def test_paper_values_sit_beside_ours(built):
+    t3 = pd.read_csv(built.parent / "tables" / "table3_ms.csv")
+    s1 = t3[t3["scenario"] == "s1"].set_index("algorithm")
+    for alg in CFG.algorithms:
+        assert s1.loc[alg, "paper_mean"] == paper.TABLE3_MS[alg]["mean"]
+    assert t3[t3["scenario"] != "s1"]["paper_mean"].isna().all()
+    t6 = pd.read_csv(built.parent / "tables" / "table6_pl_et.csv")
+    row = t6[(t6["scenario"] == "s5") & (t6["algorithm"] == "momvo")].iloc[0]
+    assert row["paper_pl_mean"] == paper.TABLE6_PL["s5"]["momvo"]["mean"]
+    assert row["paper_et_mean"] == paper.TABLE6_ET["s5"]["momvo"]["mean"]
+    assert (t6["runs_expected"] == N_RUNS).all()
+    t9 = pd.read_csv(built.parent / "tables" / "table9_pl_pairs.csv")
+    r = t9[(t9["algorithm_i"] == "mssa") & (t9["algorithm_j"] == "momvo")].iloc[0]
+    assert r["paper_difference"] == 6 and bool(r["paper_underlined"])
+
+
+def test_verdict_names_the_best_algorithm_from_the_numbers(built, study):
+    con = connect(study)
+    try:
+        means = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m FROM missions "
+                            "GROUP BY ALL ORDER BY ALL").df()
+    finally:
+        con.close()
+    wide = means.pivot(index="scenario", columns="algorithm", values="m")
+    algs = report.alg_order(wide.columns)
+    res = st.friedman(wide[algs].to_numpy())
+    best = [a for a, r in zip(algs, res.mean_ranks, strict=True) if r == res.mean_ranks.min()]
+    text = built.read_text()
+    verdict = text[text.index("**Path length**"):text.index("**Elapsed time")]
+    assert f"Best: {report.names(best)} (" in verdict
+    assert f"F_F = {res.iman_davenport:.2f}" in verdict
+
+
+# ----------------------------------------------------------------------------------- bad input
+
+
+def test_partial_store_names_missing_missions_and_marks_tables(study, tmp_path):
+    part = tmp_path / "partial"
+    shutil.copytree(study, part, ignore=shutil.ignore_patterns("report"))
+    store.mission_path(part, "missions", "s1", "mogwo", 1).unlink()  # interrupted mid-write
+    store.remove_mission(part, ("s5", "nsga2", 2))
+    path = report.build_report(part, gif_frames=0)
+    text = path.read_text()
+    assert "PARTIAL STORE: 2 of 30 missions are missing" in text
+    assert "s1/mogwo run 1" in text and "s5/nsga2 run 2" in text
+    assert "s1/mogwo: n = 2 of 3 runs" in text and "s5/nsga2: n = 2 of 3 runs" in text
+    for name in ("table3_ms", "table6_pl_et", "table7_pl_ranks", "table9_pl_pairs"):
+        assert "n = 2 of 3 runs" in (path.parent / "tables" / f"{name}.md").read_text(), name
+    assert "does NOT match" in text  # the manifest's hash is of the full store
+    assert report.status_line(part) == "PARTIAL: 2 of 30 missions missing"
+
+
+def test_manifest_marked_incomplete_and_empty_store(study, tmp_path):
+    full = tmp_path / "full"
+    shutil.copytree(study, full, ignore=shutil.ignore_patterns("report"))
+    manifest = json.loads((full / "manifest.json").read_text())
+    store.write_json(full / "manifest.json", {**manifest, "complete": False})
+    inv = report.inventory(full)
+    assert inv.partial and not inv.missing
+    assert "marks the study incomplete" in " ".join(report._status_lines(inv))
+    flagged = tmp_path / "flagged"
+    shutil.copytree(study, flagged, ignore=shutil.ignore_patterns("report", "tables"))
+    manifest = json.loads((flagged / "manifest.json").read_text())
+    store.write_json(flagged / "manifest.json", {**manifest, "complete": False})
+    text = report.build_report(flagged).read_text()  # no missions at all
+    assert "PARTIAL STORE: 30 of 30 missions are missing" in text
+    assert "s1/mogwo runs 0-2" in text and "no table or figure could be built" in text
+
+
+def cli(*argv):
+    return subprocess.run([sys.executable, "-m", "pipeline", *map(str, argv)], cwd=ROOT,
+                          capture_output=True, text=True, env=ENV)
+
+
+def test_report_on_a_missing_or_empty_folder_exits_2_with_one_line(tmp_path):
+    r = cli("report", tmp_path / "nowhere")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip().count("\n") == 0 and "no such study folder" in r.stderr
+    (tmp_path / "empty").mkdir()
+    r = cli("report", tmp_path / "empty")
+    assert r.returncode == 2 and "not a study folder" in r.stderr
+    assert not (tmp_path / "empty" / "report").exists()
+
+
+# ----------------------------------------------------------------------------------- pieces
+
+
+def test_compress_missing_and_cd_groups():
+    keys = [("s1", "mogwo", r) for r in (0, 1, 2, 5)] + [("s2", "momvo", 3)]
+    assert report.compress_missing(keys) == ["s1/mogwo runs 0-2, 5", "s2/momvo run 3"]
+    # Demsar's example shape: ranks 1, 2, 2.5, 4 with CD 1.6 -> groups {1, 2, 2.5}, {2.5, 4}.
+    assert cd_groups([2.5, 1.0, 4.0, 2.0], 1.6) == [(0, 2), (2, 3)]
+    assert cd_groups([1.0, 3.0], 1.0) == []
+
+
+def test_literal_config_reads_the_paper_literally():
+    paper_cfg = load_config(ROOT / "configs" / "paper.toml")
+    lit = load_config(ROOT / "configs" / "literal.toml")
+    assert lit.name == "literal" and lit.flight == {"paper_literal": True}
+    assert lit.scenario("s3").world.constraint == "paper"
+    same = ("seed", "scenarios", "algorithms", "runs", "pop_size", "iterations", "variant")
+    assert all(getattr(lit, k) == getattr(paper_cfg, k) for k in same)
