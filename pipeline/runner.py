@@ -21,6 +21,7 @@ from pipeline import store
 from pipeline.catalog import build_catalog
 from pipeline.config import StudyConfig
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
+from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
     "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",  # node IP 127.0.0.1: loopback-only listeners
@@ -206,6 +207,13 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     """Run every mission of ``cfg`` that is not complete in ``out``; return a summary."""
     t0 = time.perf_counter()
     root = Path(out)
+    previous = store.read_manifest(root)
+    if previous is not None and previous.get("config") != cfg.to_dict():
+        raise ConfigError(f"{root}: holds the study {previous.get('study')!r} of another config; "
+                          "choose another --out (or delete the folder)")
+    if previous is not None and previous.get("git_commit") not in (None, _git_commit()):
+        print(f"warning: {root} was started at commit {str(previous['git_commit'])[:10]}; "
+              "missions already there are kept, new ones use the current code", file=stream)
     root.mkdir(parents=True, exist_ok=True)
     swept = store.sweep_tmp(root)
     specs = mission_specs(cfg)
@@ -219,14 +227,16 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
           f"{', ' + str(workers) + ' workers' if executor == 'ray' and not ray_address else ''})"
           + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
     progress = Progress(len(todo), stream)
-    if not todo:
-        failed = []
-    elif executor == "serial":
-        failed = _run_serial(todo, root, progress)
-    else:
-        failed = _run_ray(todo, root, progress, workers, ray_address)
-    content = write_manifest(cfg, root, specs)
-    build_catalog(root)
+    try:
+        if not todo:
+            failed = []
+        elif executor == "serial":
+            failed = _run_serial(todo, root, progress)
+        else:
+            failed = _run_ray(todo, root, progress, workers, ray_address)
+    finally:  # an interrupted study still says what it holds
+        content = write_manifest(cfg, root, specs)
+        build_catalog(root)
     return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
                       time.perf_counter() - t0, content)
 

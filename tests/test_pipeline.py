@@ -131,6 +131,13 @@ def test_sql_from_any_directory_and_read_only(serial_study, tmp_path):
     assert r.returncode == 2 and "sql:" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_a_store_of_another_config_is_refused(serial_study, tmp_path):
+    out, _ = serial_study
+    other = config_from_dict({**load_config(TINY).to_dict(), "seed": 8}, "other.toml")
+    with pytest.raises(ConfigError, match="of another config"):
+        run_study(other, out, executor="serial")
+
+
 def test_resume_skips_complete_missions(serial_study, tmp_path):
     out, content = serial_study
     copy = tmp_path / "copy"
@@ -244,6 +251,7 @@ def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(serial_st
     os.killpg(proc.pid, signal.SIGINT)
     proc.communicate(timeout=60)
     assert proc.returncode != 0
+    assert not json.loads((out / "manifest.json").read_text())["complete"]
     done = len(list((out / "tables/missions").rglob("*.parquet")))
     assert 1 <= done < 6, f"{done} missions were complete at the interrupt"
     r = cli("run", TINY, "--out", out)
