@@ -78,32 +78,43 @@ def _failure_path(root: Path, spec: MissionSpec) -> Path:
     return root / "failed" / f"{s}__{a}__run={r:03d}.json"
 
 
-def _record(root: Path, spec: MissionSpec, tables=None, error: str | None = None) -> None:
+def mission_with_digests(spec: MissionSpec) -> tuple[dict, dict[str, str]]:
+    """``run_mission`` plus each table's content digest, computed where the mission ran."""
+    tables = run_mission(spec)
+    return tables, {name: store.table_digest(t) for name, t in tables.items()}
+
+
+def _record(root: Path, spec: MissionSpec, result=None, error: str | None = None,
+            digests: dict[str, str] | None = None) -> None:
     fail = _failure_path(root, spec)
     if error is None:
+        tables, table_digests = result
         store.write_mission(root, spec.key, tables)
+        rel = store.relative_paths(root, spec.key)
+        digests.update({rel[t]: d for t, d in table_digests.items()})
         fail.unlink(missing_ok=True)
     else:
         fail.parent.mkdir(parents=True, exist_ok=True)
         store.write_json(fail, {"mission": spec.label, "error": error})
 
 
-def _run_serial(todo: list[MissionSpec], root: Path, progress: Progress) -> list:
+def _run_serial(todo: list[MissionSpec], root: Path, progress: Progress,
+                digests: dict[str, str]) -> list:
     failed = []
     for spec in todo:
         try:
-            tables = run_mission(spec)
+            result = mission_with_digests(spec)
         except Exception as e:  # a failed mission must not stop the study
             failed.append((spec.label, f"{type(e).__name__}: {e}"))
             _record(root, spec, error=failed[-1][1])
         else:
-            _record(root, spec, tables)
+            _record(root, spec, result, digests=digests)
         progress.step(spec.label)
     return failed
 
 
 def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: int,
-             address: str | None) -> list:
+             address: str | None, digests: dict[str, str]) -> list:
     if address is None:
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
@@ -116,20 +127,20 @@ def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: i
                  log_to_driver=False, object_store_memory=512 * 2**20)
     failed = []
     try:
-        remote = ray.remote(max_retries=3, num_cpus=1)(run_mission)
+        remote = ray.remote(max_retries=3, num_cpus=1)(mission_with_digests)
         pending = {remote.remote(spec): spec for spec in todo}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=60)
             for ref in ready:
                 spec = pending.pop(ref)
                 try:
-                    tables = ray.get(ref)
+                    result = ray.get(ref)
                 except Exception as e:  # RayTaskError wraps the mission's own exception
                     cause = getattr(e, "cause", None) or e
                     failed.append((spec.label, f"{type(cause).__name__}: {cause}"))
                     _record(root, spec, error=failed[-1][1])
                 else:
-                    _record(root, spec, tables)
+                    _record(root, spec, result, digests=digests)
                 progress.step(spec.label)
     finally:
         ray.shutdown()
@@ -155,13 +166,13 @@ def versions() -> dict[str, str]:
     return out
 
 
-def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec]) -> str:
-    """Digest every run file and write ``manifest.json``; returns ``content_sha256``.
+def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
+                   digests: dict[str, str]) -> str:
+    """Write ``manifest.json`` from every run file's digest; returns ``content_sha256``.
 
     ``complete`` says whether every mission of the config is in the store; a partial study
     still gets a manifest, so the report can say what is missing.
     """
-    digests = store.content_digests(root)
     content = store.combine(digests)
     complete = all(store.is_complete(root, s.key) for s in specs)
     scenarios = {s.scenario.id: s.scenario for s in specs}
@@ -180,26 +191,28 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec]) -> st
     return content
 
 
-def damaged_missions(root: Path, specs: list[MissionSpec]) -> list[MissionSpec]:
-    """Complete missions whose files no longer match the manifest's digests (or don't read)."""
+def check_complete(root: Path, specs: list[MissionSpec]) -> tuple[list, dict[str, str]]:
+    """Digest the files of every complete mission: those that no longer match the manifest
+    (or do not read) are returned as damaged, the digests of the sound ones as a dict."""
     manifest = store.read_manifest(root) or {}
     known = manifest.get("files", {})
-    bad = []
+    bad, digests = [], {}
     for spec in specs:
         if not store.is_complete(root, spec.key):
             continue
-        for table in store.RUN_TABLES:
-            path = store.mission_path(root, table, *spec.key)
-            rel = path.relative_to(root).as_posix()
+        found = {}
+        for rel in store.relative_paths(root, spec.key).values():
             try:
-                digest = store.file_digest(path)
+                found[rel] = store.file_digest(root / rel)
             except Exception:  # truncated or not Parquet at all
-                bad.append(spec)
                 break
-            if rel in known and known[rel] != digest:
-                bad.append(spec)
+            if rel in known and known[rel] != found[rel]:
                 break
-    return bad
+        else:
+            digests.update(found)
+            continue
+        bad.append(spec)
+    return bad, digests
 
 
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
@@ -217,7 +230,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     root.mkdir(parents=True, exist_ok=True)
     swept = store.sweep_tmp(root)
     specs = mission_specs(cfg)
-    for spec in damaged_missions(root, specs):
+    damaged, digests = check_complete(root, specs)
+    for spec in damaged:
         print(f"redoing {spec.label}: its files do not match the manifest", file=stream)
         store.remove_mission(root, spec.key)
     todo = [s for s in specs if not store.is_complete(root, s.key)]
@@ -231,11 +245,11 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         if not todo:
             failed = []
         elif executor == "serial":
-            failed = _run_serial(todo, root, progress)
+            failed = _run_serial(todo, root, progress, digests)
         else:
-            failed = _run_ray(todo, root, progress, workers, ray_address)
+            failed = _run_ray(todo, root, progress, workers, ray_address, digests)
     finally:  # an interrupted study still says what it holds
-        content = write_manifest(cfg, root, specs)
+        content = write_manifest(cfg, root, specs, digests)
         build_catalog(root)
     return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
                       time.perf_counter() - t0, content)
