@@ -43,15 +43,22 @@ def main() -> None:
             wall = time.perf_counter() - t0
             if summary.failed:
                 sys.exit(f"{len(summary.failed)} missions failed: {summary.failed[0]}")
-            results[(executor, workers)] = (wall, summary.content_sha256)
+            results[(executor, workers)] = (wall, summary.content_sha256,
+                                            summary.missions_wall_s)
     print(f"study {cfg.name}: {n} missions, N={cfg.pop_size}, T={cfg.iterations}, with flights")
-    print(f"{'executor':<10}{'workers':>8}{'wall s':>9}{'missions/s':>12}  content_sha256")
-    for (executor, workers), (wall, sha) in results.items():
-        print(f"{executor:<10}{workers:>8}{wall:>9.1f}{n / wall:>12.2f}  {sha[:16]}")
+    print(f"{'executor':<10}{'workers':>8}{'wall s':>9}{'missions/s':>12}{'missions s':>12}"
+          "  content_sha256")
+    for (executor, workers), (wall, sha, busy) in results.items():
+        print(f"{executor:<10}{workers:>8}{wall:>9.1f}{n / wall:>12.2f}{busy:>12.1f}  "
+              f"{sha[:16]}")
     speedup = results[("ray", 1)][0] / results[("ray", 2)][0]
-    same = len({sha for _, sha in results.values()}) == 1
+    busy_speedup = results[("ray", 1)][2] / results[("ray", 2)][2]
+    same = len({r[1] for r in results.values()}) == 1
     target = 120.0 if args.paper else 60.0
-    print(f"speed-up 1 -> 2 workers: {speedup:.2f}x (target >= 1.8x); "
+    print("'missions s' runs from the first submission to the last result, without the "
+          "executor's start and stop")
+    print(f"speed-up 1 -> 2 workers: {speedup:.2f}x whole run, {busy_speedup:.2f}x missions "
+          "(target >= 1.8x); "
           f"2-worker wall {results[('ray', 2)][0]:.1f} s (target < {target:.0f} s); "
           f"hashes {'identical' if same else 'DIFFER'}")
 

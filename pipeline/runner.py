@@ -41,6 +41,7 @@ class RunSummary:
     failed: list[tuple[str, str]]
     wall_s: float
     content_sha256: str
+    missions_wall_s: float = 0.0  # first submission to last result (no executor start or stop)
 
 
 class Progress:
@@ -49,12 +50,17 @@ class Progress:
     def __init__(self, total: int, stream=sys.stderr):
         self.total, self.done, self.stream = total, 0, stream
         self.t0 = time.perf_counter()
+        self.t_last = self.t0
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.last_print = -1.0
 
+    def start(self) -> None:
+        """The executor is up: rates count from here."""
+        self.t0 = self.t_last = time.perf_counter()
+
     def step(self, label: str = "") -> None:
         self.done += 1
-        now = time.perf_counter()
+        now = self.t_last = time.perf_counter()
         if not self.tty and self.done != self.total and now - self.last_print < 5.0:
             return
         self.last_print = now
@@ -126,6 +132,7 @@ def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: i
         ray.init(address="local", num_cpus=workers, include_dashboard=False,
                  log_to_driver=False, object_store_memory=512 * 2**20)
     failed = []
+    progress.start()
     try:
         remote = ray.remote(max_retries=3, num_cpus=1)(mission_with_digests)
         pending = {remote.remote(spec): spec for spec in todo}
@@ -252,7 +259,7 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         content = write_manifest(cfg, root, specs, digests)
         build_catalog(root)
     return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
-                      time.perf_counter() - t0, content)
+                      time.perf_counter() - t0, content, progress.t_last - progress.t0)
 
 
 def failures(root: Path) -> list[dict]:
