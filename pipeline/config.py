@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import importlib
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from dynamics.flight import resolve_options
 from planner.optimizers import REGISTRY, VARIANTS
-from planner.world import SCENARIO_DIR, ConfigError, Scenario, find_scenario
+from planner.world import SCENARIO_DIR, ConfigError, Scenario, find_scenario, read_toml
 
 FIELDS = {
     "name": str, "seed": int, "scenarios": list, "algorithms": list, "runs": int,
@@ -119,11 +118,4 @@ def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
 
 
 def load_config(path: str | Path) -> StudyConfig:
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML ({e})") from None
-    return config_from_dict(data, str(path))
+    return config_from_dict(read_toml(path, "config"), str(path))

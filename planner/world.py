@@ -276,16 +276,20 @@ def scenario_from_dict(data: dict[str, Any], where: str,
     )
 
 
-def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
-    """Read and validate one scenario file."""
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed ``what`` file is one ConfigError line."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such scenario file") from None
+        raise ConfigError(f"{path}: no such {what} file") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML ({e})") from None
-    return scenario_from_dict(data, str(path), overrides)
+
+
+def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+    """Read and validate one scenario file."""
+    return scenario_from_dict(read_toml(path, "scenario"), str(path), overrides)
 
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
