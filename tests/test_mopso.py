@@ -20,7 +20,6 @@ from planner.optimizers.mopso import (
     _delete_members,
     _fly,
     _grid_cells,
-    _nondominated_keep,
     _select_leaders,
     budget_cap,
     expected_mutants,
@@ -63,12 +62,9 @@ fronts2 = hnp.arrays(np.float64, st.tuples(st.integers(1, 60), st.just(2)),
 @settings(max_examples=120, deadline=None)
 @given(fronts2)
 def test_kernels_match_the_shared_machinery(F):
-    assert np.array_equal(_nondominated_keep(F), A.nondominated_mask(F, "keep"))
     assert np.array_equal(_dedupe(F, 1e-12), A.dedupe_mask(F, 1e-12))
     assert np.array_equal(_dedupe(F, 0.5), A.dedupe_mask(F, 0.5))
     assert np.array_equal(_grid_cells(F, 7, 0.1), A.grid_index(F, A.grid_edges(F, 8, 0.1)))
-    F3 = np.column_stack([F, F[:, ::-1].sum(axis=1)])
-    assert np.array_equal(_nondominated_keep(F3), A.nondominated_mask(F3, "keep"))
 
 
 class Scripted:

@@ -35,9 +35,9 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.optimizers import archive as A
 from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
 from planner.optimizers.base import budget_cap as base_budget_cap
-from planner.optimizers.nsga2 import lex_order
 
 DEFAULTS = {
     "c1": 2.0,  # Table 2: cognitive (personal) acceleration
@@ -86,48 +86,6 @@ def budget_cap(variant: str, pop_size: int, iterations: int, mu: float = 0.1) ->
 
 # ------------------------------------------------------------------------------------------
 # repository kernels (section 2.1, Yarpiz family; section 2.3, MOPSO grid)
-
-
-@njit(cache=True)
-def _nondominated_keep(F):
-    """Rows no other row dominates; identical rows do not dominate each other, so every copy of
-    a non-dominated vector stays (Yarpiz ``DetermineDomination``).  O(n log n) for two
-    objectives, O(M n^2) otherwise."""
-    n, m = F.shape
-    keep = np.ones(n, dtype=np.bool_)
-    if n == 0:
-        return keep
-    if m == 2:
-        o = lex_order(F)
-        # a row is dominated iff an earlier group (of identical rows) has f2 <= its f2
-        best = np.inf  # least f2 over the groups before the current one
-        group_best = np.inf  # least f2 within the current group so far
-        for p in range(n):
-            i = o[p]
-            if p > 0:
-                h = o[p - 1]
-                if F[i, 0] != F[h, 0] or F[i, 1] != F[h, 1]:
-                    best = min(best, group_best)
-                    group_best = np.inf
-            keep[i] = F[i, 1] < best
-            group_best = min(group_best, F[i, 1])
-        return keep
-    for i in range(n):
-        for j in range(n):
-            if i == j:
-                continue
-            le = True
-            lt = False
-            for k in range(m):
-                if F[j, k] > F[i, k]:
-                    le = False
-                    break
-                if F[j, k] < F[i, k]:
-                    lt = True
-            if le and lt:
-                keep[i] = False
-                break
-    return keep
 
 
 @njit(cache=True)
@@ -292,7 +250,7 @@ def _merge(FR, FS, tol, n_grid, alpha):
     FC = np.empty((nr + FS.shape[0], m))
     FC[:nr] = FR
     FC[nr:] = FS
-    sel = np.flatnonzero(_nondominated_keep(FC))
+    sel = np.flatnonzero(A.nondominated_mask_jit(FC, 0))  # keep: copies stay [quirk]
     if tol >= 0.0:
         sel = sel[_dedupe(FC[sel], tol)]
     return sel, _grid_cells(FC[sel], n_grid, alpha)
