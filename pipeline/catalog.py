@@ -52,6 +52,9 @@ def connect(root: Path) -> duckdb.DuckDBPyConnection:
         raise FileNotFoundError(f"{path}: no catalog; run `python -m pipeline run` first")
     con = duckdb.connect(str(path), read_only=True)
     con.execute(f"SET file_search_path = '{root.as_posix()}'")
+    # One thread sums floats in one order, so averages come out the same to the last bit on
+    # every run; the store is small enough that a second thread buys nothing.
+    con.execute("SET threads = 1")
     return con
 
 

@@ -19,6 +19,7 @@ from PIL import Image
 from analysis import paper, report
 from analysis import stats as st
 from analysis.figures import cd_groups
+from analysis.inventory import status_lines
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.config import load_config
@@ -212,7 +213,7 @@ def test_manifest_marked_incomplete_and_empty_store(study, tmp_path):
     store.write_json(full / "manifest.json", {**manifest, "complete": False})
     inv = report.inventory(full)
     assert inv.partial and not inv.missing
-    assert "marks the study incomplete" in " ".join(report._status_lines(inv))
+    assert "marks the study incomplete" in " ".join(status_lines(inv))
     flagged = tmp_path / "flagged"
     shutil.copytree(study, flagged, ignore=shutil.ignore_patterns("report", "tables"))
     manifest = json.loads((flagged / "manifest.json").read_text())

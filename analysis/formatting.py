@@ -1,0 +1,83 @@
+"""How the report writes a value: table cells, Markdown tables, p-values and algorithm names.
+
+Algorithms appear in the paper's order (analysis.paper.ALGORITHMS) under the paper's labels;
+an algorithm the paper does not know sorts last, by name.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from analysis import paper
+
+
+def fmt(v, digits: int = 4) -> str:
+    """A table cell: integers plain, floats with sensible precision, gaps as '–'."""
+    if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
+        return "–"
+    if isinstance(v, bool | np.bool_):
+        return "yes" if v else "no"
+    if isinstance(v, int | np.integer):
+        return str(int(v))
+    if isinstance(v, float | np.floating):
+        v = float(v)
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        if v == int(v) and abs(v) < 1e6 and digits >= 0:
+            return f"{v:.0f}" if abs(v) >= 1000 else f"{v:g}"
+        a = abs(v)
+        if a >= 1000:
+            return f"{v:.1f}"
+        if a >= 1:
+            return f"{v:.3f}"
+        if a >= 1e-3:
+            return f"{v:.{digits}f}"
+        return f"{v:.3g}"
+    return str(v)
+
+
+def md_table(header: Sequence[str], rows: Iterable[Sequence]) -> str:
+    """A Markdown table; non-string cells go through `fmt`."""
+    def cell(c) -> str:  # a literal | would end the cell: |R_i - R_j|, |dz|
+        return (c if isinstance(c, str) else fmt(c)).replace("|", "\\|")
+
+    lines = ["| " + " | ".join(map(cell, header)) + " |",
+             "|" + "|".join(" --- " for _ in header) + "|"]
+    lines += ["| " + " | ".join(map(cell, r)) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def md_frame(df: pd.DataFrame) -> str:
+    return md_table(list(df.columns), df.itertuples(index=False, name=None))
+
+
+def pair(ours, theirs) -> str:
+    """'ours (paper)' cell; ours alone where the paper prints nothing."""
+    return f"{fmt(ours)} ({fmt(theirs)})" if theirs is not None else fmt(ours)
+
+
+def stat_label(stat: str) -> str:
+    """A row label of the paper's tables: Best, Mean, Worst, STD."""
+    return stat.upper() if stat == "std" else stat.capitalize()
+
+
+def p_fmt(p: float) -> str:
+    return "p < 1e-12" if p < 1e-12 else f"p = {p:.3g}"
+
+
+def alg_order(algs: Iterable[str]) -> list[str]:
+    """The distinct algorithms in the paper's order."""
+    return sorted(set(algs), key=lambda a: (paper.ALGORITHMS.index(a)
+                                            if a in paper.ALGORITHMS else 99, a))
+
+
+def names(algs: Iterable[str]) -> str:
+    """'MOMVO', 'MOMVO and MSSA', 'MOMVO, MSSA and MOGWO' (paper order), or 'none'."""
+    items = [paper.LABELS.get(a, a) for a in alg_order(algs)]
+    if not items:
+        return "none"
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
