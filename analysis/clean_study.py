@@ -45,7 +45,7 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis]) -> list[str] 
         header += [f"{key.replace('_', ' ')}: this study", "clean"]
     rows = []
     for a in algs:
-        row = [paper.LABELS.get(a, a)]
+        row = [paper.label(a)]
         for key in there:
             row += [f"{v:.2f}" if v is not None else "–" for v in
                     (here[key].mean_ranks().get(a), there[key].mean_ranks().get(a))]

@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-from analysis.paper import ALGORITHMS, LABELS  # noqa: E402
+from analysis.paper import ALGORITHMS, label, ordered  # noqa: E402
 
 DPI = 110
 COLORS = {a: plt.get_cmap("tab10")(i) for i, a in enumerate(ALGORITHMS)}
@@ -28,10 +28,6 @@ COLORS = {a: plt.get_cmap("tab10")(i) for i, a in enumerate(ALGORITHMS)}
 TRACKING_FIGURE = {"momvo": 5, "mssa": 6, "mogwo": 7, "nsga2": 8, "mopso": 9}
 Z_EXAGGERATION = 1.0  # true proportions: the obstacles are spheres and must look like them
 TRAJECTORY_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "x_ref_m", "y_ref_m", "z_ref_m")
-
-
-def label(alg: str) -> str:
-    return LABELS.get(alg, alg)
 
 
 def color(alg: str):
@@ -402,10 +398,6 @@ def read_waypoints(con, scenario: Mapping, algorithm: str, run: int) -> np.ndarr
     return np.vstack([scenario["start_km"], np.column_stack([d["x_km"], d["y_km"], d["z_km"]])])
 
 
-def _ordered(algs) -> list[str]:
-    return sorted(algs, key=lambda a: (ALGORITHMS.index(a) if a in ALGORITHMS else 99, a))
-
-
 def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
                   runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
                   cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
@@ -421,15 +413,15 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
     figs: list[FigureFile] = []
     fronts = first_step_fronts(con)
     for s, by_alg in sorted(fronts.items()):
-        ordered = {a: by_alg[a] for a in _ordered(by_alg)}
-        ref = reference_front(F for runs_ in ordered.values() for F in runs_.values()).points
+        in_order = {a: by_alg[a] for a in ordered(by_alg)}
+        ref = reference_front(F for runs_ in in_order.values() for F in runs_.values()).points
         figs.append(FigureFile(
-            plot_fronts(ordered, ref, s, out / f"fig3_fronts_{s}.png"),
+            plot_fronts(in_order, ref, s, out / f"fig3_fronts_{s}.png"),
             f"Fig. 3 analogue, scenario {s}: first-step Pareto fronts of every algorithm"))
     present = sorted({s for s, _ in mean_case})
     if present:
         s = "s5" if "s5" in present else present[-1]
-        algs = _ordered(a for (sc, a) in mean_case if sc == s)
+        algs = ordered(a for (sc, a) in mean_case if sc == s)
         alg = "momvo" if "momvo" in algs else algs[0]
         run = mean_case[(s, alg)]
         flight = read_flight(con, s, alg, run)

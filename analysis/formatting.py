@@ -69,15 +69,12 @@ def p_fmt(p: float) -> str:
     return "p < 1e-12" if p < 1e-12 else f"p = {p:.3g}"
 
 
-def alg_order(algs: Iterable[str]) -> list[str]:
-    """The distinct algorithms in the paper's order."""
-    return sorted(set(algs), key=lambda a: (paper.ALGORITHMS.index(a)
-                                            if a in paper.ALGORITHMS else 99, a))
+alg_order = paper.ordered
 
 
 def names(algs: Iterable[str]) -> str:
     """'MOMVO', 'MOMVO and MSSA', 'MOMVO, MSSA and MOGWO' (paper order), or 'none'."""
-    items = [paper.LABELS.get(a, a) for a in alg_order(algs)]
+    items = [paper.label(a) for a in alg_order(algs)]
     if not items:
         return "none"
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]

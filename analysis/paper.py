@@ -236,3 +236,13 @@ def as_matrix(
 ) -> list[list[float]]:
     """A [row][column] table (e.g. TABLE7_SCORES) as a list of rows, for analysis.stats."""
     return [[table[r][c] for c in columns] for r in rows]
+
+
+def label(alg: str) -> str:
+    """The paper's name of an algorithm id (``"nsga2"`` -> ``"NSGA-II"``)."""
+    return LABELS.get(alg, alg)
+
+
+def ordered(algs) -> list[str]:
+    """The distinct algorithm ids in the paper's column order (unknown ones last, by name)."""
+    return sorted(set(algs), key=lambda a: (ALGORITHMS.index(a) if a in ALGORITHMS else 99, a))

@@ -258,7 +258,7 @@ def run_level_table(rl: RunLevel, best: str | None) -> str:
     others = [a for a in alg_order({x for r in rl.results.values() for x in r.labels})
               if a != best]
     header = ["scenario", "runs per algorithm", "Kruskal-Wallis H", "p",
-              *[f"{paper.LABELS.get(best, best)} vs {paper.LABELS.get(o, o)}: A12"
+              *[f"{paper.label(best)} vs {paper.label(o)}: A12"
                 for o in others]]
     rows = []
     for s, res in sorted(rl.results.items()):
@@ -290,14 +290,14 @@ def statistics_section(analyses: Mapping[str, RankAnalysis],
         if ra.result is not None:
             control = CONTROL if CONTROL in ra.algorithms else ra.algorithms[0]
             h = ra.holm(control)
-            out.append(f"- Holm against {paper.LABELS.get(control, control)} (Derrac z-test): "
-                       + ", ".join(f"{paper.LABELS.get(a, a)} p_Holm {h.p_holm[i]:.3g}"
+            out.append(f"- Holm against {paper.label(control)} (Derrac z-test): "
+                       + ", ".join(f"{paper.label(a)} p_Holm {h.p_holm[i]:.3g}"
                                    f"{' (significant)' if h.significant[i] else ''}"
                                    for i, a in enumerate(ra.algorithms) if a != control) + ".")
         best = ra.best()[0] if ra.best() else None
         out += ["", f"Run level, per scenario: Kruskal-Wallis, then Mann-Whitney of "
-                f"{paper.LABELS.get(best, best)} against each other algorithm (Holm over all "
-                f"pairs of the scenario); A12 = P({paper.LABELS.get(best, best)} > other), "
+                f"{paper.label(best)} against each other algorithm (Holm over all "
+                f"pairs of the scenario); A12 = P({paper.label(best)} > other), "
                 f"{'above' if rl.quantity.higher_better else 'below'} 0.5 favours it; * "
                 "significant.", "", run_level_table(rl, best), ""]
         for s, why in rl.skipped.items():

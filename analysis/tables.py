@@ -88,7 +88,7 @@ def front_table(df: pd.DataFrame, name: str, title: str, published: Mapping[str,
                 + [pair(sub.loc[a, col], published.get(a, {}).get(stat)) for a in algs]
                 for stat, col in stat_cols.items()]
         parts += [f"**The paper's table: scenario {s1}, ours (paper)**", "",
-                  md_table(["", *[paper.LABELS.get(a, a) for a in algs]], rows), ""]
+                  md_table(["", *[paper.label(a) for a in algs]], rows), ""]
     parts += ["**All scenarios**", "", md_frame(df[list(columns)])]
     return Table(name, title, data, "\n".join(parts), run_notes(df, runs))
 
@@ -165,7 +165,7 @@ def table6(df: pd.DataFrame, runs: int | None) -> Table:
     for s in sorted(df["scenario"].unique()):
         sub = df[df["scenario"] == s].set_index("algorithm")
         algs = alg_order(sub.index)
-        header = ["", *[f"{paper.LABELS.get(a, a)} {q}" for a in algs for q in ("PL", "ET")]]
+        header = ["", *[f"{paper.label(a)} {q}" for a in algs for q in ("PL", "ET")]]
         rows = []
         for stat in paper.STATS:
             row = [stat_label(stat)]
@@ -213,7 +213,7 @@ def ranks_table(df: pd.DataFrame, ra: RankAnalysis, name: str, title: str, score
     cell = data.set_index(["scenario", "algorithm"])
     rows = []
     for a in algs:
-        row = [paper.LABELS.get(a, a)]
+        row = [paper.label(a)]
         for s in scen:
             if (s, a) in cell.index:
                 c = cell.loc[(s, a)]
@@ -262,7 +262,7 @@ def pairs_table(df: pd.DataFrame, ra: RankAnalysis, name: str, title: str,
     cell = {k: row for k, row in zip(keys, data.itertuples(index=False), strict=True)}
     rows = []
     for a in rows_alg:
-        row = [paper.LABELS.get(a, a)]
+        row = [paper.label(a)]
         for b in cols_alg:
             c = cell.get((a, b))
             if c is None:
@@ -281,7 +281,7 @@ def pairs_table(df: pd.DataFrame, ra: RankAnalysis, name: str, title: str,
             f"({r.lsd:.4f}), the paper's underlining; †: also significant by Nemenyi (CD "
             f"{ra.cd * r.n_blocks:.3f} in rank sums). In parentheses the paper's value, * where "
             "the paper underlines it.", "",
-            md_table(["|R_i - R_j|", *[paper.LABELS.get(b, b) for b in cols_alg]], rows), "",
+            md_table(["|R_i - R_j|", *[paper.label(b) for b in cols_alg]], rows), "",
             "SQL rank sums equal analysis.stats rank sums: " + ("yes." if agree else "NO.")]
     return Table(name, title, data, "\n".join(text), notes)
 

@@ -66,7 +66,7 @@ def _run_evidence(rl: RunLevel, best: str, others: Sequence[str]) -> str | None:
         wins, losses, a12s = rl.better(best, o)
         if not a12s:
             continue
-        bit = (f"{paper.LABELS.get(o, o)} in {len(wins)} of {n}"
+        bit = (f"{paper.label(o)} in {len(wins)} of {n}"
                + (f" and worse in {', '.join(losses)}" if losses else "")
                + f" (median A12 {np.median(a12s):.2f})")
         bits.append(bit)
@@ -87,7 +87,7 @@ def criterion_verdict(ra: RankAnalysis, rl: RunLevel, tables: str,
     best = ra.best()
     ranks = ra.mean_ranks()
     order = sorted(ra.algorithms, key=lambda a: (ranks[a], a))
-    ranking = " < ".join(f"{paper.LABELS.get(a, a)} {ranks[a]:.2f}" for a in order)
+    ranking = " < ".join(f"{paper.label(a)} {ranks[a]:.2f}" for a in order)
     decision = ("the algorithms differ" if r.rejects_null
                 else "no significant difference between the algorithms")
     run_line = _run_evidence(rl, best[0], [a for a in ra.algorithms if a != best[0]]) \
@@ -112,7 +112,7 @@ def criterion_verdict(ra: RankAnalysis, rl: RunLevel, tables: str,
     if collisions:
         lines.append("Caveat: a short path is no merit if the flight enters an obstacle; flown "
                      "trajectories that collide, per scenario: " + "; ".join(
-                         f"{s} {', '.join(f'{paper.LABELS.get(a, a)} {n}' for a, n in c)}"
+                         f"{s} {', '.join(f'{paper.label(a)} {n}' for a, n in c)}"
                          for s, c in sorted(collisions.items())) + ".")
     return lines
 
