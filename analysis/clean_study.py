@@ -27,7 +27,8 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis]) -> list[str] 
     try:
         con = connect(clean)
     except FileNotFoundError:
-        return [f"A clean study exists at `{clean}` but has no catalog; run it to the end."]
+        return ["A clean study exists beside this one (`../clean`) but has no catalog; "
+                "run it to the end."]
     try:
         t7 = run_sql(con, "table7_pl_ranks")
         t8 = run_sql(con, "table8_time_ranks")
@@ -35,7 +36,8 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis]) -> list[str] 
         con.close()
     manifest = store.read_manifest(clean) or {}
     there = mission_analyses(t7, t8)
-    lines = [f"Clean study: `{clean}` (variant {manifest.get('config', {}).get('variant')}, "
+    variant = manifest.get("config", {}).get("variant")
+    lines = [f"Clean study: `../clean`, beside this one (variant {variant}, "
              f"{'complete' if manifest.get('complete') else 'PARTIAL'}, content_sha256 "
              f"`{manifest.get('content_sha256', '?')[:16]}…`). Mean ranks (lower is better):",
              ""]
