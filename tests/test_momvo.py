@@ -5,19 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers.momvo import normalized_inflation, tdr, wep, white_holes
-
-
-def zdt1(U):
-    g = 1.0 + 9.0 * U[:, 1:].mean(axis=1) if U.shape[1] > 1 else np.ones(len(U))
-    return np.column_stack([U[:, 0], g * (1.0 - np.sqrt(U[:, 0] / g))])
-
-
-def igd_plus(F, Z):
-    d = np.sqrt((np.maximum(F[None, :, :] - Z[:, None, :], 0) ** 2).sum(axis=2))
-    return d.min(axis=1).mean()
+from planner.zdt import zdt1, zdt_front
 
 
 def test_schedules():
@@ -85,7 +77,7 @@ def test_quality_on_zdt1_beats_random_search():
     The bound 0.016 lies between our median and random search's best seed, so an optimizer no
     better than random search fails it.
     """
-    Z = np.column_stack([np.linspace(0, 1, 500), 1 - np.sqrt(np.linspace(0, 1, 500))])
+    Z = zdt_front("zdt1", 500)
     ours, rand = [], []
     for seed in range(10):
         res = minimize("momvo", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,

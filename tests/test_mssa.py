@@ -11,11 +11,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from zdt_baseline import ZDT1_FRONT, random_search_igd_plus
 
 from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mssa as S
+from planner.zdt import zdt1
 
 
 class ScriptedRng:
@@ -29,25 +31,11 @@ class ScriptedRng:
         return next(self.values)
 
 
-def zdt1(U: np.ndarray) -> np.ndarray:
-    """ZDT1 on any number of variables; the front is x2.. = 0, f2 = 1 - sqrt(f1)."""
-    f1 = U[:, 0]
-    g = 1.0 + 9.0 * np.mean(U[:, 1:], axis=1)
-    return np.column_stack([f1, g * (1.0 - np.sqrt(f1 / g))])
-
-
 def coarse(U: np.ndarray) -> np.ndarray:
     """ZDT1 rounded to 1/8: many exact duplicates and ties, the case 2.1 is about."""
     return np.round(zdt1(U) * 8.0) / 8.0
 
 
-ZDT1_FRONT = np.column_stack([np.linspace(0, 1, 1001), 1 - np.sqrt(np.linspace(0, 1, 1001))])
-
-
-def random_search_igd_plus(seed: int, n: int = 5000) -> float:
-    """IGD+ of the non-dominated set of n uniform points: the no-skill baseline at equal budget."""
-    F = zdt1(np.random.default_rng(seed).random((n, 2)))
-    return igd_plus(F[A.nondominated_mask(F)], ZDT1_FRONT)
 
 
 # ------------------------------------------------------------------------------------------
