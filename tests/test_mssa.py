@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from zdt_baseline import ZDT1_FRONT, random_search_igd_plus
+from zdt_baseline import igd_plus_against_random_search
 
-from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mssa as S
@@ -234,11 +233,6 @@ MEDIAN_BOUND = 0.016
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])
 def test_zdt1_quality(variant):
-    ours, rand = [], []
-    for seed in SEEDS:
-        res = minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                       rng=np.random.default_rng(seed), variant=variant)
-        ours.append(igd_plus(res.F, ZDT1_FRONT))
-        rand.append(random_search_igd_plus(seed))
+    ours, rand = igd_plus_against_random_search("mssa", variant, SEEDS)
     assert np.median(ours) < MEDIAN_BOUND < np.median(rand)
     assert all(a < b for a, b in zip(ours, rand, strict=True))

@@ -13,3 +13,17 @@ def random_search_igd_plus(seed: int, n: int = 5000) -> float:
     """IGD+ of the non-dominated set of n uniform points: the no-skill baseline at equal budget."""
     F = zdt1(np.random.default_rng(seed).random((n, 2)))
     return igd_plus(F[A.nondominated_mask(F)], ZDT1_FRONT)
+
+
+def igd_plus_against_random_search(algorithm: str, variant: str,
+                                   seeds) -> tuple[list[float], list[float]]:
+    """IGD+ of ``algorithm`` on 2-variable ZDT1 at 50 x 100 and of random search, seed by seed."""
+    from planner.optimizers import minimize
+
+    ours, rand = [], []
+    for seed in seeds:
+        res = minimize(algorithm, zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
+                       rng=np.random.default_rng(seed), variant=variant)
+        ours.append(igd_plus(res.F, ZDT1_FRONT))
+        rand.append(random_search_igd_plus(seed))
+    return ours, rand
