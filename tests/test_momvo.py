@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from zdt_baseline import igd_plus_against_random_search
 
-from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers.momvo import normalized_inflation, tdr, wep, white_holes
@@ -77,13 +77,7 @@ def test_quality_on_zdt1_beats_random_search():
     The bound 0.016 lies between our median and random search's best seed, so an optimizer no
     better than random search fails it.
     """
-    Z = zdt_front("zdt1", 500)
-    ours, rand = [], []
-    for seed in range(10):
-        res = minimize("momvo", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                       rng=np.random.default_rng(seed))
-        ours.append(igd_plus(res.F, Z))
-        U = np.random.default_rng(100 + seed).random((5000, 2))
-        F = zdt1(U)
-        rand.append(igd_plus(F[A.nondominated_mask(F)], Z))
+    ours, rand = igd_plus_against_random_search("momvo", "reference", range(10),
+                                                front=zdt_front("zdt1", 500),
+                                                random_seed_offset=100)
     assert np.median(ours) < 0.016 < np.min(rand)

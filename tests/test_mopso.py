@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from zdt_baseline import igd_plus_against_random_search
 
-from analysis.metrics import igd_plus
 from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers.mopso import (
@@ -190,13 +190,8 @@ def test_quality_on_zdt1_beats_random_search(variant):
     bound 0.009 is met by every seed of ours and by no seed of random search; the median bound
     0.0065 is a third of random search's median.
     """
-    Z = zdt_front("zdt1", 1000)
-    ours, rand = [], []
-    for seed in range(10):
-        res = minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                       rng=np.random.default_rng(seed), variant=variant)
-        ours.append(igd_plus(res.F, Z))
-        F = zdt1(np.random.default_rng(100 + seed).random((5000, 2)))
-        rand.append(igd_plus(F[A.nondominated_mask(F)], Z))
+    ours, rand = igd_plus_against_random_search("mopso", variant, range(10),
+                                                front=zdt_front("zdt1", 1000),
+                                                random_seed_offset=100)
     assert max(ours) < 0.009 < min(rand)
     assert np.median(ours) < 0.0065
