@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -32,15 +33,9 @@ METRIC_KEYS = {
 # a short mission with a climb, two turns and a descent back to the ground (km)
 SHORT = np.array([[0.0, 0.0, 0.0], [0.12, 0.03, 0.03], [0.2, -0.05, 0.04], [0.3, 0.0, 0.0]])
 
-# scenario-5-like planner output: start [0, 4, 0], goal [16, 15, 0], x in 19 equal steps
-GOLDEN = np.array([
-    [0.0, 4.0, 0.0], [0.842, 4.871, 0.412], [1.684, 4.853, 0.702], [2.526, 6.411, 1.105],
-    [3.368, 6.101, 0.883], [4.211, 7.052, 1.319], [5.053, 7.213, 0.972], [5.895, 8.548, 0.611],
-    [6.737, 8.361, 0.488], [7.579, 9.402, 0.905], [8.421, 9.176, 1.244], [9.263, 10.455, 1.020],
-    [10.105, 10.618, 0.633], [10.947, 11.702, 0.770], [11.789, 11.503, 1.141],
-    [12.632, 12.844, 0.902], [13.474, 13.060, 0.456], [14.316, 14.102, 0.597],
-    [15.158, 14.391, 0.302], [16.0, 15.0, 0.0],
-])  # fmt: skip
+# scenario-5-like planner output, shared with benchmarks/bench_flight.py
+GOLDEN = np.array(json.loads((Path(__file__).parent / "data" / "golden_path_km.json")
+                             .read_text())["waypoints_km"])
 # measured with this code at dt = 5 ms (a change here is a change of behaviour: look before
 # updating); the spec's scenario-1-like path flew 54 s/km, this one 59.6 s/km
 GOLDEN_TIME_S = 1357.06
