@@ -22,17 +22,7 @@ def mission_entropy(study_seed: int, scenario: str, algorithm: str, run: int) ->
             *words("algorithm:" + algorithm)]
 
 
-def environment_entropy(study_seed: int, scenario: str, run: int) -> list[int]:
-    """Entropy shared by every algorithm of (scenario, run): common random numbers."""
-    return [int(study_seed), *words("scenario:" + scenario), int(run)]
-
-
 def step_rng(entropy: list[int], step: int) -> np.random.Generator:
     """The generator of one planning step, keyed by the step number."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=(step,))))
 
-
-def flight_rng(entropy: list[int]) -> np.random.Generator:
-    """A generator for anything stochastic in the flight (keyed apart from the steps)."""
-    return np.random.Generator(np.random.PCG64(
-        np.random.SeedSequence(entropy + words("flight"))))
