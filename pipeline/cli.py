@@ -15,8 +15,7 @@ DEFAULT_CONFIG = "configs/paper.toml"
 
 def _mission(args: argparse.Namespace) -> int:
     from pipeline.config import load_config
-    from pipeline.seeds import mission_entropy, step_rng
-    from planner.mission import plan_mission
+    from pipeline.tasks import MissionSpec, plan_for
     from planner.optimizers import REGISTRY
 
     cfg = load_config(args.config)
@@ -26,15 +25,12 @@ def _mission(args: argparse.Namespace) -> int:
     if args.run < 0:
         raise ConfigError(f"--run: must be >= 0, got {args.run}")
     scenario = cfg.scenario(args.scenario)
-    entropy = mission_entropy(cfg.seed, scenario.id, args.algorithm, args.run)
 
     def progress(done: int, total: int) -> None:
         if sys.stderr.isatty():
             print(f"\rplanning {done}/{total} steps", end="", file=sys.stderr, flush=True)
 
-    plan = plan_mission(scenario, args.algorithm, step_rng=lambda k: step_rng(entropy, k),
-                        pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
-                        params=cfg.params(args.algorithm), progress=progress)
+    plan = plan_for(MissionSpec(cfg, scenario, args.algorithm, args.run), progress)
     if sys.stderr.isatty():
         print(file=sys.stderr)
     lower = scenario.straight_line_km()

@@ -59,16 +59,22 @@ def _maybe_die() -> None:
         os._exit(1)  # a hard worker death, as a crash or the OOM killer would cause
 
 
+def plan_for(spec: MissionSpec, progress=None) -> MissionPlan:
+    """Plan one mission under its config's protocol, with its name-keyed seeds."""
+    cfg = spec.config
+    entropy = mission_entropy(cfg.seed, spec.scenario.id, spec.algorithm, spec.run)
+    return plan_mission(spec.scenario, spec.algorithm, step_rng=lambda k: step_rng(entropy, k),
+                        pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
+                        params=cfg.params(spec.algorithm), progress=progress)
+
+
 def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     """Plan, fly and verify one mission; return its four run tables."""
     from dynamics import fly  # imported here so planning-only tools do not pay for numba
 
     _maybe_die()
     cfg, sc = spec.config, spec.scenario
-    entropy = mission_entropy(cfg.seed, sc.id, spec.algorithm, spec.run)
-    plan = plan_mission(sc, spec.algorithm, step_rng=lambda k: step_rng(entropy, k),
-                        pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
-                        params=cfg.params(spec.algorithm))
+    plan = plan_for(spec)
     t0 = time.perf_counter()
     flight = fly(plan.waypoints_km, sc.obstacles(), **cfg.flight)
     flight_wall = time.perf_counter() - t0
