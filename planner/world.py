@@ -10,38 +10,58 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from configmodel import ConfigError, Validated, build, param, values
+
+__all__ = ["ConfigError", "Scenario", "World", "find_scenario", "load_scenario", "read_toml",
+           "resolve_world", "scenario_from_dict", "scenario_from_resolved"]
+
 CONSTRAINT_MODES = ("swept", "segment", "paper")
 VELOCITY_UNITS = {"m/s": 1e-3, "km/s": 1.0}  # factor to km/s
+TOPSIS_NORMALIZATIONS = ("sum", "minmax")
 
 
-class ConfigError(ValueError):
-    """A user's file or value is wrong; the message names the file and the field."""
+def _heading_check(h: tuple[float, float, float] | str) -> str | None:
+    if not isinstance(h, str) and not any(h):
+        return "must not be the zero vector"
+    return None
+
+
+def _z_range_check(z: tuple[float, float]) -> str | None:
+    return None if z[1] > z[0] else f"upper bound must exceed lower, got {list(z)!r}"
 
 
 @dataclass(frozen=True)
-class World:
-    """The open values of the paper (DESIGN.md section 2), all configurable per scenario."""
+class World(Validated):
+    """The open values of the paper (docs/design.md section 2), all configurable per scenario."""
 
-    radius_km: float = 1.25
-    velocity_unit: str = "m/s"
-    n_waypoints: int = 20
-    box_margin_km: float = 3.0
-    z_range_km: tuple[float, float] = (0.0, 6.0)
-    initial_heading: tuple[float, float, float] | str = (1.0, 0.0, 0.0)  # or "goal"
-    cruise_speed_mps: float = 20.0
-    margin_km: float = 0.1
-    constraint: str = "swept"
-    penalty_mu: float = 1e3
-    topsis_normalization: str = "sum"  # Eq. 21; "minmax" is the flagged alternative
-
-
-WORLD_FIELDS = {f.name: f for f in fields(World)}
+    radius_km: float = param(1.25, positive=True, range=(0.0, 100.0), unit="km",
+                             doc="obstacle radius R where a scenario gives none")
+    velocity_unit: str = param("m/s", choices=tuple(VELOCITY_UNITS),
+                               doc="unit of Table 1's obstacle speeds and accelerations")
+    n_waypoints: int = param(20, range=(3, 1000), doc="waypoints from start to goal, x equally "
+                             "spaced (Section 2)")
+    box_margin_km: float = param(3.0, range=(0.0, 1000.0), unit="km",
+                                 doc="search box in y: the start-goal y range widened by this")
+    z_range_km: tuple[float, float] = param((0.0, 6.0), range=(-100.0, 100.0), unit="km",
+                                            check=_z_range_check, doc="search box in z")
+    initial_heading: tuple[float, float, float] | str = param(
+        (1.0, 0.0, 0.0), choices=("goal",), range=(-1e6, 1e6), check=_heading_check,
+        doc="previous heading at the first step: a vector, or \"goal\" (start to goal)")
+    cruise_speed_mps: float = param(20.0, range=(0.1, 1000.0), unit="m/s",
+                                    doc="the drone's cruise speed: planned times and flight")
+    margin_km: float = param(0.1, range=(0.0, 100.0), unit="km",
+                             doc="safety margin m added to R in the constraint")
+    constraint: str = param("swept", choices=CONSTRAINT_MODES,
+                            doc="collision constraint: swept (exact), segment, paper (Eq. 13)")
+    penalty_mu: float = param(1e3, range=(0.0, 1e15), doc="static penalty factor of Eq. 15")
+    topsis_normalization: str = param("sum", choices=TOPSIS_NORMALIZATIONS,
+                                      doc="TOPSIS normalisation: sum (Eq. 21) or minmax")
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,22 +122,18 @@ class Scenario:
         """A JSON-ready description (the manifest's resolved scenario)."""
         d = {k: v.tolist() for k, v in self.obstacles().items()}
         d.update(id=self.id, start_km=self.start_km.tolist(), goal_km=self.goal_km.tolist())
-        d["world"] = {f: _plain(getattr(self.world, f)) for f in WORLD_FIELDS}
+        d["world"] = values(self.world)
         return d
 
 
 def scenario_from_resolved(d: dict[str, Any]) -> Scenario:
     """The inverse of :meth:`Scenario.to_dict` (a manifest's resolved scenario)."""
-    world = {k: tuple(v) if isinstance(v, list) else v for k, v in d["world"].items()}
     return Scenario(
         id=d["id"], start_km=_frozen(d["start_km"]), goal_km=_frozen(d["goal_km"]),
         center_km=_frozen(d["center_km"]), velocity_kmps=_frozen(d["velocity_kmps"]),
         accel_kmps2=_frozen(d["accel_kmps2"]), radius_km=_frozen(d["radius_km"]),
-        world=World(**world), source="manifest")
-
-
-def _plain(v: Any) -> Any:
-    return list(v) if isinstance(v, tuple) else v
+        world=build(World, d["world"], "manifest", prefix="world."),
+        source="manifest")
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -151,67 +167,9 @@ def _matrix(where: str, name: str, value: Any, cols: int) -> np.ndarray:
     return np.array([_vector(where, f"{name}[{i}]", row, cols) for i, row in enumerate(value)])
 
 
-def _number(where: str, name: str, value: Any, *, positive: bool = False,
-            nonneg: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{where}: {name}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ConfigError(f"{where}: {name}: {value!r} is not finite")
-    if positive and value <= 0:
-        raise ConfigError(f"{where}: {name}: must be > 0, got {value!r}")
-    if nonneg and value < 0:
-        raise ConfigError(f"{where}: {name}: must be >= 0, got {value!r}")
-    return float(value)
-
-
 def resolve_world(where: str, table: dict[str, Any], base: World | None = None) -> World:
     """Validate a ``[world]`` table and apply it on top of ``base`` (defaults if None)."""
-    base = base or World()
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where}: world: expected a table")
-    unknown = sorted(set(table) - set(WORLD_FIELDS))
-    if unknown:
-        raise ConfigError(f"{where}: world.{unknown[0]}: unknown field "
-                          f"(known: {', '.join(WORLD_FIELDS)})")
-    values: dict[str, Any] = {}
-    for key, v in table.items():
-        name = f"world.{key}"
-        if key in ("radius_km", "cruise_speed_mps"):
-            values[key] = _number(where, name, v, positive=True)
-        elif key in ("box_margin_km", "margin_km", "penalty_mu"):
-            values[key] = _number(where, name, v, nonneg=True)
-        elif key == "n_waypoints":
-            if isinstance(v, bool) or not isinstance(v, int) or v < 3:
-                raise ConfigError(f"{where}: {name}: expected an integer >= 3, got {v!r}")
-            values[key] = v
-        elif key == "z_range_km":
-            z = _vector(where, name, v, 2)
-            if z[1] <= z[0]:
-                raise ConfigError(f"{where}: {name}: upper bound must exceed lower, got {v!r}")
-            values[key] = (float(z[0]), float(z[1]))
-        elif key == "initial_heading" and v == "goal":
-            values[key] = v
-        elif key == "initial_heading":
-            h = _vector(where, name, v, 3)
-            if not np.any(h):
-                raise ConfigError(f"{where}: {name}: must not be the zero vector")
-            values[key] = tuple(float(x) for x in h)
-        elif key == "velocity_unit":
-            if v not in VELOCITY_UNITS:
-                raise ConfigError(f"{where}: {name}: unknown unit {v!r} "
-                                  f"(known: {', '.join(VELOCITY_UNITS)})")
-            values[key] = v
-        elif key == "topsis_normalization":
-            if v not in ("sum", "minmax"):
-                raise ConfigError(f"{where}: {name}: unknown normalization {v!r} "
-                                  "(known: sum, minmax)")
-            values[key] = v
-        elif key == "constraint":
-            if v not in CONSTRAINT_MODES:
-                raise ConfigError(f"{where}: {name}: unknown constraint mode {v!r} "
-                                  f"(known: {', '.join(CONSTRAINT_MODES)})")
-            values[key] = v
-    return replace(base, **values)
+    return build(World, table, where, base=base or World(), prefix="world.")
 
 
 def scenario_from_dict(data: dict[str, Any], where: str,

@@ -80,7 +80,7 @@ def _base():
     (lambda d: d["obstacles"]["center_km"].__setitem__(0, [0.5, 0.5, 0]),
      "start_km: the start lies inside obstacle 0"),
     (lambda d: d.__setitem__("world", {"constraint": "sweep"}),
-     "world.constraint: unknown constraint mode 'sweep'"),
+     "world.constraint: 'sweep' is not allowed (allowed: swept, segment, paper)"),
     (lambda d: d.__setitem__("world", {"speed": 3}), "world.speed: unknown field"),
     (lambda d: d["obstacles"]["speed"].pop(), "obstacles.speed: 1 rows for 2 obstacles"),
 ])

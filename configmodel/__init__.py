@@ -1,0 +1,279 @@
+"""Typed, frozen configuration validated from its field declarations.
+
+Every configurable value of the project (the world of a scenario, the flight options, the
+vehicle and controller, each optimizer's parameters, a study config) is a field of a frozen
+dataclass declared with :func:`param`: its default, its domain (a finite range, a set of allowed
+values, a length) and what it means.  One mechanism checks them all:
+
+* constructing the dataclass validates every field (:class:`Validated`), so a value that is out
+  of its domain can never reach a kernel;
+* :func:`build` applies a user's table (a parsed TOML table, keyword options) on top of a base
+  instance and turns every mistake into one :class:`ConfigError` line that names the place, the
+  field and what is allowed;
+* :func:`describe` lists the declarations, for help texts and the documentation.
+
+This package sits below ``planner`` and ``dynamics`` and imports neither, so both can declare
+their configuration with it without depending on each other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import types
+import typing
+from collections.abc import Callable, Mapping
+from typing import Any
+
+__all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "param", "values"]
+
+_META = "configmodel"
+
+
+class ConfigError(ValueError):
+    """A user's file or value is wrong; the message names the place and the field."""
+
+
+def param(default: Any = dataclasses.MISSING, *, doc: str, unit: str = "",
+          range: tuple[float, float] | None = None, positive: bool = False,
+          choices: tuple | None = None, length: int | None = None,
+          check: Callable[[Any], str | None] | None = None) -> Any:
+    """Declare a field: its default and its domain.
+
+    ``range`` is inclusive and applies to every number (each component of a vector);
+    ``positive`` excludes zero from it.  ``choices`` lists the allowed strings (for a union
+    such as ``tuple[float, float, float] | str`` it constrains the string member only).
+    ``length`` fixes a tuple's size.  ``check(value)`` returns a message for a cross-component
+    rule the declaration cannot express (for example "must not be the zero vector"), or None.
+    """
+    meta = {_META: _Domain(doc, unit, range, positive, choices, length, check)}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Domain:
+    doc: str
+    unit: str
+    range: tuple[float, float] | None
+    positive: bool
+    choices: tuple | None
+    length: int | None
+    check: Callable[[Any], str | None] | None
+
+
+class _Invalid(Exception):
+    """One field's value is outside its domain (internal; becomes a ConfigError line)."""
+
+
+class Validated:
+    """Mixin for frozen dataclasses whose fields are declared with :func:`param`.
+
+    Construction validates and normalises every field (an int given for a float becomes a
+    float, a list given for a tuple becomes a tuple), then calls :meth:`check` for rules that
+    span several fields.
+    """
+
+    def __post_init__(self) -> None:
+        for f in _declared(type(self)):
+            try:
+                value = _coerce(f, getattr(self, f.name))
+            except _Invalid as e:
+                raise ConfigError(f"{f.name}: {e}") from None
+            object.__setattr__(self, f.name, value)
+        problem = self.check()
+        if problem:
+            raise ConfigError(problem)
+
+    def check(self) -> str | None:
+        """A message when the fields together are inconsistent (override), else None."""
+        return None
+
+
+@dataclasses.dataclass(frozen=True)
+class _Field:
+    name: str
+    hint: Any
+    domain: _Domain | None
+
+
+@functools.cache
+def _declared(cls: type) -> tuple[_Field, ...]:
+    hints = typing.get_type_hints(cls)
+    return tuple(_Field(f.name, hints[f.name], f.metadata.get(_META))
+                 for f in dataclasses.fields(cls))
+
+
+def _where(where: str, prefix: str, name: str) -> str:
+    return f"{where}: {prefix}{name}" if where else f"{prefix}{name}"
+
+
+def build(cls: type, table: Any, where: str = "", *, base: Any = None, prefix: str = "",
+          kind: str = "field") -> Any:
+    """``base`` (default: ``cls()``) with the entries of ``table`` applied, validated.
+
+    Every mistake is one ConfigError: ``"<where>: <prefix><name>: <what is wrong>"``, e.g.
+    ``"configs/x.toml: world.radius_km: must be > 0, got -1"``.  An unknown key names the
+    known ones (``kind`` says what they are: "field", "parameter", "option").
+    """
+    if not isinstance(table, Mapping):
+        head = f"{where}: {prefix.rstrip('.')}" if where or prefix else "value"
+        raise ConfigError(f"{head}: expected a table, got {table!r}")
+    by_name = {f.name: f for f in _declared(cls)}
+    unknown = sorted(set(table) - set(by_name), key=str)
+    if unknown:
+        raise ConfigError(f"{_where(where, prefix, str(unknown[0]))}: unknown {kind} "
+                          f"(known: {', '.join(by_name)})")
+    given = {}
+    for name, value in table.items():
+        try:
+            given[name] = _coerce(by_name[name], value)
+        except _Invalid as e:
+            raise ConfigError(f"{_where(where, prefix, name)}: {e}") from None
+    try:
+        return dataclasses.replace(base, **given) if base is not None else cls(**given)
+    except ConfigError as e:
+        raise ConfigError(f"{where}: {prefix}{e}" if where else f"{prefix}{e}") from None
+
+
+def values(obj: Any) -> dict[str, Any]:
+    """The fields of a configuration instance as a plain dict (tuples as lists: JSON-ready)."""
+    return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return values(v)
+    return v
+
+
+# ---------------------------------------------------------------------------------------------
+# coercion: one function per kind of annotation
+
+
+def _coerce(f: _Field, value: Any) -> Any:
+    d = f.domain
+    out = _as_type(f.hint, value, d)
+    if d is not None and d.check is not None and out is not None:
+        problem = d.check(out)
+        if problem:
+            raise _Invalid(problem)
+    return out
+
+
+def _as_type(hint: Any, value: Any, d: _Domain | None) -> Any:
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        members = typing.get_args(hint)
+        if value is None and type(None) in members:
+            return None
+        problems = []
+        for member in members:
+            if member is type(None):
+                continue
+            try:
+                return _as_type(member, value, d)
+            except _Invalid as e:
+                problems.append(str(e))
+        raise _Invalid(" or ".join(dict.fromkeys(problems)))
+    if origin is tuple:
+        return _as_tuple(hint, value, d)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise _Invalid(f"expected true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _Invalid(f"expected an integer, got {value!r}")
+        return int(_in_range(value, d))
+    if hint is float:
+        return _number(value, d)
+    if hint is str:
+        if not isinstance(value, str):
+            raise _Invalid(f"expected a string, got {value!r}")
+        if d is not None and d.choices is not None and value not in d.choices:
+            raise _Invalid(f"{value!r} is not allowed (allowed: "
+                           f"{', '.join(map(str, d.choices))})")
+        return value
+    if isinstance(hint, type):  # a configuration object, e.g. QuadParams
+        if not isinstance(value, hint):
+            raise _Invalid(f"expected a {hint.__name__}, got {type(value).__name__}")
+        return value
+    raise TypeError(f"configmodel cannot validate the annotation {hint!r}")  # a declaration bug
+
+
+def _number(value: Any, d: _Domain | None) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise _Invalid(f"expected a number, got {value!r}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise _Invalid(f"{value!r} is too large") from None
+    if not math.isfinite(x):
+        raise _Invalid(f"{value!r} is not finite")
+    return _in_range(x, d)
+
+
+def _in_range(x: float, d: _Domain | None) -> float:
+    if d is None:
+        return x
+    if d.positive and not x > 0:
+        raise _Invalid(f"must be > 0, got {x!r}")
+    if d.range is not None and not d.range[0] <= x <= d.range[1]:
+        raise _Invalid(f"must be in [{d.range[0]:g}, {d.range[1]:g}], got {x!r}")
+    return x
+
+
+def _as_tuple(hint: Any, value: Any, d: _Domain | None) -> tuple:
+    if isinstance(value, str) or not isinstance(value, list | tuple):
+        raise _Invalid(f"expected a list, got {value!r}")
+    args = typing.get_args(hint)
+    if len(args) == 2 and args[1] is Ellipsis:
+        element, n = args[0], (d.length if d is not None else None)
+    else:
+        element, n = (args[0] if args else float), len(args)
+    if n is not None and len(value) != n:
+        raise _Invalid(f"expected {n} values, got {len(value)} ({list(value)!r})")
+    return tuple(_as_type(element, x, d) for x in value)
+
+
+# ---------------------------------------------------------------------------------------------
+# description, for help texts and docs
+
+
+@dataclasses.dataclass(frozen=True)
+class FieldInfo:
+    name: str
+    type: str
+    default: Any
+    domain: str
+    unit: str
+    doc: str
+
+
+def describe(cls: type) -> list[FieldInfo]:
+    """One entry per field of ``cls``: type, default, domain, unit and meaning."""
+    defaults = {f.name: f.default for f in dataclasses.fields(cls)}
+    out = []
+    for f in _declared(cls):
+        d = f.domain
+        domain = ""
+        if d is not None:
+            parts = []
+            if d.range is not None:
+                lo = f"(0, {d.range[1]:g}]" if d.positive and d.range[0] <= 0 else None
+                parts.append(lo or f"[{d.range[0]:g}, {d.range[1]:g}]")
+            elif d.positive:
+                parts.append("> 0")
+            if d.choices is not None:
+                parts.append(" | ".join(map(str, d.choices)))
+            if d.length is not None:
+                parts.append(f"{d.length} values")
+            domain = "; ".join(parts)
+        hint = f.hint if isinstance(f.hint, str) else getattr(f.hint, "__name__", None)
+        out.append(FieldInfo(f.name, hint or str(f.hint).replace("typing.", ""),
+                             _plain(defaults[f.name]), domain, d.unit if d else "",
+                             d.doc if d else ""))
+    return out
