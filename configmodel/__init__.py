@@ -26,7 +26,8 @@ import typing
 from collections.abc import Callable, Mapping
 from typing import Any
 
-__all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "param", "values"]
+__all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "like", "param",
+           "values"]
 
 _META = "configmodel"
 
@@ -36,6 +37,7 @@ class ConfigError(ValueError):
 
 
 def param(default: Any = dataclasses.MISSING, *, doc: str, unit: str = "",
+          factory: Callable[[], Any] | None = None,
           range: tuple[float, float] | None = None, positive: bool = False,
           choices: tuple | None = None, length: int | None = None,
           check: Callable[[Any], str | None] | None = None) -> Any:
@@ -44,11 +46,22 @@ def param(default: Any = dataclasses.MISSING, *, doc: str, unit: str = "",
     ``range`` is inclusive and applies to every number (each component of a vector);
     ``positive`` excludes zero from it.  ``choices`` lists the allowed strings (for a union
     such as ``tuple[float, float, float] | str`` it constrains the string member only).
-    ``length`` fixes a tuple's size.  ``check(value)`` returns a message for a cross-component
-    rule the declaration cannot express (for example "must not be the zero vector"), or None.
+    ``length`` fixes a tuple's size; ``factory`` makes a mutable default (a table).
+    ``check(value)`` returns a message for a cross-component rule the declaration cannot
+    express (for example "must not be the zero vector"), or None.
     """
     meta = {_META: _Domain(doc, unit, range, positive, choices, length, check)}
+    if factory is not None:
+        return dataclasses.field(default_factory=factory, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
+
+
+def like(cls: type, name: str, default: Any = dataclasses.MISSING) -> Any:
+    """A field with the domain of ``cls.name`` (declared once, used in two places), with its
+    default unless ``default`` is given."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    return dataclasses.field(default=f.default if default is dataclasses.MISSING else default,
+                             metadata=f.metadata)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,14 +107,16 @@ class Validated:
 class _Field:
     name: str
     hint: Any
-    domain: _Domain | None
+    domain: _Domain
 
 
 @functools.cache
 def _declared(cls: type) -> tuple[_Field, ...]:
+    """The fields declared with :func:`param` (the configurable ones); plain dataclass fields
+    are internal: not settable from a table and not validated."""
     hints = typing.get_type_hints(cls)
-    return tuple(_Field(f.name, hints[f.name], f.metadata.get(_META))
-                 for f in dataclasses.fields(cls))
+    return tuple(_Field(f.name, hints[f.name], f.metadata[_META])
+                 for f in dataclasses.fields(cls) if _META in f.metadata)
 
 
 def _where(where: str, prefix: str, name: str) -> str:
@@ -124,6 +139,13 @@ def build(cls: type, table: Any, where: str = "", *, base: Any = None, prefix: s
     if unknown:
         raise ConfigError(f"{_where(where, prefix, str(unknown[0]))}: unknown {kind} "
                           f"(known: {', '.join(by_name)})")
+    if base is None:
+        required = [f.name for f in dataclasses.fields(cls)
+                    if f.name in by_name and f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING]
+        missing = [name for name in required if name not in table]
+        if missing:
+            raise ConfigError(f"{_where(where, prefix, missing[0])}: missing")
     given = {}
     for name, value in table.items():
         try:
@@ -156,14 +178,14 @@ def _plain(v: Any) -> Any:
 def _coerce(f: _Field, value: Any) -> Any:
     d = f.domain
     out = _as_type(f.hint, value, d)
-    if d is not None and d.check is not None and out is not None:
+    if d.check is not None and out is not None:
         problem = d.check(out)
         if problem:
             raise _Invalid(problem)
     return out
 
 
-def _as_type(hint: Any, value: Any, d: _Domain | None) -> Any:
+def _as_type(hint: Any, value: Any, d: _Domain) -> Any:
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
         members = typing.get_args(hint)
@@ -180,6 +202,10 @@ def _as_type(hint: Any, value: Any, d: _Domain | None) -> Any:
         raise _Invalid(" or ".join(dict.fromkeys(problems)))
     if origin is tuple:
         return _as_tuple(hint, value, d)
+    if hint is dict or origin is dict:  # a sub-table, validated by its own model later
+        if not isinstance(value, Mapping):
+            raise _Invalid(f"expected a table, got {value!r}")
+        return dict(value)
     if hint is bool:
         if not isinstance(value, bool):
             raise _Invalid(f"expected true or false, got {value!r}")
@@ -193,7 +219,7 @@ def _as_type(hint: Any, value: Any, d: _Domain | None) -> Any:
     if hint is str:
         if not isinstance(value, str):
             raise _Invalid(f"expected a string, got {value!r}")
-        if d is not None and d.choices is not None and value not in d.choices:
+        if d.choices is not None and value not in d.choices:
             raise _Invalid(f"{value!r} is not allowed (allowed: "
                            f"{', '.join(map(str, d.choices))})")
         return value
@@ -204,7 +230,7 @@ def _as_type(hint: Any, value: Any, d: _Domain | None) -> Any:
     raise TypeError(f"configmodel cannot validate the annotation {hint!r}")  # a declaration bug
 
 
-def _number(value: Any, d: _Domain | None) -> float:
+def _number(value: Any, d: _Domain) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise _Invalid(f"expected a number, got {value!r}")
     try:
@@ -213,25 +239,27 @@ def _number(value: Any, d: _Domain | None) -> float:
         raise _Invalid(f"{value!r} is too large") from None
     if not math.isfinite(x):
         raise _Invalid(f"{value!r} is not finite")
-    return _in_range(x, d)
+    return _in_range(x, d, value)
 
 
-def _in_range(x: float, d: _Domain | None) -> float:
-    if d is None:
-        return x
+def _in_range(x: float, d: _Domain, given: Any = None) -> float:
+    shown = x if given is None else given
     if d.positive and not x > 0:
-        raise _Invalid(f"must be > 0, got {x!r}")
+        raise _Invalid(f"must be > 0, got {shown!r}")
     if d.range is not None and not d.range[0] <= x <= d.range[1]:
-        raise _Invalid(f"must be in [{d.range[0]:g}, {d.range[1]:g}], got {x!r}")
+        raise _Invalid(f"must be in {_range_text(d)}, got {shown!r}")
     return x
 
 
-def _as_tuple(hint: Any, value: Any, d: _Domain | None) -> tuple:
+def _as_tuple(hint: Any, value: Any, d: _Domain) -> tuple:
+    if hasattr(value, "tolist") and not isinstance(value, str):  # a numpy array
+        value = value.tolist()
+        value = value if isinstance(value, list) else [value]
     if isinstance(value, str) or not isinstance(value, list | tuple):
         raise _Invalid(f"expected a list, got {value!r}")
     args = typing.get_args(hint)
     if len(args) == 2 and args[1] is Ellipsis:
-        element, n = args[0], (d.length if d is not None else None)
+        element, n = args[0], d.length
     else:
         element, n = (args[0] if args else float), len(args)
     if n is not None and len(value) != n:
@@ -254,26 +282,31 @@ class FieldInfo:
 
 
 def describe(cls: type) -> list[FieldInfo]:
-    """One entry per field of ``cls``: type, default, domain, unit and meaning."""
+    """One entry per declared field of ``cls``: type, default, domain, unit and meaning."""
     defaults = {f.name: f.default for f in dataclasses.fields(cls)}
     out = []
     for f in _declared(cls):
-        d = f.domain
-        domain = ""
-        if d is not None:
-            parts = []
-            if d.range is not None:
-                lo = f"(0, {d.range[1]:g}]" if d.positive and d.range[0] <= 0 else None
-                parts.append(lo or f"[{d.range[0]:g}, {d.range[1]:g}]")
-            elif d.positive:
-                parts.append("> 0")
-            if d.choices is not None:
-                parts.append(" | ".join(map(str, d.choices)))
-            if d.length is not None:
-                parts.append(f"{d.length} values")
-            domain = "; ".join(parts)
-        hint = f.hint if isinstance(f.hint, str) else getattr(f.hint, "__name__", None)
+        default = defaults[f.name]
+        hint = getattr(f.hint, "__name__", None) if isinstance(f.hint, type) else None
         out.append(FieldInfo(f.name, hint or str(f.hint).replace("typing.", ""),
-                             _plain(defaults[f.name]), domain, d.unit if d else "",
-                             d.doc if d else ""))
+                             None if default is dataclasses.MISSING else _plain(default),
+                             _domain_text(f.domain), f.domain.unit, f.domain.doc))
     return out
+
+
+def _domain_text(d: _Domain) -> str:
+    parts = []
+    if d.range is not None:
+        parts.append(_range_text(d))
+    elif d.positive:
+        parts.append("> 0")
+    if d.choices is not None:
+        parts.append(" | ".join(map(str, d.choices)))
+    if d.length is not None:
+        parts.append(f"{d.length} values")
+    return "; ".join(parts)
+
+
+def _range_text(d: _Domain) -> str:
+    low = "(" if d.positive and d.range[0] <= 0 else "["
+    return f"{low}{d.range[0]:g}, {d.range[1]:g}]"

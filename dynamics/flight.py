@@ -3,30 +3,72 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 
-from .params import Gains, QuadParams, RefConfig, SimConfig
+from configmodel import ConfigError, Validated, like, param, values
+
+from .params import T_MAX_CAP_S, Gains, QuadParams, RefConfig, SimConfig
 from .reference import prepare_waypoints
 from .sim import N_OBST_COLS, simulate
 
-_DEFAULTS: dict[str, Any] = {
-    "cruise_speed_mps": 20.0,
-    "tilt_max_deg": 70.0,
-    "omega_max_radps": 600.0,
-    "paper_literal": False,
-    "reference": "carrot",
-    "dt_s": 0.005,
-    "t_max_s": None,
-    "hold_s": 0.0,
-    "kinematics": "zyx",
-    "log_hz": 10.0,
-    "min_altitude_m": 5.0,
-    "quad": None,
-    "gains": None,
-}
+
+@dataclass(frozen=True)
+class FlightOptions(Validated):
+    """The keyword options of :func:`fly`, declared once (their domains come from the vehicle,
+    controller, reference and simulation configurations they set)."""
+
+    cruise_speed_mps: float = like(RefConfig, "cruise_mps")
+    tilt_max_deg: float = like(Gains, "tilt_max_deg")
+    omega_max_radps: float = like(QuadParams, "omega_max_radps")
+    paper_literal: bool = param(False, doc="the pure cascade PID of Eq. 27-31: no feed-forward, "
+                                "no rate clip")
+    reference: str = like(RefConfig, "mode")
+    dt_s: float = like(SimConfig, "dt_s")
+    t_max_s: float | None = param(None, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
+                                  doc="time-out; default 3 x nominal + 120 s + holds")
+    hold_s: float | tuple[float, ...] = param(
+        0.0, range=(0.0, 1e6), unit="s",
+        doc="delay at each waypoint but the goal: one value, or n - 1 or n values")
+    kinematics: str = like(QuadParams, "kinematics")
+    log_hz: float = like(SimConfig, "log_hz")
+    min_altitude_m: float = like(RefConfig, "min_altitude_m")
+    quad: QuadParams | None = param(None, doc="base vehicle (advanced; named options win)")
+    gains: Gains | None = param(None, doc="base controller (advanced; named options win)")
+
+    def check(self) -> str | None:
+        self.configs(self.t_max_s or SimConfig.t_max_s)  # every derived configuration is valid
+        return None
+
+    def configs(self, t_max_s: float, given: frozenset[str] = frozenset()
+                ) -> tuple[QuadParams, Gains, RefConfig, SimConfig]:
+        """The vehicle, controller, reference and simulation these options describe.
+
+        Named options win over a passed ``quad`` or ``gains`` only where the caller named them
+        (``given``), or when no dataclass was passed.
+        """
+        quad = self.quad or QuadParams()
+        gains = self.gains or Gains()
+        if self.quad is None or "omega_max_radps" in given:
+            quad = replace(quad, omega_max_radps=self.omega_max_radps)
+        if self.quad is None or "kinematics" in given:
+            quad = replace(quad, kinematics=self.kinematics)
+        if self.gains is None or "tilt_max_deg" in given:
+            gains = replace(gains, tilt_max_deg=self.tilt_max_deg)
+        if self.paper_literal:
+            gains = replace(gains, feedforward=False, rate_limited=False)
+        ref = RefConfig(mode=self.reference, cruise_mps=self.cruise_speed_mps,
+                        min_altitude_m=self.min_altitude_m)
+        # thrust the reference may plan with: hover must fit inside the margins
+        usable = ref.feas_margin * gains.thrust_frac * 4.0 * quad.b * quad.omega_max_radps**2
+        if usable <= quad.mass_kg * quad.g_mps2:
+            need = quad.hover_omega_radps / math.sqrt(ref.feas_margin * gains.thrust_frac)
+            raise ConfigError(f"omega_max_radps: {quad.omega_max_radps} is too low to fly "
+                              f"(hover within the thrust margins needs more than {need:.1f})")
+        sim = SimConfig(dt_s=self.dt_s, log_hz=self.log_hz, t_max_s=t_max_s)
+        return quad, gains, ref, sim
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,16 +90,6 @@ class FlightResult:
     options: dict[str, Any] = field(default_factory=dict)
 
 
-def _positive(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return v
-
-
 def _waypoints(waypoints_km: Any) -> np.ndarray:
     try:
         wp = np.array(waypoints_km, dtype=np.float64)
@@ -74,16 +106,15 @@ def _waypoints(waypoints_km: Any) -> np.ndarray:
     return wp
 
 
-def _holds(hold_s: Any, n: int) -> np.ndarray:
+def _holds(hold_s: float | tuple[float, ...], n: int) -> np.ndarray:
+    """Per-waypoint holds (n,) from one value or n - 1 or n values; none at the goal."""
     h = np.atleast_1d(np.asarray(hold_s, dtype=np.float64))
     if h.size == 1:
         h = np.full(n, float(h[0]))
     elif h.shape == (n - 1,):
         h = np.append(h, 0.0)
     elif h.shape != (n,):
-        raise ValueError(f"hold_s must be a scalar or have {n - 1} or {n} values, got {h.shape}")
-    if not np.all(np.isfinite(h)) or np.any(h < 0.0):
-        raise ValueError("hold_s must be finite and >= 0")
+        raise ConfigError(f"hold_s: expected one value or {n - 1} or {n}, got {h.size}")
     h[-1] = 0.0  # nothing to wait for at the goal
     return h
 
@@ -110,70 +141,6 @@ def _obstacles(obstacles: Any) -> np.ndarray | None:
         raise ValueError("obstacles must be finite with radius_km >= 0")
     assert rows.shape[1] == N_OBST_COLS
     return np.ascontiguousarray(rows)
-
-
-def resolve_options(n_waypoints: int, path_m: float, options: dict[str, Any]) -> dict[str, Any]:
-    """Validate the options of ``fly`` and fill in the defaults."""
-    unknown = set(options) - set(_DEFAULTS)
-    if unknown:
-        raise TypeError(f"fly() got unexpected keyword argument(s): {', '.join(sorted(unknown))}")
-    o = {**_DEFAULTS, **options}
-    o["cruise_speed_mps"] = _positive("cruise_speed_mps", o["cruise_speed_mps"])
-    tilt = _positive("tilt_max_deg", o["tilt_max_deg"])
-    if tilt >= 90.0:
-        raise ValueError(f"tilt_max_deg must be below 90, got {tilt}")
-    o["tilt_max_deg"] = tilt
-    o["omega_max_radps"] = _positive("omega_max_radps", o["omega_max_radps"])
-    o["dt_s"] = _positive("dt_s", o["dt_s"])
-    if o["dt_s"] > 0.05:
-        raise ValueError(f"dt_s must be at most 0.05 s (the attitude loop runs at 1/dt), "
-                         f"got {o['dt_s']}")
-    o["log_hz"] = _positive("log_hz", o["log_hz"])
-    if not isinstance(o["paper_literal"], bool | np.bool_):
-        raise ValueError(f"paper_literal must be True or False, got {o['paper_literal']!r}")
-    if o["reference"] not in ("carrot", "waypoint_step"):
-        raise ValueError(f"reference must be 'carrot' or 'waypoint_step', got {o['reference']!r}")
-    if o["kinematics"] not in ("zyx", "small_angle"):
-        raise ValueError(f"kinematics must be 'zyx' or 'small_angle', got {o['kinematics']!r}")
-    alt = float(o["min_altitude_m"])
-    if not (math.isfinite(alt) and alt >= 0.0):
-        raise ValueError(f"min_altitude_m must be >= 0, got {o['min_altitude_m']!r}")
-    o["min_altitude_m"] = alt
-    o["hold_s"] = _holds(o["hold_s"], n_waypoints)
-    if o["t_max_s"] is None:
-        # generous: three times the nominal time, slow descents and holds included
-        o["t_max_s"] = 3.0 * path_m / o["cruise_speed_mps"] + 120.0 + float(o["hold_s"].sum())
-    else:
-        o["t_max_s"] = _positive("t_max_s", o["t_max_s"])
-    for name, cls in (("quad", QuadParams), ("gains", Gains)):
-        if o[name] is not None and not isinstance(o[name], cls):
-            raise ValueError(f"{name} must be a {cls.__name__}, got {type(o[name]).__name__}")
-    return o
-
-
-def _configs(o: dict[str, Any], given: set[str]) -> tuple[QuadParams, Gains, RefConfig, SimConfig]:
-    quad = o["quad"] or QuadParams()
-    gains = o["gains"] or Gains()
-    # named options win over a passed dataclass only where the caller named them (or no
-    # dataclass was passed)
-    if o["quad"] is None or "omega_max_radps" in given:
-        quad = replace(quad, omega_max_radps=o["omega_max_radps"])
-    if o["quad"] is None or "kinematics" in given:
-        quad = replace(quad, kinematics=o["kinematics"])
-    if o["gains"] is None or "tilt_max_deg" in given:
-        gains = replace(gains, tilt_max_deg=o["tilt_max_deg"])
-    if o["paper_literal"]:
-        gains = replace(gains, feedforward=False, rate_limited=False)
-    # thrust the reference may plan with: hover must fit inside the margins
-    ref = RefConfig(mode=o["reference"], cruise_mps=o["cruise_speed_mps"],
-                    min_altitude_m=o["min_altitude_m"])
-    usable = ref.feas_margin * gains.thrust_frac * 4.0 * quad.b * quad.omega_max_radps**2
-    if usable <= quad.mass_kg * quad.g_mps2:
-        need = quad.hover_omega_radps / math.sqrt(ref.feas_margin * gains.thrust_frac)
-        raise ValueError(f"omega_max_radps={quad.omega_max_radps} is too low to fly "
-                         f"(hover within the thrust margins needs more than {need:.1f})")
-    sim = SimConfig(dt_s=o["dt_s"], log_hz=o["log_hz"], t_max_s=o["t_max_s"])
-    return quad, gains, ref, sim
 
 
 def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: Any) -> FlightResult:
@@ -209,17 +176,26 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
 
     A flight that diverges or times out returns its status and the partial log.
     """
+    unknown = sorted(set(options) - {f.name for f in fields(FlightOptions)})
+    if unknown:  # as Python does for any unknown keyword
+        raise TypeError(f"fly() got unexpected keyword argument(s): {', '.join(unknown)}")
     wp_km = _waypoints(waypoints_km)
     wp_m = wp_km * 1000.0
-    o = resolve_options(wp_m.shape[0], float(np.linalg.norm(np.diff(wp_m, axis=0), axis=1).sum()),
-                        options)
-    quad, gains, ref, sim = _configs(o, set(options))
-    flown, _ = prepare_waypoints(wp_m, o["hold_s"], ref.min_altitude_m)  # what the kernel flies
+    opts = FlightOptions(**options)
+    hold = _holds(opts.hold_s, wp_m.shape[0])
+    t_max = opts.t_max_s
+    if t_max is None:
+        # generous: three times the nominal time, slow descents and holds included
+        path_m = float(np.linalg.norm(np.diff(wp_m, axis=0), axis=1).sum())
+        t_max = min(3.0 * path_m / opts.cruise_speed_mps + 120.0 + float(hold.sum()),
+                    T_MAX_CAP_S)
+    quad, gains, ref, sim = opts.configs(t_max, frozenset(options))
+    flown, _ = prepare_waypoints(wp_m, hold, ref.min_altitude_m)  # what the kernel flies
     if flown.shape[0] < 2:
         raise ValueError(f"waypoints_km describes a zero-length path once raised to "
                          f"min_altitude_m={ref.min_altitude_m}")
     obst = _obstacles(obstacles)
-    log, metrics, clear_m = simulate(wp_m, hold_s=o["hold_s"], obstacles_m=obst, quad=quad,
+    log, metrics, clear_m = simulate(wp_m, hold_s=hold, obstacles_m=obst, quad=quad,
                                      gains=gains, ref=ref, sim=sim)
     clear_km = clear_m / 1000.0
     if obst is None or clear_km.size == 0:
@@ -228,12 +204,13 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
     else:
         metrics["flown_min_clearance_km"] = float(clear_km.min())
         metrics["collisions_flown"] = int(np.count_nonzero(clear_km < 0.0))
-    metrics["hold_total_s"] = float(o["hold_s"].sum())
+    metrics["hold_total_s"] = float(hold.sum())
     # how far the ground rule moved the plan (large values flag a plan below the ground)
     raise_m = np.maximum(ref.min_altitude_m - wp_m[:, 2], 0.0)
     metrics["waypoints_raised"] = int(np.count_nonzero(raise_m > 0.0))
     metrics["max_raise_m"] = float(raise_m.max())
-    resolved = {k: v for k, v in o.items() if k not in ("quad", "gains")}
-    resolved["hold_s"] = o["hold_s"].tolist()
+    resolved = {**values(opts), "t_max_s": t_max, "hold_s": hold.tolist()}
+    resolved.pop("quad")
+    resolved.pop("gains")
     return FlightResult(log=log, metrics=metrics, waypoints_m=flown, clearance_km=clear_km,
                         options=resolved)

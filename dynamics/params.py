@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from configmodel import Validated, param
+
 # ---------------------------------------------------------------------------------------------
 # QuadParams layout
 (Q_M, Q_G, Q_B, Q_D, Q_L, Q_JR, Q_IX, Q_IY, Q_IZ,
@@ -25,7 +27,7 @@ KINEMATICS = ("zyx", "small_angle")
 
 
 @dataclass(frozen=True)
-class QuadParams:
+class QuadParams(Validated):
     """The vehicle of the paper's Appendix A plus what the paper leaves open.
 
     Appendix A labels the kappas backwards: kappa_1..3 ("aerodynamic friction") multiply the
@@ -34,27 +36,35 @@ class QuadParams:
     section 6); ``kinematics`` picks the Euler-rate relation the paper does not give.
     """
 
-    mass_kg: float = 0.5
-    g_mps2: float = 9.81
-    b: float = 2.984e-5  # lift coefficient, N s^2 / rad^2
-    d: float = 3.30e-7  # rotor drag coefficient, N m s^2 / rad^2
-    arm_m: float = 0.50
-    jr_kgm2: float = 2.8385e-5  # rotor inertia about z
-    ix_kgm2: float = 0.005
-    iy_kgm2: float = 0.005
-    iz_kgm2: float = 0.010
-    kappa_trans: tuple[float, float, float] = (0.3729, 0.3729, 0.3729)  # N s / m
-    kappa_rot: tuple[float, float, float] = (5.56e-4, 5.56e-4, 5.56e-4)  # N m s / rad
-    omega_min_radps: float = 0.0
-    omega_max_radps: float = 600.0
-    kinematics: str = "zyx"  # "zyx" (full) or "small_angle" (eta_dot = (p, q, r))
-    gyro: bool = True  # keep the rotor gyroscopic term J_r * omega_r of Eq. 25
+    mass_kg: float = param(0.5, positive=True, range=(0.0, 1e3), unit="kg", doc="mass m")
+    g_mps2: float = param(9.81, positive=True, range=(0.0, 100.0), unit="m/s^2",
+                          doc="gravitational acceleration")
+    b: float = param(2.984e-5, positive=True, range=(0.0, 1.0), unit="N s^2/rad^2",
+                     doc="lift coefficient")
+    d: float = param(3.30e-7, range=(0.0, 1.0), unit="N m s^2/rad^2", doc="rotor drag coefficient")
+    arm_m: float = param(0.50, positive=True, range=(0.0, 100.0), unit="m", doc="arm length l")
+    jr_kgm2: float = param(2.8385e-5, range=(0.0, 1.0), unit="kg m^2",
+                           doc="rotor inertia about z")
+    ix_kgm2: float = param(0.005, positive=True, range=(0.0, 1e3), unit="kg m^2", doc="I_x")
+    iy_kgm2: float = param(0.005, positive=True, range=(0.0, 1e3), unit="kg m^2", doc="I_y")
+    iz_kgm2: float = param(0.010, positive=True, range=(0.0, 1e3), unit="kg m^2", doc="I_z")
+    kappa_trans: tuple[float, float, float] = param(
+        (0.3729, 0.3729, 0.3729), range=(0.0, 1e3), unit="N s/m",
+        doc="translational drag (Appendix A's kappa_1..3)")
+    kappa_rot: tuple[float, float, float] = param(
+        (5.56e-4, 5.56e-4, 5.56e-4), range=(0.0, 1e3), unit="N m s/rad",
+        doc="rotational drag (Appendix A's kappa_4..6)")
+    omega_min_radps: float = param(0.0, range=(0.0, 1e5), unit="rad/s", doc="slowest rotor speed")
+    omega_max_radps: float = param(600.0, positive=True, range=(0.0, 1e5), unit="rad/s",
+                                   doc="fastest rotor speed (thrust/weight 8.8 at 600)")
+    kinematics: str = param("zyx", choices=KINEMATICS,
+                            doc="Euler-rate relation: zyx (full) or small_angle (eta_dot = pqr)")
+    gyro: bool = param(True, doc="keep the rotor gyroscopic term J_r omega_r of Eq. 25")
 
-    def __post_init__(self) -> None:
-        if self.kinematics not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {KINEMATICS}, got {self.kinematics!r}")
-        if not (0.0 <= self.omega_min_radps < self.omega_max_radps):
-            raise ValueError("need 0 <= omega_min_radps < omega_max_radps")
+    def check(self) -> str | None:
+        if not self.omega_min_radps < self.omega_max_radps:
+            return "omega_min_radps: must be below omega_max_radps"
+        return None
 
     @property
     def hover_omega_radps(self) -> float:
@@ -82,8 +92,13 @@ class QuadParams:
 G_SIZE = 22
 
 
+def _gain(default: float, unit: str, doc: str) -> float:
+    # gains may be negative: a test flies an unstable controller on purpose
+    return param(default, range=(-1e6, 1e6), unit=unit, doc=doc)
+
+
 @dataclass(frozen=True)
-class Gains:
+class Gains(Validated):
     """Cascade PID of Eq. 27 (specs/dynamics.md section 3.2), in acceleration units.
 
     Position loop (100 Hz): P -> clipped velocity setpoint -> PI-D, which equals Eq. 27 while
@@ -92,38 +107,43 @@ class Gains:
     ``feedforward`` adds the reference acceleration and the drag of the reference velocity.
     """
 
-    kp_xy: float = 1.0  # s^-2  (omega_n = 1 rad/s, zeta = 0.9)
-    ki_xy: float = 0.1  # s^-3
-    kd_xy: float = 1.8  # s^-1
-    kp_z: float = 1.5
-    ki_z: float = 0.15
-    kd_z: float = 2.2
-    int_clamp_ms: float = 50.0  # |integral of position error| bound, m s
-    vel_clip_carrot: float = 1.5  # velocity setpoint bound, multiple of the cruise speed
-    vel_clip_step: float = 1.0  # the same in waypoint_step mode (the speed cap)
-    fz_min_frac: float = 0.2  # vertical thrust >= this * m g (rotors cannot pull down)
-    tilt_max_deg: float = 70.0
-    thrust_frac: float = 0.8  # u1 <= this * 4 b omega_max^2, headroom for the torques
-    kp_att: float = 625.0  # roll/pitch, s^-2 (omega_n = 25 rad/s)
-    ki_att: float = 0.0
-    kd_att: float = 40.0  # s^-1 (zeta = 0.8)
-    kp_yaw: float = 156.0
-    ki_yaw: float = 0.0
-    kd_yaw: float = 20.0
-    att_int_clamp: float = 0.5  # rad s
-    rate_max_radps: float = 3.0
-    feedforward: bool = True
-    rate_limited: bool = True
+    kp_xy: float = _gain(1.0, "s^-2", "position P, x and y (omega_n = 1 rad/s, zeta = 0.9)")
+    ki_xy: float = _gain(0.1, "s^-3", "position I, x and y")
+    kd_xy: float = _gain(1.8, "s^-1", "position D, x and y")
+    kp_z: float = _gain(1.5, "s^-2", "position P, z")
+    ki_z: float = _gain(0.15, "s^-3", "position I, z")
+    kd_z: float = _gain(2.2, "s^-1", "position D, z")
+    int_clamp_ms: float = param(50.0, range=(0.0, 1e6), unit="m s",
+                                doc="bound on the integral of the position error")
+    vel_clip_carrot: float = param(1.5, positive=True, range=(0.0, 100.0),
+                                   doc="velocity setpoint bound, multiple of the cruise speed")
+    vel_clip_step: float = param(1.0, positive=True, range=(0.0, 100.0),
+                                 doc="the same in waypoint_step mode (the speed cap)")
+    fz_min_frac: float = param(0.2, range=(0.0, 1.0),
+                               doc="vertical thrust >= this * m g (rotors cannot pull down)")
+    tilt_max_deg: float = param(70.0, positive=True, range=(0.0, 89.9), unit="deg",
+                                doc="tilt limit of the thrust vector")
+    thrust_frac: float = param(0.8, positive=True, range=(0.0, 1.0),
+                               doc="u1 <= this * 4 b omega_max^2, headroom for the torques")
+    kp_att: float = _gain(625.0, "s^-2", "roll/pitch P (omega_n = 25 rad/s)")
+    ki_att: float = _gain(0.0, "s^-3", "roll/pitch I")
+    kd_att: float = _gain(40.0, "s^-1", "roll/pitch D (zeta = 0.8)")
+    kp_yaw: float = _gain(156.0, "s^-2", "yaw P")
+    ki_yaw: float = _gain(0.0, "s^-3", "yaw I")
+    kd_yaw: float = _gain(20.0, "s^-1", "yaw D")
+    att_int_clamp: float = param(0.5, range=(0.0, 1e3), unit="rad s",
+                                 doc="bound on the attitude error integral")
+    rate_max_radps: float = param(3.0, positive=True, range=(0.0, 1e3), unit="rad/s",
+                                  doc="body-rate setpoint bound (rate-limited attitude loop)")
+    feedforward: bool = param(True, doc="add the reference acceleration and drag")
+    rate_limited: bool = param(True, doc="attitude loop P -> clipped rate -> P (else plain PD)")
 
-    def __post_init__(self) -> None:
-        if not (0.0 < self.tilt_max_deg < 90.0):
-            raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg}")
-        if not (0.0 < self.thrust_frac <= 1.0):
-            raise ValueError("thrust_frac must be in (0, 1]")
+    def check(self) -> str | None:
         for name in ("kd_xy", "kd_z", "kd_att", "kd_yaw"):
             # the P->V factorisation divides by the D gain
             if getattr(self, name) == 0.0:
-                raise ValueError(f"{name} must be non-zero")
+                return f"{name}: must be non-zero"
+        return None
 
     @classmethod
     def paper_literal(cls, **overrides: float) -> Gains:
@@ -157,7 +177,7 @@ MODE_CARROT, MODE_STEP = 0, 1
 
 
 @dataclass(frozen=True)
-class RefConfig:
+class RefConfig(Validated):
     """How the planned polyline becomes a position reference (specs/dynamics.md section 4.5).
 
     ``carrot``: a point moving along the polyline at up to ``cruise_mps``, slowed at vertices so
@@ -167,30 +187,28 @@ class RefConfig:
     ``min_altitude_m`` raises every waypoint to at least that height (ground handling, see fly).
     """
 
-    mode: str = "carrot"
-    cruise_mps: float = 20.0
-    accel_mps2: float = 3.0
-    corner_dv_mps: float = 3.0
-    feas_margin: float = 0.85  # fraction of tilt and thrust limits a steady segment may use
-    tz_min_frac: float = 0.3  # steady vertical thrust >= this * m g (caps the descent speed)
-    leash_m: float = 10.0  # carrot slows beyond this lag and stops at twice it
-    accept_radius_m: float = 20.0
-    done_pos_m: float = 1.0
-    done_vel_mps: float = 0.5
-    diverge_m: float = 1000.0  # lag or cross-track beyond this ends the flight as "diverged"
-    min_altitude_m: float = 5.0
-
-    def __post_init__(self) -> None:
-        if self.mode not in REFERENCE_MODES:
-            raise ValueError(f"reference must be one of {REFERENCE_MODES}, got {self.mode!r}")
-        for name in ("cruise_mps", "accel_mps2", "corner_dv_mps", "leash_m", "accept_radius_m"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
-        if not (0.0 < self.feas_margin <= 1.0):
-            raise ValueError("feas_margin must be in (0, 1]")
-        if not (math.isfinite(self.min_altitude_m) and self.min_altitude_m >= 0.0):
-            raise ValueError(f"min_altitude_m must be >= 0, got {self.min_altitude_m!r}")
+    mode: str = param("carrot", choices=REFERENCE_MODES, doc="carrot or waypoint_step")
+    cruise_mps: float = param(20.0, range=(0.1, 1000.0), unit="m/s", doc="carrot cruise speed")
+    accel_mps2: float = param(3.0, positive=True, range=(0.0, 100.0), unit="m/s^2",
+                              doc="carrot acceleration and braking")
+    corner_dv_mps: float = param(3.0, positive=True, range=(0.0, 100.0), unit="m/s",
+                                 doc="largest velocity jump at a vertex")
+    feas_margin: float = param(0.85, positive=True, range=(0.0, 1.0),
+                               doc="fraction of tilt and thrust limits a steady segment may use")
+    tz_min_frac: float = param(0.3, range=(0.0, 1.0),
+                               doc="steady vertical thrust >= this * m g (caps the descent speed)")
+    leash_m: float = param(10.0, positive=True, range=(0.0, 1e5), unit="m",
+                           doc="carrot slows beyond this lag and stops at twice it")
+    accept_radius_m: float = param(20.0, positive=True, range=(0.0, 1e5), unit="m",
+                                   doc="waypoint_step: switch within this distance")
+    done_pos_m: float = param(1.0, positive=True, range=(0.0, 1e4), unit="m",
+                              doc="done when within this of the goal ...")
+    done_vel_mps: float = param(0.5, positive=True, range=(0.0, 1e3), unit="m/s",
+                                doc="... at under this speed")
+    diverge_m: float = param(1000.0, positive=True, range=(0.0, 1e7), unit="m",
+                             doc="lag or cross-track beyond this ends the flight as diverged")
+    min_altitude_m: float = param(5.0, range=(0.0, 1e4), unit="m",
+                                  doc="every waypoint is raised to at least this height")
 
     def as_array(self) -> np.ndarray:
         a = np.empty(R_SIZE)
@@ -208,29 +226,26 @@ class RefConfig:
 # SimConfig layout
 S_DT, S_POS_DECIM, S_LOG_DECIM, S_MAX_STEPS = range(4)
 S_SIZE = 4
+T_MAX_CAP_S = 36000.0  # no flight is simulated for longer than ten hours
 
 
 @dataclass(frozen=True)
-class SimConfig:
+class SimConfig(Validated):
     """Fixed-step RK4 at ``dt_s``; attitude loop and mixer every step, position loop and
     reference every ``pos_period_s``, a log row every 1/``log_hz`` s (specs/dynamics.md 4.3)."""
 
-    dt_s: float = 0.005
-    pos_period_s: float = 0.01
-    log_hz: float = 10.0
-    t_max_s: float = 3600.0
+    dt_s: float = param(0.005, range=(1e-4, 0.05), unit="s", doc="RK4 step")
+    pos_period_s: float = param(0.01, range=(1e-4, 1.0), unit="s",
+                                doc="period of the position loop and the reference")
+    log_hz: float = param(10.0, positive=True, range=(0.0, 1000.0), unit="Hz", doc="log rate")
+    t_max_s: float = param(3600.0, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
+                           doc="the flight times out after this")
 
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.dt_s) and 0.0 < self.dt_s <= 0.05):
-            raise ValueError(f"dt_s must be in (0, 0.05], got {self.dt_s!r}")
-        if not (math.isfinite(self.t_max_s) and self.t_max_s > 0.0):
-            raise ValueError(f"t_max_s must be positive, got {self.t_max_s!r}")
-        if not (math.isfinite(self.log_hz) and self.log_hz > 0.0):
-            raise ValueError(f"log_hz must be positive, got {self.log_hz!r}")
+    def check(self) -> str | None:
         steps = 1.0 / (self.log_hz * self.dt_s)
         if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-6:
-            raise ValueError(
-                f"log_hz={self.log_hz} needs a whole number of dt_s={self.dt_s} steps per row")
+            return f"log_hz: {self.log_hz} needs a whole number of dt_s={self.dt_s} steps per row"
+        return None
 
     @property
     def pos_decimation(self) -> int:

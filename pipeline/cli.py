@@ -55,7 +55,7 @@ def _mission(args: argparse.Namespace) -> int:
         return 0
     from dynamics import fly
 
-    options = {**cfg.flight}
+    options = cfg.flight_options(scenario)
     if args.paper_literal:
         options["paper_literal"] = True
     if args.waypoint_step:

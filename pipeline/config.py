@@ -1,40 +1,56 @@
-"""Study configs (``configs/*.toml``): validated up front, before any work starts."""
+"""Study configs (``configs/*.toml``): validated up front, before any work starts.
+
+A config names the missions (scenarios x algorithms x runs), the optimizers' budget and variant,
+and three sub-tables that reuse the models of the layers they configure: ``[world]`` (planner's
+:class:`~planner.world.World`, applied over every scenario's own), ``[algorithm.<id>]`` (the
+optimizer's parameters) and ``[flight]`` (:class:`~dynamics.flight.FlightOptions`).
+"""
 
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from dynamics.flight import resolve_options
+from configmodel import ConfigError, Validated, build, param, values
+from dynamics.flight import FlightOptions
 from planner.optimizers import REGISTRY, VARIANTS
-from planner.world import SCENARIO_DIR, ConfigError, Scenario, find_scenario, read_toml
+from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml
 
-FIELDS = {
-    "name": str, "seed": int, "scenarios": list, "algorithms": list, "runs": int,
-    "pop_size": int, "iterations": int, "variant": str, "world": dict, "algorithm": dict,
-    "flight": dict,
-}
-REQUIRED = ("name", "seed", "scenarios", "algorithms", "runs", "pop_size", "iterations")
+
+def _path_safe(name: str) -> str | None:
+    if name and all(c.isalnum() or c in "_-" for c in name):
+        return None
+    return f"expected a path-safe name (letters, digits, _ and -), got {name!r}"
+
+
+def _ids(items: tuple[str, ...]) -> str | None:
+    if not items:
+        return "must not be empty"
+    if len(set(items)) != len(items):
+        return f"duplicate ids in {list(items)!r}"
+    return None
 
 
 @dataclass(frozen=True)
-class StudyConfig:
+class StudyConfig(Validated):
     """A resolved study: which missions, with which budgets, world and parameters."""
 
-    name: str
-    seed: int
-    scenarios: tuple[str, ...]
-    algorithms: tuple[str, ...]
-    runs: int
-    pop_size: int
-    iterations: int
-    variant: str = "reference"
-    world: dict = field(default_factory=dict)
-    algorithm: dict = field(default_factory=dict)
-    flight: dict = field(default_factory=dict)
-    source: str = ""
+    name: str = param(doc="the study's name (its default folder is results/<name>)",
+                      check=_path_safe)
+    seed: int = param(range=(0, 2**63 - 1), doc="study seed; every stream is keyed by it and "
+                      "by names (docs/design.md section 4)")
+    scenarios: tuple[str, ...] = param(doc="scenario ids (files scenarios/<id>.toml)", check=_ids)
+    algorithms: tuple[str, ...] = param(doc="algorithm ids", check=_ids)
+    runs: int = param(range=(1, 10_000), doc="runs per scenario and algorithm")
+    pop_size: int = param(range=(2, 10_000), doc="population (or swarm, or pack) size N")
+    iterations: int = param(range=(1, 100_000), doc="iterations T per waypoint solve")
+    variant: str = param("reference", choices=VARIANTS, doc="optimizer variant")
+    world: dict = param(factory=dict, doc="[world] overrides applied over every scenario's own")
+    algorithm: dict = param(factory=dict, doc="[algorithm.<id>] parameter overrides")
+    flight: dict = param(factory=dict, doc="[flight] options of dynamics.fly")
+    source: str = ""  # the file it came from (not a config key)
 
     def scenario(self, sid: str) -> Scenario:
         return find_scenario(sid, self.world or None)
@@ -42,80 +58,66 @@ class StudyConfig:
     def params(self, algorithm: str) -> dict:
         return dict(self.algorithm.get(algorithm, {}))
 
+    def flight_options(self, scenario: Scenario) -> dict[str, Any]:
+        """The options ``dynamics.fly`` takes for a mission of ``scenario``: the config's
+        ``[flight]`` table with the world's cruise speed, the one speed plan and flight share."""
+        return {**self.flight, "cruise_speed_mps": scenario.world.cruise_speed_mps}
+
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name, "seed": self.seed, "scenarios": list(self.scenarios),
-            "algorithms": list(self.algorithms), "runs": self.runs, "pop_size": self.pop_size,
-            "iterations": self.iterations, "variant": self.variant, "world": self.world,
-            "algorithm": self.algorithm, "flight": self.flight,
-        }
+        d = values(self)
+        d.pop("source")
+        return d
 
 
-def _check_type(where: str, key: str, value: Any, kind: type) -> None:
-    ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
-    if not ok:
-        raise ConfigError(f"{where}: {key}: expected {kind.__name__}, got {value!r}")
-
-
-def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
-    unknown = sorted(set(data) - set(FIELDS))
-    if unknown:
-        raise ConfigError(f"{where}: {unknown[0]}: unknown key (known: {', '.join(FIELDS)})")
-    for key in REQUIRED:
-        if key not in data:
-            raise ConfigError(f"{where}: {key}: missing")
-    for key, value in data.items():
-        _check_type(where, key, value, FIELDS[key])
-    name = data["name"]
-    if not name or not all(c.isalnum() or c in "_-" for c in name):
-        raise ConfigError(f"{where}: name: expected a path-safe name, got {name!r}")
-    for key in ("runs", "pop_size", "iterations"):
-        low = 2 if key == "pop_size" else 1
-        if data[key] < low:
-            raise ConfigError(f"{where}: {key}: must be >= {low}, got {data[key]}")
-    variant = data.get("variant", "reference")
-    if variant not in VARIANTS:
-        raise ConfigError(f"{where}: variant: unknown {variant!r} (known: {', '.join(VARIANTS)})")
-    known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
-    for key, universe in (("scenarios", known), ("algorithms", list(REGISTRY))):
-        items = data[key]
-        if not items:
-            raise ConfigError(f"{where}: {key}: must not be empty")
-        for item in items:
-            if item not in universe:
-                raise ConfigError(f"{where}: {key}: unknown id {item!r} "
-                                  f"(known: {', '.join(universe)})")
-        if len(set(items)) != len(items):
-            raise ConfigError(f"{where}: {key}: duplicate ids in {items!r}")
-    algo = data.get("algorithm", {})
-    for aid, params in algo.items():
+def _check_algorithms(cfg: StudyConfig, where: str) -> None:
+    for item in cfg.algorithms:
+        if item not in REGISTRY:
+            raise ConfigError(f"{where}: algorithms: unknown id {item!r} "
+                              f"(known: {', '.join(REGISTRY)})")
+    for aid, params in cfg.algorithm.items():
         if aid not in REGISTRY:
             raise ConfigError(f"{where}: algorithm.{aid}: unknown algorithm "
                               f"(known: {', '.join(REGISTRY)})")
-        _check_type(where, f"algorithm.{aid}", params, dict)
-        try:
-            defaults = importlib.import_module(REGISTRY[aid]).DEFAULTS
-        except ModuleNotFoundError:
-            continue
+        if not isinstance(params, dict):
+            raise ConfigError(f"{where}: algorithm.{aid}: expected a table, got {params!r}")
+        defaults = importlib.import_module(REGISTRY[aid]).DEFAULTS
         for pname in params:
             if pname not in defaults:
                 raise ConfigError(f"{where}: algorithm.{aid}.{pname}: unknown parameter "
                                   f"(known: {', '.join(sorted(defaults))})")
-    flight = data.get("flight", {})
-    try:
-        resolve_options(20, 1e4, flight)  # the same checks fly() makes, before any work
-    except ValueError as e:
-        raise ConfigError(f"{where}: flight: {e}") from None
-    cfg = StudyConfig(
-        name=name, seed=data["seed"], scenarios=tuple(data["scenarios"]),
-        algorithms=tuple(data["algorithms"]), runs=data["runs"], pop_size=data["pop_size"],
-        iterations=data["iterations"], variant=variant, world=data.get("world", {}),
-        algorithm=algo, flight=data.get("flight", {}), source=where,
-    )
-    for sid in cfg.scenarios:  # validates every scenario and the world overrides now
-        cfg.scenario(sid)
+
+
+def _check_scenarios(cfg: StudyConfig, where: str) -> list[Scenario]:
+    known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    for item in cfg.scenarios:
+        if item not in known:
+            raise ConfigError(f"{where}: scenarios: unknown id {item!r} "
+                              f"(known: {', '.join(known)})")
+    return [cfg.scenario(sid) for sid in cfg.scenarios]  # validates the world overrides too
+
+
+def _check_flight(cfg: StudyConfig, scenarios: list[Scenario], where: str) -> None:
+    build(FlightOptions, cfg.flight, where, prefix="flight.", kind="option")
+    speed = cfg.flight.get("cruise_speed_mps")
+    for sc in scenarios:
+        if speed is not None and speed != sc.world.cruise_speed_mps:
+            raise ConfigError(
+                f"{where}: flight.cruise_speed_mps: {speed} differs from the world's "
+                f"{sc.world.cruise_speed_mps} m/s (scenario {sc.id}); the drone flies at the "
+                "speed the planner times, so set world.cruise_speed_mps only")
+
+
+def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
+    """Validate a parsed config file; every mistake is one ConfigError naming the key."""
+    cfg = replace(build(StudyConfig, data, where, kind="key"), source=where)
+    _check_algorithms(cfg, where)
+    scenarios = _check_scenarios(cfg, where)
+    _check_flight(cfg, scenarios, where)
     return cfg
 
 
 def load_config(path: str | Path) -> StudyConfig:
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder, not a config file")
     return config_from_dict(read_toml(path, "config"), str(path))

@@ -76,7 +76,7 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     cfg, sc = spec.config, spec.scenario
     plan = plan_for(spec)
     t0 = time.perf_counter()
-    flight = fly(plan.waypoints_km, sc.obstacles(), **cfg.flight)
+    flight = fly(plan.waypoints_km, sc.obstacles(), **cfg.flight_options(sc))
     flight_wall = time.perf_counter() - t0
     return {
         "steps": steps_table(spec.run, plan),

@@ -116,3 +116,19 @@ def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
         for j in range(sc.n_obstacles))
     # the 10 Hz log can only miss the minimum by what the drone moves in half a sample
     assert m["flown_min_clearance_km"] - 1e-9 <= dense <= m["flown_min_clearance_km"] + 0.003
+
+
+def test_the_drone_flies_at_the_speed_the_planner_times():
+    """One cruise speed: a world that cruises at 12 m/s times its waypoints at 12 m/s, and the
+    flight of that plan arrives when the plan says (on a slower-braking path, within 5 %), not
+    at the flight's own default of 20 m/s."""
+    from pipeline.config import config_from_dict
+    from pipeline.tasks import mission_specs, run_mission
+
+    cfg = config_from_dict({"name": "speed", "seed": 1, "scenarios": ["s1"],
+                            "algorithms": ["momvo"], "runs": 1, "pop_size": 10,
+                            "iterations": 5, "world": {"cruise_speed_mps": 12.0}}, "speed.toml")
+    row = run_mission(mission_specs(cfg)[0])["missions"].to_pylist()[0]
+    planned = row["planned_arrival_s"]
+    assert planned == pytest.approx(1e3 * row["path_length_km"] / 12.0)
+    assert row["flight_time_s"] == pytest.approx(planned, rel=0.05)

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -44,20 +45,23 @@ def serial_study(tmp_path_factory):
 
 @pytest.mark.parametrize("change, needle", [
     ({"colour": 1}, "colour: unknown key"),
-    ({"runs": "3"}, "runs: expected int"),
-    ({"runs": 0}, "runs: must be >= 1"),
+    ({"runs": "3"}, "runs: expected an integer"),
+    ({"runs": 0}, "runs: must be in [1, 10000], got 0"),
     ({"scenarios": ["s1", "s7"]}, "scenarios: unknown id 's7'"),
     ({"algorithms": ["momvo", "pso"]}, "algorithms: unknown id 'pso'"),
     ({"world": {"radius_km": -1}}, "world.radius_km: must be > 0"),
     ({"algorithm": {"momvo": {"wep_mx": 1}}}, "algorithm.momvo.wep_mx: unknown parameter"),
-    ({"variant": "fast"}, "variant: unknown 'fast'"),
-    ({"flight": {"tilt_max_deg": 95}}, "flight: tilt_max_deg must be below 90"),
-    ({"flight": {"cruise_speed_mps": -1}}, "flight: cruise_speed_mps"),
+    ({"variant": "fast"}, "variant: 'fast' is not allowed (allowed: reference, clean)"),
+    ({"flight": {"tilt_max_deg": 95}}, "flight.tilt_max_deg: must be in (0, 89.9], got 95"),
+    ({"flight": {"cruise_speed_mps": -1}}, "flight.cruise_speed_mps: must be in"),
+    ({"flight": {"cruise_speed_mps": 15}}, "flight.cruise_speed_mps: 15 differs from the "
+                                           "world's 20.0 m/s"),
+    ({"flight": {"cruise_speed": 15}}, "flight.cruise_speed: unknown option"),
 ])
 def test_bad_config_fails_with_one_line(change, needle, tmp_path):
     data = {"name": "t", "seed": 1, "scenarios": ["s1"], "algorithms": ["momvo"], "runs": 1,
             "pop_size": 10, "iterations": 5, **change}
-    with pytest.raises(ConfigError, match=needle.replace("(", r"\(")):
+    with pytest.raises(ConfigError, match=re.escape(needle)):
         config_from_dict(data, "bad.toml")
 
 
@@ -65,7 +69,7 @@ def test_bad_config_on_the_command_line_writes_nothing(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(TINY.read_text().replace("runs = 6", "runs = 0"))
     r = cli("run", bad, "--out", tmp_path / "out", "--executor", "serial")
-    assert r.returncode == 2 and "runs: must be >= 1" in r.stderr
+    assert r.returncode == 2 and "runs: must be in [1, 10000], got 0" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
 
 
