@@ -11,6 +11,8 @@ from pathlib import Path
 
 import duckdb
 
+from pipeline import schema
+
 CATALOG = "study.duckdb"
 HIVE = "hive_partitioning = true, hive_types = {'scenario': VARCHAR, 'algorithm': VARCHAR}"
 
@@ -22,6 +24,24 @@ def table_names(root: Path) -> list[str]:
     return sorted(p.name for p in tables.iterdir() if p.is_dir() and any(p.rglob("*.parquet")))
 
 
+def literal(text: str) -> str:
+    """``text`` as a SQL string literal: quotes doubled, so a path can never end the string."""
+    return "'" + str(text).replace("'", "''") + "'"
+
+
+def _describe(con: duckdb.DuckDBPyConnection, view: str) -> None:
+    """The data dictionary as comments on the view and its columns (``duckdb_columns()``)."""
+    if view in schema.TABLE_DOCS:
+        con.execute(f"COMMENT ON VIEW s.{view} IS {literal(schema.TABLE_DOCS[view])}")
+    declared = {c.name: c for c in schema.dictionary().get(view, ())}
+    for (column,) in con.execute("SELECT column_name FROM duckdb_columns() WHERE database_name "
+                                 "= 's' AND table_name = ?", [view]).fetchall():
+        c = declared.get(column)
+        if c is not None:
+            note = f"{c.doc} [{c.unit}]" if c.unit else c.doc
+            con.execute(f'COMMENT ON COLUMN s.{view}."{column}" IS {literal(note)}')
+
+
 def build_catalog(root: Path) -> Path:
     """(Re)write the catalog with one view per table folder; the only writer."""
     root = Path(root)
@@ -31,12 +51,13 @@ def build_catalog(root: Path) -> Path:
         p.unlink(missing_ok=True)
     con = duckdb.connect()
     try:
-        con.execute(f"ATTACH '{tmp.as_posix()}' AS s (STORAGE_VERSION 'v1.5.0')")
-        con.execute(f"SET file_search_path = '{root.as_posix()}'")
+        con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")
+        con.execute(f"SET file_search_path = {literal(root.as_posix())}")
         for name in table_names(root):
             glob = f"tables/{name}/**/*.parquet"
             con.execute(f"CREATE OR REPLACE VIEW s.{name} AS SELECT * FROM "
-                        f"read_parquet('{glob}', {HIVE})")
+                        f"read_parquet({literal(glob)}, {HIVE})")
+            _describe(con, name)
         con.execute("DETACH s")
     finally:
         con.close()
@@ -51,7 +72,7 @@ def connect(root: Path) -> duckdb.DuckDBPyConnection:
     if not path.exists():
         raise FileNotFoundError(f"{path}: no catalog; run `python -m pipeline run` first")
     con = duckdb.connect(str(path), read_only=True)
-    con.execute(f"SET file_search_path = '{root.as_posix()}'")
+    con.execute(f"SET file_search_path = {literal(root.as_posix())}")
     # One thread sums floats in one order, so averages come out the same to the last bit on
     # every run; the store is small enough that a second thread buys nothing.
     con.execute("SET threads = 1")

@@ -132,6 +132,38 @@ def _verify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _schema(args: argparse.Namespace) -> int:
+    from pipeline import schema
+    from pipeline.catalog import connect
+
+    if args.dir is None:
+        if args.markdown:
+            print(schema.markdown(), end="")
+            return 0
+        views = {name: [(c.name, str(c.type), f"{c.doc} [{c.unit}]" if c.unit else c.doc)
+                        for c in cols] for name, cols in schema.dictionary().items()}
+    else:
+        root = Path(args.dir)
+        if not (root / "study.duckdb").exists():
+            raise ConfigError(f"{root}: no study here (no study.duckdb)")
+        con = connect(root)
+        try:
+            rows = con.execute("SELECT table_name, column_name, data_type, coalesce(comment, '') "
+                               "FROM duckdb_columns() WHERE NOT internal "
+                               "ORDER BY table_name, column_index").fetchall()
+        finally:
+            con.close()
+        views: dict[str, list] = {}
+        for view, column, kind, note in rows:
+            views.setdefault(view, []).append((column, kind, note))
+    for view, cols in views.items():
+        print(f"{view}: {schema.TABLE_DOCS.get(view, '')}")
+        width = max(len(c[0]) for c in cols)
+        for column, kind, note in cols:
+            print(f"  {column:<{width}}  {kind:<8}  {note}")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     from analysis.report import build_report, status_line
 
@@ -170,6 +202,11 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("verify", help="re-check a finished study from its files")
     v.add_argument("dir", help="study folder")
     v.set_defaults(func=_verify)
+    d = sub.add_parser("schema", help="print the data dictionary: every view's columns, types, "
+                       "units and meanings")
+    d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
+    d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
+    d.set_defaults(func=_schema)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, tables, figures)")
     p.add_argument("dir", help="study folder")
     p.set_defaults(func=_report)

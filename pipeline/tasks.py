@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
+from pipeline import schema
 from pipeline.config import StudyConfig
 from pipeline.seeds import mission_entropy, step_rng
 from planner.mission import MissionPlan, plan_mission
@@ -86,13 +87,9 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     }
 
 
-def _table(columns: dict[str, np.ndarray | list]) -> pa.Table:
-    return pa.table({k: pa.array(v) for k, v in columns.items()})
-
-
 def steps_table(run: int, plan: MissionPlan) -> pa.Table:
     s = plan.steps
-    return _table({
+    return schema.table("steps", {
         "run": np.full(len(s), run, dtype=np.int32),
         "step": np.array([x.step for x in s], dtype=np.int32),
         "t_s": np.array([x.t_s for x in s]),
@@ -117,7 +114,7 @@ def fronts_table(run: int, plan: MissionPlan) -> pa.Table:
     sizes = [len(x.archive_f) for x in rows]
     chosen = np.concatenate([np.arange(k) == x.chosen for k, x in zip(sizes, rows, strict=True)])
     cat = np.concatenate
-    return _table({
+    return schema.table("fronts", {
         "run": np.full(sum(sizes), run, dtype=np.int32),
         "step": np.repeat([x.step for x in rows], sizes).astype(np.int32),
         "member": cat([np.arange(k) for k in sizes]).astype(np.int32),
@@ -143,7 +140,7 @@ def trajectory_table(run: int, log: dict[str, np.ndarray]) -> pa.Table:
             cols[k] = v.astype(bool)
         else:
             cols[k] = v.astype(np.float32)
-    return _table(cols)
+    return schema.table("trajectories", cols)
 
 
 def missions_table(run: int, plan: MissionPlan, metrics: dict, flight_wall_s: float) -> pa.Table:
@@ -161,20 +158,10 @@ def missions_table(run: int, plan: MissionPlan, metrics: dict, flight_wall_s: fl
         "infeasible_steps": np.array([plan.infeasible_steps], dtype=np.int32),
         "planned_min_clearance_km": [plan.planned_min_clearance_km],
     }
-    for k, v in sorted(metrics.items()):
-        if k == "status":
-            continue
-        if isinstance(v, bool | np.bool_):
-            row[k] = [bool(v)]
-        elif isinstance(v, int | np.integer):
-            row[k] = np.array([v], dtype=np.int64)
-        elif isinstance(v, float | np.floating):
-            row[k] = [float(v)]
-        else:
-            row[k] = [str(v)]
+    row.update({k: [v] for k, v in metrics.items() if k != "status"})
     row["flight_status"] = [str(flown)]
     row["planning_wall_s"] = [plan.planning_wall_s]
     row["flight_wall_s"] = [flight_wall_s]
     ft = metrics.get("flight_time_s", float("nan"))
     row["mission_time_wall_s"] = [float(ft) + plan.planning_wall_s]  # the paper's ET
-    return _table(row)
+    return schema.table("missions", row)

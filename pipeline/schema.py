@@ -1,0 +1,183 @@
+"""The store's data dictionary: every column of every table, with its Arrow type, unit and meaning.
+
+The run tables are built from these declarations (:func:`table`), never from types inferred
+from Python values, so a column cannot change type or appear unannounced; the DuckDB catalog
+carries the meanings as column comments, and ``python -m pipeline schema`` prints them.
+
+Units are in the column names (``_km``, ``_m``, ``_s``, ``_rad``, ...); every column measured
+from the wall clock ends in ``_wall_s`` and stays out of ``content_sha256``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import pyarrow as pa
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    type: pa.DataType
+    unit: str
+    doc: str
+
+
+def _c(name: str, type_: pa.DataType, unit: str, doc: str) -> Column:
+    return Column(name, type_, unit, doc)
+
+
+I32, I64, F64, F32, BOOL, STR = pa.int32(), pa.int64(), pa.float64(), pa.float32(), pa.bool_(), \
+    pa.string()
+
+# The partition columns every table has: they come from the file's path, not its content.
+PARTITIONS = (
+    _c("scenario", STR, "", "scenario id (scenarios/<id>.toml), from the file's path"),
+    _c("algorithm", STR, "", "algorithm id, from the file's path"),
+)
+RUN = _c("run", I32, "", "run number from 0; every random stream of the mission is keyed by "
+         "(study seed, scenario, algorithm, run)")
+
+STEPS = (
+    RUN,
+    _c("step", I32, "", "planning step from 1; step k places waypoint k + 1 (the start is "
+       "waypoint 1); the last step is the forced leg to the goal"),
+    _c("t_s", F64, "s", "planned arrival time at the waypoint (t = 0 at the start)"),
+    _c("x_km", F64, "km", "waypoint x"),
+    _c("y_km", F64, "km", "waypoint y"),
+    _c("z_km", F64, "km", "waypoint z (up)"),
+    _c("f1", F64, "km", "Eq. 1: leg to the waypoint plus the straight line from it to the goal"),
+    _c("f2", F64, "rad", "turning angle between the previous leg and the leg to the waypoint"),
+    _c("max_g", F64, "", "largest normalised constraint value of the waypoint's leg(s); "
+       "feasible iff <= 0"),
+    _c("closeness", F64, "", "TOPSIS closeness of the choice in [0, 1]; NaN when forced or when "
+       "no archive member was feasible"),
+    _c("feasible", BOOL, "", "the chosen waypoint satisfies every constraint (max_g <= 0)"),
+    _c("forced", BOOL, "", "the last leg, to the goal, which no optimizer chooses"),
+    _c("front_size", I32, "", "members of the step's final archive"),
+    _c("front_feasible", I32, "", "feasible members of the step's final archive"),
+    _c("n_evals", I64, "", "objective evaluations spent on the step"),
+    _c("solve_wall_s", F64, "s", "wall time of the step's solve (measured; not hashed)"),
+)
+
+FRONTS = (
+    RUN,
+    _c("step", I32, "", "planning step (as in steps)"),
+    _c("member", I32, "", "row of the member in the step's final archive"),
+    _c("y_km", F64, "km", "candidate waypoint y"),
+    _c("z_km", F64, "km", "candidate waypoint z"),
+    _c("f1", F64, "km", "raw Eq. 1 of the candidate (not penalised)"),
+    _c("f2", F64, "rad", "raw turning angle of the candidate (not penalised)"),
+    _c("max_g", F64, "", "largest normalised constraint value; feasible iff <= 0"),
+    _c("feasible", BOOL, "", "max_g <= 0"),
+    _c("chosen", BOOL, "", "the member TOPSIS (or the fallback) chose as the next waypoint"),
+)
+
+_XYZ = ("x", "y", "z")
+TRAJECTORIES = (
+    RUN,
+    _c("t_s", F64, "s", "simulated time on the mission's axis (t = 0 at the start), 10 Hz rows; "
+       "the last row is the final state"),
+    *(_c(f"{a}_m", F32, "m", f"position {a} in the planner's frame (x 1000)") for a in _XYZ),
+    *(_c(f"v{a}_mps", F32, "m/s", f"velocity {a}") for a in _XYZ),
+    _c("phi_rad", F32, "rad", "roll (ZYX Euler angles)"),
+    _c("theta_rad", F32, "rad", "pitch"),
+    _c("psi_rad", F32, "rad", "yaw"),
+    *(_c(f"{a}_radps", F32, "rad/s", f"body rate {a}") for a in ("p", "q", "r")),
+    *(_c(f"{a}_ref_m", F32, "m", f"reference position {a}") for a in _XYZ),
+    *(_c(f"w{k}_radps", F32, "rad/s", f"rotor {k} speed") for k in range(1, 5)),
+    _c("saturated", BOOL, "", "the mixer saturated at some step since the previous row"),
+)
+
+MISSIONS = (
+    RUN,
+    _c("status", STR, "", "done, or the flight's status (timeout, diverged) when it is not done "
+       "or the plan did not reach the goal"),
+    _c("reached_goal", BOOL, "", "the plan ends at the goal and the flight is done"),
+    _c("path_length_km", F64, "km", "planned polyline length from start to goal (Table 6 PL)"),
+    _c("straight_line_km", F64, "km", "start-goal distance: a lower bound on any path"),
+    _c("planned_arrival_s", F64, "s", "planned arrival time at the goal"),
+    _c("n_evals", I64, "", "objective evaluations spent on the whole mission"),
+    _c("infeasible_steps", I32, "", "steps whose chosen waypoint violates a constraint"),
+    _c("planned_min_clearance_km", F64, "km", "smallest swept distance from the planned path to "
+       "a sphere's surface (radius R, no margin; negative inside)"),
+    _c("collisions_flown", I64, "", "distinct spheres the flown trajectory entered"),
+    _c("energy_J", F64, "J", "rotor shaft energy (drag torque x rotor speed, integrated)"),
+    _c("flight_time_s", F64, "s", "simulated time until done (or time-out / divergence)"),
+    _c("flown_min_clearance_km", F64, "km", "smallest distance from the flown trajectory to a "
+       "sphere's surface at the simulation rate (negative inside)"),
+    _c("hold_total_s", F64, "s", "time the reference held at waypoints"),
+    _c("int_omega2_rad2ps", F64, "rad^2/s", "integral of the sum of squared rotor speeds"),
+    *(_c(f"max_err_{a}_m", F64, "m", f"largest tracking error in {a}") for a in _XYZ),
+    _c("max_raise_m", F64, "m", "largest lift of a waypoint to the minimum flight altitude"),
+    _c("mean_power_W", F64, "W", "energy_J / flight_time_s"),
+    _c("min_z_m", F64, "m", "lowest flown altitude"),
+    _c("n_steps", I64, "", "simulation steps"),
+    _c("omega_peak_radps", F64, "rad/s", "highest rotor speed"),
+    _c("path_length_flown_km", F64, "km", "length of the flown trajectory"),
+    _c("path_length_planned_km", F64, "km", "length of the polyline flown (after the raise)"),
+    *(_c(f"rms_{a}_m", F64, "m", f"RMS tracking error in {a}") for a in _XYZ),
+    _c("saturated_fraction", F64, "", "share of simulation steps with a saturated mixer"),
+    _c("tilt_max_deg", F64, "deg", "largest tilt of the body"),
+    _c("waypoints_raised", I64, "", "waypoints lifted to the minimum flight altitude"),
+    _c("xtrack_max_m", F64, "m", "largest distance from the planned polyline"),
+    _c("xtrack_rms_m", F64, "m", "RMS distance from the planned polyline"),
+    _c("flight_status", STR, "", "the flight's own status: done, timeout or diverged"),
+    _c("planning_wall_s", F64, "s", "wall time of all waypoint solves (measured; not hashed)"),
+    _c("flight_wall_s", F64, "s", "wall time of the simulation (measured; not hashed)"),
+    _c("mission_time_wall_s", F64, "s", "the paper's ET: flight_time_s + planning_wall_s"),
+)
+
+RUN_TABLES: dict[str, tuple[Column, ...]] = {
+    "steps": STEPS, "fronts": FRONTS, "trajectories": TRAJECTORIES, "missions": MISSIONS,
+}
+TABLE_DOCS = {
+    "missions": "one row per mission: outcome, path, clearance, tracking, times",
+    "steps": "one row per waypoint after the start, the goal included (forced)",
+    "fronts": "every member of every step's final archive",
+    "trajectories": "the flown state at 10 Hz on the mission's time axis",
+}
+
+
+def arrow_schema(name: str) -> pa.Schema:
+    """The Arrow schema of run table ``name`` (no metadata: the hash covers values only)."""
+    return pa.schema([(c.name, c.type) for c in RUN_TABLES[name]])
+
+
+def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
+    """Run table ``name`` from its columns, typed and ordered by the declaration.
+
+    Columns the declaration lacks, or declared columns not given, are a programming error: a
+    new column must be declared (with its unit and meaning) before it can be stored.
+    """
+    declared = RUN_TABLES[name]
+    names = [c.name for c in declared]
+    if set(columns) != set(names):
+        extra = sorted(set(columns) - set(names))
+        missing = sorted(set(names) - set(columns))
+        raise AssertionError(f"{name}: undeclared columns {extra}, missing columns {missing}")
+    return pa.table({c.name: pa.array(columns[c.name], type=c.type) for c in declared})
+
+
+def dictionary() -> dict[str, tuple[Column, ...]]:
+    """Every table's columns, partition columns first (what a SQL user sees in a view)."""
+    return {name: PARTITIONS + cols for name, cols in RUN_TABLES.items()}
+
+
+def markdown() -> str:
+    """The declared data dictionary as Markdown (docs/data-dictionary.md is this text)."""
+    out = ["# Data dictionary", "",
+           "Generated by `python -m pipeline schema --markdown` from `pipeline/schema.py`; "
+           "`tests/test_schema.py` keeps the two equal.", "",
+           "Every table is a DuckDB view over `tables/<table>/scenario=<id>/algorithm=<id>/"
+           "run=<NNN>.parquet`; `scenario` and `algorithm` come from the path. Columns ending "
+           "in `_wall_s` are measured from the wall clock and are not covered by "
+           "`content_sha256`.", ""]
+    for name, cols in dictionary().items():
+        out += [f"## `{name}`", "", TABLE_DOCS[name][0].upper() + TABLE_DOCS[name][1:] + ".", "",
+                "| column | type | unit | meaning |", "| --- | --- | --- | --- |"]
+        out += [f"| `{c.name}` | {c.type} | {c.unit} | {c.doc} |" for c in cols]
+        out.append("")
+    return "\n".join(out)
