@@ -8,7 +8,6 @@ rebuilds the DuckDB catalog.
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -261,9 +260,3 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
                       time.perf_counter() - t0, content, progress.t_last - progress.t0)
 
-
-def failures(root: Path) -> list[dict]:
-    folder = Path(root) / "failed"
-    if not folder.exists():
-        return []
-    return [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
