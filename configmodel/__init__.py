@@ -255,10 +255,13 @@ def _as_tuple(hint: Any, value: Any, d: _Domain) -> tuple:
     if hasattr(value, "tolist") and not isinstance(value, str):  # a numpy array
         value = value.tolist()
         value = value if isinstance(value, list) else [value]
+    args = typing.get_args(hint)
+    variable = len(args) == 2 and args[1] is Ellipsis
+    if variable and isinstance(value, args[0]) and not isinstance(value, bool):
+        value = [value]  # one value where a list of any length is expected
     if isinstance(value, str) or not isinstance(value, list | tuple):
         raise _Invalid(f"expected a list, got {value!r}")
-    args = typing.get_args(hint)
-    if len(args) == 2 and args[1] is Ellipsis:
+    if variable:
         element, n = args[0], d.length
     else:
         element, n = (args[0] if args else float), len(args)

@@ -6,7 +6,7 @@ against moving spherical obstacles.
 Entry point: ``fly(waypoints_km, obstacles=None, **options) -> FlightResult``.
 """
 
-from .flight import FlightResult, fly
+from .flight import FlightResult, fly, speed_envelope
 from .jit import JIT_ENABLED
 from .params import Gains, QuadParams, RefConfig, SimConfig
 from .sim import LOG_COLUMNS, simulate
@@ -20,5 +20,6 @@ __all__ = [
     "RefConfig",
     "SimConfig",
     "fly",
+    "speed_envelope",
     "simulate",
 ]

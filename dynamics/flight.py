@@ -11,7 +11,7 @@ import numpy as np
 from configmodel import ConfigError, Validated, like, param, values
 
 from .params import T_MAX_CAP_S, Gains, QuadParams, RefConfig, SimConfig
-from .reference import prepare_waypoints
+from .reference import prepare_waypoints, segment_speed_limits
 from .sim import N_OBST_COLS, simulate
 
 
@@ -32,6 +32,10 @@ class FlightOptions(Validated):
     hold_s: float | tuple[float, ...] = param(
         0.0, range=(0.0, 1e6), unit="s",
         doc="delay at each waypoint but the goal: one value, or n - 1 or n values")
+    schedule_s: tuple[float, ...] | None = param(
+        None, range=(0.0, 1e7), unit="s",
+        doc="planned arrival at each of the n waypoints, which the schedule reference keeps "
+            "(default: cruise speed along every leg, holds included)")
     kinematics: str = like(QuadParams, "kinematics")
     log_hz: float = like(SimConfig, "log_hz")
     min_altitude_m: float = like(RefConfig, "min_altitude_m")
@@ -71,6 +75,27 @@ class FlightOptions(Validated):
         return quad, gains, ref, sim
 
 
+ENVELOPE_SINES = np.linspace(-1.0, 1.0, 81)  # vertical component of a leg's unit direction
+
+
+def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(sine, speed_mps)``: the fastest steady speed, capped at the cruise speed, that the
+    reference allows along a leg whose unit direction climbs by ``sine`` (the same segment
+    limits ``fly`` flies with: tilt, thrust and the descent floor, with their margins).
+
+    A planner that times its legs with these speeds plans a schedule the vehicle can keep.
+    Takes the options of :func:`fly`.
+    """
+    unknown = sorted(set(options) - {f.name for f in fields(FlightOptions)})
+    if unknown:
+        raise TypeError(f"speed_envelope() got unexpected keyword argument(s): "
+                        f"{', '.join(unknown)}")
+    quad, gains, ref, _ = FlightOptions(**options).configs(T_MAX_CAP_S, frozenset(options))
+    level = np.sqrt(1.0 - ENVELOPE_SINES**2)
+    dirs = np.column_stack([level, np.zeros_like(level), ENVELOPE_SINES])
+    return ENVELOPE_SINES.copy(), segment_speed_limits(dirs, quad, gains, ref)
+
+
 @dataclass(frozen=True, eq=False)
 class FlightResult:
     """What ``fly`` returns.
@@ -80,13 +105,15 @@ class FlightResult:
     10 Hz rows; ``saturated`` is True if the mixer saturated at any step since the previous row.
     ``metrics``: floats, ints and the status string.  ``waypoints_m`` is the polyline
     actually flown (raised to the minimum altitude), ``clearance_km`` the minimum clearance per
-    obstacle, ``options`` the resolved options.
+    obstacle, ``passed_s`` the time the drone passed each given waypoint (NaN if it never did)
+    and ``options`` the resolved options.
     """
 
     log: dict[str, np.ndarray]
     metrics: dict[str, float | int | str]
     waypoints_m: np.ndarray
     clearance_km: np.ndarray
+    passed_s: np.ndarray = field(default_factory=lambda: np.empty(0))
     options: dict[str, Any] = field(default_factory=dict)
 
 
@@ -190,13 +217,27 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
         t_max = min(3.0 * path_m / opts.cruise_speed_mps + 120.0 + float(hold.sum()),
                     T_MAX_CAP_S)
     quad, gains, ref, sim = opts.configs(t_max, frozenset(options))
-    flown, _ = prepare_waypoints(wp_m, hold, ref.min_altitude_m)  # what the kernel flies
+    schedule = None
+    if opts.schedule_s is not None:
+        schedule = np.asarray(opts.schedule_s, dtype=np.float64)
+        if schedule.shape != (wp_m.shape[0],):
+            raise ConfigError(f"schedule_s: expected {wp_m.shape[0]} arrival times, got "
+                              f"{schedule.size}")
+        if np.any(np.diff(schedule) < hold[:-1]):
+            raise ConfigError("schedule_s: each arrival must follow the previous one and its "
+                              "hold")
+    prepared = prepare_waypoints(wp_m, hold, ref.min_altitude_m, schedule)
+    flown = prepared.wp  # what the kernel flies
     if flown.shape[0] < 2:
         raise ValueError(f"waypoints_km describes a zero-length path once raised to "
                          f"min_altitude_m={ref.min_altitude_m}")
     obst = _obstacles(obstacles)
-    log, metrics, clear_m = simulate(wp_m, hold_s=hold, obstacles_m=obst, quad=quad,
-                                     gains=gains, ref=ref, sim=sim)
+    log, metrics, clear_m, passed = simulate(wp_m, hold_s=hold, arrive_s=schedule,
+                                             obstacles_m=obst, quad=quad, gains=gains, ref=ref,
+                                             sim=sim)
+    # each given waypoint takes the passage of the kept point it was merged into
+    owner = np.searchsorted(prepared.keep, np.arange(wp_m.shape[0]), side="right") - 1
+    passed_s = np.where(passed < 0.0, np.nan, passed)[owner]
     clear_km = clear_m / 1000.0
     if obst is None or clear_km.size == 0:
         metrics["flown_min_clearance_km"] = math.nan
@@ -212,5 +253,6 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
     resolved = {**values(opts), "t_max_s": t_max, "hold_s": hold.tolist()}
     resolved.pop("quad")
     resolved.pop("gains")
+    resolved["schedule_s"] = None if schedule is None else schedule.tolist()
     return FlightResult(log=log, metrics=metrics, waypoints_m=flown, clearance_km=clear_km,
-                        options=resolved)
+                        passed_s=passed_s, options=resolved)

@@ -169,11 +169,11 @@ class Gains(Validated):
 # ---------------------------------------------------------------------------------------------
 # RefConfig layout
 (R_MODE, R_CRUISE, R_ACCEL, R_CORNER_DV, R_FEAS_MARGIN, R_TZ_MIN, R_LEASH, R_ACCEPT,
- R_DONE_POS, R_DONE_VEL, R_DIVERGE) = range(11)  # fmt: skip
-R_SIZE = 11
+ R_DONE_POS, R_DONE_VEL, R_DIVERGE, R_CATCH_UP, R_SCHEDULE_TAU) = range(13)  # fmt: skip
+R_SIZE = 13
 
-REFERENCE_MODES = ("carrot", "waypoint_step")
-MODE_CARROT, MODE_STEP = 0, 1
+REFERENCE_MODES = ("schedule", "carrot", "waypoint_step")
+MODE_CARROT, MODE_STEP, MODE_SCHEDULE = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -183,11 +183,16 @@ class RefConfig(Validated):
     ``carrot``: a point moving along the polyline at up to ``cruise_mps``, slowed at vertices so
     the velocity jumps by at most ``corner_dv_mps``, held to the steady-flight feasible speed of
     each segment, braking ahead at ``accel_mps2`` and waiting (the leash) for a lagging drone.
+    ``schedule`` (default): the same carrot, but its speed steers it to where the planned
+    schedule puts the drone at each instant (holds included), up to ``catch_up`` times the
+    cruise speed, so the drone is where the planner assumed it when it timed the obstacles.
     ``waypoint_step``: the setpoint is the next waypoint, switched within ``accept_radius_m``.
     ``min_altitude_m`` raises every waypoint to at least that height (ground handling, see fly).
     """
 
-    mode: str = param("carrot", choices=REFERENCE_MODES, doc="carrot or waypoint_step")
+    mode: str = param("schedule", choices=REFERENCE_MODES,
+                      doc="schedule (the carrot keeps the planned times), carrot (the carrot "
+                          "keeps the cruise speed) or waypoint_step")
     cruise_mps: float = param(20.0, range=(0.1, 1000.0), unit="m/s", doc="carrot cruise speed")
     accel_mps2: float = param(3.0, positive=True, range=(0.0, 100.0), unit="m/s^2",
                               doc="carrot acceleration and braking")
@@ -209,16 +214,24 @@ class RefConfig(Validated):
                              doc="lag or cross-track beyond this ends the flight as diverged")
     min_altitude_m: float = param(5.0, range=(0.0, 1e4), unit="m",
                                   doc="every waypoint is raised to at least this height")
+    catch_up: float = param(1.25, range=(1.0, 2.0),
+                            doc="schedule: the carrot may run this many times the cruise speed "
+                                "to regain time lost at corners")
+    schedule_tau_s: float = param(2.0, range=(0.1, 100.0), unit="s",
+                                  doc="schedule: a carrot behind (ahead of) the planned "
+                                      "position closes the gap with this time constant")
 
     def as_array(self) -> np.ndarray:
         a = np.empty(R_SIZE)
-        a[R_MODE] = MODE_CARROT if self.mode == "carrot" else MODE_STEP
+        a[R_MODE] = {"carrot": MODE_CARROT, "waypoint_step": MODE_STEP,
+                     "schedule": MODE_SCHEDULE}[self.mode]
         a[R_CRUISE], a[R_ACCEL] = self.cruise_mps, self.accel_mps2
         a[R_CORNER_DV] = self.corner_dv_mps
         a[R_FEAS_MARGIN], a[R_TZ_MIN], a[R_LEASH] = self.feas_margin, self.tz_min_frac, self.leash_m
         a[R_ACCEPT], a[R_DONE_POS], a[R_DONE_VEL] = (
             self.accept_radius_m, self.done_pos_m, self.done_vel_mps)  # fmt: skip
         a[R_DIVERGE] = self.diverge_m
+        a[R_CATCH_UP], a[R_SCHEDULE_TAU] = self.catch_up, self.schedule_tau_s
         return a
 
 

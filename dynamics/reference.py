@@ -19,6 +19,7 @@ Both updates write the reference position, velocity and acceleration into ``out[
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from .params import (
     R_ACCEPT,
     R_CRUISE,
     R_LEASH,
+    R_SCHEDULE_TAU,
     Gains,
     QuadParams,
     RefConfig,
@@ -38,24 +40,41 @@ ST_IDX, ST_S, ST_VC, ST_HOLD, ST_DONE = range(5)
 ST_SIZE = 5
 
 
+class Prepared(NamedTuple):
+    """The polyline the kernel flies: raised, without zero-length segments."""
+
+    wp: np.ndarray  # (k, 3) m
+    holds: np.ndarray  # (k,) s
+    arrive: np.ndarray | None  # (k,) s, planned arrivals when a schedule was given
+    keep: np.ndarray  # (k,) index of each kept point among the given waypoints
+
+
 def prepare_waypoints(
-    waypoints_m: np.ndarray, hold_s: np.ndarray, min_altitude_m: float
-) -> tuple[np.ndarray, np.ndarray]:
+    waypoints_m: np.ndarray, hold_s: np.ndarray, min_altitude_m: float,
+    arrive_s: np.ndarray | None = None,
+) -> Prepared:
     """Raise every waypoint to ``min_altitude_m`` and merge consecutive duplicates.
 
-    A zero-length segment has no direction; its hold is added to the point that remains.
+    A zero-length segment has no direction: the point that remains keeps the first arrival
+    and the departure of the last duplicate (so its hold spans both).
     """
     wp = np.array(waypoints_m, dtype=np.float64, copy=True)
     wp[:, 2] = np.maximum(wp[:, 2], min_altitude_m)
+    depart = None if arrive_s is None else np.asarray(arrive_s, dtype=np.float64) + hold_s
     keep = [0]
     holds = [float(hold_s[0])]
     for i in range(1, wp.shape[0]):
         if np.linalg.norm(wp[i] - wp[keep[-1]]) > 1e-9:
             keep.append(i)
             holds.append(float(hold_s[i]))
-        else:
+        elif depart is None:
             holds[-1] += float(hold_s[i])
-    return np.ascontiguousarray(wp[keep]), np.asarray(holds, dtype=np.float64)
+        else:
+            holds[-1] = float(depart[i] - arrive_s[keep[-1]])
+    arrive = None if arrive_s is None else np.ascontiguousarray(np.asarray(arrive_s)[keep],
+                                                                 dtype=np.float64)
+    return Prepared(np.ascontiguousarray(wp[keep]), np.asarray(holds, dtype=np.float64), arrive,
+                    np.asarray(keep))
 
 
 def segment_geometry(wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,8 +134,49 @@ def vertex_speed_limits(
 
 
 @maybe_njit
-def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, out):
-    """Advance the carrot by one reference tick ``dt``; returns True once it rests at the goal."""
+def schedule_speed(t, i, s, cum, seglen, vvert, arrive, depart, R, dt):
+    """The carrot speed that steers it to the planned position at ``t + dt`` (schedule mode).
+
+    The plan has the drone at ``cum[j]`` from ``arrive[j]`` to ``depart[j]`` and moving
+    uniformly along segment j from ``depart[j]`` to ``arrive[j + 1]``, at constant speed: it
+    never slows down.  The carrot must slow to ``vvert`` at the next vertex, which costs
+    ``(v - v_vert)^2 / (2 a v)`` seconds; it earns them back beforehand by aiming ahead of the
+    plan, by that much at the vertex and proportionally less before, so it reaches each
+    waypoint at its planned time as far as the speed limits allow.  The gap to the aim point
+    is closed with the time constant ``schedule_tau_s``; when behind, at least a crawl, so a
+    resting point is reached in finite time; once the schedule has ended, no limit but the
+    carrot's own.
+    """
+    n = arrive.shape[0]
+    tau = t + dt
+    if tau >= arrive[n - 1]:
+        return math.inf  # the schedule is over: finish as fast as the limits allow
+    planned = cum[n - 1]
+    v_plan = 0.0
+    for j in range(n - 1):
+        if tau < depart[j]:
+            planned = cum[j]
+            break
+        if tau < arrive[j + 1]:
+            span = arrive[j + 1] - depart[j]
+            planned = cum[j] + seglen[j] * (tau - depart[j]) / span
+            v_plan = seglen[j] / span
+            break
+    if v_plan > vvert[i + 1]:  # the time the slow-down at the next vertex will cost
+        lead = (v_plan - vvert[i + 1]) ** 2 / (2.0 * R[R_ACCEL] * v_plan)
+        planned += v_plan * lead * min(s / seglen[i], 1.0)
+    gap = planned - (cum[i] + s)
+    v = v_plan + gap / R[R_SCHEDULE_TAU]
+    if gap > 0.0:  # a crawl at least: a proportional approach would never arrive
+        v = max(v, 0.5)
+    return max(v, 0.0)
+
+
+@maybe_njit
+def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, out,
+                  v_target):
+    """Advance the carrot by one reference tick ``dt`` at up to ``v_target`` (inf in carrot
+    mode, the schedule's speed in schedule mode); returns True once it rests at the goal."""
     n = wp.shape[0]
     i = int(st[ST_IDX])
     s = st[ST_S]
@@ -150,6 +210,7 @@ def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, 
         leash = R[R_LEASH]
         if lag > leash:
             vmax = min(vmax, max(0.0, (2.0 * leash - lag) / leash) * vseg[i])
+        vmax = min(vmax, v_target)
         vnew = max(min(vc + amax * dt, vmax), 0.0)
         # along-track acceleration for the feed-forward; a leash cut can be abrupt, the
         # feed-forward need not follow it

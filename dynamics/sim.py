@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,7 @@ from .params import (
     G_VCLIP_CARROT,
     G_VCLIP_STEP,
     MODE_CARROT,
+    MODE_SCHEDULE,
     Q_B,
     Q_D,
     Q_G,
@@ -55,9 +57,12 @@ from .params import (
 )
 from .reference import (
     ST_HOLD,
+    ST_IDX,
+    ST_S,
     ST_SIZE,
     carrot_update,
     prepare_waypoints,
+    schedule_speed,
     segment_geometry,
     segment_speed_limits,
     vertex_speed_limits,
@@ -77,6 +82,7 @@ N_LOG = len(LOG_COLUMNS)
  M_ENERGY, M_PATH, M_TILT, M_WPEAK, M_SAT_STEPS, M_STEPS, M_MIN_Z,
  M_INT_W2) = range(18)  # fmt: skip
 N_MET = 18
+NOT_PASSED = -1.0  # passage time of a waypoint the drone has not reached
 
 STATUS_RUNNING, STATUS_DONE, STATUS_TIMEOUT, STATUS_DIVERGED = 0, 1, 2, 3
 STATUS_NAMES = {STATUS_DONE: "done", STATUS_TIMEOUT: "timeout", STATUS_DIVERGED: "diverged"}
@@ -115,8 +121,15 @@ def polyline_distance(wp, seglen, segdir, x, y, z):
 
 def _make_kernel(fingerprint: int):
     @maybe_njit
-    def kernel(wp, seglen, segdir, vseg, vvert, hold, obst, P, G, R, S, X, log, met, clear):
-        """Fly until done, timeout or divergence; returns (log rows written, status)."""
+    def kernel(wp, seglen, segdir, vseg, vvert, hold, arrive, obst, P, G, R, S, X, log, met,
+               clear, passed):
+        """Fly until done, timeout or divergence; returns (log rows written, status).
+
+        ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
+        ``passed`` receives the time the drone passed each waypoint: it crossed the plane
+        through the waypoint normal to the leg that ends there, or came within the done
+        radius of it.
+        """
         n = wp.shape[0]
         n_obst = obst.shape[0]
         dt = S[S_DT]
@@ -124,7 +137,8 @@ def _make_kernel(fingerprint: int):
         nlog = int(S[S_LOG_DECIM])
         kmax = int(S[S_MAX_STEPS])
         mode = int(R[R_MODE])
-        carrot = mode == MODE_CARROT
+        scheduled = mode == MODE_SCHEDULE
+        carrot = mode == MODE_CARROT or scheduled
         m, g = P[Q_M], P[Q_G]
         vclip = R[R_CRUISE] * (G[G_VCLIP_CARROT] if carrot else G[G_VCLIP_STEP])
         ff_mode = FF_NONE
@@ -144,8 +158,18 @@ def _make_kernel(fingerprint: int):
         aint = np.zeros(3)
         for j in range(3):
             ref[j] = wp[0, j]
+        depart = arrive + hold
+        cum = np.zeros(n)
+        for j in range(n - 1):
+            cum[j + 1] = cum[j] + seglen[j]
+        # the schedule holds the carrot by time; the carrot mode by each hold's duration
+        timer = np.zeros(n) if scheduled else hold
         if carrot:
-            st[ST_HOLD] = hold[0]
+            st[ST_HOLD] = timer[0]
+        for j in range(n):
+            passed[j] = NOT_PASSED
+        passed[0] = 0.0
+        next_wp = 1
         for j in range(n_obst):
             clear[j] = math.inf
         for j in range(met.shape[0]):
@@ -177,8 +201,12 @@ def _make_kernel(fingerprint: int):
             # ---- outer loop and reference (100 Hz) --------------------------------------
             if k % npos == 0:
                 if carrot:
-                    ref_done = carrot_update(
-                        st, wp, seglen, segdir, vseg, vvert, hold, R, x, y, z, dpos, ref)
+                    v_target = math.inf
+                    if scheduled:
+                        v_target = schedule_speed(t, int(st[ST_IDX]), st[ST_S], cum, seglen,
+                                                  vvert, arrive, depart, R, dpos)
+                    ref_done = carrot_update(st, wp, seglen, segdir, vseg, vvert, timer, R, x,
+                                             y, z, dpos, ref, v_target)
                 else:
                     ref_done = waypoint_step_update(st, wp, hold, R, x, y, z, dpos, ref)
                 ax, ay, az, _clip = position_loop(X, ref, integ, G, P, vclip, ff_mode, freeze,
@@ -201,6 +229,14 @@ def _make_kernel(fingerprint: int):
             met[M_SSE_XT] += xt * xt
             met[M_MAX_XT] = max(met[M_MAX_XT], xt)
             met[M_MIN_Z] = min(met[M_MIN_Z], z)
+            while next_wp < n:
+                dx, dy, dz = x - wp[next_wp, 0], y - wp[next_wp, 1], z - wp[next_wp, 2]
+                along = (dx * segdir[next_wp - 1, 0] + dy * segdir[next_wp - 1, 1]
+                         + dz * segdir[next_wp - 1, 2])
+                if along < 0.0 and dx * dx + dy * dy + dz * dz >= R[R_DONE_POS] ** 2:
+                    break
+                passed[next_wp] = t
+                next_wp += 1
             ctilt = math.cos(X[6]) * math.cos(X[7])
             met[M_TILT] = max(met[M_TILT], math.acos(min(max(ctilt, -1.0), 1.0)))
             for j in range(n_obst):
@@ -283,19 +319,25 @@ def simulate(
     waypoints_m: np.ndarray,
     *,
     hold_s: np.ndarray | float = 0.0,
+    arrive_s: np.ndarray | None = None,
     obstacles_m: np.ndarray | None = None,
     quad: QuadParams | None = None,
     gains: Gains | None = None,
     ref: RefConfig | None = None,
     sim: SimConfig | None = None,
-) -> tuple[dict[str, np.ndarray], dict[str, float], np.ndarray]:
-    """Fly ``waypoints_m`` ((n, 3), metres, z up) and return (log, raw metrics, clearance).
+) -> tuple[dict[str, np.ndarray], dict[str, float], np.ndarray, np.ndarray]:
+    """Fly ``waypoints_m`` ((n, 3), metres, z up): (log, raw metrics, clearance, passages).
 
     ``hold_s`` is a delay per waypoint (scalar, or one value for each of the n waypoints; the
-    goal's is ignored), served when the reference reaches that waypoint.  ``obstacles_m`` has
+    goal's is ignored), served when the reference reaches that waypoint.  ``arrive_s`` is the
+    planned arrival at each waypoint, which the ``schedule`` reference keeps (default: the
+    nominal schedule, cruise speed along each leg plus the holds).  ``obstacles_m`` has
     rows (c0, v, a, radius) in m, m/s, m/s^2, m with t = 0 at the start.  The waypoints are
     raised to ``ref.min_altitude_m`` first.  Returns the log (10 Hz arrays keyed by
-    LOG_COLUMNS), the kernel's metrics in SI, and the per-obstacle minimum clearance in metres.
+    LOG_COLUMNS), the kernel's metrics in SI, the per-obstacle minimum clearance in metres and
+    the time the drone passed each (merged) waypoint (``NOT_PASSED`` if it never did); the
+    metric ``schedule_lag_max_s`` is the largest gap between a passage and its planned arrival
+    over the waypoints between start and goal, ``goal_lag_s`` the gap at the goal.
     No validation beyond shapes: ``dynamics.fly`` is the checked entry point.
     """
     quad = quad or QuadParams()
@@ -305,12 +347,17 @@ def simulate(
     wp0 = np.asarray(waypoints_m, dtype=np.float64)
     holds = np.broadcast_to(np.asarray(hold_s, dtype=np.float64), (wp0.shape[0],)).copy()
     holds[-1] = 0.0
-    wp, holds = prepare_waypoints(wp0, holds, ref.min_altitude_m)
+    wp, holds, arrive, _ = prepare_waypoints(wp0, holds, ref.min_altitude_m, arrive_s)
     if wp.shape[0] < 2:
         raise ValueError("waypoints: the path has zero length")
     seglen, segdir = segment_geometry(wp)
-    vseg = segment_speed_limits(segdir, quad, gains, ref)
-    vvert = vertex_speed_limits(segdir, vseg, holds, ref)
+    if arrive is None:
+        arrive = nominal_schedule(seglen, holds, ref.cruise_mps)
+    # the schedule's carrot may run faster than cruise to regain time lost at corners
+    limits = replace(ref, cruise_mps=ref.cruise_mps * ref.catch_up) if ref.mode == "schedule" \
+        else ref
+    vseg = segment_speed_limits(segdir, quad, gains, limits)
+    vvert = vertex_speed_limits(segdir, vseg, holds, limits)
     obst = _obstacle_array(obstacles_m)
     X = np.zeros(N_STATE)
     X[0:3] = wp[0]
@@ -318,12 +365,28 @@ def simulate(
     log = np.zeros((sim.max_steps // sim.log_decimation + 2, N_LOG))
     met = np.zeros(N_MET)
     clear = np.zeros(obst.shape[0])
-    rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, obst, quad.as_array(),
-                           gains.as_array(), ref.as_array(), S, X, log, met, clear)
+    passed = np.zeros(wp.shape[0])
+    rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
+                           quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
+                           clear, passed)
     logd = {name: log[:rows, j].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)
-    return logd, metrics, clear
+    late = np.where(passed == NOT_PASSED, np.maximum(metrics["flight_time_s"] - arrive, 0.0),
+                    np.abs(passed - arrive))
+    # The plan flies every leg at constant speed and the drone must stop at the goal, so the
+    # goal's lag includes the final braking; it is kept apart from the waypoints' lag.
+    metrics["schedule_lag_max_s"] = float(late[1:-1].max()) if late.size > 2 else 0.0
+    metrics["goal_lag_s"] = float(late[-1])
+    return logd, metrics, clear, passed
+
+
+def nominal_schedule(seglen: np.ndarray, holds: np.ndarray, cruise_mps: float) -> np.ndarray:
+    """Arrival at each waypoint at the cruise speed along every leg, holds included."""
+    arrive = np.zeros(seglen.shape[0] + 1)
+    for j in range(seglen.shape[0]):
+        arrive[j + 1] = arrive[j] + holds[j] + seglen[j] / cruise_mps
+    return arrive
 
 
 def _summarise(met: np.ndarray, status: int, wp: np.ndarray, seglen: np.ndarray) -> dict:

@@ -53,21 +53,22 @@ def _mission(args: argparse.Namespace) -> int:
         print("  WARNING: the planned path enters an obstacle")
     if args.no_flight:
         return 0
-    from dynamics import fly
+    from pipeline.tasks import fly_plan
 
-    options = cfg.flight_options(scenario)
+    options = {**cfg.flight}
     if args.paper_literal:
         options["paper_literal"] = True
     if args.waypoint_step:
         options["reference"] = "waypoint_step"
-    flight = fly(plan.waypoints_km, scenario.obstacles(), **options)
+    flight = fly_plan(cfg, plan, **options)
     m = flight.metrics
     mode = ("paper-literal PID" if options.get("paper_literal") else "PID + feed-forward") + \
-        (", waypoint-step" if options.get("reference") == "waypoint_step" else ", carrot")
+        f", {flight.options['reference']} reference"
     print(f"flight ({mode})")
     print(f"  status                {m['status']}")
     print(f"  flight time           {m['flight_time_s']:.1f} s "
-          f"(planned arrival {plan.times_s[-1]:.1f} s)")
+          f"(planned arrival {plan.times_s[-1]:.1f} s, largest schedule lag "
+          f"{m['schedule_lag_max_s']:.1f} s)")
     print(f"  path length flown     {m['path_length_flown_km']:.3f} km")
     print(f"  tracking RMS x/y/z    {m['rms_x_m']:.2f} / {m['rms_y_m']:.2f} / "
           f"{m['rms_z_m']:.2f} m (max {m['max_err_x_m']:.2f} / {m['max_err_y_m']:.2f} / "
@@ -78,7 +79,10 @@ def _mission(args: argparse.Namespace) -> int:
     print(f"  energy, peak tilt     {m['energy_J'] / 1e3:.1f} kJ, {m['tilt_max_deg']:.1f} deg")
     print(f"  mission time (ET)     {m['flight_time_s'] + plan.planning_wall_s:.1f} s "
           "(flight + planning)")
-    return 0 if m["status"] == "done" else 1
+    entered = m["collisions_flown"] > 0 or plan.planned_min_clearance_km < 0
+    if entered:
+        print("  COLLISION: the planned path or the flight enters an obstacle")
+    return 0 if m["status"] == "done" and not entered else 1
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -128,6 +132,10 @@ def _verify(args: argparse.Namespace) -> int:
         print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run` "
               "redoes the damaged missions", file=sys.stderr)
         return 1
+    from pipeline.verify import outcomes
+
+    for line in outcomes(Path(args.dir)):
+        print(f"  {line}")
     print(f"verify: {args.dir} is sound (files, digests, clearances, content_sha256)")
     return 0
 

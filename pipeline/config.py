@@ -98,6 +98,10 @@ def _check_scenarios(cfg: StudyConfig, where: str) -> list[Scenario]:
 
 def _check_flight(cfg: StudyConfig, scenarios: list[Scenario], where: str) -> None:
     build(FlightOptions, cfg.flight, where, prefix="flight.", kind="option")
+    for name in ("hold_s", "schedule_s"):
+        if name in cfg.flight:
+            raise ConfigError(f"{where}: flight.{name}: set by the planner (the flight keeps "
+                              "the planned schedule and its holds)")
     speed = cfg.flight.get("cruise_speed_mps")
     for sc in scenarios:
         if speed is not None and speed != sc.world.cruise_speed_mps:

@@ -58,8 +58,16 @@ STEPS = (
     _c("forced", BOOL, "", "the last leg, to the goal, which no optimizer chooses"),
     _c("front_size", I32, "", "members of the step's final archive"),
     _c("front_feasible", I32, "", "feasible members of the step's final archive"),
-    _c("n_evals", I64, "", "objective evaluations spent on the step"),
-    _c("solve_wall_s", F64, "s", "wall time of the step's solve (measured; not hashed)"),
+    _c("n_evals", I64, "", "objective evaluations spent on the step, every attempt counted"),
+    _c("speed_mps", F64, "m/s", "planned speed along the leg: the cruise speed, or less where "
+       "the vehicle cannot hold it (steep descents)"),
+    _c("hold_s", F64, "s", "hover at the previous waypoint before this leg (wait fallback)"),
+    _c("fallback", STR, "", "none (the first solve had a feasible member), wait, resolve, or "
+       "least_violation (nothing feasible was found: the least-violating member was taken)"),
+    _c("attempts", I32, "", "solves made for the step (1 without a fallback)"),
+    _c("passed_s", F64, "s", "when the flown drone passed the waypoint (crossed the plane normal "
+       "to its leg, or came within the done radius); NaN if it never did"),
+    _c("solve_wall_s", F64, "s", "wall time of the step's solves (measured; not hashed)"),
 )
 
 FRONTS = (
@@ -93,14 +101,17 @@ TRAJECTORIES = (
 
 MISSIONS = (
     RUN,
-    _c("status", STR, "", "done, or the flight's status (timeout, diverged) when it is not done "
-       "or the plan did not reach the goal"),
+    _c("status", STR, "", "collision when the planned path or the flown trajectory enters a "
+       "sphere (radius R, no margin); else done, or the flight's status (timeout, diverged)"),
     _c("reached_goal", BOOL, "", "the plan ends at the goal and the flight is done"),
+    _c("success", BOOL, "", "reached the goal and the flown trajectory entered no sphere"),
     _c("path_length_km", F64, "km", "planned polyline length from start to goal (Table 6 PL)"),
     _c("straight_line_km", F64, "km", "start-goal distance: a lower bound on any path"),
     _c("planned_arrival_s", F64, "s", "planned arrival time at the goal"),
     _c("n_evals", I64, "", "objective evaluations spent on the whole mission"),
     _c("infeasible_steps", I32, "", "steps whose chosen waypoint violates a constraint"),
+    _c("fallback_steps", I32, "", "steps whose feasible waypoint came from a fallback (wait or "
+       "resolve)"),
     _c("planned_min_clearance_km", F64, "km", "smallest swept distance from the planned path to "
        "a sphere's surface (radius R, no margin; negative inside)"),
     _c("collisions_flown", I64, "", "distinct spheres the flown trajectory entered"),
@@ -120,6 +131,10 @@ MISSIONS = (
     _c("path_length_planned_km", F64, "km", "length of the polyline flown (after the raise)"),
     *(_c(f"rms_{a}_m", F64, "m", f"RMS tracking error in {a}") for a in _XYZ),
     _c("saturated_fraction", F64, "", "share of simulation steps with a saturated mixer"),
+    _c("schedule_lag_max_s", F64, "s", "largest gap between a waypoint's planned arrival and "
+       "the flown passage (passed_s in steps), over the waypoints between start and goal"),
+    _c("goal_lag_s", F64, "s", "the same gap at the goal, where the drone brakes to a stop that "
+       "the constant-speed plan does not model"),
     _c("tilt_max_deg", F64, "deg", "largest tilt of the body"),
     _c("waypoints_raised", I64, "", "waypoints lifted to the minimum flight altitude"),
     _c("xtrack_max_m", F64, "m", "largest distance from the planned polyline"),

@@ -22,7 +22,9 @@ def mission_entropy(study_seed: int, scenario: str, algorithm: str, run: int) ->
             *words("algorithm:" + algorithm)]
 
 
-def step_rng(entropy: list[int], step: int) -> np.random.Generator:
-    """The generator of one planning step, keyed by the step number."""
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=(step,))))
+def step_rng(entropy: list[int], step: int, attempt: int = 0) -> np.random.Generator:
+    """The generator of one planning step, keyed by the step number and, for the fallbacks'
+    re-solves, the attempt (attempt 0 is the step's first solve, whose stream is unchanged)."""
+    key = (step,) if attempt == 0 else (step, attempt)
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy, spawn_key=key)))
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow as pa
@@ -17,6 +18,10 @@ from pipeline import schema
 from pipeline.config import StudyConfig
 from pipeline.seeds import mission_entropy, step_rng
 from planner.mission import MissionPlan, plan_mission
+from planner.problem import SpeedEnvelope
+
+if TYPE_CHECKING:
+    from dynamics import FlightResult
 from planner.world import Scenario
 
 RUN_TABLES = ("steps", "fronts", "trajectories", "missions")  # missions last: completion marker
@@ -61,33 +66,49 @@ def _maybe_die() -> None:
 
 
 def plan_for(spec: MissionSpec, progress=None) -> MissionPlan:
-    """Plan one mission under its config's protocol, with its name-keyed seeds."""
+    """Plan one mission under its config's protocol, with its name-keyed seeds, timing each
+    leg at the speed the configured vehicle holds along it."""
+    from dynamics import speed_envelope
+
     cfg = spec.config
     entropy = mission_entropy(cfg.seed, spec.scenario.id, spec.algorithm, spec.run)
-    return plan_mission(spec.scenario, spec.algorithm, step_rng=lambda k: step_rng(entropy, k),
+    envelope = SpeedEnvelope(*speed_envelope(**cfg.flight_options(spec.scenario)))
+    return plan_mission(spec.scenario, spec.algorithm,
+                        step_rng=lambda k, attempt: step_rng(entropy, k, attempt),
                         pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
-                        params=cfg.params(spec.algorithm), progress=progress)
+                        params=cfg.params(spec.algorithm), envelope=envelope,
+                        progress=progress)
+
+
+def fly_plan(cfg: StudyConfig, plan: MissionPlan, **options) -> FlightResult:
+    """Fly a plan on its schedule: the config's flight options, the world's cruise speed, and
+    the planned arrivals and holds (one timing model for plan and flight)."""
+    from dynamics import fly  # imported here so planning-only tools do not pay for numba
+
+    sc = plan.scenario
+    return fly(plan.waypoints_km, sc.obstacles(), **{
+        **cfg.flight_options(sc), "schedule_s": plan.times_s, "hold_s": plan.holds_s,
+        **options})
 
 
 def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     """Plan, fly and verify one mission; return its four run tables."""
-    from dynamics import fly  # imported here so planning-only tools do not pay for numba
-
     _maybe_die()
-    cfg, sc = spec.config, spec.scenario
     plan = plan_for(spec)
     t0 = time.perf_counter()
-    flight = fly(plan.waypoints_km, sc.obstacles(), **cfg.flight_options(sc))
+    flight = fly_plan(spec.config, plan)
     flight_wall = time.perf_counter() - t0
     return {
-        "steps": steps_table(spec.run, plan),
+        "steps": steps_table(spec.run, plan, flight.passed_s),
         "fronts": fronts_table(spec.run, plan),
         "trajectories": trajectory_table(spec.run, flight.log),
         "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
     }
 
 
-def steps_table(run: int, plan: MissionPlan) -> pa.Table:
+def steps_table(run: int, plan: MissionPlan, passed_s: np.ndarray) -> pa.Table:
+    """One row per planned waypoint after the start; ``passed_s`` (n,) is when the flown
+    drone passed each waypoint."""
     s = plan.steps
     return schema.table("steps", {
         "run": np.full(len(s), run, dtype=np.int32),
@@ -105,6 +126,11 @@ def steps_table(run: int, plan: MissionPlan) -> pa.Table:
         "front_size": np.array([len(x.archive_f) for x in s], dtype=np.int32),
         "front_feasible": np.array([int(x.archive_feasible.sum()) for x in s], dtype=np.int32),
         "n_evals": np.array([x.n_evals for x in s], dtype=np.int64),
+        "speed_mps": np.array([x.speed_mps for x in s]),
+        "hold_s": np.array([x.hold_s for x in s]),
+        "fallback": [x.fallback for x in s],
+        "attempts": np.array([x.attempts for x in s], dtype=np.int32),
+        "passed_s": np.asarray(passed_s[1:], dtype=np.float64),
         "solve_wall_s": np.array([x.solve_wall_s for x in s]),
     })
 
@@ -146,16 +172,21 @@ def trajectory_table(run: int, log: dict[str, np.ndarray]) -> pa.Table:
 def missions_table(run: int, plan: MissionPlan, metrics: dict, flight_wall_s: float) -> pa.Table:
     sc = plan.scenario
     flown = metrics.get("status", "unknown")
-    status = "done" if flown == "done" and plan.reached_goal else str(flown)
+    reached = bool(plan.reached_goal and flown == "done")
+    collided = plan.planned_min_clearance_km < 0.0 or metrics["collisions_flown"] > 0
+    status = "collision" if collided else ("done" if reached else str(flown))
     row = {
         "run": np.array([run], dtype=np.int32),
         "status": [status],
-        "reached_goal": [bool(plan.reached_goal and flown == "done")],
+        "reached_goal": [reached],
+        "success": [reached and metrics["collisions_flown"] == 0],
         "path_length_km": [plan.path_length_km],
         "straight_line_km": [sc.straight_line_km()],
         "planned_arrival_s": [float(plan.times_s[-1])],
         "n_evals": np.array([plan.n_evals], dtype=np.int64),
         "infeasible_steps": np.array([plan.infeasible_steps], dtype=np.int32),
+        "fallback_steps": np.array([sum(x.fallback in ("wait", "resolve") for x in plan.steps)],
+                                   dtype=np.int32),
         "planned_min_clearance_km": [plan.planned_min_clearance_km],
     }
     row.update({k: [v] for k, v in metrics.items() if k != "status"})

@@ -16,11 +16,15 @@ from pipeline import store
 from pipeline.config import config_from_dict
 from pipeline.tasks import RUN_TABLES, mission_specs
 from planner.collision import polyline_clearance
+from planner.mission import timed_polyline
 from planner.world import scenario_from_resolved
 
 # At 10 Hz the drone moves at most ~3 m between log rows, so the minimum over the log can exceed
 # the simulation-rate minimum by up to about half of that; it can never be smaller.
 FLOWN_TOLERANCE_KM = 0.005
+# a NaN here would make every comparison below pass silently
+MUST_BE_FINITE = ("path_length_km", "planned_min_clearance_km", "flown_min_clearance_km",
+                  "flight_time_s", "planned_arrival_s")
 
 
 def _flown_clearance(traj, scenario) -> float:
@@ -73,16 +77,22 @@ def verify(root: Path) -> list[str]:
         w = np.column_stack([np.r_[spec.scenario.start_km[k], steps[c].to_numpy()]
                              for k, c in enumerate(("x_km", "y_km", "z_km"))])
         t = np.r_[0.0, steps["t_s"].to_numpy()]
+        holds = np.r_[steps["hold_s"].to_numpy(), 0.0]  # step k's hold is at waypoint k
         sc = spec.scenario
-        planned = float(polyline_clearance(w, t, sc.center_km, sc.velocity_kmps, sc.accel_kmps2,
+        planned = float(polyline_clearance(*timed_polyline(w, t, holds), sc.center_km,
+                                           sc.velocity_kmps, sc.accel_kmps2,
                                            sc.radius_km).min())
-        if abs(planned - m["planned_min_clearance_km"]) > 1e-9:
+        nan = sorted(k for k, v in m.items() if isinstance(v, float) and not np.isfinite(v)
+                     and k in MUST_BE_FINITE)
+        if nan:
+            problems.append(f"{spec.label}: {', '.join(nan)} not finite")
+        if not abs(planned - m["planned_min_clearance_km"]) <= 1e-9:
             problems.append(f"{spec.label}: planned clearance {m['planned_min_clearance_km']:.6f}"
                             f" km, recomputed {planned:.6f} km")
         if "flown_min_clearance_km" in m and len(tables["trajectories"]):
             flown = _flown_clearance(tables["trajectories"], sc)
             stored = m["flown_min_clearance_km"]
-            if not (stored - 1e-6 <= flown <= stored + FLOWN_TOLERANCE_KM):
+            if not stored - 1e-6 <= flown <= stored + FLOWN_TOLERANCE_KM:
                 problems.append(f"{spec.label}: flown clearance {stored:.6f} km, recomputed "
                                 f"{flown:.6f} km from the trajectory")
     on_disk = {p.relative_to(root).as_posix() for p in store.run_files(root)}
@@ -94,3 +104,13 @@ def verify(root: Path) -> list[str]:
             problems.append(f"content_sha256 {content} does not match the manifest's "
                             f"{manifest.get('content_sha256')}")
     return problems
+
+
+def outcomes(root: Path) -> list[str]:
+    """Successes and collisions per scenario and algorithm, one line each."""
+    from pipeline.catalog import query
+
+    cols, rows = query(root, "SELECT scenario, algorithm, count(*), count(*) FILTER (success), "
+                             "count(*) FILTER (status = 'collision') FROM missions "
+                             "GROUP BY ALL ORDER BY ALL")
+    return [f"{s}/{a}: {ok} of {n} succeeded, {hit} collision(s)" for s, a, n, ok, hit in rows]

@@ -45,9 +45,17 @@ def _leg_constraints(p0, p1, t0, t1, c0, v, safe, frozen, g, row, col0):
 
 
 @njit(cache=True)
+def _leg_speed(dz, length, env_sine, env_speed):
+    """Speed along a leg from the envelope, by its climb (``SpeedEnvelope.leg_speed_kmps``)."""
+    sine = dz / length if length > 0.0 else 0.0
+    return np.interp(sine, env_sine, env_speed)
+
+
+@njit(cache=True)
 def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe,
-                       speed_kmps, mu, frozen, check_goal_leg):
-    """Return (points (n,3), t_next (n,), f (n,2), g (n,c), phi (n,2)) for unit-box ``U``."""
+                       env_sine, env_speed, mu, frozen, check_goal_leg):
+    """Return (points (n,3), t_next (n,), f (n,2), g (n,c), phi (n,2)) for unit-box ``U``;
+    leg speeds (km/s) come from the envelope ``env_speed`` over climb sines ``env_sine``."""
     n = U.shape[0]
     m = c0.shape[0]
     cols = 2 * m if check_goal_leg else m
@@ -72,12 +80,12 @@ def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, sa
         if leg1 > 0.0 and hn > 0.0:
             cos = (sx * heading[0] + sy * heading[1] + sz * heading[2]) / (leg1 * hn)
         f[i, 1] = math.acos(min(max(cos, -1.0), 1.0))  # turning angle
-        t_next[i] = t_s + leg1 / speed_kmps
+        t_next[i] = t_s + leg1 / _leg_speed(sz, leg1, env_sine, env_speed)
         p1[0], p1[1], p1[2] = P[i, 0], P[i, 1], P[i, 2]
         _leg_constraints(current, p1, t_s, t_next[i], c0, v, safe, frozen, g, i, 0)
         if check_goal_leg:
-            _leg_constraints(p1, goal, t_next[i], t_next[i] + leg2 / speed_kmps, c0, v, safe,
-                             frozen, g, i, m)
+            t_goal = t_next[i] + leg2 / _leg_speed(gz, leg2, env_sine, env_speed)
+            _leg_constraints(p1, goal, t_next[i], t_goal, c0, v, safe, frozen, g, i, m)
         pen = 0.0
         for j in range(cols):
             if g[i, j] > 0.0:

@@ -20,6 +20,32 @@ from planner.world import Scenario
 KM_PER_M = 1e-3
 
 
+@dataclass(frozen=True, eq=False)
+class SpeedEnvelope:
+    """How fast the drone flies a leg, by how steeply it climbs (docs/design.md section 2).
+
+    ``speed_mps[k]`` is the steady speed along a unit direction whose vertical component is
+    ``sine[k]`` (ascending from -1 to 1), linear in between.  A quadrotor whose rotors cannot
+    push down descends slower than it cruises, so the schedule a planner gives the flight must
+    come from the vehicle; :meth:`constant` is the paper's model, every leg at the cruise speed.
+    """
+
+    sine: np.ndarray
+    speed_mps: np.ndarray
+
+    @classmethod
+    def constant(cls, speed_mps: float) -> SpeedEnvelope:
+        return cls(np.array([-1.0, 1.0]), np.array([speed_mps, speed_mps]))
+
+    def leg_speed_kmps(self, delta_km: np.ndarray) -> np.ndarray:
+        """Speed (km/s) along legs ``delta_km`` (n, 3); a zero-length leg gets the level
+        speed."""
+        delta = np.atleast_2d(delta_km)
+        length = np.linalg.norm(delta, axis=1)
+        sine = np.divide(delta[:, 2], length, out=np.zeros_like(length), where=length > 0)
+        return np.interp(sine, self.sine, self.speed_mps) * KM_PER_M
+
+
 @dataclass(frozen=True)
 class Evaluation:
     """Raw and penalised values of a population, in the population's order."""
@@ -49,6 +75,11 @@ class WaypointProblem:
     x_next_km: float
     t_s: float
     check_goal_leg: bool = False  # last free step: the forced leg to the goal is constrained too
+    envelope: SpeedEnvelope | None = None  # None: every leg at the world's cruise speed
+
+    @cached_property
+    def speeds(self) -> SpeedEnvelope:
+        return self.envelope or SpeedEnvelope.constant(self.scenario.world.cruise_speed_mps)
 
     @property
     def lower(self) -> np.ndarray:
@@ -107,8 +138,8 @@ class WaypointProblem:
         return (lo, hi, float(self.x_next_km), np.asarray(self.current_km, dtype=np.float64),
                 np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
                 sc.center_km, sc.velocity_kmps, sc.radius_km + w.margin_km,
-                w.cruise_speed_mps * KM_PER_M, w.penalty_mu, w.constraint == "segment",
-                self.check_goal_leg)
+                self.speeds.sine, self.speeds.speed_mps * KM_PER_M, w.penalty_mu,
+                w.constraint == "segment", self.check_goal_leg)
 
     def evaluate_numpy(self, U: np.ndarray) -> Evaluation:
         """The same as :meth:`evaluate` in plain numpy, for every mode."""
@@ -123,11 +154,10 @@ class WaypointProblem:
         with np.errstate(invalid="ignore", divide="ignore"):
             cos = step @ h / (leg1 * np.linalg.norm(h))
         f2 = np.arccos(np.clip(np.nan_to_num(cos, nan=1.0), -1.0, 1.0))  # turning angle
-        speed_kmps = w.cruise_speed_mps * KM_PER_M
-        t_next = self.t_s + leg1 / speed_kmps
+        t_next = self.t_s + leg1 / self.speeds.leg_speed_kmps(step)
         g = self._constraints(self.current_km, P, self.t_s, t_next)
         if self.check_goal_leg:
-            t_goal = t_next + leg2 / speed_kmps
+            t_goal = t_next + leg2 / self.speeds.leg_speed_kmps(to_goal)
             goal = np.broadcast_to(sc.goal_km, P.shape)
             g = np.hstack([g, self._constraints(P, goal, t_next, t_goal)])
         f = np.column_stack([f1, f2])

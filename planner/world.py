@@ -24,6 +24,17 @@ __all__ = ["ConfigError", "Scenario", "World", "find_scenario", "load_scenario",
 CONSTRAINT_MODES = ("swept", "segment", "paper")
 VELOCITY_UNITS = {"m/s": 1e-3, "km/s": 1.0}  # factor to km/s
 TOPSIS_NORMALIZATIONS = ("sum", "minmax")
+FALLBACKS = ("least_violation", "wait", "resolve")
+
+
+def _fallback_check(order: tuple[str, ...]) -> str | None:
+    if not order:
+        return "must name at least one strategy"
+    if len(set(order)) != len(order):
+        return f"names a strategy twice: {list(order)!r}"
+    if "least_violation" in order[:-1]:
+        return "least_violation ends the list (it always finds a member)"
+    return None
 
 
 def _heading_check(h: tuple[float, float, float] | str) -> str | None:
@@ -48,8 +59,10 @@ class World(Validated):
                              "spaced (Section 2)")
     box_margin_km: float = param(3.0, range=(0.0, 1000.0), unit="km",
                                  doc="search box in y: the start-goal y range widened by this")
-    z_range_km: tuple[float, float] = param((0.0, 6.0), range=(-100.0, 100.0), unit="km",
-                                            check=_z_range_check, doc="search box in z")
+    z_range_km: tuple[float, float] = param(
+        (0.005, 6.0), range=(-100.0, 100.0), unit="km", check=_z_range_check,
+        doc="search box in z, from the flight's 5 m minimum altitude (the flight raises lower "
+            "waypoints, which would then pass closer to the spheres than planned)")
     initial_heading: tuple[float, float, float] | str = param(
         (1.0, 0.0, 0.0), choices=("goal",), range=(-1e6, 1e6), check=_heading_check,
         doc="previous heading at the first step: a vector, or \"goal\" (start to goal)")
@@ -62,6 +75,16 @@ class World(Validated):
     penalty_mu: float = param(1e3, range=(0.0, 1e15), doc="static penalty factor of Eq. 15")
     topsis_normalization: str = param("sum", choices=TOPSIS_NORMALIZATIONS,
                                       doc="TOPSIS normalisation: sum (Eq. 21) or minmax")
+    fallback: tuple[str, ...] = param(
+        ("least_violation",), choices=FALLBACKS, check=_fallback_check,
+        doc="what a step with no feasible archive member tries, in order, before it takes the "
+            "least-violating member: wait (hover, solve later), resolve (solve again, double "
+            "budget)")
+    wait_step_s: float = param(30.0, range=(0.1, 3600.0), unit="s",
+                               doc="wait fallback: hover k * wait_step_s, k = 1 ... wait_max")
+    wait_max: int = param(8, range=(1, 100), doc="wait fallback: the most waits tried")
+    resolve_max: int = param(2, range=(1, 10),
+                             doc="resolve fallback: re-solves, each with double the iterations")
 
 
 @dataclass(frozen=True, eq=False)
