@@ -78,13 +78,16 @@ class FlightOptions(Validated):
 ENVELOPE_SINES = np.linspace(-1.0, 1.0, 81)  # vertical component of a leg's unit direction
 
 
-def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(sine, speed_mps)``: the fastest steady speed, capped at the cruise speed, that the
-    reference allows along a leg whose unit direction climbs by ``sine`` (the same segment
-    limits ``fly`` flies with: tilt, thrust and the descent floor, with their margins).
 
-    A planner that times its legs with these speeds plans a schedule the vehicle can keep.
-    Takes the options of :func:`fly`.
+def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(sine, speed_mps)``: the speed a planner should time a leg with, by how steeply its
+    unit direction climbs (``sine``): the cruise speed, or ``plan_reserve`` of the fastest
+    steady speed the reference allows along it (the segment limits ``fly`` flies with: tilt,
+    thrust and the descent floor, with their margins), whichever is lower.
+
+    The reserve leaves the schedule-keeping carrot room to regain the time a corner costs, so a
+    schedule timed with these speeds is one the vehicle keeps.  Takes the options of
+    :func:`fly`.
     """
     unknown = sorted(set(options) - {f.name for f in fields(FlightOptions)})
     if unknown:
@@ -93,7 +96,9 @@ def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
     quad, gains, ref, _ = FlightOptions(**options).configs(T_MAX_CAP_S, frozenset(options))
     level = np.sqrt(1.0 - ENVELOPE_SINES**2)
     dirs = np.column_stack([level, np.zeros_like(level), ENVELOPE_SINES])
-    return ENVELOPE_SINES.copy(), segment_speed_limits(dirs, quad, gains, ref)
+    fastest = segment_speed_limits(dirs, quad, gains, replace(ref, cruise_mps=ref.cruise_mps
+                                                              * ref.catch_up))
+    return ENVELOPE_SINES.copy(), np.minimum(ref.cruise_mps, ref.plan_reserve * fastest)
 
 
 @dataclass(frozen=True, eq=False)

@@ -217,6 +217,9 @@ class RefConfig(Validated):
     catch_up: float = param(1.25, range=(1.0, 2.0),
                             doc="schedule: the carrot may run this many times the cruise speed "
                                 "to regain time lost at corners")
+    plan_reserve: float = param(0.9, range=(0.1, 1.0),
+                                doc="a planner times a leg with at most this share of the "
+                                    "fastest steady speed along it (speed_envelope)")
     schedule_tau_s: float = param(2.0, range=(0.1, 100.0), unit="s",
                                   doc="schedule: a carrot behind (ahead of) the planned "
                                       "position closes the gap with this time constant")

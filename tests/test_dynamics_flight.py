@@ -101,7 +101,7 @@ def test_position_step_10m(axis):
     wp = np.array([[0.0, 0.0, 50.0], [0.0, 0.0, 50.0]])
     wp[1, axis] += 10.0
     ref = RefConfig(mode="waypoint_step", done_pos_m=1e-9, done_vel_mps=1e-9)  # never "done"
-    log, m, _ = simulate(wp, ref=ref, sim=SimConfig(t_max_s=45.0))
+    log, m, _, _ = simulate(wp, ref=ref, sim=SimConfig(t_max_s=45.0))
     e = log["xyz"[axis] + "_m"] - wp[1, axis]
     t = log["t_s"]
     assert m["status"] == "timeout"
@@ -162,7 +162,7 @@ def test_steep_descent_is_capped_and_tracked():
 
 
 def test_golden_mission_scenario5_like():
-    r = fly(GOLDEN)
+    r = fly(GOLDEN, reference="carrot")
     m = r.metrics
     assert m["status"] == "done"
     assert m["path_length_planned_km"] == pytest.approx(22.7596, abs=1e-3)
@@ -180,7 +180,7 @@ def test_holds_add_the_delay_plus_braking():
     wp = np.array([[0, 0, 0], [0.06, 0, 0.02], [0.1, 0.04, 0.03], [0.16, 0.05, 0.03],
                    [0.2, 0.0, 0.02], [0.25, 0.0, 0.0]])
     hold, v, a = 3.0, 20.0, 3.0
-    free, held = fly(wp), fly(wp, hold_s=hold)
+    free, held = fly(wp, reference="carrot"), fly(wp, hold_s=hold, reference="carrot")
     assert free.metrics["status"] == held.metrics["status"] == "done"
     extra = held.metrics["flight_time_s"] - free.metrics["flight_time_s"]
     n_holds = len(wp) - 1  # the start and every waypoint but the goal
@@ -190,14 +190,67 @@ def test_holds_add_the_delay_plus_braking():
     t, x = held.log["t_s"], held.log["x_m"]
     assert np.all(np.abs(x[t < hold - 0.5]) < 0.01)
     # per-waypoint holds: only the third waypoint holds
-    one = fly(wp, hold_s=[0, 0, 4.0, 0, 0])
+    one = fly(wp, hold_s=[0, 0, 4.0, 0, 0], reference="carrot")
     extra1 = one.metrics["flight_time_s"] - free.metrics["flight_time_s"]
     assert 4.0 <= extra1 <= 4.0 + v / a
 
 
+def _envelope_schedule(wp_km: np.ndarray, holds: np.ndarray | None = None) -> np.ndarray:
+    """Arrivals at the speed the vehicle holds along each leg (as the planner times them)."""
+    sine, speed = dynamics.speed_envelope()
+    delta = np.diff(wp_km, axis=0)
+    length = np.linalg.norm(delta, axis=1) * 1000.0
+    v = np.interp(delta[:, 2] * 1000.0 / length, sine, speed)
+    holds = np.zeros(len(wp_km)) if holds is None else holds
+    return np.r_[0.0, np.cumsum(length / v + holds[:-1])]
+
+
+def test_the_schedule_reference_keeps_the_planned_times():
+    """The carrot is indexed by the planned times: the drone passes every waypoint within 2 s
+    of its planned arrival, where a speed-keeping carrot falls ever further behind."""
+    arrive = _envelope_schedule(GOLDEN)
+    kept = fly(GOLDEN, schedule_s=arrive)
+    drift = fly(GOLDEN, schedule_s=arrive, reference="carrot")
+    assert kept.metrics["status"] == drift.metrics["status"] == "done"
+    assert kept.metrics["schedule_lag_max_s"] < 2.0
+    assert np.nanmax(np.abs(kept.passed_s - arrive)[1:-1]) == pytest.approx(
+        kept.metrics["schedule_lag_max_s"])
+    assert drift.metrics["schedule_lag_max_s"] > 5 * kept.metrics["schedule_lag_max_s"]
+    # the goal's lag is the final stop: braking from the last leg's speed at 3 m/s^2, at most
+    assert kept.metrics["goal_lag_s"] < 20.0 / 3.0
+    assert kept.metrics["flight_time_s"] == pytest.approx(arrive[-1], abs=10.0)
+
+
+def test_a_slow_schedule_is_followed_not_outrun():
+    """Time, not speed, drives the reference: a schedule at half the planned speeds is flown
+    at half those speeds, on time."""
+    arrive = 2.0 * _envelope_schedule(GOLDEN)
+    r = fly(GOLDEN, schedule_s=arrive)
+    assert r.metrics["status"] == "done" and r.metrics["schedule_lag_max_s"] < 2.0
+    assert r.metrics["flight_time_s"] == pytest.approx(arrive[-1], abs=10.0)
+    speed = np.sqrt(r.log["vx_mps"] ** 2 + r.log["vy_mps"] ** 2 + r.log["vz_mps"] ** 2)
+    assert np.median(speed) < 0.55 * 20.0
+
+
+def test_the_schedule_holds_until_the_planned_departure():
+    """A hold in the schedule keeps the drone at its waypoint until the planned departure,
+    then the later waypoints are passed on time (the wait fallback's contract)."""
+    holds = np.zeros(len(GOLDEN))
+    holds[5] = 60.0
+    arrive = _envelope_schedule(GOLDEN, holds)
+    r = fly(GOLDEN, schedule_s=arrive, hold_s=holds)
+    assert r.metrics["status"] == "done" and r.metrics["schedule_lag_max_s"] < 2.0
+    t = r.log["t_s"]
+    p = np.column_stack([r.log["x_m"], r.log["y_m"], r.log["z_m"]])
+    at = np.linalg.norm(p - r.waypoints_m[5], axis=1)
+    hovering = (t > arrive[5] + 2.0) & (t < arrive[5] + holds[5])
+    assert hovering.sum() > 500 and np.all(at[hovering] < 1.0)
+    assert np.all(at[t > arrive[5] + holds[5] + 5.0] > 5.0)  # and then it leaves
+
+
 def test_units_km_equal_metres():
     a = fly(SHORT, t_max_s=30.0)
-    log, met, _ = simulate(SHORT * 1000.0, sim=SimConfig(t_max_s=30.0))
+    log, met, _, _ = simulate(SHORT * 1000.0, sim=SimConfig(t_max_s=30.0))
     for k in LOG_KEYS:
         np.testing.assert_array_equal(a.log[k], log[k], err_msg=k)
     for k, v in met.items():

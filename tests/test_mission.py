@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parent.parent
 def plan(sid="s5", algorithm="momvo", run=0, **kw):
     cfg = load_config(ROOT / "configs" / "paper.toml")
     e = mission_entropy(cfg.seed, sid, algorithm, run)
-    return plan_mission(find_scenario(sid), algorithm, step_rng=lambda k: step_rng(e, k),
+    return plan_mission(find_scenario(sid), algorithm,
+                        step_rng=lambda k, attempt: step_rng(e, k, attempt),
                         pop_size=cfg.pop_size, iterations=cfg.iterations, **kw)
 
 
@@ -104,7 +105,7 @@ def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
     p = plan(algorithm=algorithm)
     assert p.reached_goal and p.planned_min_clearance_km > 0
     sc = p.scenario
-    flight = fly(p.waypoints_km, sc.obstacles())
+    flight = fly(p.waypoints_km, sc.obstacles(), schedule_s=p.times_s, hold_s=p.holds_s)
     m = flight.metrics
     assert m["status"] == "done"
     assert max(m["rms_x_m"], m["rms_y_m"], m["rms_z_m"]) < 1.0
@@ -119,16 +120,19 @@ def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
 
 
 def test_the_drone_flies_at_the_speed_the_planner_times():
-    """One cruise speed: a world that cruises at 12 m/s times its waypoints at 12 m/s, and the
-    flight of that plan arrives when the plan says (on a slower-braking path, within 5 %), not
-    at the flight's own default of 20 m/s."""
+    """One cruise speed: a world that cruises at 12 m/s times its waypoints at 12 m/s (slower
+    only where the vehicle cannot hold it), and the flight of that plan arrives when the plan
+    says, not at the flight's own default of 20 m/s."""
     from pipeline.config import config_from_dict
     from pipeline.tasks import mission_specs, run_mission
 
     cfg = config_from_dict({"name": "speed", "seed": 1, "scenarios": ["s1"],
                             "algorithms": ["momvo"], "runs": 1, "pop_size": 10,
                             "iterations": 5, "world": {"cruise_speed_mps": 12.0}}, "speed.toml")
-    row = run_mission(mission_specs(cfg)[0])["missions"].to_pylist()[0]
+    tables = run_mission(mission_specs(cfg)[0])
+    row = tables["missions"].to_pylist()[0]
+    speeds = tables["steps"]["speed_mps"].to_numpy()
+    assert speeds.max() == 12.0 and np.mean(speeds == 12.0) > 0.5
     planned = row["planned_arrival_s"]
-    assert planned == pytest.approx(1e3 * row["path_length_km"] / 12.0)
+    assert planned >= 1e3 * row["path_length_km"] / 12.0
     assert row["flight_time_s"] == pytest.approx(planned, rel=0.05)

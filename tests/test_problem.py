@@ -32,7 +32,7 @@ def test_objectives_by_hand():
     U = np.array([[0.25, 0.5]])
     ev = pb.evaluate(U)
     lo, hi = sc.box_km()
-    w1 = np.array([pb.x_next_km, lo[0] + 0.25 * (hi[0] - lo[0]), 3.0])
+    w1 = np.array([pb.x_next_km, lo[0] + 0.25 * (hi[0] - lo[0]), lo[1] + 0.5 * (hi[1] - lo[1])])
     assert np.allclose(ev.points_km[0], w1)
     f1 = np.linalg.norm(w1 - sc.start_km) + np.linalg.norm(sc.goal_km - w1)  # Eq. 1
     step = w1 - sc.start_km

@@ -56,7 +56,7 @@ def test_motion_is_exact_kinematics():
 def test_box_and_waypoints():
     sc = find_scenario("s5")
     lo, hi = sc.box_km()
-    assert lo.tolist() == [1.0, 0.0] and hi.tolist() == [18.0, 6.0]
+    assert lo.tolist() == [1.0, 0.005] and hi.tolist() == [18.0, 6.0]
     x = sc.waypoint_x()
     assert len(x) == 20 and x[0] == 0 and x[-1] == 16 and np.allclose(np.diff(x), 16 / 19)
 
