@@ -65,6 +65,7 @@ STEPS = (
     _c("fallback", STR, "", "none (the first solve had a feasible member), wait, resolve, or "
        "least_violation (nothing feasible was found: the least-violating member was taken)"),
     _c("attempts", I32, "", "solves made for the step (1 without a fallback)"),
+    _c("fallback_evals", I64, "", "evaluations spent by the fallbacks' solves (in n_evals)"),
     _c("passed_s", F64, "s", "when the flown drone passed the waypoint (crossed the plane normal "
        "to its leg, or came within the done radius); NaN if it never did"),
     _c("solve_wall_s", F64, "s", "wall time of the step's solves (measured; not hashed)"),

@@ -130,6 +130,7 @@ def steps_table(run: int, plan: MissionPlan, passed_s: np.ndarray) -> pa.Table:
         "hold_s": np.array([x.hold_s for x in s]),
         "fallback": [x.fallback for x in s],
         "attempts": np.array([x.attempts for x in s], dtype=np.int32),
+        "fallback_evals": np.array([x.fallback_evals for x in s], dtype=np.int64),
         "passed_s": np.asarray(passed_s[1:], dtype=np.float64),
         "solve_wall_s": np.array([x.solve_wall_s for x in s]),
     })

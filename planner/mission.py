@@ -51,12 +51,13 @@ class Step:
     archive_f: np.ndarray  # (k, 2) raw objectives
     archive_max_g: np.ndarray  # (k,)
     chosen: int  # row of the archive (-1 when forced)
-    n_evals: int  # every attempt's evaluations
+    n_evals: int  # every attempt's evaluations (the fallbacks' included)
     solve_wall_s: float  # every attempt's wall time
     hold_s: float = 0.0  # hover at the previous waypoint before this leg (the wait fallback)
     fallback: str = "none"  # none | wait | resolve | least_violation
     attempts: int = 1  # solves made for this step
     speed_mps: float = 0.0  # planned speed along the leg to the waypoint
+    fallback_evals: int = 0  # evaluations of the attempts after the first
 
     @property
     def archive_feasible(self) -> np.ndarray:
@@ -247,7 +248,8 @@ def plan_mission(scenario: Scenario, algorithm: str, *, step_rng: StepRng,
         steps.append(Step(i + 1, float(ev.t_next_s[k]), ev.points_km[k], ev.f[k],
                           chosen.max_g, chosen.closeness, chosen.feasible, False, ev.points_km,
                           ev.f, ev.max_g, k, sum(a.n_evals for a in made),
-                          sum(a.wall_s for a in made), chosen.hold_s, used, len(made), speed))
+                          sum(a.wall_s for a in made), chosen.hold_s, used, len(made), speed,
+                          sum(a.n_evals for a in made[1:])))
         heading = ev.points_km[k] - points[-1]
         holds.append(chosen.hold_s)
         points.append(ev.points_km[k])

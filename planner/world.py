@@ -72,7 +72,9 @@ class World(Validated):
                              doc="safety margin m added to R in the constraint")
     constraint: str = param("swept", choices=CONSTRAINT_MODES,
                             doc="collision constraint: swept (exact), segment, paper (Eq. 13)")
-    penalty_mu: float = param(1e3, range=(0.0, 1e15), doc="static penalty factor of Eq. 15")
+    penalty_mu: float = param(3e3, range=(0.0, 1e15),
+                              doc="static penalty factor of Eq. 15 (the largest the penalty "
+                                  "sweep supports without a collision: README)")
     topsis_normalization: str = param("sum", choices=TOPSIS_NORMALIZATIONS,
                                       doc="TOPSIS normalisation: sum (Eq. 21) or minmax")
     fallback: tuple[str, ...] = param(

@@ -39,7 +39,7 @@ def test_objectives_by_hand():
     f2 = np.arccos(step[0] / np.linalg.norm(step))  # heading [1, 0, 0]
     assert np.allclose(ev.f[0], [f1, f2])
     assert ev.t_next_s[0] == pytest.approx(np.linalg.norm(step) / 0.02)
-    penalty = 1e3 * np.sum(np.maximum(ev.g[0], 0) ** 2)
+    penalty = sc.world.penalty_mu * np.sum(np.maximum(ev.g[0], 0) ** 2)  # Eq. 15
     assert np.allclose(ev.phi[0], ev.f[0] + penalty)
 
 
