@@ -1,34 +1,26 @@
-"""Derived tables `metrics` and `coverage` from a study's run tables (DESIGN.md section 3.2).
+"""The derived tables `metrics` and `coverage`, computed from the run tables' plain data.
 
-`derive(root)` reads the first-step archives (`fronts`, step = 1) and the `missions` rows of every
-complete mission straight from the Parquet files, computes the front indicators of
-specs/analysis.md section 1 and writes
-
-    DIR/tables/metrics/scenario=<id>/algorithm=<id>/part.parquet    one row per run
-    DIR/tables/coverage/scenario=<id>/algorithm=<id>/part.parquet   C(algorithm, versus) per run
-
-then rebuilds the DuckDB catalog so both are views. The files sit one per scenario x algorithm
-because the catalog reads every table with the same two hive partitions (pipeline.catalog.HIVE);
-in `coverage` the path's algorithm is A, the covering set, and `versus` is B.
+`derived_tables(fronts, missions)` takes every complete mission's `fronts` rows (as read from
+its Parquet file) and its `missions` row, applies the preprocessing and the front indicators
+of specs/analysis.md section 1 and returns Arrow tables, one per table, scenario and
+algorithm; pipeline.derived writes them into the store and rebuilds the catalog. In
+`coverage` the algorithm is A, the covering set, and `versus` is B.
 
 The tables are a pure function of the run tables (plus the wall-clock columns copied from
-`missions`), so they are rebuilt on every call and never hashed. Note that the pooled reference
-front of a scenario, and with it every normalised HV and IGD+, depends on which missions are in
-the store: a partial store gives different normalisation than the finished one.
+`missions`). Note that the pooled reference front of a scenario, and with it every normalised
+HV and IGD+, depends on which missions are given: a partial store gives different
+normalisation than the finished one.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import permutations
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-import pyarrow.parquet as pq
 
 from analysis.metrics import (
     ReferenceFront,
@@ -39,40 +31,17 @@ from analysis.metrics import (
     preprocess_front,
     reference_front,
 )
-from pipeline import store
-from pipeline.catalog import build_catalog
 
-DERIVED_TABLES = ("metrics", "coverage")
 FIRST_STEP = 1  # Section 5: "Pareto fronts are considered at the first time-step"
+FRONT_COLUMNS = ("step", "f1", "f2", "feasible")  # what `first_step` reads of a `fronts` table
 HV_REFS = {"hv_ref_1_1": (1.1, 1.1), "hv_ref_1_0": (1.0, 1.0)}  # spec 1.2: default, paper scale
-PART = "part.parquet"
 # What the metrics table copies from the mission row, so SQL reaches indicators and outcomes
 # in one place. The wall-clock columns keep their `_wall_s` suffix (DESIGN 3.2).
 MISSION_COLUMNS = ("status", "reached_goal", "collisions_flown", "flown_min_clearance_km",
                    "path_length_km", "flight_time_s", "planning_wall_s", "mission_time_wall_s")
-_RUN_FILE = re.compile(r"scenario=([^/]+)/algorithm=([^/]+)/run=(\d+)\.parquet$")
 
 MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
-
-
-# --------------------------------------------------------------------------- the store
-
-
-def complete_missions(root: Path) -> list[MissionKey]:
-    """Every mission whose four run tables are all on disk, sorted by key.
-
-    The `missions` file is written last, so it alone marks completion; the other three are
-    checked too because a repaired or hand-edited store may lack one of them.
-    """
-    folder = Path(root) / "tables" / "missions"
-    keys = []
-    for path in folder.rglob("*.parquet") if folder.exists() else []:
-        m = _RUN_FILE.search(path.relative_to(folder).as_posix())
-        if m and store.TMP_MARK not in path.name:
-            key = (m.group(1), m.group(2), int(m.group(3)))
-            if store.is_complete(root, key):
-                keys.append(key)
-    return sorted(keys)
+Groups = dict[tuple[str, str], pa.Table]  # (scenario, algorithm) -> that cell's rows, by run
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,18 +59,6 @@ def first_step(fronts: pa.Table) -> FirstStep:
     F = np.column_stack([rows["f1"].to_numpy(), rows["f2"].to_numpy()])
     feasible = rows["feasible"].to_numpy(zero_copy_only=False).astype(bool)
     return FirstStep(rows.num_rows, int(feasible.sum()), preprocess_front(F, feasible))
-
-
-def read_first_steps(root: Path, keys: Iterable[MissionKey]) -> dict[MissionKey, FirstStep]:
-    cols = ["step", "f1", "f2", "feasible"]
-    return {k: first_step(pq.read_table(store.mission_path(root, "fronts", *k), columns=cols))
-            for k in keys}
-
-
-def read_missions(root: Path, keys: Iterable[MissionKey]) -> dict[MissionKey, dict]:
-    """The single `missions` row of each mission, as a dict."""
-    return {k: pq.read_table(store.mission_path(root, "missions", *k)).to_pylist()[0]
-            for k in keys}
 
 
 # --------------------------------------------------------------------------- indicators
@@ -177,7 +134,7 @@ def coverage_rows(fronts: Mapping[MissionKey, FirstStep]) -> dict[tuple[str, str
     return out
 
 
-# --------------------------------------------------------------------------- writing
+# --------------------------------------------------------------------------- the tables
 
 _METRICS_SCHEMA = pa.schema(
     [("run", pa.int32()), ("front_size_raw", pa.int32()), ("front_size_feasible", pa.int32()),
@@ -195,50 +152,15 @@ _COVERAGE_SCHEMA = pa.schema([("run", pa.int32()), ("versus", pa.string()), ("c"
 SCHEMAS = {"metrics": _METRICS_SCHEMA, "coverage": _COVERAGE_SCHEMA}
 
 
-def derived_path(root: Path, table: str, scenario: str, algorithm: str) -> Path:
-    return (Path(root) / "tables" / table / f"scenario={scenario}" / f"algorithm={algorithm}"
-            / PART)
+def derived_tables(fronts: Mapping[MissionKey, pa.Table],
+                   missions: Mapping[MissionKey, Mapping]) -> dict[str, Groups]:
+    """`metrics` and `coverage` from each mission's `fronts` table and `missions` row.
 
-
-def _write(root: Path, table: str, groups: dict[tuple[str, str], list[dict]]) -> set[Path]:
-    written = set()
-    for (s, a), rows in sorted(groups.items()):
-        path = derived_path(root, table, s, a)
-        store.write_table(pa.Table.from_pylist(rows, schema=SCHEMAS[table]), path)
-        written.add(path)
-    return written
-
-
-def _prune(root: Path, table: str, keep: set[Path]) -> None:
-    """Drop files of an earlier derivation that this one did not rewrite, and empty folders."""
-    folder = Path(root) / "tables" / table
-    if not folder.exists():
-        return
-    for path in folder.rglob("*"):
-        if path.is_file() and path not in keep:
-            path.unlink()
-    for d in sorted((p for p in folder.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)):
-        if not any(d.iterdir()):
-            d.rmdir()
-    if not any(folder.iterdir()):
-        folder.rmdir()
-
-
-@dataclass(frozen=True)
-class DeriveSummary:
-    missions: int  # complete missions the tables were derived from
-    metrics_rows: int
-    coverage_rows: int
-
-
-def derive(root: Path) -> DeriveSummary:
-    """(Re)build `metrics` and `coverage` for every complete mission, then the catalog."""
-    root = Path(root)
-    keys = complete_missions(root)
-    fronts = read_first_steps(root, keys)
-    groups = {"metrics": metrics_rows(fronts, read_missions(root, keys)),
-              "coverage": coverage_rows(fronts)}
-    for table, rows in groups.items():
-        _prune(root, table, _write(root, table, rows))
-    build_catalog(root)
-    return DeriveSummary(len(keys), *(sum(map(len, groups[t].values())) for t in DERIVED_TABLES))
+    Returns {table: {(scenario, algorithm): Arrow table}}; the scenario and algorithm are not
+    columns, since the store keeps them in the path.
+    """
+    steps = {k: first_step(t) for k, t in fronts.items()}
+    rows = {"metrics": metrics_rows(steps, missions), "coverage": coverage_rows(steps)}
+    return {name: {cell: pa.Table.from_pylist(r, schema=SCHEMAS[name])
+                   for cell, r in sorted(groups.items())}
+            for name, groups in rows.items()}

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
 
-from analysis.derive import MissionKey, complete_missions
+from analysis.derive import MissionKey
 from pipeline import store
+from pipeline.derived import complete_missions
 from planner.world import ConfigError
 
 

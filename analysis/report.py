@@ -1,6 +1,6 @@
 """`build_report(root)`: DIR/report/ with Tables 3-10, the statistics, the figures and report.md.
 
-Reads only the store: the manifest, the Parquet run tables (through `analysis.derive`, which
+Reads only the store: the manifest, the Parquet run tables (through `pipeline.derived`, which
 writes the derived `metrics` / `coverage` tables and rebuilds the catalog) and the DuckDB views,
 queried with the files in `analysis/sql/`. Every table is written as CSV and Markdown under
 DIR/report/tables/, with the paper's published value beside ours (analysis.paper). The verdict
@@ -33,7 +33,6 @@ import pandas as pd
 from analysis import figures
 from analysis.claims import Claim, paper_claims
 from analysis.clean_study import clean_comparison
-from analysis.derive import derive
 from analysis.errata import ERRATA, paper_checks
 from analysis.formatting import alg_order, names
 from analysis.inventory import (
@@ -56,6 +55,7 @@ from analysis.significance import (
 from analysis.tables import Table, build_tables
 from analysis.verdict import findings_section
 from pipeline.catalog import connect
+from pipeline.derived import derive
 
 # The public entry points: build_report and, for the CLI and the tests, the helpers they use
 # from the modules above.

@@ -1,5 +1,5 @@
-"""analysis.derive: the `metrics` and `coverage` tables against analysis.metrics, recomputed
-independently from the fronts Parquet of a tiny real study."""
+"""pipeline.derived (analysis.derive computing): the `metrics` and `coverage` tables against
+analysis.metrics, recomputed independently from the fronts Parquet of a tiny real study."""
 
 from __future__ import annotations
 
@@ -13,10 +13,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from analysis import metrics as M
-from analysis.derive import complete_missions, derive
 from pipeline import store
 from pipeline.catalog import query
 from pipeline.config import config_from_dict
+from pipeline.derived import complete_missions, derive
 from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
