@@ -11,6 +11,7 @@ from pathlib import Path
 
 import duckdb
 
+from analysis import paper
 from pipeline import schema
 
 CATALOG = "study.duckdb"
@@ -58,11 +59,25 @@ def build_catalog(root: Path) -> Path:
             con.execute(f"CREATE OR REPLACE VIEW s.{name} AS SELECT * FROM "
                         f"read_parquet({literal(glob)}, {HIVE})")
             _describe(con, name)
+        _algorithms_view(con)
         con.execute("DETACH s")
     finally:
         con.close()
     tmp.replace(path)
     return path
+
+
+def _algorithms_view(con: duckdb.DuckDBPyConnection) -> None:
+    """`algorithms` (algorithm, position, label): the paper's order, for ORDER BY position.
+
+    From analysis.paper; an algorithm the paper does not know has no row, so queries join it
+    with LEFT JOIN and sort by `position NULLS LAST, algorithm`.
+    """
+    rows = ", ".join(f"({literal(a)}, {i}, {literal(paper.label(a))})"
+                     for i, a in enumerate(paper.ALGORITHMS, start=1))
+    con.execute("CREATE OR REPLACE VIEW s.algorithms AS SELECT * FROM "
+                f"(VALUES {rows}) AS t(algorithm, position, label)")
+    _describe(con, "algorithms")
 
 
 def connect(root: Path) -> duckdb.DuckDBPyConnection:

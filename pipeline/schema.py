@@ -133,11 +133,20 @@ MISSIONS = (
 RUN_TABLES: dict[str, tuple[Column, ...]] = {
     "steps": STEPS, "fronts": FRONTS, "trajectories": TRAJECTORIES, "missions": MISSIONS,
 }
+# The one view the catalog makes from code rather than files (analysis/paper.py).
+ALGORITHMS = (
+    _c("algorithm", STR, "", "algorithm id, as in every table's algorithm column"),
+    _c("position", I32, "", "1-5, the paper's column order in Tables 3-6; queries sort other "
+       "algorithms after these, by id (ORDER BY position NULLS LAST, algorithm)"),
+    _c("label", STR, "", "the paper's name of the algorithm"),
+)
 TABLE_DOCS = {
     "missions": "one row per mission: outcome, path, clearance, tracking, times",
     "steps": "one row per waypoint after the start, the goal included (forced)",
     "fronts": "every member of every step's final archive",
     "trajectories": "the flown state at 10 Hz on the mission's time axis",
+    "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py "
+                  "(no files, no partitions)",
 }
 
 
@@ -162,8 +171,9 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
 
 
 def dictionary() -> dict[str, tuple[Column, ...]]:
-    """Every table's columns, partition columns first (what a SQL user sees in a view)."""
-    return {name: PARTITIONS + cols for name, cols in RUN_TABLES.items()}
+    """Every view's columns, partition columns first (what a SQL user sees in a view)."""
+    return {**{name: PARTITIONS + cols for name, cols in RUN_TABLES.items()},
+            "algorithms": ALGORITHMS}
 
 
 def markdown() -> str:

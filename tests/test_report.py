@@ -88,6 +88,17 @@ def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(bu
         con.close()
 
 
+def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
+    for path in report.sql_files():  # no query types the order in
+        assert not any(f"'{a}'" in path.read_text() for a in paper.ALGORITHMS), path.name
+    con = connect(study)
+    try:
+        view = con.execute("SELECT * FROM algorithms ORDER BY position").fetchall()
+    finally:
+        con.close()
+    assert view == [(a, i, paper.label(a)) for i, a in enumerate(paper.ALGORITHMS, start=1)]
+
+
 def test_ranks_and_rank_sums_from_sql_match_analysis_stats(built, study):
     con = connect(study)
     try:

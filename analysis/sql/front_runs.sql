@@ -9,5 +9,5 @@ SELECT
     hv_ref_1_1,
     igd_plus
 FROM metrics
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
-         algorithm, run;
+LEFT JOIN algorithms USING (algorithm)
+ORDER BY scenario, position NULLS LAST, algorithm, run;

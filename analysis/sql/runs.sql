@@ -9,5 +9,5 @@ SELECT
     planning_wall_s,
     mission_time_wall_s
 FROM missions
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
-         algorithm, run;
+LEFT JOIN algorithms USING (algorithm)
+ORDER BY scenario, position NULLS LAST, algorithm, run;

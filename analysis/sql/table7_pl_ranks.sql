@@ -6,14 +6,18 @@ WITH scores AS (
     SELECT scenario, algorithm, count(*) AS n, avg(path_length_km) AS score
     FROM missions
     GROUP BY scenario, algorithm
+),
+cells AS (
+    SELECT
+        scenario,
+        algorithm,
+        n,
+        score,
+        rank() OVER (PARTITION BY scenario ORDER BY score)
+            + (count(*) OVER (PARTITION BY scenario, score) - 1) / 2.0 AS rank
+    FROM scores
 )
-SELECT
-    scenario,
-    algorithm,
-    n,
-    score,
-    rank() OVER (PARTITION BY scenario ORDER BY score)
-        + (count(*) OVER (PARTITION BY scenario, score) - 1) / 2.0 AS rank
-FROM scores
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
-         algorithm;
+SELECT cells.*
+FROM cells
+LEFT JOIN algorithms USING (algorithm)
+ORDER BY scenario, position NULLS LAST, algorithm;

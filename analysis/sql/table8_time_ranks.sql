@@ -6,17 +6,21 @@ WITH scores AS (
            avg(flight_time_s) AS flight_score
     FROM missions
     GROUP BY scenario, algorithm
+),
+cells AS (
+    SELECT
+        scenario,
+        algorithm,
+        n,
+        score,
+        rank() OVER (PARTITION BY scenario ORDER BY score)
+            + (count(*) OVER (PARTITION BY scenario, score) - 1) / 2.0 AS rank,
+        flight_score,
+        rank() OVER (PARTITION BY scenario ORDER BY flight_score)
+            + (count(*) OVER (PARTITION BY scenario, flight_score) - 1) / 2.0 AS flight_rank
+    FROM scores
 )
-SELECT
-    scenario,
-    algorithm,
-    n,
-    score,
-    rank() OVER (PARTITION BY scenario ORDER BY score)
-        + (count(*) OVER (PARTITION BY scenario, score) - 1) / 2.0 AS rank,
-    flight_score,
-    rank() OVER (PARTITION BY scenario ORDER BY flight_score)
-        + (count(*) OVER (PARTITION BY scenario, flight_score) - 1) / 2.0 AS flight_rank
-FROM scores
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
-         algorithm;
+SELECT cells.*
+FROM cells
+LEFT JOIN algorithms USING (algorithm)
+ORDER BY scenario, position NULLS LAST, algorithm;

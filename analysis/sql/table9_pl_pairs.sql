@@ -28,9 +28,9 @@ sums AS (
     GROUP BY algorithm
 ),
 ordered AS (
-    SELECT *, coalesce(list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
-                       99) AS pos
+    SELECT sums.*, coalesce(position, 99) AS pos
     FROM sums
+    LEFT JOIN algorithms USING (algorithm)
 )
 SELECT
     i.algorithm AS algorithm_i,
