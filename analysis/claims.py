@@ -1,7 +1,8 @@
 """The paper's Section 5 claims, each checked against the study's numbers.
 
 A claim holds when it holds in every scenario, partly when in some, and cannot be checked when
-the table or algorithm it is about is missing from the store. The evidence names the numbers.
+the table or algorithm it is about is missing from the store. The evidence names the numbers,
+in plain words (no markup), so any renderer can print it.
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ import pandas as pd
 
 from analysis import paper
 from analysis.formatting import alg_order, fmt, names, p_fmt
-from analysis.significance import CONTROL, RankAnalysis, paper_ff_lsd
+from analysis.significance import RankAnalysis, paper_ff_lsd
 
-M = CONTROL  # the claims are all about the paper's MOMVO, or measured against it
+M = paper.PROPOSED  # the claims are all about the paper's MOMVO, or measured against it
 L = paper.LABELS
+F_CRIT = paper.CRITICAL_VALUES["f_crit"]
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,7 @@ def _rank_claims(ra: RankAnalysis, tab: str, pairs_tab: str,
     ff, _ = paper_ff_lsd(ra.criterion)
     out.append(Claim(
         f"Section 5: Iman-Davenport rejects equal performance on {ra.title} "
-        f"(paper: F_F = {ff} > 3.01)",
+        f"(paper: F_F = {ff} > {F_CRIT})",
         "holds" if r.rejects_null else "does not hold",
         f"Ours: F_F = {r.iman_davenport:.3f}, critical {r.critical_f:.3f}, "
         f"{p_fmt(r.iman_davenport_p)}."))

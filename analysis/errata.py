@@ -49,7 +49,7 @@ def paper_checks() -> list[str]:
                    f"({key}): rank sums {'match' if same else 'DO NOT match'} the printed ones; "
                    f"F_F = {r.iman_davenport:.4f} (printed {paper.CRITICAL_VALUES[ff]}), LSD = "
                    f"{r.lsd:.4f} (printed {paper.CRITICAL_VALUES[lsd]}), critical F = "
-                   f"{r.critical_f:.4f} (printed 3.01).")
+                   f"{r.critical_f:.4f} (printed {paper.CRITICAL_VALUES['f_crit']}).")
     bad: dict[str, int] = {}
     total: dict[str, int] = {}
 
@@ -68,8 +68,8 @@ def paper_checks() -> list[str]:
             check("Table 6 ET", paper.TABLE6_ET[s][alg], False)
     for cell in paper.TABLE5_C.values():
         check("Table 5 C", cell, True)
-    out.append("Printed STD impossible for 10 runs with the printed best, mean and worst "
-               "(range / sqrt(20) <= SD <= Bhatia-Davis bound): "
+    out.append(f"Printed STD impossible for {paper.N_RUNS} runs with the printed best, mean "
+               f"and worst (range / sqrt({2 * paper.N_RUNS}) <= SD <= Bhatia-Davis bound): "
                + ", ".join(f"{k} {bad.get(k, 0)} of {total[k]}" for k in total) + ".")
     outside = [f"{s} {paper.LABELS[a]} {name}" for s in paper.SCENARIOS
                for a in paper.ALGORITHMS

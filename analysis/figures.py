@@ -129,8 +129,7 @@ def _scene_limits(scenario: Mapping, flight: Flight) -> np.ndarray:
     pts = np.vstack([scenario["start_km"], scenario["goal_km"], flight.pos_km])
     lo, hi = pts.min(axis=0) - 1.5, pts.max(axis=0) + 1.5
     z = scenario.get("world", {}).get("z_range_km", (0.0, 6.0))
-    lo[2], hi[2] = min(lo[2], z[0]), max(hi[2], z[1])
-    lo[2] = max(lo[2], z[0])
+    lo[2], hi[2] = z[0], max(hi[2], z[1])  # the floor is the search box's, never below
     return np.column_stack([lo, hi])
 
 

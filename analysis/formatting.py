@@ -1,13 +1,14 @@
-"""How the report writes a value: table cells, Markdown tables, p-values and algorithm names.
+"""How a value is written as plain text: numbers, p-values and algorithm names.
 
 Algorithms appear in the paper's order (analysis.paper.ALGORITHMS) under the paper's labels;
-an algorithm the paper does not know sorts last, by name.
+an algorithm the paper does not know sorts last, by name. No markup here: the claims' evidence
+and every renderer share these.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 
 import numpy as np
 import pandas as pd
@@ -15,7 +16,7 @@ import pandas as pd
 from analysis import paper
 
 
-def fmt(v, digits: int = 4) -> str:
+def fmt(v) -> str:
     """A table cell: integers plain, floats with sensible precision, gaps as '–'."""
     if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
         return "–"
@@ -27,7 +28,7 @@ def fmt(v, digits: int = 4) -> str:
         v = float(v)
         if math.isinf(v):
             return "inf" if v > 0 else "-inf"
-        if v == int(v) and abs(v) < 1e6 and digits >= 0:
+        if v == int(v) and abs(v) < 1e6:
             return f"{v:.0f}" if abs(v) >= 1000 else f"{v:g}"
         a = abs(v)
         if a >= 1000:
@@ -35,34 +36,9 @@ def fmt(v, digits: int = 4) -> str:
         if a >= 1:
             return f"{v:.3f}"
         if a >= 1e-3:
-            return f"{v:.{digits}f}"
+            return f"{v:.4f}"
         return f"{v:.3g}"
     return str(v)
-
-
-def md_table(header: Sequence[str], rows: Iterable[Sequence]) -> str:
-    """A Markdown table; non-string cells go through `fmt`."""
-    def cell(c) -> str:  # a literal | would end the cell: |R_i - R_j|, |dz|
-        return (c if isinstance(c, str) else fmt(c)).replace("|", "\\|")
-
-    lines = ["| " + " | ".join(map(cell, header)) + " |",
-             "|" + "|".join(" --- " for _ in header) + "|"]
-    lines += ["| " + " | ".join(map(cell, r)) + " |" for r in rows]
-    return "\n".join(lines)
-
-
-def md_frame(df: pd.DataFrame) -> str:
-    return md_table(list(df.columns), df.itertuples(index=False, name=None))
-
-
-def pair(ours, theirs) -> str:
-    """'ours (paper)' cell; ours alone where the paper prints nothing."""
-    return f"{fmt(ours)} ({fmt(theirs)})" if theirs is not None else fmt(ours)
-
-
-def stat_label(stat: str) -> str:
-    """A row label of the paper's tables: Best, Mean, Worst, STD."""
-    return stat.upper() if stat == "std" else stat.capitalize()
 
 
 def p_fmt(p: float) -> str:

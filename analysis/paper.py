@@ -28,6 +28,7 @@ LABELS: dict[str, str] = {
     "nsga2": "NSGA-II",  # printed "NSGAI" in Tables 2-6
     "mopso": "MOPSO",
 }
+PROPOSED = "momvo"  # the paper's proposed method: its claims are about it, Holm's control
 STATS: tuple[str, ...] = ("best", "mean", "worst", "std")
 N_RUNS = 10  # Section 5: "all algorithms are independently executed 10 times"
 ALPHA = 0.05

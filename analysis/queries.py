@@ -1,9 +1,15 @@
-"""The report's SQL: the files in analysis/sql/, run over the study's DuckDB views."""
+"""The report's SQL: the files in analysis/sql/, run over a study's DuckDB views.
+
+The queries sort algorithms by the catalog's `algorithms` view (the paper's order, unknown
+ones last by id); the connection is opened by the caller.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+import duckdb
 import pandas as pd
 
 SQL_DIR = Path(__file__).resolve().parent / "sql"
@@ -13,17 +19,28 @@ def sql_files() -> list[Path]:
     return sorted(SQL_DIR.glob("*.sql"))
 
 
-def run_sql(con, name: str) -> pd.DataFrame:
+def run_sql(con: duckdb.DuckDBPyConnection, name: str) -> pd.DataFrame:
     """Run analysis/sql/<name>.sql over the study's views and return its rows."""
     return con.execute((SQL_DIR / f"{name}.sql").read_text(encoding="utf-8")).df()
 
 
-def try_sql(con, name: str, notes: list[str]) -> pd.DataFrame | None:
-    """`run_sql`, or None with a note when the query cannot run on this store."""
-    import duckdb
+@dataclass(frozen=True)
+class QueryFailure:
+    """A query that could not run on this store, e.g. a view a partial store lacks."""
 
-    try:
-        return run_sql(con, name)
-    except duckdb.Error as e:  # a view missing in a partial store, e.g. no coverage yet
-        notes.append(f"`{name}.sql` could not run: {str(e).strip().splitlines()[0]}")
-        return None
+    name: str
+    error: str  # the first line of DuckDB's message
+
+
+def try_sql(con: duckdb.DuckDBPyConnection, names: list[str] | tuple[str, ...],
+            ) -> tuple[dict[str, pd.DataFrame | None], list[QueryFailure]]:
+    """`run_sql` of every name; None, and a failure, for those that cannot run."""
+    frames: dict[str, pd.DataFrame | None] = {}
+    failures = []
+    for name in names:
+        try:
+            frames[name] = run_sql(con, name)
+        except duckdb.Error as e:
+            frames[name] = None
+            failures.append(QueryFailure(name, str(e).strip().splitlines()[0]))
+    return frames, failures

@@ -1,4 +1,4 @@
-"""The report's significance tests on the study's numbers, and Section 4 that prints them.
+"""The significance tests on the study's numbers, as plain data for the report's Section 4.
 
 Across scenarios: Friedman / Iman-Davenport on each algorithm's mean per scenario (blocks =
 scenarios, lower is better), with Fisher's LSD on rank sums (the paper's post hoc test),
@@ -16,10 +16,9 @@ import pandas as pd
 
 from analysis import paper
 from analysis import stats as st
-from analysis.formatting import alg_order, fmt, md_table, p_fmt
+from analysis.formatting import alg_order
 
 ALPHA = paper.ALPHA
-CONTROL = "momvo"  # the paper's proposed method, the control of the Holm test
 
 # The keys of the paper's printed F_F and LSD (paper.CRITICAL_VALUES) for the criteria it tests.
 PAPER_FF_LSD = {"path_length": ("ff_path_length", "lsd_path_length"),
@@ -37,7 +36,7 @@ def paper_ff_lsd(criterion: str) -> tuple[float | None, float | None]:
 # =========================================================================== across scenarios
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class RankAnalysis:
     """Friedman / Iman-Davenport with its post hoc tests on one criterion's mean scores."""
 
@@ -46,13 +45,12 @@ class RankAnalysis:
     algorithms: list[str]  # columns of X, the paper's order
     blocks: list[str]  # scenarios used (every algorithm with a finite mean)
     dropped: list[str]  # scenarios left out, and why
-    X: np.ndarray | None
+    X: np.ndarray | None = None
     result: st.FriedmanResult | None = None
     conover_p: np.ndarray | None = None
     nemenyi_p: np.ndarray | None = None
     cd: float | None = None
     reason: str = ""
-    sql_ranks_agree: bool | None = None
 
     def index(self, alg: str) -> int:
         return self.algorithms.index(alg)
@@ -86,45 +84,33 @@ class RankAnalysis:
         return st.holm_vs_control(self.X, self.index(control), ALPHA)
 
 
-def rank_analysis(df: pd.DataFrame | None, score: str, rank: str | None, criterion: str,
+def rank_analysis(df: pd.DataFrame | None, score: str, criterion: str,
                   title: str) -> RankAnalysis:
-    """Friedman and post hoc tests on the SQL scores (blocks = scenarios, lower is better).
-
-    With `rank`, the SQL's own ranks are checked against analysis.stats' ranks.
-    """
+    """Friedman and post hoc tests on the scores `df[score]` (blocks = scenarios, lower is
+    better); the ranks come from analysis.stats, the one place that ranks."""
     if df is None or df.empty:
-        return RankAnalysis(criterion, title, [], [], [], None, reason="no scores")
+        return RankAnalysis(criterion, title, [], [], [], reason="no scores")
     algs = alg_order(df["algorithm"])
     wide = df.pivot(index="scenario", columns="algorithm", values=score).reindex(columns=algs)
     ok = wide.notna().all(axis=1) & np.isfinite(wide.to_numpy(dtype=float)).all(axis=1)
     blocks = sorted(wide.index[ok])
     dropped = [f"{s} (an algorithm has no finite mean there)" for s in sorted(wide.index[~ok])]
-    ra = RankAnalysis(criterion, title, algs, blocks, dropped, None)
     if len(blocks) < 2 or len(algs) < 2:
-        ra.reason = (f"needs at least 2 complete scenarios and 2 algorithms, has "
-                     f"{len(blocks)} and {len(algs)}")
-        return ra
+        return RankAnalysis(criterion, title, algs, blocks, dropped,
+                            reason=f"needs at least 2 complete scenarios and 2 algorithms, has "
+                                   f"{len(blocks)} and {len(algs)}")
     X = wide.loc[blocks].to_numpy(dtype=float)
-    ra.X = X
-    ra.result = st.friedman(X, ALPHA)
-    ra.conover_p = st.conover_p_values(X)
-    ra.nemenyi_p = st.nemenyi_p_values(X)
-    ra.cd = st.nemenyi_cd(len(algs), len(blocks), ALPHA)
-    if rank is None:
-        return ra
-    sql = df.pivot(index="scenario", columns="algorithm", values=rank).reindex(columns=algs)
-    ra.sql_ranks_agree = bool(np.array_equal(sql.loc[blocks].to_numpy(dtype=float),
-                                             ra.result.ranks))
-    return ra
+    return RankAnalysis(criterion, title, algs, blocks, dropped, X, st.friedman(X, ALPHA),
+                        st.conover_p_values(X), st.nemenyi_p_values(X),
+                        st.nemenyi_cd(len(algs), len(blocks), ALPHA))
 
 
-def mission_analyses(t7: pd.DataFrame | None, t8: pd.DataFrame | None,
-                     ) -> dict[str, RankAnalysis]:
-    """Path length (Table 7's scores), ET and flight time (Table 8's)."""
-    return {"path_length": rank_analysis(t7, "score", "rank", "path_length", "Path length"),
-            "elapsed_time": rank_analysis(t8, "score", "rank", "elapsed_time",
+def mission_analyses(scores: pd.DataFrame | None) -> dict[str, RankAnalysis]:
+    """Path length (Table 7), ET (Table 8) and flight time, from the `scores` query."""
+    return {"path_length": rank_analysis(scores, "path_length", "path_length", "Path length"),
+            "elapsed_time": rank_analysis(scores, "elapsed_time", "elapsed_time",
                                           "Elapsed time (ET = flight + planning)"),
-            "flight_time": rank_analysis(t8, "flight_score", "flight_rank", "flight_time",
+            "flight_time": rank_analysis(scores, "flight_time", "flight_time",
                                          "Flight time (simulated, no wall clock)")}
 
 
@@ -140,36 +126,10 @@ def _negated(df: pd.DataFrame | None, column: str) -> pd.DataFrame | None:
 def front_analyses(t3: pd.DataFrame | None, t4: pd.DataFrame | None,
                    ) -> dict[str, RankAnalysis]:
     """HV (Table 4's means) and MS (Table 3's), negated so that lower is better."""
-    return {"hv": rank_analysis(_negated(t4, "mean"), "score", None, "hv",
+    return {"hv": rank_analysis(_negated(t4, "mean"), "score", "hv",
                                 "Hypervolume of the first-step front"),
-            "ms": rank_analysis(_negated(t3, "mean"), "score", None, "ms",
+            "ms": rank_analysis(_negated(t3, "mean"), "score", "ms",
                                 "Maximum spread of the first-step front")}
-
-
-def friedman_lines(ra: RankAnalysis, paper_ff: float | None = None,
-                   paper_lsd: float | None = None) -> list[str]:
-    """The omnibus test, the post hoc thresholds and the SQL check, the paper's beside ours."""
-    r = ra.result
-    if r is None:
-        return [f"No Friedman test: {ra.reason}."]
-    df1, df2 = r.df
-    lines = [
-        f"Friedman over N = {r.n_blocks} scenarios ({', '.join(ra.blocks)}) and k = "
-        f"{r.n_treatments} algorithms: chi2 = {r.chi2:.3f} ({p_fmt(r.p_value)}); "
-        f"Iman-Davenport F_F = {r.iman_davenport:.3f} on ({df1}, {df2}) df "
-        f"({p_fmt(r.iman_davenport_p)}), critical F = {r.critical_f:.3f}"
-        + (f" (paper: F_F = {paper_ff}, critical 3.01)" if paper_ff is not None else "") + ".",
-        f"Fisher LSD on rank sums = {r.lsd:.4f}"
-        + (f" (paper: {paper_lsd})" if paper_lsd is not None else "")
-        + f"; Nemenyi CD = {ra.cd:.4f} in average ranks ({ra.cd * r.n_blocks:.3f} in rank "
-        f"sums); Kendall W = {r.kendall_w:.3f}.",
-    ]
-    if ra.sql_ranks_agree is not None:
-        lines.append("SQL ranks (rank() with ties averaged) equal analysis.stats ranks: "
-                     + ("yes." if ra.sql_ranks_agree else "NO — check the SQL."))
-    if ra.dropped:
-        lines.append(f"Left out of the test: {', '.join(ra.dropped)}.")
-    return lines
 
 
 # =========================================================================== within a scenario
@@ -197,7 +157,7 @@ def _a12(res: st.RunLevelResult, a: str, b: str) -> tuple[st.PairComparison, flo
     return c, (c.a12 if c.a == a else 1.0 - c.a12)
 
 
-@dataclass
+@dataclass(frozen=True)
 class RunLevel:
     """Per scenario, Kruskal-Wallis over the runs, then Holm-adjusted Mann-Whitney pairs."""
 
@@ -251,55 +211,70 @@ def run_levels(runs: pd.DataFrame | None, front_runs: pd.DataFrame | None,
             "ms": run_level(front_runs, MS)}
 
 
-def run_level_table(rl: RunLevel, best: str | None) -> str:
-    """Markdown: per scenario H, p and the best algorithm's A12 against each other one."""
-    if not rl.results:
-        return "No run-level test could be run."
-    others = [a for a in alg_order({x for r in rl.results.values() for x in r.labels})
-              if a != best]
-    header = ["scenario", "runs per algorithm", "Kruskal-Wallis H", "p",
-              *[f"{paper.label(best)} vs {paper.label(o)}: A12"
-                for o in others]]
-    rows = []
+# =========================================================================== per criterion
+
+
+@dataclass(frozen=True)
+class Versus:
+    """The best algorithm against one other in one scenario's run-level tests."""
+
+    other: str
+    a12: float  # P(best > other)
+    p_holm: float
+    significant: bool
+
+
+@dataclass(frozen=True)
+class ScenarioRuns:
+    """One scenario's Kruskal-Wallis test, then the best algorithm against each other one."""
+
+    scenario: str
+    n: tuple[int, ...]  # runs per algorithm
+    h: float
+    p_value: float
+    versus: tuple[Versus | None, ...]  # one per CriterionTests.others; None: a side is missing
+
+
+@dataclass(frozen=True, eq=False)
+class CriterionTests:
+    """Every test on one criterion: across scenarios (the rank analysis, Holm against the
+    control) and within each scenario (the run-level tests of the best algorithm)."""
+
+    key: str
+    analysis: RankAnalysis
+    run_level: RunLevel
+    control: str | None  # the Holm control: the paper's proposed method if present
+    holm: st.HolmControlResult | None
+    best: str | None  # the first algorithm with the best mean rank
+    others: tuple[str, ...]  # every other algorithm with runs, the paper's order
+    scenarios: tuple[ScenarioRuns, ...]
+
+
+def criterion_tests(key: str, ra: RankAnalysis, rl: RunLevel) -> CriterionTests:
+    control = holm = None
+    if ra.result is not None:
+        control = paper.PROPOSED if paper.PROPOSED in ra.algorithms else ra.algorithms[0]
+        holm = ra.holm(control)
+    best = ra.best()[0] if ra.best() else None
+    others = tuple(a for a in alg_order({x for r in rl.results.values() for x in r.labels})
+                   if a != best)
+    scenarios = []
     for s, res in sorted(rl.results.items()):
-        row = [s, "/".join(str(n) for n in res.n), fmt(res.h), fmt(res.p_value)]
+        versus = []
         for o in others:
             if best not in res.labels or o not in res.labels:
-                row.append("–")
+                versus.append(None)
                 continue
             c, a12 = _a12(res, best, o)
-            row.append(f"{a12:.2f}{'*' if c.significant else ''} (p_Holm {c.p_holm:.3g})")
-        rows.append(row)
-    return md_table(header, rows)
+            versus.append(Versus(o, a12, c.p_holm, c.significant))
+        scenarios.append(ScenarioRuns(s, res.n, res.h, res.p_value, tuple(versus)))
+    return CriterionTests(key, ra, rl, control, holm, best, others, tuple(scenarios))
 
 
-# =========================================================================== Section 4
-
-SECTION_TITLES = {"path_length": "Path length", "elapsed_time": "Elapsed time (ET)",
-                  "flight_time": "Flight time", "hv": "HV (ref 1.1)", "ms": "MS"}
+# The criteria of Section 4, in its order.
+CRITERIA = ("path_length", "elapsed_time", "flight_time", "hv", "ms")
 
 
-def statistics_section(analyses: Mapping[str, RankAnalysis],
-                       levels: Mapping[str, RunLevel]) -> list[str]:
-    """Section 4 of report.md: per criterion the tests across scenarios, then per scenario."""
-    out = ["## 4. Statistics", ""]
-    for key, title in SECTION_TITLES.items():
-        ra, rl = analyses[key], levels[key]
-        out += [f"### {title}", "", *[f"- {line}" for line in
-                                      friedman_lines(ra, *paper_ff_lsd(key))]]
-        if ra.result is not None:
-            control = CONTROL if CONTROL in ra.algorithms else ra.algorithms[0]
-            h = ra.holm(control)
-            out.append(f"- Holm against {paper.label(control)} (Derrac z-test): "
-                       + ", ".join(f"{paper.label(a)} p_Holm {h.p_holm[i]:.3g}"
-                                   f"{' (significant)' if h.significant[i] else ''}"
-                                   for i, a in enumerate(ra.algorithms) if a != control) + ".")
-        best = ra.best()[0] if ra.best() else None
-        out += ["", f"Run level, per scenario: Kruskal-Wallis, then Mann-Whitney of "
-                f"{paper.label(best)} against each other algorithm (Holm over all "
-                f"pairs of the scenario); A12 = P({paper.label(best)} > other), "
-                f"{'above' if rl.quantity.higher_better else 'below'} 0.5 favours it; * "
-                "significant.", "", run_level_table(rl, best), ""]
-        for s, why in rl.skipped.items():
-            out.append(f"- {s}: no run-level test ({why}).")
-    return out
+def all_criterion_tests(analyses: Mapping[str, RankAnalysis],
+                        levels: Mapping[str, RunLevel]) -> tuple[CriterionTests, ...]:
+    return tuple(criterion_tests(k, analyses[k], levels[k]) for k in CRITERIA)

@@ -22,6 +22,7 @@ __all__ = [
     "HolmControlResult",
     "PairComparison",
     "RunLevelResult",
+    "block_ranks",
     "cliffs_delta",
     "conover_p_values",
     "friedman",
@@ -79,9 +80,14 @@ class _RankSums:
         return float(np.sqrt(2.0 * self.spread / self.dof))
 
 
+def block_ranks(X: ArrayLike) -> np.ndarray:
+    """Ranks within each row of X: 1 = smallest value, ties share their average rank."""
+    return stats.rankdata(np.asarray(X, dtype=float), method="average", axis=1)
+
+
 def _rank_blocks(X: ArrayLike) -> _RankSums:
     arr = _as_blocks(X)
-    ranks = stats.rankdata(arr, method="average", axis=1)
+    ranks = block_ranks(arr)
     rank_sums = ranks.sum(axis=0)
     n, k = arr.shape
     return _RankSums(ranks, rank_sums, float(np.sum(ranks**2)), float(np.sum(rank_sums**2)), n, k)

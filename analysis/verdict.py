@@ -1,25 +1,67 @@
-"""Section 1 of report.md, "What the study finds", composed from the computed numbers.
+"""What the study finds (the report's Section 1), as data computed from the numbers.
 
 Per criterion (path length, ET, flight time): the best algorithm by mean rank, whether the
 Iman-Davenport test rejects, and how strongly the post hoc tests (on the scenario means) and
-the run-level tests (on the runs) separate the best from each other algorithm. Then the front
-quality at the first step and the table of the paper's claims (analysis.claims).
+the run-level tests (on the runs) separate the best from each other algorithm. Then what ET
+is made of, the front quality at the first step and the paper's claims (analysis.claims).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from analysis import paper
 from analysis.claims import Claim, per_scenario_best
-from analysis.formatting import md_table, names, p_fmt
 from analysis.significance import RankAnalysis, RunLevel
 
+# =========================================================================== one criterion
 
-def _scenario_evidence(ra: RankAnalysis, best: str) -> str:
+
+@dataclass(frozen=True)
+class Separation:
+    """The post hoc procedures that separate the best algorithm from these others."""
+
+    tests: tuple[str, ...]  # of "LSD", "Holm", "Nemenyi"; empty: none does
+    algorithms: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class RunEvidence:
+    """The best algorithm against one other on the runs, over the scenarios."""
+
+    other: str
+    wins: int  # scenarios where the best is significantly better
+    losses: tuple[str, ...]  # scenarios where it is significantly worse
+    median_a12: float
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    scenarios: int  # scenarios with run-level tests
+    runs: tuple[int, ...]  # the distinct runs per algorithm and scenario
+    versus: tuple[RunEvidence, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class CriterionFinding:
+    """The verdict on one criterion; `same_as` names the analysis whose ranks it repeats."""
+
+    key: str
+    analysis: RankAnalysis
+    run_level: RunLevel
+    best: tuple[str, ...] = ()
+    ranking: tuple[tuple[str, float], ...] = ()  # (algorithm, mean rank), best first
+    same_as: RankAnalysis | None = None
+    level: str = ""  # strong | moderate | partial | weak | none: how the post hoc tests separate
+    separations: tuple[Separation, ...] = ()
+    runs: RunSummary | None = None  # with a single best algorithm and run-level tests
+    collisions: dict[str, list[tuple[str, int]]] | None = None  # scenario -> (alg, flights)
+
+
+def _separations(ra: RankAnalysis, best: str) -> tuple[str, tuple[Separation, ...]]:
     """How the post hoc tests on the N scenario means separate `best` from the others."""
     others = [a for a in ra.algorithms if a != best]
     holm = ra.holm(best)
@@ -33,7 +75,7 @@ def _scenario_evidence(ra: RankAnalysis, best: str) -> str:
     full = groups.get(("LSD", "Holm", "Nemenyi"), [])
     controlled = [o for t, g in groups.items() if "Holm" in t or "Nemenyi" in t for o in g]
     if not ra.result.rejects_null:
-        level = "none (the omnibus test does not reject)"
+        level = "none"
     elif len(full) == len(others):
         level = "strong"
     elif len(controlled) == len(others):
@@ -42,158 +84,124 @@ def _scenario_evidence(ra: RankAnalysis, best: str) -> str:
         level = "weak"
     else:
         level = "partial"
-
-    def who(t: tuple[str, ...]) -> str:
-        if not t:
-            return "no procedure separates"
-        if len(t) == 1:
-            return f"{t[0]} alone separates"
-        return f"{', '.join(t[:-1])} and {t[-1]} separate"
-
-    parts = [f"{who(t)} it from {names(g)}"
-             for t, g in sorted(groups.items(), key=lambda kv: -len(kv[0]))]
-    return (f"on the {ra.result.n_blocks} scenario means the evidence is {level} (LSD is "
-            "unadjusted; Holm and Nemenyi control multiplicity): " + "; ".join(parts))
+    ordered = sorted(groups.items(), key=lambda kv: -len(kv[0]))
+    return level, tuple(Separation(t, tuple(g)) for t, g in ordered)
 
 
-def _run_evidence(rl: RunLevel, best: str, others: Sequence[str]) -> str | None:
+def _run_summary(rl: RunLevel, best: str, others: Sequence[str]) -> RunSummary | None:
     """How the per-scenario Mann-Whitney tests on the runs separate `best` from the others."""
-    n = len(rl.results)
-    if not n:
+    if not rl.results:
         return None
-    bits = []
+    versus = []
     for o in others:
         wins, losses, a12s = rl.better(best, o)
-        if not a12s:
-            continue
-        bit = (f"{paper.label(o)} in {len(wins)} of {n}"
-               + (f" and worse in {', '.join(losses)}" if losses else "")
-               + f" (median A12 {np.median(a12s):.2f})")
-        bits.append(bit)
-    runs = "/".join(sorted({str(x) for r in rl.results.values() for x in r.n}))
-    return (f"on the runs ({runs} per algorithm and scenario; Mann-Whitney, Holm-adjusted) it "
-            "is significantly better than " + "; ".join(bits))
+        if a12s:
+            versus.append(RunEvidence(o, len(wins), tuple(losses), float(np.median(a12s))))
+    runs = tuple(sorted({x for r in rl.results.values() for x in r.n}))
+    return RunSummary(len(rl.results), runs, tuple(versus))
 
 
-def criterion_verdict(ra: RankAnalysis, rl: RunLevel, tables: str,
-                      collisions: Mapping[str, list[tuple[str, int]]] | None = None,
-                      same_as: RankAnalysis | None = None) -> list[str]:
-    """The verdict on one criterion; `same_as` shortens it when the ranks equal another's."""
-    q = rl.quantity
-    head = f"**{ra.title}** ({tables})."
+def criterion_finding(ra: RankAnalysis, rl: RunLevel,
+                      collisions: dict[str, list[tuple[str, int]]] | None = None,
+                      same_as: RankAnalysis | None = None) -> CriterionFinding:
+    """The verdict on one criterion; `same_as` is kept when its ranks equal this one's."""
     if ra.result is None:
-        return [f"{head} No Friedman test: {ra.reason}."]
-    r = ra.result
+        return CriterionFinding(ra.criterion, ra, rl)
     best = ra.best()
     ranks = ra.mean_ranks()
-    order = sorted(ra.algorithms, key=lambda a: (ranks[a], a))
-    ranking = " < ".join(f"{paper.label(a)} {ranks[a]:.2f}" for a in order)
-    decision = ("the algorithms differ" if r.rejects_null
-                else "no significant difference between the algorithms")
-    run_line = _run_evidence(rl, best[0], [a for a in ra.algorithms if a != best[0]]) \
-        if len(best) == 1 else None
-    if (same_as is not None and same_as.result is not None
+    ranking = tuple((a, ranks[a]) for a in sorted(ra.algorithms, key=lambda a: (ranks[a], a)))
+    runs = (_run_summary(rl, best[0], [a for a in ra.algorithms if a != best[0]])
+            if len(best) == 1 else None)
+    if not (same_as is not None and same_as.result is not None
             and same_as.algorithms == ra.algorithms and same_as.blocks == ra.blocks
-            and np.array_equal(same_as.result.ranks, r.ranks)):
-        lines = [f"{head} The same ranks as {same_as.title.lower()} in every scenario, so the "
-                 f"same Friedman and post hoc results (best {names(best)})."]
-        if run_line:
-            lines.append(f"{run_line[0].upper()}{run_line[1:]}.")
-        return lines
-    lines = [f"{head} Best: {names(best)} (mean rank over {r.n_blocks} scenarios; "
-             f"{'higher' if q.higher_better else 'lower'} {q.label} is better): {ranking}. "
-             f"Iman-Davenport F_F = {r.iman_davenport:.2f} against critical "
-             f"{r.critical_f:.2f} ({p_fmt(r.iman_davenport_p)}): {decision}."]
-    if len(best) == 1:
-        lines.append(f"That {names(best)} is best: {_scenario_evidence(ra, best[0])}"
-                     + (f"; {run_line}" if run_line else "") + ".")
-    else:
-        lines.append(f"{names(best)} tie for the best mean rank.")
-    if collisions:
-        lines.append("Caveat: a short path is no merit if the flight enters an obstacle; flown "
-                     "trajectories that collide, per scenario: " + "; ".join(
-                         f"{s} {', '.join(f'{paper.label(a)} {n}' for a, n in c)}"
-                         for s, c in sorted(collisions.items())) + ".")
-    return lines
+            and np.array_equal(same_as.result.ranks, ra.result.ranks)):
+        same_as = None
+    level, separations = _separations(ra, best[0]) if len(best) == 1 else ("", ())
+    return CriterionFinding(ra.criterion, ra, rl, tuple(best), ranking, same_as, level,
+                            separations, runs, collisions)
 
 
-def front_verdict(t3: pd.DataFrame | None, t4: pd.DataFrame | None, t5: pd.DataFrame | None,
-                  analyses: Mapping[str, RankAnalysis]) -> list[str]:
-    """Front quality at the first step (Tables 3-5): the best per scenario and across them."""
-    lines = []
-    for df, label, col, hb in ((t3, "MS (mean, higher is better)", "mean", True),
-                               (t4, "HV at (1.1, 1.1) (mean, higher is better)", "mean", True),
-                               (t4, "IGD+ (mean, lower is better)", "igd_plus_mean", False)):
-        best = per_scenario_best(df, col, hb)
-        if best:
-            lines.append(f"- {label}: " + "; ".join(f"{s} {names(b)}" for s, b in
-                                                    sorted(best.items())) + ".")
+# =========================================================================== the rest
+
+
+@dataclass(frozen=True)
+class TimeReading:
+    """What our ET is made of, and how far our paths are from the straight line."""
+
+    planning_share: float  # median over the cells of planning time / ET
+    over_straight_line: float  # median over the cells of mean path / straight line - 1
+
+    @property
+    def planning_negligible(self) -> bool:
+        """Whether ET is in effect the flight time (planning under 1 % of it)."""
+        return self.planning_share < 0.01
+
+
+def time_reading(t6: pd.DataFrame) -> TimeReading:
+    share = float((t6["planning_mean"] / t6["et_mean"]).median())
+    over = float((t6["pl_mean"] / t6["straight_line_km"]).median() - 1)
+    return TimeReading(share, over)
+
+
+@dataclass(frozen=True)
+class FrontFindings:
+    """Front quality at the first step (Tables 3-5)."""
+
+    # ("ms" | "hv" | "igd_plus", {scenario: best algorithms}), where the table is present
+    best: tuple[tuple[str, dict[str, list[str]]], ...]
+    # (scenario, highest mean C(A, .), that mean); None without Table 5
+    coverage: tuple[tuple[str, str, float], ...] | None
+    analyses: tuple[RankAnalysis, ...]  # MS and HV across scenarios, those with a result
+    empty: tuple[tuple[str, str, int, int], ...]  # (scenario, alg, empty fronts, runs)
+
+
+def front_findings(t3: pd.DataFrame | None, t4: pd.DataFrame | None, t5: pd.DataFrame | None,
+                   analyses: Mapping[str, RankAnalysis]) -> FrontFindings:
+    best = []
+    for key, df, col, higher_better in (("ms", t3, "mean", True), ("hv", t4, "mean", True),
+                                        ("igd_plus", t4, "igd_plus_mean", False)):
+        by_scenario = per_scenario_best(df, col, higher_better)
+        if by_scenario:
+            best.append((key, by_scenario))
+    coverage = None
     if t5 is not None and not t5.empty:
-        bits = []
+        coverage = []
         for s, sub in t5.groupby("scenario"):
-            m = sub.groupby("a")["mean"].mean()
-            m = m.dropna()
+            m = sub.groupby("a")["mean"].mean().dropna()
             if len(m):
-                bits.append(f"{s} {names([m.idxmax()])} ({m.max():.2f})")
-        lines.append("- C-metric, highest average C(A, ·) over the other algorithms: "
-                     + "; ".join(bits) + ".")
-    for key in ("ms", "hv"):
-        ra = analyses[key]
-        if ra.result is not None:
-            r = ra.result
-            lines.append(f"- across scenarios ({ra.title}): best mean rank {names(ra.best())}; "
-                         f"Iman-Davenport {p_fmt(r.iman_davenport_p)} "
-                         f"({'significant' if r.rejects_null else 'not significant'}); "
-                         f"scenarios where every algorithm ties (e.g. all fronts empty) carry "
-                         "no information.")
+                coverage.append((s, m.idxmax(), float(m.max())))
+        coverage = tuple(coverage)
     empty = t3[t3["empty_fronts"] > 0] if t3 is not None else None
-    if empty is not None and not empty.empty:
-        lines.append("- runs with an empty first-step front (no feasible archive member): "
-                     + ", ".join(f"{r.scenario}/{r.algorithm} {int(r.empty_fronts)} of "
-                                 f"{int(r.n)}" for r in empty.itertuples()) + ".")
-    return lines
+    empties = (tuple((r.scenario, r.algorithm, int(r.empty_fronts), int(r.n))
+                     for r in empty.itertuples()) if empty is not None else ())
+    return FrontFindings(tuple(best), coverage,
+                         tuple(analyses[k] for k in ("ms", "hv") if analyses[k].result),
+                         empties)
 
 
-def _time_reading(t6: pd.DataFrame) -> str:
-    """What ET is made of here, and how far our paths are from the straight line."""
-    share = (t6["planning_mean"] / t6["et_mean"]).median()
-    over = (t6["pl_mean"] / t6["straight_line_km"]).median() - 1
-    et = paper.TABLE6_ET["s3"]
-    if share < 0.01:
-        reading = ("so ET is in effect the flight time, which follows the path length; the "
-                   f"paper's ET gaps (e.g. NSGA-II {et['nsga2']['mean']} s against MOMVO "
-                   f"{et['momvo']['mean']} s in scenario 3) would need planning times our "
-                   "implementation does not come near")
-    else:
-        reading = "so planning time weighs in the ET ranking beside the flight time"
-    return (f"Planning is a median {100 * share:.2g} % of our ET, {reading}. Our mean "
-            f"paths are a median {100 * over:.1f} % longer than the straight line.")
+@dataclass(frozen=True, eq=False)
+class Findings:
+    partial: bool  # built from a partial store: the verdict covers the missions present only
+    criteria: tuple[CriterionFinding, ...]  # path length, ET, flight time
+    time: TimeReading | None
+    fronts: FrontFindings
+    claims: tuple[Claim, ...]
 
 
-def findings_section(frames: Mapping[str, pd.DataFrame | None],
-                     analyses: Mapping[str, RankAnalysis], levels: Mapping[str, RunLevel],
-                     claims: Sequence[Claim], partial: bool) -> list[str]:
-    """Section 1 of report.md from the query results (`frames`, keyed by SQL file) and tests."""
-    out = ["## 1. What the study finds", ""]
-    if partial:
-        out += ["> Built from a partial store (section 2): the verdict below covers the "
-                "missions present only.", ""]
+def findings(frames: Mapping[str, pd.DataFrame | None], analyses: Mapping[str, RankAnalysis],
+             levels: Mapping[str, RunLevel], claims: Sequence[Claim],
+             partial: bool) -> Findings:
+    """Section 1 from the query results (`frames`, keyed by SQL file) and the tests."""
     t6 = frames.get("table6_pl_et")
     collisions: dict[str, list[tuple[str, int]]] = {}
     if t6 is not None:
         for r in t6[t6["n_collided"] > 0].itertuples():
             collisions.setdefault(r.scenario, []).append((r.algorithm, int(r.n_collided)))
-    for key, tables in (("path_length", "Tables 6, 7, 9"), ("elapsed_time", "Tables 6, 8, 10"),
-                        ("flight_time", "Table 6, flight columns; Table 8, flight_rank")):
-        same = analyses["path_length"] if key != "path_length" else None
-        out += criterion_verdict(analyses[key], levels[key], tables,
-                                 collisions if key == "path_length" else None, same) + [""]
-    if t6 is not None and not t6.empty:
-        out += [_time_reading(t6), ""]
+    pl = analyses["path_length"]
+    criteria = (criterion_finding(pl, levels["path_length"], collisions),
+                criterion_finding(analyses["elapsed_time"], levels["elapsed_time"], None, pl),
+                criterion_finding(analyses["flight_time"], levels["flight_time"], None, pl))
+    time = time_reading(t6) if t6 is not None and not t6.empty else None
     t3, t4, t5 = (frames.get(k) for k in ("table3_ms", "table4_hv", "table5_c"))
-    out += ["**Front quality at the first step** (Tables 3-5):", "",
-            *front_verdict(t3, t4, t5, analyses), ""]
-    out += ["### The paper's claims against our numbers", "",
-            md_table(["claim", "verdict", "evidence"],
-                     [[c.claim, c.verdict, c.evidence] for c in claims]), ""]
-    return out
+    return Findings(partial, criteria, time, front_findings(t3, t4, t5, analyses),
+                    tuple(claims))

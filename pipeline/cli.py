@@ -165,10 +165,10 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from analysis.report import build_report, status_line
+    from pipeline.report import build_report
 
-    path = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
-    print(f"report: {path} ({status_line(Path(args.dir))})")
+    built = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
+    print(f"report: {built.path} ({built.status})")
     return 0
 
 

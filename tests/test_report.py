@@ -1,5 +1,6 @@
 """The report: SQL tables over a tiny real study, statistics from the SQL scores, figures,
-report.md, partial and empty stores, the `report` command, the literal ablation config."""
+report.md, partial and empty stores, unknown algorithms, the `report` command, the layers,
+the literal ablation config."""
 
 from __future__ import annotations
 
@@ -16,13 +17,18 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from analysis import paper, report
+from analysis import paper
 from analysis import stats as st
 from analysis.figures import cd_groups
-from analysis.inventory import status_lines
+from analysis.formatting import alg_order, names
+from analysis.inventory import compress_missing
+from analysis.markdown.store import status_lines
+from analysis.queries import run_sql, sql_files
+from analysis.tables import scenario_ranks
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.config import load_config
+from pipeline.report import build_report, read_inventory
 from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,7 +52,7 @@ def study(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def built(study) -> Path:
-    return report.build_report(study, gif_frames=FRAMES)
+    return build_report(study, gif_frames=FRAMES).path
 
 
 # ----------------------------------------------------------------------------------- SQL
@@ -54,10 +60,9 @@ def built(study) -> Path:
 EXPECTED_ROWS = {
     "table3_ms": N_SCEN * N_ALG, "table4_hv": N_SCEN * N_ALG,
     "table5_c": N_SCEN * N_ALG * (N_ALG - 1), "table6_pl_et": N_SCEN * N_ALG,
-    "table7_pl_ranks": N_SCEN * N_ALG, "table8_time_ranks": N_SCEN * N_ALG,
-    "table9_pl_pairs": N_ALG * (N_ALG - 1) // 2, "table10_time_pairs": N_ALG * (N_ALG - 1) // 2,
-    "runs": N_SCEN * N_ALG * N_RUNS, "front_runs": N_SCEN * N_ALG * N_RUNS,
-    "mean_case": N_SCEN * N_ALG, "z_fluctuation": N_SCEN * N_ALG,
+    "scores": N_SCEN * N_ALG, "runs": N_SCEN * N_ALG * N_RUNS,
+    "front_runs": N_SCEN * N_ALG * N_RUNS, "mean_case": N_SCEN * N_ALG,
+    "z_fluctuation": N_SCEN * N_ALG,
 }
 
 
@@ -75,13 +80,13 @@ def _ends_with_order_by(sql: str) -> bool:
 
 
 def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(built, study):
-    files = {p.stem: p for p in report.sql_files()}
+    files = {p.stem: p for p in sql_files()}
     assert set(files) == set(EXPECTED_ROWS)
     con = connect(study)
     try:
         for name, path in files.items():
             assert _ends_with_order_by(path.read_text()), name
-            df = report.run_sql(con, name)
+            df = run_sql(con, name)
             assert len(df) == EXPECTED_ROWS[name], name
             assert df.notna().any(axis=None), name
     finally:
@@ -89,7 +94,7 @@ def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(bu
 
 
 def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
-    for path in report.sql_files():  # no query types the order in
+    for path in sql_files():  # no query types the order in
         assert not any(f"'{a}'" in path.read_text() for a in paper.ALGORITHMS), path.name
     con = connect(study)
     try:
@@ -99,38 +104,41 @@ def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
     assert view == [(a, i, paper.label(a)) for i, a in enumerate(paper.ALGORITHMS, start=1)]
 
 
-def test_ranks_and_rank_sums_from_sql_match_analysis_stats(built, study):
+def test_report_ranks_are_analysis_stats_ranks_of_the_sql_means(built, study):
     con = connect(study)
     try:
-        t7 = report.run_sql(con, "table7_pl_ranks")
-        t9 = report.run_sql(con, "table9_pl_pairs")
+        scores = run_sql(con, "scores")
         missions = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m "
                                "FROM missions GROUP BY ALL ORDER BY ALL").df()
     finally:
         con.close()
-    algs = report.alg_order(t7["algorithm"])
-    X = t7.pivot(index="scenario", columns="algorithm", values="score")[algs].to_numpy()
+    algs = alg_order(scores["algorithm"])
+    X = scores.pivot(index="scenario", columns="algorithm", values="path_length")[algs]
     # Scores are the SQL means of the missions table.
     want = missions.pivot(index="scenario", columns="algorithm", values="m")[algs].to_numpy()
-    np.testing.assert_allclose(X, want, rtol=1e-12)
-    res = st.friedman(X)
-    sql_ranks = t7.pivot(index="scenario", columns="algorithm", values="rank")[algs]
-    np.testing.assert_array_equal(sql_ranks.to_numpy(dtype=float), res.ranks)
+    np.testing.assert_allclose(X.to_numpy(), want, rtol=1e-12)
+    res = st.friedman(X.to_numpy())
+    t7 = pd.read_csv(built.parent / "tables" / "table7_pl_ranks.csv")
+    ranks = t7.pivot(index="scenario", columns="algorithm", values="rank")[algs]
+    np.testing.assert_array_equal(ranks.to_numpy(dtype=float), res.ranks)
     sums = dict(zip(algs, res.rank_sums, strict=True))
+    assert dict(zip(t7["algorithm"], t7["rank_sum"], strict=True)) == sums
+    t9 = pd.read_csv(built.parent / "tables" / "table9_pl_pairs.csv")
+    assert len(t9) == N_ALG * (N_ALG - 1) // 2
     for r in t9.itertuples():
+        assert (r.rank_sum_i, r.rank_sum_j) == (sums[r.algorithm_i], sums[r.algorithm_j])
         assert r.difference == pytest.approx(abs(sums[r.algorithm_i] - sums[r.algorithm_j]))
 
 
-def test_average_ranks_in_sql_for_ties():
-    """rank() + (ties - 1) / 2 is scipy's average rank (checked on a tied block)."""
-    import duckdb
+def test_scenario_ranks_average_ties_like_scipy():
+    """Ties share the average rank (scipy's rankdata); a scenario ranks what it has."""
+    from scipy.stats import rankdata
 
     x = [1.0, 2.0, 2.0, 3.0, 2.0]
-    got = duckdb.sql(
-        "SELECT v, rank() OVER (ORDER BY v) + (count(*) OVER (PARTITION BY v) - 1) / 2.0 AS r "
-        f"FROM (SELECT unnest({x}) AS v, generate_subscripts({x}, 1) AS i) ORDER BY i").fetchall()
-    from scipy.stats import rankdata
-    assert [r for _, r in got] == list(rankdata(x))
+    df = pd.DataFrame({"scenario": ["s1"] * 5 + ["s2"] * 2,
+                       "algorithm": [*paper.ALGORITHMS, "mssa", "momvo"],
+                       "score": [*x, 5.0, np.nan]})
+    assert scenario_ranks(df, "score") == [*rankdata(x), 1.0, None]
 
 
 # ----------------------------------------------------------------------------------- report
@@ -189,12 +197,12 @@ def test_verdict_names_the_best_algorithm_from_the_numbers(built, study):
     finally:
         con.close()
     wide = means.pivot(index="scenario", columns="algorithm", values="m")
-    algs = report.alg_order(wide.columns)
+    algs = alg_order(wide.columns)
     res = st.friedman(wide[algs].to_numpy())
     best = [a for a, r in zip(algs, res.mean_ranks, strict=True) if r == res.mean_ranks.min()]
     text = built.read_text()
     verdict = text[text.index("**Path length**"):text.index("**Elapsed time")]
-    assert f"Best: {report.names(best)} (" in verdict
+    assert f"Best: {names(best)} (" in verdict
     assert f"F_F = {res.iman_davenport:.2f}" in verdict
 
 
@@ -206,7 +214,8 @@ def test_partial_store_names_missing_missions_and_marks_tables(study, tmp_path):
     shutil.copytree(study, part, ignore=shutil.ignore_patterns("report"))
     store.mission_path(part, "missions", "s1", "mogwo", 1).unlink()  # interrupted mid-write
     store.remove_mission(part, ("s5", "nsga2", 2))
-    path = report.build_report(part, gif_frames=0)
+    built = build_report(part, gif_frames=0)
+    path = built.path
     text = path.read_text()
     assert "PARTIAL STORE: 2 of 30 missions are missing" in text
     assert "s1/mogwo run 1" in text and "s5/nsga2 run 2" in text
@@ -214,7 +223,7 @@ def test_partial_store_names_missing_missions_and_marks_tables(study, tmp_path):
     for name in ("table3_ms", "table6_pl_et", "table7_pl_ranks", "table9_pl_pairs"):
         assert "n = 2 of 3 runs" in (path.parent / "tables" / f"{name}.md").read_text(), name
     assert "does NOT match" in text  # the manifest's hash is of the full store
-    assert report.status_line(part) == "PARTIAL: 2 of 30 missions missing"
+    assert built.status == "PARTIAL: 2 of 30 missions missing"
 
 
 def test_manifest_marked_incomplete_and_empty_store(study, tmp_path):
@@ -222,16 +231,46 @@ def test_manifest_marked_incomplete_and_empty_store(study, tmp_path):
     shutil.copytree(study, full, ignore=shutil.ignore_patterns("report"))
     manifest = json.loads((full / "manifest.json").read_text())
     store.write_json(full / "manifest.json", {**manifest, "complete": False})
-    inv = report.inventory(full)
+    inv = read_inventory(full)
     assert inv.partial and not inv.missing
     assert "marks the study incomplete" in " ".join(status_lines(inv))
     flagged = tmp_path / "flagged"
     shutil.copytree(study, flagged, ignore=shutil.ignore_patterns("report", "tables"))
     manifest = json.loads((flagged / "manifest.json").read_text())
     store.write_json(flagged / "manifest.json", {**manifest, "complete": False})
-    text = report.build_report(flagged).read_text()  # no missions at all
+    text = build_report(flagged).path.read_text()  # no missions at all
     assert "PARTIAL STORE: 30 of 30 missions are missing" in text
     assert "s1/mogwo runs 0-2" in text and "no table or figure could be built" in text
+
+
+def test_unknown_algorithms_sort_last_by_id_and_the_report_still_builds(study, tmp_path):
+    """A baseline or plugin the paper does not know (here two renamed ones) follows its five."""
+    odd = tmp_path / "odd"
+    shutil.copytree(study, odd, ignore=shutil.ignore_patterns("report", "metrics", "coverage"))
+    for old, new in (("mopso", "zz_plugin"), ("nsga2", "random")):
+        for folder in (odd / "tables").glob(f"*/scenario=*/algorithm={old}"):
+            folder.rename(folder.with_name(f"algorithm={new}"))
+    text = build_report(odd, gif_frames=0).path.read_text()
+    order = ["mssa", "momvo", "mogwo", "random", "zz_plugin"]
+    tables = odd / "report" / "tables"
+    for name in ("table3_ms", "table6_pl_et", "table7_pl_ranks"):
+        df = pd.read_csv(tables / f"{name}.csv")
+        for _, sub in df.groupby("scenario"):
+            assert list(sub["algorithm"]) == order, name
+    t5 = pd.read_csv(tables / "table5_c.csv")
+    assert list(dict.fromkeys(t5["a"])) == order
+    t9 = pd.read_csv(tables / "table9_pl_pairs.csv")
+    assert list(zip(t9["algorithm_i"], t9["algorithm_j"], strict=True))[-1] == ("random",
+                                                                              "zz_plugin")
+    assert f"{2 * N_SCEN * N_RUNS} missions in the store are not in the config" in text
+
+
+def test_analysis_never_imports_pipeline():
+    """The layers point one way: pipeline uses analysis, analysis never pipeline."""
+    pattern = re.compile(r"^\s*(from|import) pipeline\b", re.MULTILINE)
+    offenders = [p.relative_to(ROOT).as_posix() for p in (ROOT / "analysis").rglob("*.py")
+                 if pattern.search(p.read_text(encoding="utf-8"))]
+    assert offenders == []
 
 
 def cli(*argv):
@@ -254,7 +293,7 @@ def test_report_on_a_missing_or_empty_folder_exits_2_with_one_line(tmp_path):
 
 def test_compress_missing_and_cd_groups():
     keys = [("s1", "mogwo", r) for r in (0, 1, 2, 5)] + [("s2", "momvo", 3)]
-    assert report.compress_missing(keys) == ["s1/mogwo runs 0-2, 5", "s2/momvo run 3"]
+    assert compress_missing(keys) == ["s1/mogwo runs 0-2, 5", "s2/momvo run 3"]
     # Demsar's example shape: ranks 1, 2, 2.5, 4 with CD 1.6 -> groups {1, 2, 2.5}, {2.5, 4}.
     assert cd_groups([2.5, 1.0, 4.0, 2.0], 1.6) == [(0, 2), (2, 3)]
     assert cd_groups([1.0, 3.0], 1.0) == []

@@ -1,0 +1,99 @@
+"""Everything the report shows, computed from a study's DuckDB views: `compute(...)`.
+
+Runs the queries of analysis/sql/ on a connection the caller opened, then every test on them,
+Tables 3-10, the findings and the figures (drawn into the folder the caller gives). The
+result is plain data; analysis.markdown writes it as Markdown.
+
+The pieces, one job each:
+  queries       running analysis/sql/*.sql
+  significance  Friedman and post hoc tests, run-level tests
+  tables        Tables 3-10 as long frames, the paper's values beside ours
+  claims        the paper's Section 5 claims checked against our numbers
+  verdict       what the study finds
+  figures       the figures, drawn from the views
+  inventory     what the store holds (read by the caller)
+  clean_study   the ranking beside the clean study's
+  errata        the paper's errata and the checks on its own tables
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import duckdb
+import pandas as pd
+
+from analysis import figures
+from analysis.claims import paper_claims
+from analysis.formatting import alg_order
+from analysis.inventory import Inventory
+from analysis.queries import QueryFailure, try_sql
+from analysis.significance import (
+    CriterionTests,
+    RankAnalysis,
+    RunLevel,
+    all_criterion_tests,
+    front_analyses,
+    mission_analyses,
+    run_levels,
+)
+from analysis.tables import Skipped, Table, build_tables
+from analysis.verdict import Findings, findings
+
+QUERIES = ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "scores", "runs",
+           "front_runs", "mean_case", "z_fluctuation")
+
+
+@dataclass(frozen=True, eq=False)
+class Results:
+    """Everything the report shows, computed from the store."""
+
+    frames: dict[str, pd.DataFrame | None]  # the query results, keyed by SQL file
+    failures: list[QueryFailure]  # queries that could not run
+    analyses: dict[str, RankAnalysis]
+    run_levels: dict[str, RunLevel]
+    tests: tuple[CriterionTests, ...]  # Section 4, per criterion
+    tables: list[Table]
+    skipped: list[Skipped]  # tables not built
+    findings: Findings
+    figures: list[figures.FigureFile]
+    no_scenarios: bool  # no manifest: Figs. 4-9 and the animation are left out
+
+
+def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
+            gif_frames: int) -> Results:
+    """Run the queries and every test on them, build the tables, findings and figures."""
+    q, failures = try_sql(con, QUERIES)
+    analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"], q["table4_hv"])}
+    levels = run_levels(q["runs"], q["front_runs"])
+    tables, skipped = build_tables(q, analyses, inv.runs)
+    missions = (con.execute("SELECT scenario, algorithm, run, reached_goal, collisions_flown, "
+                            "planned_min_clearance_km FROM missions ORDER BY ALL").df())
+    claims = paper_claims(q["table3_ms"], q["table4_hv"], q["table5_c"], q["table6_pl_et"],
+                          q["z_fluctuation"], analyses, missions)
+    scenarios = inv.scenarios()
+    figs = _figures(con, scenarios, q, analyses, figures_dir, gif_frames)
+    return Results(q, failures, analyses, levels, all_criterion_tests(analyses, levels), tables,
+                   skipped, findings(q, analyses, levels, claims, inv.partial), figs,
+                   not scenarios)
+
+
+def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
+             q: dict[str, pd.DataFrame | None], an: dict[str, RankAnalysis], out: Path,
+             gif_frames: int) -> list[figures.FigureFile]:
+    """Figs. 3-10 and the animation from the query results and the rank analyses."""
+    mc = q["mean_case"]
+    mean_case = ({(s, a): int(r) for s, a, r in zip(mc["scenario"], mc["algorithm"], mc["run"],
+                                                    strict=True)} if mc is not None else {})
+    if not scenarios:  # no manifest: start, goal and obstacles are unknown to the store
+        mean_case = {}
+    runs = {}
+    if q["runs"] is not None:
+        for col in ("path_length_km", "flight_time_s"):
+            runs[col] = {s: {a: g.loc[g["algorithm"] == a, col].to_numpy(dtype=float)
+                             for a in alg_order(g["algorithm"])}
+                         for s, g in q["runs"].groupby("scenario")}
+    cd = {key: (an[key].mean_ranks(), an[key].cd) for key in ("path_length", "elapsed_time")
+          if an[key].result is not None}
+    return figures.build_figures(con, scenarios, mean_case, runs, cd, out, gif_frames)

@@ -1,0 +1,113 @@
+"""`python -m pipeline report DIR`: DIR/report/ with Tables 3-10, the statistics, the figures
+and report.md, built from the store alone.
+
+This module reads and writes; analysis computes and renders. It derives the `metrics` and
+`coverage` tables (pipeline.derived, which also rebuilds the catalog), reads what the store
+holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders with
+analysis.markdown and writes every table as CSV and Markdown under DIR/report/tables/. The
+report is written to a temporary folder and swapped in, so a failed build leaves the old one.
+
+A missing folder, or one with neither a manifest nor a mission, is a ConfigError (the CLI's
+one line, exit 2). A partial store builds what it can: the missing missions are named and every
+table built from fewer runs than the config asks for says so ("n = 7 of 10 runs").
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import duckdb
+
+from analysis.clean_study import CleanComparison, compare
+from analysis.inventory import Inventory, status_line
+from analysis.markdown import report_md, table_md
+from analysis.queries import run_sql
+from analysis.results import Results, compute
+from analysis.significance import RankAnalysis, mission_analyses
+from pipeline import store
+from pipeline.catalog import connect
+from pipeline.derived import complete_missions, derive
+from planner.world import ConfigError
+
+REPORT = "report"
+CLEAN = "clean"  # the clean study beside this one, DIR/../clean (configs/clean.toml)
+
+
+def read_inventory(root: Path) -> Inventory:
+    """The manifest, the complete missions and the failure records of the study at root."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: no such study folder; run `python -m pipeline run CONFIG "
+                          f"--out {root}` first")
+    manifest = store.read_manifest(root)
+    present = complete_missions(root)
+    if manifest is None and not present:
+        raise ConfigError(f"{root}: not a study folder (no manifest.json and no missions)")
+    failed = root / "failed"
+    failures = ([json.loads(p.read_text(encoding="utf-8")) for p in sorted(failed.glob("*.json"))]
+                if failed.is_dir() else [])
+    content = store.combine(store.content_digests(root)) if present else None
+    return Inventory(root, manifest, present, failures, content)
+
+
+def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
+                     ) -> CleanComparison | str | None:
+    """This study's ranking beside the clean study next to it, if there is one; a string
+    says why a clean study that is there cannot be compared."""
+    clean = root.resolve().parent / CLEAN
+    if clean == root.resolve() or not (clean / "manifest.json").exists():
+        return None
+    try:
+        con = connect(clean)
+    except FileNotFoundError:
+        return "has no catalog; run it to the end"
+    try:
+        scores = run_sql(con, "scores")
+    except duckdb.Error as e:  # e.g. a catalog written before the `algorithms` view
+        first = str(e).strip().splitlines()[0]
+        return f"its catalog cannot be queried ({first}); run it again to rebuild the catalog"
+    finally:
+        con.close()
+    return compare(here, mission_analyses(scores), store.read_manifest(clean) or {})
+
+
+@dataclass(frozen=True)
+class Built:
+    path: Path  # DIR/report/report.md
+    status: str  # one line: complete, or how many missions are missing
+
+
+def build_report(root: Path, gif_frames: int = 96) -> Built:
+    """Build DIR/report/ (report.md, tables/, figures/) from the store.
+
+    Raises ConfigError for a missing folder or one that holds no study at all.
+    """
+    root = Path(root)
+    inv = read_inventory(root)
+    final = root / REPORT
+    tmp = root / f".{REPORT}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    res: Results | None = None
+    clean = None
+    derive(root)  # also with no mission: drops derived tables an earlier store left behind
+    if inv.present:
+        con = connect(root)
+        try:
+            res = compute(con, inv, tmp / "figures", gif_frames)
+        finally:
+            con.close()
+        tables = tmp / "tables"
+        for t in res.tables:
+            tables.mkdir(exist_ok=True)
+            t.data.to_csv(tables / f"{t.name}.csv", index=False)
+            (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
+        clean = clean_comparison(root, res.analyses)
+    (tmp / "report.md").write_text(report_md(inv, res, clean), encoding="utf-8")
+    shutil.rmtree(final, ignore_errors=True)
+    tmp.rename(final)
+    return Built(final / "report.md", status_line(inv))
