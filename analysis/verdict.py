@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from analysis import paper
 from analysis.claims import Claim, per_scenario_best
 from analysis.significance import RankAnalysis, RunLevel
 
@@ -125,11 +126,25 @@ def criterion_finding(ra: RankAnalysis, rl: RunLevel,
 
 
 @dataclass(frozen=True)
+class EtGap:
+    """Where the paper's mean ET differs most between two algorithms, beside ours there."""
+
+    scenario: str
+    slow: str
+    fast: str
+    paper_slow: float
+    paper_fast: float
+    ours_slow: float
+    ours_fast: float
+
+
+@dataclass(frozen=True)
 class TimeReading:
     """What our ET is made of, and how far our paths are from the straight line."""
 
     planning_share: float  # median over the cells of planning time / ET
     over_straight_line: float  # median over the cells of mean path / straight line - 1
+    gap: EtGap | None  # the paper's widest ET gap in a scenario of ours, if it has one
 
     @property
     def planning_negligible(self) -> bool:
@@ -137,10 +152,27 @@ class TimeReading:
         return self.planning_share < 0.01
 
 
+def widest_paper_gap(t6: pd.DataFrame) -> EtGap | None:
+    """Among our scenarios and algorithms, the paper's slowest against its fastest mean ET
+    where the two differ most (the scenario the paper's ET ranking leans on hardest)."""
+    gaps = []
+    for s, sub in t6.groupby("scenario"):
+        ours = dict(zip(sub["algorithm"], sub["et_mean"].astype(float), strict=True))
+        published = {a: paper.TABLE6_ET[s][a]["mean"] for a in ours
+                     if a in paper.TABLE6_ET.get(s, {})}
+        if len(published) < 2:
+            continue
+        slow = max(published, key=lambda a: (published[a], a))
+        fast = min(published, key=lambda a: (published[a], a))
+        gaps.append(EtGap(s, slow, fast, published[slow], published[fast], ours[slow],
+                          ours[fast]))
+    return max(gaps, key=lambda g: (g.paper_slow - g.paper_fast, g.scenario), default=None)
+
+
 def time_reading(t6: pd.DataFrame) -> TimeReading:
     share = float((t6["planning_mean"] / t6["et_mean"]).median())
     over = float((t6["pl_mean"] / t6["straight_line_km"]).median() - 1)
-    return TimeReading(share, over)
+    return TimeReading(share, over, widest_paper_gap(t6))
 
 
 @dataclass(frozen=True)

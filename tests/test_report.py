@@ -25,6 +25,7 @@ from analysis.inventory import compress_missing
 from analysis.markdown.store import status_lines
 from analysis.queries import run_sql, sql_files
 from analysis.tables import scenario_ranks
+from analysis.verdict import widest_paper_gap
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.config import load_config
@@ -204,6 +205,23 @@ def test_verdict_names_the_best_algorithm_from_the_numbers(built, study):
     verdict = text[text.index("**Path length**"):text.index("**Elapsed time")]
     assert f"Best: {names(best)} (" in verdict
     assert f"F_F = {res.iman_davenport:.2f}" in verdict
+
+
+def test_the_et_example_cites_the_paper_s_widest_gap_in_a_scenario_of_the_study(built):
+    """The paper's ET example comes from the study's own scenarios, ours beside it."""
+    t6 = pd.read_csv(built.parent / "tables" / "table6_pl_et.csv")
+    gap = widest_paper_gap(t6)
+    et = {s: {a: paper.TABLE6_ET[s][a]["mean"] for a in CFG.algorithms} for s in ("s1", "s5")}
+    widest = max(et, key=lambda s: max(et[s].values()) - min(et[s].values()))
+    assert gap.scenario == widest and gap.scenario in set(t6["scenario"])
+    assert (gap.paper_slow, gap.paper_fast) == (max(et[widest].values()),
+                                                min(et[widest].values()))
+    mine = t6[t6["scenario"] == widest].set_index("algorithm")["et_mean"]
+    assert (gap.ours_slow, gap.ours_fast) == (mine[gap.slow], mine[gap.fast])
+    text = built.read_text()
+    assert f"in scenario {widest}, where ours are {gap.ours_slow:.1f} s" in text
+    assert "848.05 s in scenario 3" not in text
+    assert widest_paper_gap(t6.assign(scenario="custom")) is None  # no scenario of the paper
 
 
 # ----------------------------------------------------------------------------------- bad input

@@ -81,11 +81,14 @@ def criterion_lines(f: CriterionFinding) -> list[str]:
 def time_line(t: TimeReading) -> str:
     """What ET is made of here, and how far our paths are from the straight line."""
     if t.planning_negligible:
-        et = paper.TABLE6_ET["s3"]
+        g = t.gap
+        example = (f" (e.g. {paper.label(g.slow)} {g.paper_slow} s against "
+                   f"{paper.label(g.fast)} {g.paper_fast} s in scenario {g.scenario}, "
+                   f"where ours are {g.ours_slow:.1f} s and {g.ours_fast:.1f} s)"
+                   if g is not None else "")
         reading = ("so ET is in effect the flight time, which follows the path length; the "
-                   f"paper's ET gaps (e.g. NSGA-II {et['nsga2']['mean']} s against MOMVO "
-                   f"{et['momvo']['mean']} s in scenario 3) would need planning times our "
-                   "implementation does not come near")
+                   f"paper's ET gaps{example} would need planning times our implementation "
+                   "does not come near")
     else:
         reading = "so planning time weighs in the ET ranking beside the flight time"
     return (f"Planning is a median {100 * t.planning_share:.2g} % of our ET, {reading}. Our "
