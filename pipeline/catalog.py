@@ -70,8 +70,8 @@ def build_catalog(root: Path) -> Path:
 def _algorithms_view(con: duckdb.DuckDBPyConnection) -> None:
     """`algorithms` (algorithm, position, label): the paper's order, for ORDER BY position.
 
-    From analysis.paper; an algorithm the paper does not know has no row, so queries join it
-    with LEFT JOIN and sort by `position NULLS LAST, algorithm`.
+    From analysis.paper; an algorithm the paper does not know has no row (its position is
+    NULL), so queries sort by `position NULLS LAST, algorithm`.
     """
     rows = ", ".join(f"({literal(a)}, {i}, {literal(paper.label(a))})"
                      for i, a in enumerate(paper.ALGORITHMS, start=1))

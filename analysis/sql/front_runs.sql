@@ -9,5 +9,6 @@ SELECT
     hv_ref_1_1,
     igd_plus
 FROM metrics
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm, run;
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
+         algorithm, run;

@@ -4,14 +4,11 @@ WITH m AS (
     SELECT scenario, algorithm, run, path_length_km,
            avg(path_length_km) OVER (PARTITION BY scenario, algorithm) AS mean_km
     FROM missions
-),
-cells AS (
-    SELECT scenario, algorithm, run, path_length_km, mean_km
-    FROM m
-    QUALIFY row_number() OVER (PARTITION BY scenario, algorithm
-                               ORDER BY abs(path_length_km - mean_km), run) = 1
 )
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT scenario, algorithm, run, path_length_km, mean_km
+FROM m
+QUALIFY row_number() OVER (PARTITION BY scenario, algorithm
+                           ORDER BY abs(path_length_km - mean_km), run) = 1
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = m.algorithm) NULLS LAST,
+         algorithm;

@@ -9,5 +9,6 @@ SELECT
     planning_wall_s,
     mission_time_wall_s
 FROM missions
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm, run;
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
+         algorithm, run;

@@ -3,18 +3,15 @@
 -- paper's "path travel time") and the deterministic simulated flight time (no wall clock).
 -- Lower is better. The ranks, rank sums and pairwise differences of Tables 7-10 are computed
 -- from these means in one place, analysis.stats.
-WITH cells AS (
-    SELECT
-        scenario,
-        algorithm,
-        count(*) AS n,
-        avg(path_length_km) AS path_length,
-        avg(mission_time_wall_s) AS elapsed_time,
-        avg(flight_time_s) AS flight_time
-    FROM missions
-    GROUP BY scenario, algorithm
-)
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT
+    scenario,
+    algorithm,
+    count(*) AS n,
+    avg(path_length_km) AS path_length,
+    avg(mission_time_wall_s) AS elapsed_time,
+    avg(flight_time_s) AS flight_time
+FROM missions
+GROUP BY scenario, algorithm
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
+         algorithm;

@@ -2,23 +2,20 @@
 -- MS is MS_D, the bounding-box diagonal of the preprocessed front (specs/analysis.md 1.1);
 -- MS_Z (Zitzler's printed M3*) and MS_N (normalised by the pooled reference) are beside it.
 -- Higher is better, so best = max and worst = min. std is the sample SD (NULL for one run).
-WITH cells AS (
-    SELECT
-        scenario,
-        algorithm,
-        count(*) AS n,
-        max(ms_diagonal) AS best,
-        avg(ms_diagonal) AS mean,
-        min(ms_diagonal) AS worst,
-        stddev_samp(ms_diagonal) AS std,
-        avg(ms_zitzler) AS zitzler_mean,
-        avg(ms_normalized) AS normalized_mean,
-        avg(front_size) AS front_size_mean,
-        count_if(front_size = 0) AS empty_fronts
-    FROM metrics
-    GROUP BY scenario, algorithm
-)
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT
+    scenario,
+    algorithm,
+    count(*) AS n,
+    max(ms_diagonal) AS best,
+    avg(ms_diagonal) AS mean,
+    min(ms_diagonal) AS worst,
+    stddev_samp(ms_diagonal) AS std,
+    avg(ms_zitzler) AS zitzler_mean,
+    avg(ms_normalized) AS normalized_mean,
+    avg(front_size) AS front_size_mean,
+    count_if(front_size = 0) AS empty_fronts
+FROM metrics
+GROUP BY scenario, algorithm
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
+         algorithm;

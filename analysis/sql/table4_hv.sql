@@ -3,25 +3,22 @@
 -- (1.1, 1.1) is the documented default (maximum 1.21); (1, 1) is the paper's [0, 1] scale.
 -- IGD+ (normalised, against the reference front; lower is better, inf for an empty front).
 -- Higher HV is better: best = max, worst = min.
-WITH cells AS (
-    SELECT
-        scenario,
-        algorithm,
-        count(*) AS n,
-        max(hv_ref_1_1) AS best,
-        avg(hv_ref_1_1) AS mean,
-        min(hv_ref_1_1) AS worst,
-        stddev_samp(hv_ref_1_1) AS std,
-        max(hv_ref_1_0) AS best_ref_1_0,
-        avg(hv_ref_1_0) AS mean_ref_1_0,
-        min(hv_ref_1_0) AS worst_ref_1_0,
-        stddev_samp(hv_ref_1_0) AS std_ref_1_0,
-        avg(igd_plus) AS igd_plus_mean,
-        count_if(front_size = 0) AS empty_fronts
-    FROM metrics
-    GROUP BY scenario, algorithm
-)
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT
+    scenario,
+    algorithm,
+    count(*) AS n,
+    max(hv_ref_1_1) AS best,
+    avg(hv_ref_1_1) AS mean,
+    min(hv_ref_1_1) AS worst,
+    stddev_samp(hv_ref_1_1) AS std,
+    max(hv_ref_1_0) AS best_ref_1_0,
+    avg(hv_ref_1_0) AS mean_ref_1_0,
+    min(hv_ref_1_0) AS worst_ref_1_0,
+    stddev_samp(hv_ref_1_0) AS std_ref_1_0,
+    avg(igd_plus) AS igd_plus_mean,
+    count_if(front_size = 0) AS empty_fronts
+FROM metrics
+GROUP BY scenario, algorithm
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
+         algorithm;

@@ -3,36 +3,33 @@
 -- where the drone waits for each next waypoint); its two parts are given separately.
 -- Lower is better: best = min, worst = max. std is the sample SD. Clearance: distance to the
 -- nearest sphere's surface over the mission (negative inside), planned and flown.
-WITH cells AS (
-    SELECT
-        scenario,
-        algorithm,
-        count(*) AS n,
-        count_if(reached_goal) AS n_reached_goal,
-        count_if(collisions_flown > 0) AS n_collided,
-        min(planned_min_clearance_km) AS planned_clearance_min_km,
-        min(flown_min_clearance_km) AS flown_clearance_min_km,
-        min(straight_line_km) AS straight_line_km,
-        min(path_length_km) AS pl_best,
-        avg(path_length_km) AS pl_mean,
-        max(path_length_km) AS pl_worst,
-        stddev_samp(path_length_km) AS pl_std,
-        min(mission_time_wall_s) AS et_best,
-        avg(mission_time_wall_s) AS et_mean,
-        max(mission_time_wall_s) AS et_worst,
-        stddev_samp(mission_time_wall_s) AS et_std,
-        min(flight_time_s) AS flight_best,
-        avg(flight_time_s) AS flight_mean,
-        max(flight_time_s) AS flight_worst,
-        stddev_samp(flight_time_s) AS flight_std,
-        min(planning_wall_s) AS planning_best,
-        avg(planning_wall_s) AS planning_mean,
-        max(planning_wall_s) AS planning_worst,
-        stddev_samp(planning_wall_s) AS planning_std
-    FROM missions
-    GROUP BY scenario, algorithm
-)
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT
+    scenario,
+    algorithm,
+    count(*) AS n,
+    count_if(reached_goal) AS n_reached_goal,
+    count_if(collisions_flown > 0) AS n_collided,
+    min(planned_min_clearance_km) AS planned_clearance_min_km,
+    min(flown_min_clearance_km) AS flown_clearance_min_km,
+    min(straight_line_km) AS straight_line_km,
+    min(path_length_km) AS pl_best,
+    avg(path_length_km) AS pl_mean,
+    max(path_length_km) AS pl_worst,
+    stddev_samp(path_length_km) AS pl_std,
+    min(mission_time_wall_s) AS et_best,
+    avg(mission_time_wall_s) AS et_mean,
+    max(mission_time_wall_s) AS et_worst,
+    stddev_samp(mission_time_wall_s) AS et_std,
+    min(flight_time_s) AS flight_best,
+    avg(flight_time_s) AS flight_mean,
+    max(flight_time_s) AS flight_worst,
+    stddev_samp(flight_time_s) AS flight_std,
+    min(planning_wall_s) AS planning_best,
+    avg(planning_wall_s) AS planning_mean,
+    max(planning_wall_s) AS planning_worst,
+    stddev_samp(planning_wall_s) AS planning_std
+FROM missions
+GROUP BY scenario, algorithm
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
+         algorithm;

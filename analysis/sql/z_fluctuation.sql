@@ -10,13 +10,10 @@ per_run AS (
     SELECT scenario, algorithm, run, coalesce(sum(d), 0) AS z_travel_km
     FROM dz
     GROUP BY scenario, algorithm, run
-),
-cells AS (
-    SELECT scenario, algorithm, count(*) AS n, avg(z_travel_km) AS z_travel_km
-    FROM per_run
-    GROUP BY scenario, algorithm
 )
-SELECT cells.*
-FROM cells
-LEFT JOIN algorithms USING (algorithm)
-ORDER BY scenario, position NULLS LAST, algorithm;
+SELECT scenario, algorithm, count(*) AS n, avg(z_travel_km) AS z_travel_km
+FROM per_run
+GROUP BY scenario, algorithm
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = per_run.algorithm) NULLS LAST,
+         algorithm;
