@@ -15,10 +15,6 @@ import pandas as pd
 SQL_DIR = Path(__file__).resolve().parent / "sql"
 
 
-def sql_files() -> list[Path]:
-    return sorted(SQL_DIR.glob("*.sql"))
-
-
 def run_sql(con: duckdb.DuckDBPyConnection, name: str) -> pd.DataFrame:
     """Run analysis/sql/<name>.sql over the study's views and return its rows."""
     return con.execute((SQL_DIR / f"{name}.sql").read_text(encoding="utf-8")).df()

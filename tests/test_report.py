@@ -23,7 +23,7 @@ from analysis.figures import cd_groups
 from analysis.formatting import alg_order, names
 from analysis.inventory import compress_missing
 from analysis.markdown.store import status_lines
-from analysis.queries import run_sql, sql_files
+from analysis.queries import SQL_DIR, run_sql
 from analysis.tables import scenario_ranks
 from analysis.verdict import widest_paper_gap
 from pipeline import store
@@ -81,7 +81,7 @@ def _ends_with_order_by(sql: str) -> bool:
 
 
 def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(built, study):
-    files = {p.stem: p for p in sql_files()}
+    files = {p.stem: p for p in sorted(SQL_DIR.glob("*.sql"))}
     assert set(files) == set(EXPECTED_ROWS)
     con = connect(study)
     try:
@@ -95,7 +95,7 @@ def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(bu
 
 
 def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
-    for path in sql_files():  # no query types the order in
+    for path in sorted(SQL_DIR.glob("*.sql")):  # no query types the order in
         assert not any(f"'{a}'" in path.read_text() for a in paper.ALGORITHMS), path.name
     con = connect(study)
     try:
