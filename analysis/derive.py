@@ -2,7 +2,7 @@
 
 `derived_tables(fronts, missions)` takes every complete mission's `fronts` rows (as read from
 its Parquet file) and its `missions` row, applies the preprocessing and the front indicators
-of specs/analysis.md section 1 and returns Arrow tables, one per table, scenario and
+of docs/analysis.md section 1 and returns Arrow tables, one per table, scenario and
 algorithm; pipeline.derived writes them into the store and rebuilds the catalog. In
 `coverage` the algorithm is A, the covering set, and `versus` is B.
 

@@ -32,7 +32,6 @@ from analysis.queries import QueryFailure, try_sql
 from analysis.significance import (
     CriterionTests,
     RankAnalysis,
-    RunLevel,
     all_criterion_tests,
     front_analyses,
     mission_analyses,
@@ -49,11 +48,9 @@ QUERIES = ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "scores", "runs
 class Results:
     """Everything the report shows, computed from the store."""
 
-    frames: dict[str, pd.DataFrame | None]  # the query results, keyed by SQL file
     failures: list[QueryFailure]  # queries that could not run
-    analyses: dict[str, RankAnalysis]
-    run_levels: dict[str, RunLevel]
-    tests: tuple[CriterionTests, ...]  # Section 4, per criterion
+    analyses: dict[str, RankAnalysis]  # the rank analyses by criterion (also the clean study's)
+    tests: tuple[CriterionTests, ...]  # every test, per criterion
     tables: list[Table]
     skipped: list[Skipped]  # tables not built
     findings: Findings
@@ -74,9 +71,8 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
                           q["z_fluctuation"], analyses, missions)
     scenarios = inv.scenarios()
     figs = _figures(con, scenarios, q, analyses, figures_dir, gif_frames)
-    return Results(q, failures, analyses, levels, all_criterion_tests(analyses, levels), tables,
-                   skipped, findings(q, analyses, levels, claims, inv.partial), figs,
-                   not scenarios)
+    return Results(failures, analyses, all_criterion_tests(analyses, levels), tables, skipped,
+                   findings(q, analyses, levels, claims, inv.partial), figs, not scenarios)
 
 
 def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],

@@ -19,9 +19,8 @@ from analysis import paper
 from analysis import stats as st
 from analysis.significance import ALPHA, RankAnalysis
 
-# The criterion each of Tables 7-10 ranks: its column of the `scores` query and its analysis.
-RANKED = {"table7_pl_ranks": "path_length", "table8_time_ranks": "elapsed_time",
-          "table9_pl_pairs": "path_length", "table10_time_pairs": "elapsed_time"}
+# The criterion Tables 7 and 8 rank: its column of the `scores` query.
+RANKED = {"table7_pl_ranks": "path_length", "table8_time_ranks": "elapsed_time"}
 
 
 @dataclass(frozen=True)
