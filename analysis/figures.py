@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-from analysis.paper import ALGORITHMS, label, ordered  # noqa: E402
+from analysis.paper import ALGORITHMS, ALPHA, PROPOSED, label, ordered  # noqa: E402
 
 DPI = 110
 COLORS = {a: plt.get_cmap("tab10")(i) for i, a in enumerate(ALGORITHMS)}
@@ -421,7 +421,7 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
     if present:
         s = "s5" if "s5" in present else present[-1]
         algs = ordered(a for (sc, a) in mean_case if sc == s)
-        alg = "momvo" if "momvo" in algs else algs[0]
+        alg = PROPOSED if PROPOSED in algs else algs[0]
         run = mean_case[(s, alg)]
         flight = read_flight(con, s, alg, run)
         wps = read_waypoints(con, scenarios[s], alg, run)
@@ -458,7 +458,8 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
     for criterion, (ranks, cd_value) in cd.items():
         figs.append(FigureFile(
             plot_cd(ranks, cd_value, out / f"cd_{criterion}.png",
-                    f"Critical difference (Nemenyi, alpha = 0.05): {criterion.replace('_', ' ')}"
+                    f"Critical difference (Nemenyi, alpha = {ALPHA}): "
+                    f"{criterion.replace('_', ' ')}"
                     "; bars join algorithms not significantly different"),
             f"Critical-difference diagram, {criterion.replace('_', ' ')}"))
     return figs
