@@ -14,36 +14,17 @@ They are rebuilt on every call and never hashed.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from analysis.derive import FRONT_COLUMNS, MissionKey, derived_tables
+from analysis.derive import FRONT_COLUMNS, derived_tables
 from pipeline import store
 from pipeline.catalog import build_catalog
 
 PART = "part.parquet"
-_RUN_FILE = re.compile(r"scenario=([^/]+)/algorithm=([^/]+)/run=(\d+)\.parquet$")
-
-
-def complete_missions(root: Path) -> list[MissionKey]:
-    """Every mission whose four run tables are all on disk, sorted by key.
-
-    The `missions` file is written last, so it alone marks completion; the other three are
-    checked too because a repaired or hand-edited store may lack one of them.
-    """
-    folder = Path(root) / "tables" / "missions"
-    keys = []
-    for path in folder.rglob("*.parquet") if folder.exists() else []:
-        m = _RUN_FILE.search(path.relative_to(folder).as_posix())
-        if m and store.TMP_MARK not in path.name:
-            key = (m.group(1), m.group(2), int(m.group(3)))
-            if store.is_complete(root, key):
-                keys.append(key)
-    return sorted(keys)
 
 
 def derived_path(root: Path, table: str, scenario: str, algorithm: str) -> Path:
@@ -85,7 +66,7 @@ class DeriveSummary:
 def derive(root: Path) -> DeriveSummary:
     """(Re)build `metrics` and `coverage` for every complete mission, then the catalog."""
     root = Path(root)
-    keys = complete_missions(root)
+    keys = store.complete_missions(root)
     fronts = {k: pq.read_table(store.mission_path(root, "fronts", *k), columns=list(FRONT_COLUMNS))
               for k in keys}
     missions = {k: pq.read_table(store.mission_path(root, "missions", *k)).to_pylist()[0]

@@ -30,7 +30,8 @@ from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, mission_analyses
 from pipeline import store
 from pipeline.catalog import connect
-from pipeline.derived import complete_missions, derive
+from pipeline.derived import derive
+from pipeline.store import complete_missions
 from planner.world import ConfigError
 
 REPORT = "report"

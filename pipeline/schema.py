@@ -133,6 +133,48 @@ MISSIONS = (
 RUN_TABLES: dict[str, tuple[Column, ...]] = {
     "steps": STEPS, "fronts": FRONTS, "trajectories": TRAJECTORIES, "missions": MISSIONS,
 }
+# The derived tables `report` writes (analysis/derive.py computes them; tests/test_schema.py
+# checks that these declarations name its columns with its types). One file per scenario and
+# algorithm, rebuilt from the run tables, never hashed.
+_FRONT = "the first-step archive's front (feasible, unique, non-dominated; docs/analysis.md 1)"
+METRICS = (
+    RUN,
+    _c("front_size_raw", I32, "", "members of the first-step archive"),
+    _c("front_size_feasible", I32, "", "of which feasible"),
+    _c("front_size", I32, "", f"points of {_FRONT}"),
+    _c("ms_diagonal", F64, "", "maximum spread: the front's bounding-box diagonal, raw units "
+       "(Table 3)"),
+    _c("ms_zitzler", F64, "", "maximum spread as Zitzler defines it"),
+    _c("ms_normalized", F64, "", "maximum spread normalised by the scenario's reference front"),
+    _c("hv_ref_1_1", F64, "", "hypervolume of the normalised front, reference point (1.1, 1.1) "
+       "(Table 4)"),
+    _c("hv_ref_1_0", F64, "", "the same with reference point (1, 1)"),
+    _c("igd_plus", F64, "", "IGD+ to the scenario's pooled reference front, normalised; inf for "
+       "an empty front"),
+    _c("reference_size", I32, "", "points of the scenario's pooled reference front"),
+    _c("ideal_f1", F64, "km", "ideal point of the reference front, f1"),
+    _c("ideal_f2", F64, "rad", "ideal point of the reference front, f2"),
+    _c("nadir_f1", F64, "km", "nadir point of the reference front, f1"),
+    _c("nadir_f2", F64, "rad", "nadir point of the reference front, f2"),
+    _c("status", STR, "", "copied from missions"),
+    _c("reached_goal", BOOL, "", "copied from missions"),
+    _c("collisions_flown", I64, "", "copied from missions"),
+    _c("flown_min_clearance_km", F64, "km", "copied from missions"),
+    _c("path_length_km", F64, "km", "copied from missions"),
+    _c("flight_time_s", F64, "s", "copied from missions"),
+    _c("planning_wall_s", F64, "s", "copied from missions (measured)"),
+    _c("mission_time_wall_s", F64, "s", "copied from missions (measured)"),
+)
+COVERAGE = (
+    RUN,
+    _c("versus", STR, "", "algorithm B: the front covered; the path's algorithm is A"),
+    _c("c", F64, "", "C(A, B): the share of B's first-step front weakly dominated by A's "
+       "(Table 5); NULL when B's front is empty"),
+    _c("size", I32, "", "points of A's front"),
+    _c("versus_size", I32, "", "points of B's front"),
+)
+DERIVED_TABLES: dict[str, tuple[Column, ...]] = {"metrics": METRICS, "coverage": COVERAGE}
+
 # The one view the catalog makes from code rather than files (analysis/paper.py).
 ALGORITHMS = (
     _c("algorithm", STR, "", "algorithm id, as in every table's algorithm column"),
@@ -147,6 +189,10 @@ TABLE_DOCS = {
     "trajectories": "the flown state at 10 Hz on the mission's time axis",
     "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py "
                   "(no files, no partitions)",
+    "metrics": "one row per mission: the first-step front's indicators (Tables 3 and 4) and "
+               "the mission's outcome; written by report",
+    "coverage": "one row per mission and rival algorithm: the C-metric of the first-step "
+                "fronts (Table 5); written by report",
 }
 
 
@@ -172,7 +218,8 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
 
 def dictionary() -> dict[str, tuple[Column, ...]]:
     """Every view's columns, partition columns first (what a SQL user sees in a view)."""
-    return {**{name: PARTITIONS + cols for name, cols in RUN_TABLES.items()},
+    tables = {**RUN_TABLES, **DERIVED_TABLES}
+    return {**{name: PARTITIONS + cols for name, cols in tables.items()},
             "algorithms": ALGORITHMS}
 
 

@@ -12,6 +12,7 @@ import hashlib
 import io
 import json
 import os
+import re
 from pathlib import Path
 
 import pyarrow as pa
@@ -20,6 +21,8 @@ import pyarrow.parquet as pq
 from pipeline.tasks import RUN_TABLES
 
 TMP_MARK = ".tmp."
+_RUN_FILE = re.compile(r"scenario=([^/]+)/algorithm=([^/]+)/run=(\d+)\.parquet$")
+MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
 # Dictionary pages do not pay for float columns: plain pages are 3x faster and a third smaller.
 WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
                   "write_statistics": True}
@@ -125,3 +128,20 @@ def read_manifest(root: Path) -> dict | None:
         return json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError:
         return None
+
+
+def complete_missions(root: Path) -> list[MissionKey]:
+    """Every mission whose four run tables are all on disk, sorted by key.
+
+    The `missions` file is written last, so it alone marks completion; the other three are
+    checked too because a repaired or hand-edited store may lack one of them.
+    """
+    folder = Path(root) / "tables" / "missions"
+    keys = []
+    for path in folder.rglob("*.parquet") if folder.exists() else []:
+        m = _RUN_FILE.search(path.relative_to(folder).as_posix())
+        if m and TMP_MARK not in path.name:
+            key = (m.group(1), m.group(2), int(m.group(3)))
+            if is_complete(root, key):
+                keys.append(key)
+    return sorted(keys)

@@ -16,8 +16,9 @@ from analysis import metrics as M
 from pipeline import store
 from pipeline.catalog import query
 from pipeline.config import config_from_dict
-from pipeline.derived import complete_missions, derive
+from pipeline.derived import derive
 from pipeline.runner import run_study
+from pipeline.store import complete_missions
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "tests" / "data" / "report_tiny.toml"

@@ -5,6 +5,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -42,7 +43,10 @@ def test_the_catalog_comments_every_column(study):
     finally:
         con.close()
     seen = {(t, c) for t, c, _ in rows}
-    declared = {(t, c.name) for t, cols in schema.dictionary().items() for c in cols}
+    views = {t for t, _ in seen}  # no report has run: no derived tables yet
+    assert views == {*schema.RUN_TABLES, "algorithms"}
+    declared = {(t, c.name) for t, cols in schema.dictionary().items() for c in cols
+                if t in views}
     assert seen == declared
     assert all(note for _, _, note in rows)
     units = {(t, c): note for t, c, note in rows}
@@ -63,3 +67,10 @@ def test_an_undeclared_column_cannot_be_stored():
     cols = {c.name: [0] for c in schema.FRONTS}
     with pytest.raises(AssertionError, match=r"undeclared columns \['colour'\]"):
         schema.table("fronts", {**cols, "colour": [1]})
+
+
+def test_the_derived_tables_are_declared_as_analysis_computes_them():
+    from analysis.derive import SCHEMAS
+
+    for name, cols in schema.DERIVED_TABLES.items():
+        assert pa.schema([(c.name, c.type) for c in cols]) == SCHEMAS[name], name
