@@ -36,7 +36,7 @@ FIRST_STEP = 1  # Section 5: "Pareto fronts are considered at the first time-ste
 FRONT_COLUMNS = ("step", "f1", "f2", "feasible")  # what `first_step` reads of a `fronts` table
 HV_REFS = {"hv_ref_1_1": (1.1, 1.1), "hv_ref_1_0": (1.0, 1.0)}  # spec 1.2: default, paper scale
 # What the metrics table copies from the mission row, so SQL reaches indicators and outcomes
-# in one place. The wall-clock columns keep their `_wall_s` suffix (DESIGN 3.2).
+# in one place. The wall-clock columns keep their `_wall_s` suffix (docs/design.md section 3.2).
 MISSION_COLUMNS = ("status", "reached_goal", "collisions_flown", "flown_min_clearance_km",
                    "path_length_km", "flight_time_s", "planning_wall_s", "mission_time_wall_s")
 
@@ -54,7 +54,7 @@ class FirstStep:
 
 
 def first_step(fronts: pa.Table) -> FirstStep:
-    """The spec's preprocessing of a mission's `fronts` rows at step 1 (specs/analysis.md)."""
+    """The spec's preprocessing of a mission's `fronts` rows at step 1 (docs/analysis.md)."""
     rows = fronts.filter(pc.equal(fronts["step"], FIRST_STEP))
     F = np.column_stack([rows["f1"].to_numpy(), rows["f2"].to_numpy()])
     feasible = rows["feasible"].to_numpy(zero_copy_only=False).astype(bool)

@@ -1,4 +1,4 @@
-"""The paper's errata: the fixed list of how the project reads them (DESIGN.md section 5),
+"""The paper's errata: the fixed list of how the project reads them (docs/design.md section 5),
 and the checks computed on the paper's own published tables (analysis.paper).
 
 The list is documentation, not findings; the checks recompute what the paper prints (rank
@@ -19,12 +19,12 @@ ERRATA = (
     "Eq. 7 writes x_{i-1} where the text means the segment w_i -> w_{i+1}.",
     "Eq. 13 tests the infinite line at one instant; the text means the segment, and the "
     "obstacle moves (default constraint: swept closest approach).",
-    "Eqs. 16-18 (MOMVO) are garbled; read as in specs/optimizers.md section 3 (wormhole "
+    "Eqs. 16-18 (MOMVO) are garbled; read as in docs/optimizers.md section 3 (wormhole "
     "Best +- TDR((ub-lb) r4 + lb), second branch r3 >= 0.5, TDR = 1 - t^(1/p)/T^(1/p), p = 6).",
     "Table 1, scenario 3: the last speed [3, 0.5, 0, 2] has four components; read as "
     "[3, 0.5, 2].",
     "Table 1 prints speeds in km/s (read as m/s); R, dt, n, bounds, mu, archive size and p are "
-    "not given (DESIGN section 2 fixes them).",
+    "not given (docs/design.md section 2 fixes them).",
     "Table 6: Best > Mean (scenario 2), best path lengths below the straight-line lower bound "
     "(scenarios 3 and 5), most STD cells impossible for 10 runs (checked below).",
     "Section 5 calls F_F = 27.25 the elapsed-time statistic; it is the path-length one "

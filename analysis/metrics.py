@@ -1,4 +1,4 @@
-"""Front-quality indicators for Tables 3-5 (specs/analysis.md section 1).
+"""Front-quality indicators for Tables 3-5 (docs/analysis.md section 1).
 
 Every function takes fronts "as given": numpy-compatible arrays whose rows are points and whose
 columns are objectives, all minimised, and returns a plain float. Preprocessing (feasible only,

@@ -1,8 +1,9 @@
 """The paper's published Tables 3-10, typed in once from its text, keyed by the project's ids.
 
-Values are exactly as printed (errata included; DESIGN section 5 and specs/analysis.md 2.1 list
-them), so the report can print the paper's value beside ours. Printed leading zeros
-("06.5371") are dropped and trailing zeros are not kept: these are numbers, not strings.
+Values are exactly as printed (errata included; docs/design.md section 5 and
+docs/analysis.md 2.1 list them), so the report can print the paper's value beside ours.
+Printed leading zeros ("06.5371") are dropped and trailing zeros are not kept: these are
+numbers, not strings.
 Only plain Python: importing this module costs nothing.
 
 Layout, all plain dicts:

@@ -1,4 +1,4 @@
-"""Rank statistics for Tables 7-10 and the tests the paper lacks (specs/analysis.md section 2).
+"""Rank statistics for Tables 7-10 and the tests the paper lacks (docs/analysis.md section 2).
 
 Conventions: X is blocks x treatments (rows = scenarios, columns = algorithms); lower is
 better, so rank 1 goes to the smallest value of a row; ties get average ranks. Symbols follow

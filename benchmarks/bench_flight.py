@@ -6,7 +6,7 @@ Prints wall seconds per 1000 s of simulated flight for the numba kernel (a plann
 scenario-5 path, about 1350 s simulated, best of --repeat), for the same source run as plain
 Python (QUADMVO_NO_JIT=1, a --python-window s window of the same path, scaled), and the numba
 compile time (cold, into an empty temporary cache) and cached-load time.  Single thread: the
-kernel is serial.  Target (specs/dynamics.md 4.8): <= 0.5 s per 1000 s with numba at dt = 5 ms.
+kernel is serial.  Target (docs/dynamics.md 4.8): <= 0.5 s per 1000 s with numba at dt = 5 ms.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ motors 2 and 4 lie on the y-axis and make roll, u2 = l b (w4^2 - w2^2); yaw is t
 imbalance u4 = d (w1^2 - w2^2 + w3^2 - w4^2).
 
 Yaw authority is tiny (d/b ~ 0.011), so a naive per-motor clip of w^2 zeroes a motor pair, loses
-the yaw balance and flips the vehicle (specs/dynamics.md section 3.3).  The inverse therefore
+the yaw balance and flips the vehicle (docs/dynamics.md section 3.3).  The inverse therefore
 saturates by priority: roll/pitch first, then collective thrust, then yaw, then a final clip.
 """
 

@@ -32,7 +32,7 @@ class QuadParams(Validated):
 
     Appendix A labels the kappas backwards: kappa_1..3 ("aerodynamic friction") multiply the
     translational velocities in Eq. 25, kappa_4..6 ("translational drag") the body rates.
-    ``omega_max`` = 600 rad/s (thrust/weight 8.8) is the project's decision (specs/dynamics.md
+    ``omega_max`` = 600 rad/s (thrust/weight 8.8) is the project's decision (docs/dynamics.md
     section 6); ``kinematics`` picks the Euler-rate relation the paper does not give.
     """
 
@@ -99,7 +99,7 @@ def _gain(default: float, unit: str, doc: str) -> float:
 
 @dataclass(frozen=True)
 class Gains(Validated):
-    """Cascade PID of Eq. 27 (specs/dynamics.md section 3.2), in acceleration units.
+    """Cascade PID of Eq. 27 (docs/dynamics.md section 3.2), in acceleration units.
 
     Position loop (100 Hz): P -> clipped velocity setpoint -> PI-D, which equals Eq. 27 while
     nothing clips.  Attitude loop (200 Hz): angle P -> rate setpoint clipped to ``rate_max`` ->
@@ -178,7 +178,7 @@ MODE_CARROT, MODE_STEP = 0, 1
 
 @dataclass(frozen=True)
 class RefConfig(Validated):
-    """How the planned polyline becomes a position reference (specs/dynamics.md section 4.5).
+    """How the planned polyline becomes a position reference (docs/dynamics.md section 4.5).
 
     ``carrot``: a point moving along the polyline at up to ``cruise_mps``, slowed at vertices so
     the velocity jumps by at most ``corner_dv_mps``, held to the steady-flight feasible speed of
@@ -232,7 +232,7 @@ T_MAX_CAP_S = 36000.0  # no flight is simulated for longer than ten hours
 @dataclass(frozen=True)
 class SimConfig(Validated):
     """Fixed-step RK4 at ``dt_s``; attitude loop and mixer every step, position loop and
-    reference every ``pos_period_s``, a log row every 1/``log_hz`` s (specs/dynamics.md 4.3)."""
+    reference every ``pos_period_s``, a log row every 1/``log_hz`` s (docs/dynamics.md 4.3)."""
 
     dt_s: float = param(0.005, range=(1e-4, 0.05), unit="s", doc="RK4 step")
     pos_period_s: float = param(0.01, range=(1e-4, 1.0), unit="s",

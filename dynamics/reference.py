@@ -1,4 +1,4 @@
-"""The position reference between waypoints (the paper leaves it open; specs/dynamics.md 4.5).
+"""The position reference between waypoints (the paper leaves it open; docs/dynamics.md 4.5).
 
 Two modes:
 

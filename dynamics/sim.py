@@ -1,4 +1,4 @@
-"""The fixed-step simulation: one jitted loop over RK4 steps (specs/dynamics.md 4.3).
+"""The fixed-step simulation: one jitted loop over RK4 steps (docs/dynamics.md 4.3).
 
 Per step of ``dt`` (default 5 ms): every ``pos_decimation`` steps the reference and the position
 loop run (100 Hz), every step the attitude loop and the mixer (200 Hz), then the flight metrics

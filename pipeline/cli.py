@@ -1,4 +1,4 @@
-"""The command line: ``python -m pipeline COMMAND ...`` (DESIGN.md section 3.1)."""
+"""The command line: ``python -m pipeline COMMAND ...`` (docs/design.md section 3.1)."""
 
 from __future__ import annotations
 

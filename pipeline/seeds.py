@@ -1,4 +1,4 @@
-"""Seeds keyed by names (DESIGN.md section 4): SHA-256 of the names, never order or ``hash()``.
+"""Seeds keyed by names (docs/design.md section 4): SHA-256 of the names, never order or ``hash()``.
 
 Adding a scenario, an algorithm or a run changes no other mission's streams.
 """

@@ -1,4 +1,4 @@
-"""The Parquet result store (DESIGN.md section 3.2).
+"""The Parquet result store (docs/design.md section 3.2).
 
 ``DIR/tables/<table>/scenario=<id>/algorithm=<id>/run=<NNN>.parquet``, written by the driver
 only: a temp file, fsync, then ``os.replace``.  ``content_sha256`` covers every column that does

@@ -1,6 +1,6 @@
 """One mission as a pure function: plan, fly, verify, and return small Arrow tables.
 
-``run_mission(spec)`` writes nothing; the driver writes what it returns (DESIGN.md section 4).
+``run_mission(spec)`` writes nothing; the driver writes what it returns (docs/design.md section 4).
 Its result depends only on (config, scenario, algorithm, run, code): the seeds are keyed by name.
 """
 

@@ -1,6 +1,6 @@
 """Collision geometry between the drone's straight segments and moving spheres (Eq. 7-13).
 
-Three modes (DESIGN.md section 2):
+Three modes (docs/design.md section 2):
 
 * ``swept`` (default): the closest approach between the drone moving uniformly along the segment
   ``w_i -> w_{i+1}`` during ``[t_i, t_{i+1}]`` and each sphere moving as ``c0 + v t + a t^2 / 2``.
@@ -94,7 +94,7 @@ def paper_discriminant(p0: np.ndarray, p1: np.ndarray, centers_km: np.ndarray,
     ``centers_km`` is (m, 3), or (n, m, 3) when each candidate sees the obstacles at its own time.
 
     ``D_j = 4A (R^2 - d_perp^2)`` where ``d_perp`` is the distance to the infinite line, so it
-    also flags spheres beyond the segment's ends (DESIGN.md erratum 4).
+    also flags spheres beyond the segment's ends (docs/design.md section 5, erratum 4).
     """
     p1 = np.atleast_2d(np.asarray(p1, dtype=np.float64))
     p0 = np.broadcast_to(np.asarray(p0, dtype=np.float64), p1.shape)

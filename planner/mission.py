@@ -1,4 +1,4 @@
-"""Plan one mission waypoint by waypoint (DESIGN.md section 2, "step").
+"""Plan one mission waypoint by waypoint (docs/design.md section 2, "step").
 
 At step i the drone is at ``w_i`` at time ``t_i``; the optimizer solves the per-waypoint problem,
 TOPSIS picks ``w_{i+1}`` among the feasible members of the final archive (or the least-violating

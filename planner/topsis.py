@@ -1,4 +1,4 @@
-"""The modified TOPSIS of Section 3.2 (Eq. 20-24), as specs/analysis.md section 3 fixes it."""
+"""The modified TOPSIS of Section 3.2 (Eq. 20-24), as docs/analysis.md section 3 fixes it."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ def topsis(F: np.ndarray, weights=None, *, cost=None, normalization: str = "sum"
 
     ``normalization="minmax"`` scales each column to [0, 1] instead of Eq. 21: sum
     normalisation ignores scale but not offset, so f1 (12-30 km with a small relative spread)
-    is squashed and the turning angle decides alone (specs/analysis.md section 3).
+    is squashed and the turning angle decides alone (docs/analysis.md section 3).
 
     Returns ``(index, closeness)``: the chosen row and the closeness of every row, both in F's
     order.  Ties within ``tie_tol`` go to the smallest (f1, f2) row.

@@ -1,7 +1,7 @@
 """The world: scenarios of Table 1, obstacle motion and the values the paper leaves open.
 
 A scenario file (``scenarios/s1.toml`` ...) holds Table 1 verbatim plus a ``[world]`` table with
-the defaults of DESIGN.md section 2.  :func:`load_scenario` validates everything and returns an
+the defaults of docs/design.md section 2.  :func:`load_scenario` validates everything and returns an
 immutable :class:`Scenario` in km and s; a bad file raises :class:`ConfigError` naming the file
 and the field.
 """
@@ -83,7 +83,7 @@ class Scenario:
         return int(self.radius_km.shape[0])
 
     def centers_at(self, t_s: float) -> np.ndarray:
-        """Obstacle centres at time ``t_s`` (exact kinematics; DESIGN.md erratum 2)."""
+        """Obstacle centres at time ``t_s`` (exact kinematics; docs/design.md 5, erratum 2)."""
         return self.center_km + self.velocity_kmps * t_s + 0.5 * self.accel_kmps2 * t_s**2
 
     def waypoint_x(self) -> np.ndarray:

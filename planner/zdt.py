@@ -1,6 +1,6 @@
 """ZDT1, ZDT2 and ZDT3 (Zitzler, Deb and Thiele 2000) with their analytic Pareto fronts.
 
-Validation problems for the optimizers (specs/analysis.md section 1.4): two minimised objectives
+Validation problems for the optimizers (docs/analysis.md section 1.4): two minimised objectives
 over ``[0, 1]^d`` for any ``d >= 1``, and a dense sample of the true front to measure IGD / IGD+
 against.  Written from the published definitions:
 

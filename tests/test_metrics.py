@@ -1,4 +1,4 @@
-"""analysis.metrics against specs/analysis.md section 5, plus property tests."""
+"""analysis.metrics against docs/analysis.md section 5, plus property tests."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The typed-in paper tables (analysis.paper): self-consistency, and the paper's own statistics.
 
-Where the paper is inconsistent, the tests pin the inconsistency exactly as specs/analysis.md
+Where the paper is inconsistent, the tests pin the inconsistency exactly as docs/analysis.md
 2.1 lists it, which doubles as a check against typing mistakes: a mistyped cell would add or
 remove an erratum.
 """

@@ -1,4 +1,4 @@
-"""analysis.stats against specs/analysis.md sections 2 and 5, and against scipy."""
+"""analysis.stats against docs/analysis.md sections 2 and 5, and against scipy."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""TOPSIS (Eq. 20-24) against the reference cases of specs/analysis.md section 5."""
+"""TOPSIS (Eq. 20-24) against the reference cases of docs/analysis.md section 5."""
 
 import numpy as np
 import pytest

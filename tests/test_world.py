@@ -28,7 +28,7 @@ def test_table1_verbatim(sid):
     sc = find_scenario(sid)
     assert sc.start_km.tolist() == start and sc.goal_km.tolist() == goal
     assert sc.n_obstacles == m and sc.center_km[0].tolist() == c0
-    # speeds are read as m/s (DESIGN section 2): km/s in the store
+    # speeds are read as m/s (docs/design.md section 2): km/s in the store
     assert np.allclose(sc.velocity_kmps[-1], np.array(v_last) * 1e-3)
     assert np.all(sc.radius_km == 1.25)
     assert sc.world.constraint == "swept" and sc.world.n_waypoints == 20

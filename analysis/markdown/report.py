@@ -86,13 +86,13 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
         out += [f"**{f.caption}**", "", f"![{f.caption}](figures/{f.path.name})", ""]
     if clean is not None:
         out += ["## 6. Paper protocol beside the clean study", "", *clean_lines(clean), ""]
-    out += ["## 7. The paper's errata (DESIGN.md section 5)", "",
+    out += ["## 7. The paper's errata (docs/design.md section 5)", "",
             *[f"{i}. {e}" for i, e in enumerate(ERRATA, start=1)], "",
             "Computed from the paper's own tables (analysis/paper.py):", "",
             *[f"- {line}" for line in paper_checks()], ""]
     out += ["## 8. Method", "",
             "- Fronts: the final archive at planning step 1, feasible members only, raw "
-            "(f1, f2), exact duplicates dropped, non-dominated only (specs/analysis.md).",
+            "(f1, f2), exact duplicates dropped, non-dominated only (docs/analysis.md).",
             "- HV and IGD+ are normalised with the ideal and nadir of the scenario's pooled "
             "reference front (every algorithm and run in the store), so they shift when "
             "missions are added; MS (Table 3) is in raw units.",

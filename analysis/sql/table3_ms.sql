@@ -1,5 +1,5 @@
 -- Table 3: maximum spread of the first-step front, per scenario x algorithm over the runs.
--- MS is MS_D, the bounding-box diagonal of the preprocessed front (specs/analysis.md 1.1);
+-- MS is MS_D, the bounding-box diagonal of the preprocessed front (docs/analysis.md 1.1);
 -- MS_Z (Zitzler's printed M3*) and MS_N (normalised by the pooled reference) are beside it.
 -- Higher is better, so best = max and worst = min. std is the sample SD (NULL for one run).
 SELECT

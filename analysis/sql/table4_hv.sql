@@ -1,5 +1,5 @@
 -- Table 4: hypervolume of the first-step front after pooled min-max normalisation with the
--- ideal and nadir of the scenario's reference front (specs/analysis.md 1.2). Reference point
+-- ideal and nadir of the scenario's reference front (docs/analysis.md 1.2). Reference point
 -- (1.1, 1.1) is the documented default (maximum 1.21); (1, 1) is the paper's [0, 1] scale.
 -- IGD+ (normalised, against the reference front; lower is better, inf for an empty front).
 -- Higher HV is better: best = max, worst = min.

@@ -1,5 +1,5 @@
 -- Table 5: C(A, B), the share of B's first-step front weakly dominated by A's
--- (specs/analysis.md 1.3), runs paired by run index. A is `algorithm`, B is `versus`.
+-- (docs/analysis.md 1.3), runs paired by run index. A is `algorithm`, B is `versus`.
 -- C is NULL when B's front is empty; n_valid counts the runs where it is defined.
 -- As the paper prints it, best = max and worst = min, whichever side that favours.
 SELECT
