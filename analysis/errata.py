@@ -1,4 +1,4 @@
-"""The paper's errata: the fixed list of how the project reads them (DESIGN.md section 5),
+"""The paper's errata: the fixed list of how the project reads them (docs/design.md section 5),
 and the checks computed on the paper's own published tables (analysis.paper).
 
 The list is documentation, not findings; the checks recompute what the paper prints (rank
@@ -19,12 +19,12 @@ ERRATA = (
     "Eq. 7 writes x_{i-1} where the text means the segment w_i -> w_{i+1}.",
     "Eq. 13 tests the infinite line at one instant; the text means the segment, and the "
     "obstacle moves (default constraint: swept closest approach).",
-    "Eqs. 16-18 (MOMVO) are garbled; read as in specs/optimizers.md section 3 (wormhole "
+    "Eqs. 16-18 (MOMVO) are garbled; read as in docs/optimizers.md section 3 (wormhole "
     "Best +- TDR((ub-lb) r4 + lb), second branch r3 >= 0.5, TDR = 1 - t^(1/p)/T^(1/p), p = 6).",
     "Table 1, scenario 3: the last speed [3, 0.5, 0, 2] has four components; read as "
     "[3, 0.5, 2].",
     "Table 1 prints speeds in km/s (read as m/s); R, dt, n, bounds, mu, archive size and p are "
-    "not given (DESIGN section 2 fixes them).",
+    "not given (docs/design.md section 2 fixes them).",
     "Table 6: Best > Mean (scenario 2), best path lengths below the straight-line lower bound "
     "(scenarios 3 and 5), most STD cells impossible for 10 runs (checked below).",
     "Section 5 calls F_F = 27.25 the elapsed-time statistic; it is the path-length one "
@@ -49,7 +49,7 @@ def paper_checks() -> list[str]:
                    f"({key}): rank sums {'match' if same else 'DO NOT match'} the printed ones; "
                    f"F_F = {r.iman_davenport:.4f} (printed {paper.CRITICAL_VALUES[ff]}), LSD = "
                    f"{r.lsd:.4f} (printed {paper.CRITICAL_VALUES[lsd]}), critical F = "
-                   f"{r.critical_f:.4f} (printed 3.01).")
+                   f"{r.critical_f:.4f} (printed {paper.CRITICAL_VALUES['f_crit']}).")
     bad: dict[str, int] = {}
     total: dict[str, int] = {}
 
@@ -68,8 +68,8 @@ def paper_checks() -> list[str]:
             check("Table 6 ET", paper.TABLE6_ET[s][alg], False)
     for cell in paper.TABLE5_C.values():
         check("Table 5 C", cell, True)
-    out.append("Printed STD impossible for 10 runs with the printed best, mean and worst "
-               "(range / sqrt(20) <= SD <= Bhatia-Davis bound): "
+    out.append(f"Printed STD impossible for {paper.N_RUNS} runs with the printed best, mean "
+               f"and worst (range / sqrt({2 * paper.N_RUNS}) <= SD <= Bhatia-Davis bound): "
                + ", ".join(f"{k} {bad.get(k, 0)} of {total[k]}" for k in total) + ".")
     outside = [f"{s} {paper.LABELS[a]} {name}" for s in paper.SCENARIOS
                for a in paper.ALGORITHMS

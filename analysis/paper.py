@@ -1,8 +1,9 @@
 """The paper's published Tables 3-10, typed in once from its text, keyed by the project's ids.
 
-Values are exactly as printed (errata included; DESIGN section 5 and specs/analysis.md 2.1 list
-them), so the report can print the paper's value beside ours. Printed leading zeros
-("06.5371") are dropped and trailing zeros are not kept: these are numbers, not strings.
+Values are exactly as printed (errata included; docs/design.md section 5 and
+docs/analysis.md 2.1 list them), so the report can print the paper's value beside ours.
+Printed leading zeros ("06.5371") are dropped and trailing zeros are not kept: these are
+numbers, not strings.
 Only plain Python: importing this module costs nothing.
 
 Layout, all plain dicts:
@@ -28,6 +29,7 @@ LABELS: dict[str, str] = {
     "nsga2": "NSGA-II",  # printed "NSGAI" in Tables 2-6
     "mopso": "MOPSO",
 }
+PROPOSED = "momvo"  # the paper's proposed method: its claims are about it, Holm's control
 STATS: tuple[str, ...] = ("best", "mean", "worst", "std")
 N_RUNS = 10  # Section 5: "all algorithms are independently executed 10 times"
 ALPHA = 0.05

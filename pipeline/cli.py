@@ -1,4 +1,4 @@
-"""The command line: ``python -m pipeline COMMAND ...`` (DESIGN.md section 3.1)."""
+"""The command line: ``python -m pipeline COMMAND ...`` (docs/design.md section 3.1)."""
 
 from __future__ import annotations
 
@@ -173,10 +173,10 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from analysis.report import build_report, status_line
+    from pipeline.report import build_report
 
-    path = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
-    print(f"report: {path} ({status_line(Path(args.dir))})")
+    built = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
+    print(f"report: {built.path} ({built.status})")
     return 0
 
 

@@ -9,5 +9,6 @@ SELECT
     hv_ref_1_1,
     igd_plus
 FROM metrics
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
          algorithm, run;

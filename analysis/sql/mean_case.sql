@@ -9,5 +9,6 @@ SELECT scenario, algorithm, run, path_length_km, mean_km
 FROM m
 QUALIFY row_number() OVER (PARTITION BY scenario, algorithm
                            ORDER BY abs(path_length_km - mean_km), run) = 1
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = m.algorithm) NULLS LAST,
          algorithm;

@@ -9,5 +9,6 @@ SELECT
     planning_wall_s,
     mission_time_wall_s
 FROM missions
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
          algorithm, run;

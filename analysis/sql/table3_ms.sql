@@ -1,5 +1,5 @@
 -- Table 3: maximum spread of the first-step front, per scenario x algorithm over the runs.
--- MS is MS_D, the bounding-box diagonal of the preprocessed front (specs/analysis.md 1.1);
+-- MS is MS_D, the bounding-box diagonal of the preprocessed front (docs/analysis.md 1.1);
 -- MS_Z (Zitzler's printed M3*) and MS_N (normalised by the pooled reference) are beside it.
 -- Higher is better, so best = max and worst = min. std is the sample SD (NULL for one run).
 SELECT
@@ -16,5 +16,6 @@ SELECT
     count_if(front_size = 0) AS empty_fronts
 FROM metrics
 GROUP BY scenario, algorithm
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
          algorithm;

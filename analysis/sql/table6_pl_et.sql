@@ -30,5 +30,6 @@ SELECT
     stddev_samp(planning_wall_s) AS planning_std
 FROM missions
 GROUP BY scenario, algorithm
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
          algorithm;

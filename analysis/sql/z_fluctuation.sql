@@ -14,5 +14,6 @@ per_run AS (
 SELECT scenario, algorithm, count(*) AS n, avg(z_travel_km) AS z_travel_km
 FROM per_run
 GROUP BY scenario, algorithm
-ORDER BY scenario, list_position(['mssa', 'momvo', 'mogwo', 'nsga2', 'mopso'], algorithm),
+ORDER BY scenario,
+         (SELECT position FROM algorithms AS o WHERE o.algorithm = per_run.algorithm) NULLS LAST,
          algorithm;
