@@ -92,7 +92,8 @@ def hypervolume(F: ArrayLike, ref: ArrayLike) -> float:
 def normalize(F: ArrayLike, ideal: ArrayLike, nadir: ArrayLike) -> np.ndarray:
     """Min-max normalise F with f' = (f - ideal) / (nadir - ideal) (spec 1.2, candidate (a)).
 
-    An objective whose range is 0 is divided by 1 instead, so it is only shifted.
+    An objective whose range is 0 (or subnormal, which no division survives) is divided by 1
+    instead, so it is only shifted.
     """
     P = _as_front(F)
     lo = np.asarray(ideal, dtype=float)
@@ -107,7 +108,7 @@ def normalize(F: ArrayLike, ideal: ArrayLike, nadir: ArrayLike) -> np.ndarray:
         raise ValueError("nadir must be >= ideal componentwise")
     _check_same_m(P, lo[None, :])
     scale = hi - lo
-    scale[scale == 0] = 1.0
+    scale[scale < np.finfo(float).tiny] = 1.0
     return (P - lo) / scale
 
 

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from analysis.metrics import (
@@ -340,6 +340,7 @@ def test_preprocess_matches_brute_force_3d(points):
 
 @settings(max_examples=100, deadline=None)
 @given(st.lists(float_fronts, min_size=1, max_size=4))
+@example(fronts=[[(0.0, -1.0), (1.0, 0.0), (-5e-324, 0.0)]])  # a subnormal range: once inf
 def test_reference_front_covers_every_front(fronts):
     arrays = [_arr(f) for f in fronts]
     ref = reference_front(arrays)
