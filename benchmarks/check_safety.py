@@ -43,7 +43,7 @@ SELECT count(*) AS missions,
 FROM missions
 """
 STEPS = """
-SELECT avg((front_feasible = 0)::int) FILTER (NOT forced) AS before_fallback,
+SELECT avg((fallback <> 'none')::int) FILTER (NOT forced) AS before_fallback,
        avg((NOT feasible)::int) FILTER (NOT forced) AS after_fallback,
        count(*) FILTER (fallback = 'wait') AS waits,
        count(*) FILTER (fallback = 'resolve') AS resolves,
