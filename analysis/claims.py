@@ -140,21 +140,24 @@ def _rank_claims(ra: RankAnalysis, tab: str, pairs_tab: str,
 
 
 def _mission_claim(missions: pd.DataFrame) -> Claim:
+    """Judged from `success` (reached the goal, no flown collision), with the planned
+    collisions beside it: a plan that enters a sphere is a failure of the planner even when the
+    flight happens to miss it."""
     n = len(missions)
-    nogoal = int((~missions["reached_goal"].astype(bool)).sum())
-    coll = missions[missions["collisions_flown"] > 0]
-    by_alg = ", ".join(f"{L.get(a, a)} {len(g)}" for a, g in coll.groupby("algorithm"))
-    ok = nogoal == 0 and coll.empty
-    planned_ok = int((coll["planned_min_clearance_km"] >= 0).sum())
+    if "success" in missions:  # stores of the first version have no success column
+        success = missions["success"].astype(bool)
+    else:
+        success = missions["reached_goal"].astype(bool) & (missions["collisions_flown"] == 0)
+    failed = missions[~success]
+    planned = missions[missions["planned_min_clearance_km"] < 0]
+    by_alg = ", ".join(f"{L.get(a, a)} {len(g)}" for a, g in failed.groupby("algorithm"))
+    ok = failed.empty and planned.empty
     return Claim(
         "Section 5: all algorithms complete the mission avoiding all moving obstacles",
         "holds" if ok else "does not hold",
-        f"{n - nogoal} of {n} missions reach the goal; {len(coll)} of {n} flown "
-        f"trajectories enter an obstacle (radius R, no margin)"
-        + (f": {by_alg}" if by_alg else "")
-        + (f"; in {planned_ok} of them the planned path itself stays clear, so the flight "
-           "(its timing or its deviation from the plan) brings the contact" if len(coll)
-           else "") + ".")
+        f"{int(success.sum())} of {n} missions succeed (reach the goal with no flown "
+        f"collision, radius R, no margin)" + (f"; the failures: {by_alg}" if by_alg else "")
+        + f"; {len(planned)} of {n} planned paths enter a sphere.")
 
 
 def _few_solutions_claim(t3: pd.DataFrame) -> Claim:

@@ -41,7 +41,7 @@ from analysis.tables import Skipped, Table, build_tables
 from analysis.verdict import Findings, findings
 
 QUERIES = ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "scores", "runs",
-           "front_runs", "mean_case", "z_fluctuation")
+           "front_runs", "mean_case", "z_fluctuation", "outcomes")
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +56,7 @@ class Results:
     findings: Findings
     figures: list[figures.FigureFile]
     no_scenarios: bool  # no manifest: Figs. 4-9 and the animation are left out
+    outcomes: pd.DataFrame | None  # successes and collisions per scenario x algorithm
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
@@ -65,14 +66,14 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"], q["table4_hv"])}
     levels = run_levels(q["runs"], q["front_runs"])
     tables, skipped = build_tables(q, analyses, inv.runs)
-    missions = (con.execute("SELECT scenario, algorithm, run, reached_goal, collisions_flown, "
-                            "planned_min_clearance_km FROM missions ORDER BY ALL").df())
+    missions = con.execute("SELECT * FROM missions ORDER BY scenario, algorithm, run").df()
     claims = paper_claims(q["table3_ms"], q["table4_hv"], q["table5_c"], q["table6_pl_et"],
                           q["z_fluctuation"], analyses, missions)
     scenarios = inv.scenarios()
     figs = _figures(con, scenarios, q, analyses, figures_dir, gif_frames)
     return Results(failures, analyses, all_criterion_tests(analyses, levels), tables, skipped,
-                   findings(q, analyses, levels, claims, inv.partial), figs, not scenarios)
+                   findings(q, analyses, levels, claims, inv.partial), figs, not scenarios,
+                   q["outcomes"])
 
 
 def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],

@@ -63,7 +63,7 @@ EXPECTED_ROWS = {
     "table5_c": N_SCEN * N_ALG * (N_ALG - 1), "table6_pl_et": N_SCEN * N_ALG,
     "scores": N_SCEN * N_ALG, "runs": N_SCEN * N_ALG * N_RUNS,
     "front_runs": N_SCEN * N_ALG * N_RUNS, "mean_case": N_SCEN * N_ALG,
-    "z_fluctuation": N_SCEN * N_ALG,
+    "z_fluctuation": N_SCEN * N_ALG, "outcomes": N_SCEN * N_ALG,
 }
 
 
@@ -324,3 +324,20 @@ def test_literal_config_reads_the_paper_literally():
     assert lit.scenario("s3").world.constraint == "paper"
     same = ("seed", "scenarios", "algorithms", "runs", "pop_size", "iterations", "variant")
     assert all(getattr(lit, k) == getattr(paper_cfg, k) for k in same)
+
+
+def test_the_report_counts_successes_and_collisions_per_cell(built, study):
+    """The outcomes table is the missions' own status, counted (issue 11: honest status)."""
+    con = connect(study)
+    try:
+        rows = con.execute("SELECT scenario, algorithm, count(*) FILTER (success), "
+                           "count(*) FILTER (status = 'collision') FROM missions "
+                           "GROUP BY ALL").fetchall()
+    finally:
+        con.close()
+    text = built.read_text()
+    assert "### Outcomes" in text
+    for s, a, ok, hit in rows:
+        row = next(line for line in text.splitlines()
+                   if line.startswith(f"| {s} | {paper.label(a)} | {N_RUNS} |"))
+        assert row.split(" | ")[3:5] == [str(ok), str(hit)]

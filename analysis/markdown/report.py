@@ -58,6 +58,24 @@ def clean_lines(c: CleanComparison | str) -> list[str]:
     return lines
 
 
+def outcome_lines(res: Results) -> list[str]:
+    """Successes and collisions per scenario and algorithm (the missions' `status`)."""
+    o = res.outcomes
+    if o is None or o.empty:
+        return []
+    header = ["scenario", "algorithm", "missions", "successes", "collisions",
+              "planned collisions", "infeasible steps", "steps a fallback made feasible"]
+    rows = [[r.scenario, paper.label(r.algorithm), r.missions, r.successes, r.collisions,
+             r.planned_collisions, r.infeasible_steps, r.fallback_steps]
+            for r in o.itertuples()]
+    total = o[["missions", "successes", "collisions"]].sum()
+    return ["### Outcomes", "",
+            f"{total.successes} of {total.missions} missions succeed (reach the goal with no "
+            f"flown collision); {total.collisions} end in a collision (the planned path or the "
+            "flight enters a sphere, radius R, no margin). `analysis/sql/outcomes.sql`.", "",
+            md_table(header, rows), ""]
+
+
 def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str | None) -> str:
     """report.md; with no results (no complete mission) only the store's status."""
     name = (inv.manifest or {}).get("study", inv.root.name)
@@ -71,6 +89,7 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
     out += findings_section(res.findings)
     out += ["## 2. The store", "", *[f"- {line}" for line in status_lines(inv)],
             *provenance_lines(inv), ""]
+    out += outcome_lines(res)
     out += ["## 3. Tables 3-10 (ours beside the paper's)", "",
             "Each table is also in `tables/<name>.csv` (long form, the paper's value in "
             "`paper_*` columns) and `tables/<name>.md`; the queries are `analysis/sql/"
