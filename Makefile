@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install test lint study smoke report sql bench verify clean
+.PHONY: install test lint study smoke report sql bench verify clean index
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -32,15 +32,26 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 
+# The reading family: the paper as written, one study per contested reading, the clean
+# protocol. `make study` runs every study not yet complete, reports each, then writes the index
+# results/README.md (docs/design.md section 6).
+FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean
+
 study: $(STAMP)
-	$(PY) -m pipeline run configs/paper.toml --out $(STUDY)
-	$(PY) -m pipeline report $(STUDY)
+	@for c in $(FAMILY); do \
+	  $(PY) -m pipeline run configs/$$c.toml --out results/$$c && \
+	  $(PY) -m pipeline report results/$$c || exit 1; \
+	done
+	$(PY) -m pipeline index results
 
 smoke: $(STAMP)
 	$(PY) -m pipeline run configs/smoke.toml --out results/smoke
 
 report: $(STAMP)
 	$(PY) -m pipeline report $(STUDY)
+
+index: $(STAMP)
+	$(PY) -m pipeline index results
 
 sql: $(STAMP)
 	@test -n "$(Q)" || { echo 'usage: make sql Q="SELECT ..." [STUDY=results/paper]'; exit 2; }

@@ -172,6 +172,14 @@ def _schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def _index(args: argparse.Namespace) -> int:
+    from pipeline.family import build_index
+
+    path, ix = build_index(Path(args.dir))
+    print(f"index: {path} ({len(ix.studies)} studies: {', '.join(s.name for s in ix.studies)})")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     from pipeline.report import build_report
 
@@ -215,6 +223,11 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
     d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
     d.set_defaults(func=_schema)
+    x = sub.add_parser("index", help="write DIR/README.md, the index of the studies in DIR "
+                       "(the reading family)")
+    x.add_argument("dir", nargs="?", default="results", help="folder of studies (default "
+                   "results)")
+    x.set_defaults(func=_index)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, tables, figures)")
     p.add_argument("dir", help="study folder")
     p.set_defaults(func=_report)
