@@ -317,13 +317,20 @@ def test_compress_missing_and_cd_groups():
     assert cd_groups([1.0, 3.0], 1.0) == []
 
 
-def test_literal_config_reads_the_paper_literally():
-    paper_cfg = load_config(ROOT / "configs" / "paper.toml")
-    lit = load_config(ROOT / "configs" / "literal.toml")
-    assert lit.name == "literal" and lit.flight == {"paper_literal": True}
-    assert lit.scenario("s3").world.constraint == "paper"
-    same = ("seed", "scenarios", "algorithms", "runs", "pop_size", "iterations", "variant")
-    assert all(getattr(lit, k) == getattr(paper_cfg, k) for k in same)
+@pytest.mark.parametrize("name, factor", [
+    ("topsis-minmax", "world.topsis_normalization = 'minmax'"),
+    ("heading-goal", "world.initial_heading = 'goal'"),
+    ("constraint-printed", "world.constraint = 'paper'"),
+    ("flight-pid", "flight.paper_literal = True"),
+])
+def test_each_reading_of_the_family_changes_one_factor_against_paper(name, factor):
+    from analysis.family import changes
+
+    base = load_config(ROOT / "configs" / "paper.toml")
+    cfg = load_config(ROOT / "configs" / f"{name}.toml")
+    assert cfg.name == name and changes(cfg.to_dict(), base.to_dict()) == [factor]
+    assert (cfg.scenarios, cfg.algorithms, cfg.runs) == (base.scenarios, base.algorithms,
+                                                         base.runs)
 
 
 def test_the_report_counts_successes_and_collisions_per_cell(built, study):
