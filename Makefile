@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install test lint study smoke report sql bench verify clean index
+.PHONY: install test lint study smoke report sql bench verify clean index sweep
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -52,6 +52,10 @@ report: $(STAMP)
 
 index: $(STAMP)
 	$(PY) -m pipeline index results
+
+# The budget sweep: paper and topsis-minmax at 10x10 ... 100x200 (results/sweep/README.md).
+sweep: $(STAMP)
+	$(PY) -m pipeline sweep --out results/sweep
 
 sql: $(STAMP)
 	@test -n "$(Q)" || { echo 'usage: make sql Q="SELECT ..." [STUDY=results/paper]'; exit 2; }

@@ -290,6 +290,47 @@ def nemenyi_p_values(X: ArrayLike) -> np.ndarray:
     return p
 
 
+def wilcoxon_holm(X: ArrayLike, alpha: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """Wilcoxon signed-rank tests of every pair of treatments over the blocks of X (blocks x
+    treatments), two-sided, Holm-adjusted over the k (k - 1) / 2 pairs.
+
+    Returns (p, p_holm), both k x k and symmetric with 1 on the diagonal. A pair whose
+    differences are all zero has p = 1 (nothing to test). Zero differences are dropped
+    (Wilcoxon's own rule), as scipy's default does.
+    """
+    A = _as_blocks(X)
+    k = A.shape[1]
+    p = np.ones((k, k))
+    pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
+    raw = []
+    for i, j in pairs:
+        d = A[:, i] - A[:, j]
+        raw.append(1.0 if not np.any(d != 0) else float(stats.wilcoxon(d).pvalue))
+    adj = holm(np.array(raw)) if raw else np.array([])
+    p_holm = np.ones((k, k))
+    for (i, j), r, h in zip(pairs, raw, adj, strict=True):
+        p[i, j] = p[j, i] = r
+        p_holm[i, j] = p_holm[j, i] = h
+    return p, p_holm
+
+
+def bootstrap_mean_ci(x: ArrayLike, *, level: float = 0.95, resamples: int = 2000,
+                      seed: int = 20260101) -> tuple[float, float, float]:
+    """(mean, low, high): the sample mean and its percentile bootstrap interval.
+
+    The resampling generator is seeded, so the interval is the same on every run; NaN values
+    are dropped, and an empty sample gives NaN for all three.
+    """
+    a = _as_sample(x)
+    if a.size == 0:
+        return (float("nan"),) * 3
+    rng = np.random.default_rng(seed)
+    means = a[rng.integers(0, a.size, size=(resamples, a.size))].mean(axis=1)
+    tail = (1.0 - level) / 2.0
+    lo, hi = np.quantile(means, [tail, 1.0 - tail])
+    return float(a.mean()), float(lo), float(hi)
+
+
 # --------------------------------------------------------------------------- run level (2.2)
 
 

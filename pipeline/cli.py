@@ -172,6 +172,18 @@ def _schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from pipeline.sweep import parse_budget, reading_configs, run_sweep
+
+    budgets = [parse_budget(b) for b in args.budgets]
+    if args.runs is not None and args.runs < 1:
+        raise ConfigError(f"--runs: must be >= 1, got {args.runs}")
+    path = run_sweep(Path(args.out), reading_configs(args.readings), budgets, args.runs,
+                     executor=args.executor, workers=args.workers)
+    print(f"sweep: {path}")
+    return 0
+
+
 def _index(args: argparse.Namespace) -> int:
     from pipeline.family import build_index
 
@@ -223,6 +235,19 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
     d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
     d.set_defaults(func=_schema)
+    from pipeline.sweep import BUDGETS, READINGS
+
+    w = sub.add_parser("sweep", help="the budget sweep: readings x budgets, then the sweep's "
+                       "report OUT/README.md")
+    w.add_argument("--out", default="results/sweep")
+    w.add_argument("--readings", nargs="+", default=list(READINGS),
+                   help="configs/<reading>.toml (default: paper topsis-minmax)")
+    w.add_argument("--budgets", nargs="+", default=[f"{n}x{t}" for n, t in BUDGETS],
+                   help="POPxITERATIONS each (default: 10x10 20x25 30x50 50x100 100x200)")
+    w.add_argument("--runs", type=int, help="runs per cell (default: the config's)")
+    w.add_argument("--executor", choices=["ray", "serial"], default="ray")
+    w.add_argument("--workers", type=int, default=2)
+    w.set_defaults(func=_sweep)
     x = sub.add_parser("index", help="write DIR/README.md, the index of the studies in DIR "
                        "(the reading family)")
     x.add_argument("dir", nargs="?", default="results", help="folder of studies (default "
