@@ -1,7 +1,7 @@
 """MOGWO (specs/optimizers.md section 5): grid, leaders, deletion, budgets, seeds, ZDT1 quality.
 
-The compiled kernels of planner/optimizers/mogwo.py are checked against the numpy machinery of
-planner/optimizers/archive.py (section 2.3) where both compute the same thing.
+The grid archive it uses is checked against its numpy oracle in tests/test_archive.py; here the
+MOGWO column of section 2.3 (nGrid - 1 edges) and MOGWO's own leader draw and archive update.
 """
 
 from __future__ import annotations
@@ -10,23 +10,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mogwo as G
+from planner.optimizers.archive import grid, nondominated_mask
 from planner.zdt import zdt1
-
-
-class ScriptedRng:
-    """Stands in for a Generator where archive.py spins ``rng.random()`` one value at a time."""
-
-    def __init__(self, values):
-        self.values = iter(values)
-
-    def random(self, size=None):
-        assert size is None
-        return next(self.values)
 
 
 def coarse(U: np.ndarray) -> np.ndarray:
@@ -51,52 +41,24 @@ def spins(n: int) -> np.ndarray:
 def test_grid_has_nine_edges_and_ten_cells_per_objective():
     F = np.array([[0.0, 10.0], [1.0, 5.0], [2.0, 0.0]])
     n_edges = DEFAULT_N_GRID - 1
-    edges = G.grid_edges_jit(F, n_edges, 0.1)
+    edges = grid.edges(F, n_edges, 0.1)
     assert edges.shape == (2, 9)
-    np.testing.assert_array_equal(edges, A.grid_edges(F, 9, 0.1))  # bit for bit
+    np.testing.assert_array_equal(edges, O.grid_edges(F, 9, 0.1))  # bit for bit
     # inflated range: [min - 0.1 range, max + 0.1 range]
     np.testing.assert_allclose(edges[0, [0, -1]], [-0.2, 2.2])
     np.testing.assert_allclose(edges[1, [0, -1]], [-1.0, 11.0])
     e = edges[0]
     values = np.array([e[0] - 1.0, e[0], (e[0] + e[1]) / 2, e[1], e[4], e[-2], e[-1], 1e9])
-    sub = G.grid_index_jit(np.column_stack([values, np.full(len(values), e[0] - 5)]),
+    sub = grid.index(np.column_stack([values, np.full(len(values), e[0] - 5)]),
                            np.vstack([e, e])) // 10
     # below the first edge: open cell 0; at an edge: the cell above it (side="right");
     # at or beyond the last edge: open cell 9.  10 cells: 8 inner + 2 open.
     np.testing.assert_array_equal(sub, [0, 1, 1, 2, 5, 8, 9, 9])
-    assert G.grid_index_jit(np.array([[e[0] - 1, 1e9]]), np.vstack([e, e]))[0] == 0 * 10 + 9
-
-
-def test_grid_index_matches_archive():
-    rng = np.random.default_rng(0)
-    for n in (1, 3, 50, 150):
-        F = rng.random((n, 2)) * [3.0, 7.0]
-        edges = G.grid_edges_jit(F, 9, 0.1)
-        np.testing.assert_array_equal(edges, A.grid_edges(F, 9, 0.1))
-        probe = np.vstack([F, rng.random((40, 2)) * 12 - 3, edges.T])
-        np.testing.assert_array_equal(G.grid_index_jit(probe, edges), A.grid_index(probe, edges))
-    # a single member: zero range, every edge at the value, which lands in the top open cell
-    one = np.array([[0.5, 0.5]])
-    assert G.grid_index_jit(one, G.grid_edges_jit(one, 9, 0.1))[0] == 9 * 10 + 9
+    assert grid.index(np.array([[e[0] - 1, 1e9]]), np.vstack([e, e]))[0] == 0 * 10 + 9
 
 
 # ------------------------------------------------------------------------------------------
-# roulettes (2.4) and leader selection
-
-
-def test_yarpiz_wheel_matches_archive_and_falls_back():
-    rng = np.random.default_rng(1)
-    for _ in range(300):
-        w = rng.integers(1, 9, int(rng.integers(1, 7))).astype(float) ** -4.0
-        u = rng.random()
-        assert G.wheel_yarpiz(w, u) == A.roulette_yarpiz(w, ScriptedRng([u]))
-    # undefined wheels fall back to the first occupied cell, as roulette_yarpiz returns 0
-    assert G.wheel_yarpiz(np.array([np.inf, 1.0]), 0.5) == 0
-    assert A.roulette_yarpiz(np.array([np.inf, 1.0]), ScriptedRng([0.5])) == 0
-    assert A.roulette_yarpiz(np.zeros(3), ScriptedRng([0.5])) == 0
-    assert G.wheel_yarpiz(np.array([0.0, np.inf, 2.0]), 0.5) == 1  # first *occupied* slot
-    assert G.wheel_yarpiz(np.array([0.0, 2.0, 2.0]), 1.0) == 2  # u = 1 is the last sum
-    assert G.wheel_yarpiz(np.zeros(3), 0.5) == -1  # nothing occupied: no cell at all
+# leader selection
 
 
 def test_leader_weights_favour_sparse_cells():
@@ -165,16 +127,6 @@ def test_wolf_move_by_hand():
     assert not np.allclose(expected(True), expected(False))
 
 
-def test_grid_deletion_thins_crowded_cells():
-    cells = np.array([1] * 8 + [2, 3])
-    u = np.random.default_rng(3).random(2 * 3)
-    alive = G.delete_by_grid_jit(cells, 3, u, 2.0)
-    assert alive.sum() == 7
-    survivors = np.bincount(cells[alive], minlength=4)
-    assert survivors[1] >= 5  # weights 64:1:1, then 49:1:1, 36:1:1
-    assert G.delete_by_grid_jit(cells, 10, np.full(20, 0.5), 2.0).sum() == 0
-
-
 # ------------------------------------------------------------------------------------------
 # archive update: duplicates, grid lag
 
@@ -184,20 +136,20 @@ def test_reference_keeps_duplicates_clean_dedupes():
     F = np.array([[0.0, 1.0], [0.0, 1.0], [0.5, 0.3], [0.5, 0.3 + 1e-13]])
     empty_X, empty_F, no_edges = np.empty((0, 2)), np.empty((0, 2)), np.empty((2, 9))
     u = np.zeros(8)
-    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 9, 0.1, 2.0,
-                                   False, 1e-12, True)
+    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 0.1, 2.0, -1.0,
+                                   True)
     assert len(FA) == 3  # DetermineDomination: the copies stand [quirk]; 0.3 + 1e-13 dominated
-    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 9, 0.1, 2.0,
-                                   True, 1e-12, True)
+    _, FA, _, _ = G.update_archive(empty_X, empty_F, no_edges, X, F, u, 100, 0.1, 2.0, 1e-12,
+                                   True)
     assert len(FA) == 2
     # near-duplicates within the tolerance: the earliest one (the archive's) stays
     Xa, Fa = X[2:3], F[2:3]
     Fn = np.array([[0.5 - 1e-13, 0.3 + 5e-13], [0.2, 0.6]])
-    keep = A.nondominated_mask(np.vstack([Fa, Fn]), "keep")
-    _, FA, _, _ = G.update_archive(Xa, Fa, G.grid_edges_jit(Fa, 9, 0.1), X[:2], Fn, u, 100, 9,
-                                   0.1, 2.0, True, 1e-12, True)
+    keep = nondominated_mask(np.vstack([Fa, Fn]), "keep")
+    _, FA, _, _ = G.update_archive(Xa, Fa, grid.edges(Fa, 9, 0.1), X[:2], Fn, u, 100, 0.1, 2.0,
+                                   1e-12, True)
     survivors = np.vstack([Fa, Fn])[keep]
-    np.testing.assert_array_equal(FA, survivors[A.dedupe_mask(survivors, 1e-12)])
+    np.testing.assert_array_equal(FA, survivors[O.dedupe_mask(survivors, 1e-12)])
     np.testing.assert_array_equal(FA, [[0.5, 0.3], [0.2, 0.6]])
 
 
@@ -206,17 +158,18 @@ def test_grid_rebuilt_after_overflow_and_reference_indices_lag():
     x = np.sort(rng.random(30))
     F = np.column_stack([x, 1 - np.sqrt(x)])
     X = np.column_stack([x, np.zeros(30)])
-    old = G.grid_edges_jit(F[:5] * 0.5, 9, 0.1)  # a stale grid, as after early iterations
+    old = grid.edges(F[:5] * 0.5, 9, 0.1)  # a stale grid, as after early iterations
     u = rng.random(60)
     for clean in (False, True):
         XA, FA, cells, edges = G.update_archive(np.empty((0, 2)), np.empty((0, 2)), old, X, F,
-                                                u, 10, 9, 0.1, 2.0, clean, 1e-12, clean)
+                                                u, 10, 0.1, 2.0, 1e-12 if clean else -1.0,
+                                                clean)
         assert len(FA) == 10
-        np.testing.assert_array_equal(edges, A.grid_edges(FA, 9, 0.1))  # rebuilt on overflow
+        np.testing.assert_array_equal(edges, O.grid_edges(FA, 9, 0.1))  # rebuilt on overflow
         if clean:
-            np.testing.assert_array_equal(cells, A.grid_index(FA, edges))
+            np.testing.assert_array_equal(cells, O.grid_index(FA, edges))
         else:  # indexed on the grid of the merge, re-indexed only next iteration [quirk]
-            np.testing.assert_array_equal(cells, A.grid_index(FA, old))
+            np.testing.assert_array_equal(cells, O.grid_index(FA, old))
 
 
 # ------------------------------------------------------------------------------------------
@@ -289,9 +242,9 @@ def test_archive_invariants(seed, pop, iters, cap, variant, fun):
                    rng=np.random.default_rng(seed), variant=variant, archive_size=cap)
     assert 1 <= len(res.F) <= cap
     assert res.n_evals == pop * (iters if variant == "clean" else iters + 1)
-    assert A.nondominated_mask(res.F, "keep").all()  # no member dominated by another
+    assert nondominated_mask(res.F, "keep").all()  # no member dominated by another
     if variant == "clean":
-        assert A.dedupe_mask(res.F, 1e-12).all()
+        assert O.dedupe_mask(res.F, 1e-12).all()
     np.testing.assert_array_equal(fun(res.X), res.F)  # X and F stay paired
     assert np.all((res.X >= 0) & (res.X <= 1))
 

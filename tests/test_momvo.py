@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
+from planner.optimizers.archive import nondominated_mask
 from planner.optimizers.momvo import normalized_inflation, tdr, wep, white_holes
 from planner.zdt import zdt1, zdt_front
 
@@ -29,7 +30,7 @@ def test_white_hole_is_always_the_first_universe_for_positive_objectives():
     assert np.all(k == 0)
     # the same answer from the scalar Mirjalili wheel it stands for
     for _ in range(200):
-        assert max(A.roulette_mirjalili(-I_sorted[:, 0], rng), 0) == 0
+        assert max(O.roulette_mirjalili(-I_sorted[:, 0], rng), 0) == 0
 
 
 def test_white_holes_match_the_scalar_wheel_for_positive_weights():
@@ -48,7 +49,7 @@ def test_budget_and_archive(variant):
                    rng=np.random.default_rng(3), variant=variant)
     assert res.n_evals == 5000
     assert 1 <= len(res.F) <= 100
-    assert A.nondominated_mask(res.F, "keep").all()
+    assert nondominated_mask(res.F, "keep").all()
     assert np.allclose(zdt1(res.X), res.F)  # the archive's X and F agree (row-1 bug fixed)
 
 
@@ -65,7 +66,7 @@ def test_archive_invariants(seed, pop, iters, variant):
     res = minimize("momvo", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
                    rng=np.random.default_rng(seed), variant=variant, archive_size=15)
     assert len(res.F) <= 15 and res.n_evals == pop * iters
-    assert A.nondominated_mask(res.F, "first").all()  # no dominated member, no duplicate
+    assert nondominated_mask(res.F, "first").all()  # no dominated member, no duplicate
 
 
 def test_quality_on_zdt1_beats_random_search():

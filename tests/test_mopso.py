@@ -1,7 +1,7 @@
 """MOPSO, Yarpiz YPEA121 (specs/optimizers.md section 6) and its section 12 unit checks.
 
-The compiled kernels are checked against the shared, plain-numpy machinery of
-``planner.optimizers.archive`` (given the same uniform draws, the same answers).
+The grid archive it uses is checked against its numpy oracle in tests/test_archive.py; here the
+MOPSO column of section 2.3 (nGrid + 1 edges), the particles and the repository.
 """
 
 import numpy as np
@@ -9,18 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
+from planner.optimizers.archive import grid, nondominated_mask
 from planner.optimizers.mopso import (
     DEFAULTS,
     Repository,
-    _dedupe,
-    _delete_members,
     _fly,
-    _grid_cells,
-    _select_leaders,
     budget_cap,
     expected_mutants,
     mutation_probability,
@@ -42,57 +39,18 @@ def test_mutation_schedule():
 def test_grid_has_8_edges_and_9_cells_per_objective():
     rng = np.random.default_rng(0)
     F = rng.random((30, 2))
-    edges = A.grid_edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"])
+    edges = O.grid_edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"])
     assert edges.shape == (2, 8)
-    cells = _grid_cells(F, DEFAULTS["n_grid"], DEFAULTS["alpha"])
-    assert np.array_equal(cells, A.grid_index(F, edges))
+    cells = grid.index(F, grid.edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"]))
+    assert np.array_equal(cells, O.grid_index(F, edges))
     sub = np.column_stack([cells // 9, cells % 9])
     assert sub.min() >= 1 and sub.max() <= 7  # members fill the 7 inner cells only
     # the inflated minimum is in the first inner cell; beyond the range, the open cells
     probe = np.vstack([edges[:, 0], edges[:, 0] - 1.0, edges[:, -1] + 1.0])
-    assert list(A.grid_index(probe, edges)) == [1 * 9 + 1, 0, 8 * 9 + 8]
+    assert list(grid.index(probe, edges)) == [1 * 9 + 1, 0, 8 * 9 + 8]
 
 
-finite = st.floats(-3, 3, allow_nan=False, width=32)
 coarse = st.integers(0, 4).map(float)
-fronts2 = hnp.arrays(np.float64, st.tuples(st.integers(1, 60), st.just(2)),
-                     elements=st.one_of(finite, coarse))
-
-
-@settings(max_examples=120, deadline=None)
-@given(fronts2)
-def test_kernels_match_the_shared_machinery(F):
-    assert np.array_equal(_dedupe(F, 1e-12), A.dedupe_mask(F, 1e-12))
-    assert np.array_equal(_dedupe(F, 0.5), A.dedupe_mask(F, 0.5))
-    assert np.array_equal(_grid_cells(F, 7, 0.1), A.grid_index(F, A.grid_edges(F, 8, 0.1)))
-
-
-class Scripted:
-    """Stands in for a Generator: replays uniforms, ``integers(n)`` as ``floor(u n)``."""
-
-    def __init__(self, u):
-        self.u = list(u)
-
-    def random(self):
-        return self.u.pop(0)
-
-    def integers(self, n):
-        return min(int(self.u.pop(0) * n), n - 1)
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.integers(0, 6), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
-def test_leader_and_deletion_roulettes_match_the_shared_ones(cells, seed):
-    cells = np.array(cells, dtype=np.int64)
-    u = np.random.default_rng(seed).random(2 * len(cells))
-    leaders = _select_leaders(cells, 2.0, u)
-    rng = Scripted(u)
-    for k in leaders:
-        assert k == A.grid_select(cells, rng, lambda n: np.exp(-2.0 * n), "yarpiz")
-    n_remove = len(cells) // 2
-    alive = _delete_members(cells, n_remove, 2.0, u)
-    assert np.array_equal(alive, A.grid_delete(cells, n_remove, Scripted(u),
-                                               lambda n: np.exp(2.0 * n), "yarpiz"))
 
 
 def test_velocity_reflection_flag():
@@ -118,14 +76,14 @@ def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap
     prm = {**DEFAULTS, "repository_size": cap}
     tol = 1e-12 if variant == "clean" else -1.0
     rng = np.random.default_rng(seed)
-    rep = Repository(1, 2)
+    rep = Repository(1, 2, DEFAULTS["n_grid"] + 1)
     for F in seq:
         rep.update(F[:, :1].copy(), F, prm, tol, rng)
         assert 1 <= len(rep.F) <= cap
-        assert A.nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
+        assert nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
         assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting
         if variant == "clean":
-            assert A.dedupe_mask(rep.F, 1e-12).all()
+            assert O.dedupe_mask(rep.F, 1e-12).all()
         assert np.array_equal(rep.X[:, 0], rep.F[:, 0])  # X and F rows stay paired
 
 
@@ -139,7 +97,7 @@ def test_reference_repository_keeps_exact_duplicates_clean_drops_them():
         res = minimize("mopso", coarse_fun, np.zeros(2), np.ones(2), pop_size=20,
                        iterations=10, rng=np.random.default_rng(0), variant=variant,
                        repository_size=30)
-        assert A.nondominated_mask(res.F, "keep").all() and len(res.F) <= 30
+        assert nondominated_mask(res.F, "keep").all() and len(res.F) <= 30
         sizes[variant] = len(np.unique(res.F, axis=0)), len(res.F)
     assert sizes["reference"][1] > sizes["reference"][0]  # duplicates piled up
     assert sizes["clean"][0] == sizes["clean"][1] == 2
@@ -152,7 +110,7 @@ def test_run_invariants(seed, pop, iters, variant, cap):
     res = minimize("mopso", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
                    rng=np.random.default_rng(seed), variant=variant, repository_size=cap)
     assert 1 <= len(res.F) <= cap
-    assert A.nondominated_mask(res.F, "keep").all()
+    assert nondominated_mask(res.F, "keep").all()
     assert np.allclose(zdt1(res.X), res.F)
     if variant == "clean":
         assert res.n_evals == pop * iters

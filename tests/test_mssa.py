@@ -1,8 +1,6 @@
 """MSSA (specs/optimizers.md section 4): schedule, archive kernels, budgets, seeds, ZDT1 quality.
 
-The compiled kernels of planner/optimizers/mssa.py are checked against the numpy machinery of
-planner/optimizers/archive.py (the reference semantics of section 2), spin for spin where both
-consume the same uniforms.
+The niche archive it uses is checked against its numpy oracle in tests/test_archive.py.
 """
 
 from __future__ import annotations
@@ -13,28 +11,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers import mssa as S
+from planner.optimizers.archive import nondominated_mask
 from planner.zdt import zdt1
-
-
-class ScriptedRng:
-    """Stands in for a Generator where archive.py spins ``rng.random()`` one value at a time."""
-
-    def __init__(self, values):
-        self.values = iter(values)
-
-    def random(self, size=None):
-        assert size is None
-        return next(self.values)
 
 
 def coarse(U: np.ndarray) -> np.ndarray:
     """ZDT1 rounded to 1/8: many exact duplicates and ties, the case 2.1 is about."""
     return np.round(zdt1(U) * 8.0) / 8.0
-
-
 
 
 # ------------------------------------------------------------------------------------------
@@ -52,76 +37,6 @@ def test_half_the_chain_leads():
     assert S.n_leaders(50) == 25
     assert S.n_leaders(51) == 25  # i <= N/2, 1-based
     assert S.n_leaders(2) == 1
-
-
-@pytest.mark.parametrize("m", [2, 3])
-def test_compiled_nondominated_mask_matches_numpy(m):
-    rng = np.random.default_rng(m)
-    for trial in range(300):
-        n = int(rng.integers(1, 60))
-        F = rng.integers(0, 5, (n, m)).astype(float) if trial % 2 else rng.random((n, m))
-        for name, mode in A.DUPLICATE_MODES.items():
-            np.testing.assert_array_equal(A.nondominated_mask_jit(F, mode),
-                                          A.nondominated_mask(F, name))
-
-
-def test_niche_counts_match_archive():
-    rng = np.random.default_rng(0)
-    for n in (1, 2, 7, 40, 150):
-        F = rng.random((n, 2))
-        for at_least_one in (False, True):
-            np.testing.assert_array_equal(S.niche_counts_jit(F, 20.0, at_least_one),
-                                          A.niche_counts(F, 20.0, at_least_one))
-    # one member: the range is zero, so the count is 0 (2.2), lifted to 1 in clean mode
-    assert S.niche_counts_jit(np.array([[1.0, 2.0]]), 20.0, False)[0] == 0.0
-    assert S.niche_counts_jit(np.array([[1.0, 2.0]]), 20.0, True)[0] == 1.0
-
-
-def test_mirjalili_wheel_matches_archive_and_falls_back():
-    rng = np.random.default_rng(1)
-    for _ in range(200):
-        w = rng.random(int(rng.integers(1, 12))) * 5
-        u = rng.random()
-        assert S.wheel_mirjalili(w, u) == A.roulette_mirjalili(w, ScriptedRng([u]))
-    # fallbacks (2.4): no index whose partial sum exceeds the threshold -> -1, caller takes 0
-    assert S.wheel_mirjalili(np.zeros(4), 0.3) == -1
-    assert S.wheel_mirjalili(np.array([1.0, np.inf, 2.0]), 0.3) == -1  # a zero count's 1/0
-    assert S.wheel_mirjalili(-np.array([3.0, 2.0, 1.0]), 0.7) in (-1, 0)
-    assert A.roulette_mirjalili(np.zeros(4), ScriptedRng([0.3])) == -1
-
-
-def test_refreshed_deletion_matches_archive():
-    """Clean deletion (counts refreshed after each removal) = archive.delete_by_niche(refresh)."""
-    rng = np.random.default_rng(2)
-    for n, cap in ((30, 20), (60, 10), (150, 100), (120, 100)):
-        x = np.sort(rng.random(n))
-        F = np.column_stack([x, 1 - np.sqrt(x) + 0.02 * rng.random(n)])
-        F = F[A.nondominated_mask(F)]
-        X = rng.random((len(F), 2))
-        cap = min(cap, len(F) - 1)
-        u = rng.random(len(F) - cap)
-        alive = S.delete_by_niche_jit(F, len(F) - cap, u, 20.0, True)
-        _, F_ref = A.delete_by_niche(X, F, cap, ScriptedRng(u), 20.0, refresh=True)
-        np.testing.assert_array_equal(F[alive], F_ref)
-
-
-def test_fixed_count_deletion_is_the_sequential_wheel():
-    """Reference deletion: counts once [quirk], one Mirjalili spin per removal (2.2)."""
-    rng = np.random.default_rng(3)
-    x = np.sort(rng.random(40)) ** 2  # crowded near f1 = 0, so the counts differ
-    F = np.column_stack([x, 1 - np.sqrt(x)])
-    n_remove = 15
-    u = rng.random(n_remove)
-    counts = A.niche_counts(F, 20.0)
-    alive = np.ones(len(F), dtype=bool)
-    for s in range(n_remove):
-        idx = np.flatnonzero(alive)
-        alive[idx[max(A.roulette_mirjalili(counts[idx], ScriptedRng([u[s]])), 0)]] = False
-    np.testing.assert_array_equal(S.delete_by_niche_jit(F, n_remove, u, 20.0, False), alive)
-    # all-zero counts: every spin fails and the first survivor goes
-    same = np.zeros((5, 2))
-    np.testing.assert_array_equal(S.delete_by_niche_jit(same, 2, u, 20.0, False),
-                                  [False, False, True, True, True])
 
 
 def test_chain_move_by_hand():
@@ -210,7 +125,7 @@ def test_archive_invariants(seed, pop, iters, cap, variant, fun):
                    rng=np.random.default_rng(seed), variant=variant, archive_size=cap)
     assert 1 <= len(res.F) <= cap
     assert res.n_evals == pop * iters
-    assert A.nondominated_mask(res.F, "keep").all()  # no member dominated by another
+    assert nondominated_mask(res.F, "keep").all()  # no member dominated by another
     assert len(np.unique(res.F, axis=0)) == len(res.F)  # duplicates keep one copy (2.1)
     np.testing.assert_array_equal(fun(res.X), res.F)  # X and F stay paired
     assert np.all((res.X >= 0) & (res.X <= 1))

@@ -5,10 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
+from planner.optimizers.archive import nondominated_mask
 from planner.optimizers.nsga2 import (
     _survive,
     clean_schedule,
@@ -75,7 +76,7 @@ def _peel(F):
     left = np.arange(len(F))
     r = 1
     while left.size:
-        nd = A.nondominated_mask_general(F[left])
+        nd = O.nondominated_mask_general(F[left])
         rank[left[nd]] = r
         left = left[~nd]
         r += 1
@@ -134,10 +135,10 @@ def test_budgets_and_output():
                        rng=np.random.default_rng(1), variant=variant)
         assert res.n_evals == expected == evaluation_count(50, 100, 2, variant)
         assert 1 <= len(res.F) <= 50
-        assert A.nondominated_mask(res.F, "keep").all()  # F1 only
+        assert nondominated_mask(res.F, "keep").all()  # F1 only
         assert np.allclose(zdt1(res.X), res.F)
         if variant == "clean":
-            assert A.dedupe_mask(res.F).all()
+            assert O.dedupe_mask(res.F).all()
     res = minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=10,
                    rng=np.random.default_rng(1), p_crossover=0.5)
     assert res.n_evals == 50 + (26 + 20) * 10

@@ -43,7 +43,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
+from planner.optimizers.archive import grid, wheels
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
 from planner.optimizers.base import (
     Evaluator,
     OptimizeResult,
@@ -76,158 +77,7 @@ def update_iterations(iterations: int, variant: str) -> int:
 
 
 # ------------------------------------------------------------------------------------------
-# hypercube grid (2.3), compiled; the same numbers as archive.grid_edges / grid_index
-
-
-@njit(cache=True)
-def grid_edges_jit(F, n_edges, alpha):
-    """Inner edges per objective, shape (m, n_edges), as ``np.linspace`` computes them."""
-    m = F.shape[1]
-    edges = np.empty((m, n_edges))
-    for k in range(m):
-        lo = np.inf
-        hi = -np.inf
-        for i in range(F.shape[0]):
-            lo = min(lo, F[i, k])
-            hi = max(hi, F[i, k])
-        span = hi - lo
-        start = lo - alpha * span
-        stop = hi + alpha * span
-        if n_edges == 1:
-            edges[k, 0] = start
-            continue
-        div = n_edges - 1
-        delta = stop - start
-        step = delta / div
-        for q in range(n_edges):
-            # numpy: q * step + start, or (q / div) * delta + start when the step is zero
-            edges[k, q] = (q * step if step != 0 else (q / div) * delta) + start
-        edges[k, n_edges - 1] = stop
-    return edges
-
-
-@njit(cache=True)
-def grid_index_jit(F, edges):
-    """Cell id per row: per objective the number of edges <= value (``searchsorted`` right),
-    mixed radix with ``n_edges + 1`` cells per objective, first objective most significant."""
-    n, m = F.shape
-    n_edges = edges.shape[1]
-    cells = np.zeros(n, dtype=np.int64)
-    for k in range(m):
-        for i in range(n):
-            v = F[i, k]
-            if np.isnan(v):  # numpy sorts NaN after everything
-                sub = n_edges
-            else:  # binary search for the number of edges <= v
-                lo, hi = 0, n_edges
-                while lo < hi:
-                    mid = (lo + hi) // 2
-                    if edges[k, mid] <= v:
-                        lo = mid + 1
-                    else:
-                        hi = mid
-                sub = lo
-            cells[i] = cells[i] * (n_edges + 1) + sub
-    return cells
-
-
-@njit(cache=True)
-def _cell_slots(cells):
-    """Occupied cells as slots 0..K-1 (ascending cell id): each member's slot, the occupancy
-    per slot, and the members grouped by slot in archive order (``by_slot[start[k]:start[k+1]]``).
-
-    A counting sort over the cell ids (nGrid^M of them, 100 here) when that table is small, which
-    is several times faster than ``np.unique`` on an archive of 150.
-    """
-    n = cells.shape[0]
-    top = 0
-    for i in range(n):
-        top = max(top, cells[i] + 1)
-    if top > 1 << 16:  # a fine grid in many objectives: sort instead of a table
-        occupied = np.unique(cells)
-        slot = np.searchsorted(occupied, cells)
-        K = occupied.shape[0]
-    else:
-        slot_of_cell = np.full(top, -1, dtype=np.int64)
-        for i in range(n):
-            slot_of_cell[cells[i]] = 0
-        K = 0
-        for c in range(top):
-            if slot_of_cell[c] == 0:
-                slot_of_cell[c] = K
-                K += 1
-        slot = np.empty(n, dtype=np.int64)
-        for i in range(n):
-            slot[i] = slot_of_cell[cells[i]]
-    counts = np.zeros(K)
-    for i in range(n):
-        counts[slot[i]] += 1.0
-    start = np.zeros(K + 1, dtype=np.int64)
-    for k in range(K):
-        start[k + 1] = start[k] + int(counts[k])
-    by_slot = np.empty(n, dtype=np.int64)
-    fill = start[:K].copy()
-    for i in range(n):  # stable: archive order within each slot
-        by_slot[fill[slot[i]]] = i
-        fill[slot[i]] += 1
-    return slot, counts, start, by_slot
-
-
-@njit(cache=True)
-def wheel_yarpiz(weights, u):
-    """``RouletteWheelSelection``: normalise, then the first slot with ``u <= cumsum``.
-
-    Slots of weight 0 are not occupied and never chosen.  When the wheel is undefined (no
-    positive finite total) or rounding leaves ``u`` above the last sum, the first occupied slot
-    (the Yarpiz fallback of 2.4).  -1 only when no slot has weight.
-    """
-    K = weights.shape[0]
-    first = -1
-    total = 0.0
-    for k in range(K):
-        if weights[k] > 0:
-            if first < 0:
-                first = k
-            total += weights[k]
-    if not (np.isfinite(total) and total > 0):
-        return first
-    acc = 0.0
-    for k in range(K):
-        if weights[k] > 0:
-            acc += weights[k] / total
-            if u <= acc:
-                return k
-    return first
-
-
-@njit(cache=True)
-def _power_table(n, power):
-    """``c^power`` for occupancies c = 0..n, with 0 for an empty cell."""
-    table = np.zeros(n + 1)
-    for c in range(1, n + 1):
-        table[c] = float(c) ** power
-    return table
-
-
-@njit(cache=True)
-def _weights(counts, table, out):
-    for k in range(counts.shape[0]):
-        out[k] = table[int(counts[k])]
-    return out
-
-
-@njit(cache=True)
-def _member(start, by_slot, out, stamp, chosen, n_in_cell, u):
-    """The ``floor(u n)``-th member of slot ``chosen`` not stamped ``stamp`` (``randi``)."""
-    j = min(int(u * n_in_cell), int(n_in_cell) - 1)
-    seen = 0
-    for q in range(start[chosen], start[chosen + 1]):
-        i = by_slot[q]
-        if out[i] != stamp:
-            if seen == j:
-                return i
-            seen += 1
-    return -1
+# leaders
 
 
 @njit(cache=True)
@@ -270,10 +120,10 @@ def select_leaders(XA, cells, u, beta):
     back to the full archive: the reference indexes an empty ``rep`` there [bug].
     """
     n = XA.shape[0]
-    slot, counts, start, by_slot = _cell_slots(cells)
+    slot, counts, start, by_slot = grid.slots(cells)
     K = counts.shape[0]
-    table = _power_table(n, -beta)
-    w_all = _weights(counts, table, np.empty(K))
+    table = grid.weights(int(counts.max()), grid.POWER, -beta)
+    w_all = grid.cell_weights(counts, table, np.empty(K))
     group, gstart, members = _position_groups(XA)
     # out[i] == stamp: member i is not a candidate for the current draw.  Stamps are fresh per
     # wolf and per draw (2v for rep2, 2v + 1 for rep3), so nothing needs resetting; NONE is
@@ -284,8 +134,8 @@ def select_leaders(XA, cells, u, beta):
     w = np.empty(K)
     picks = np.empty((u.shape[0], 3), dtype=np.int64)
     for v in range(u.shape[0]):
-        c = wheel_yarpiz(w_all, u[v, 0])
-        delta = _member(start, by_slot, out, NONE, c, counts[c], u[v, 1])
+        c = wheels.yarpiz(w_all, u[v, 0])
+        delta = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 1])
         if n > 1:  # beta from rep2: without delta's position
             stamp2 = 2 * v
             cnt[:] = counts
@@ -298,13 +148,13 @@ def select_leaders(XA, cells, u, beta):
                 stamp2 = NONE
                 cnt[:] = counts
                 left = n
-            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 2])
-            beta_w = _member(start, by_slot, out, stamp2, c, cnt[c], u[v, 3])
+            c = wheels.yarpiz(grid.cell_weights(cnt, table, w), u[v, 2])
+            beta_w = grid.member(start, by_slot, out, stamp2, c, cnt[c], u[v, 3])
         else:
             stamp2 = NONE
             left = n
-            c = wheel_yarpiz(w_all, u[v, 2])
-            beta_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 3])
+            c = wheels.yarpiz(w_all, u[v, 2])
+            beta_w = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 3])
         if n > 2:  # alpha from rep3: rep2 without beta's position
             stamp3 = 2 * v + 1
             if stamp2 != NONE:
@@ -320,11 +170,11 @@ def select_leaders(XA, cells, u, beta):
             if left == 0:  # rep3 empty: the full archive
                 stamp3 = NONE
                 cnt[:] = counts
-            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 4])
-            alpha_w = _member(start, by_slot, out, stamp3, c, cnt[c], u[v, 5])
+            c = wheels.yarpiz(grid.cell_weights(cnt, table, w), u[v, 4])
+            alpha_w = grid.member(start, by_slot, out, stamp3, c, cnt[c], u[v, 5])
         else:
-            c = wheel_yarpiz(w_all, u[v, 4])
-            alpha_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 5])
+            c = wheels.yarpiz(w_all, u[v, 4])
+            alpha_w = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 5])
         picks[v, 0] = delta
         picks[v, 1] = beta_w
         picks[v, 2] = alpha_w
@@ -353,85 +203,22 @@ def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def delete_by_grid_jit(cells, n_remove, u, gamma):
-    """Survivor mask after ``n_remove`` deletions (``DeleteFromRep``): each a cell by roulette
-    with ``occupancy^gamma`` over the current occupancy, then a uniform member of it."""
-    n = cells.shape[0]
-    slot, counts, start, by_slot = _cell_slots(cells)
-    table = _power_table(n, gamma)
-    w = _weights(counts, table, np.empty(counts.shape[0]))
-    dead = np.zeros(n, dtype=np.int64)  # 1: removed (the stamp _member skips)
-    alive = np.ones(n, dtype=np.bool_)
-    for s in range(n_remove):
-        c = wheel_yarpiz(w, u[2 * s])
-        victim = _member(start, by_slot, dead, 1, c, counts[c], u[2 * s + 1])
-        dead[victim] = 1
-        alive[victim] = False
-        counts[c] -= 1.0
-        w[c] = table[int(counts[c])]
-    return alive
-
-
-@njit(cache=True)
-def _dedupe_new(F, keep, n_old, tol):
-    """Drop surviving new rows within ``tol`` (every objective) of an earlier survivor.
-
-    The same as ``archive.dedupe_mask`` on the survivors: the old rows (the archive, first)
-    are already pairwise apart, so only the new rows need checking.
-    """
-    n, m = F.shape
-    kept = np.empty(n, dtype=np.int64)
-    n_kept = 0
-    for i in range(n):
-        if not keep[i]:
-            continue
-        if i >= n_old:
-            for q in range(n_kept):
-                close = True
-                for k in range(m):
-                    if not abs(F[i, k] - F[kept[q], k]) <= tol:
-                        close = False
-                        break
-                if close:
-                    keep[i] = False
-                    break
-        if keep[i]:
-            kept[n_kept] = i
-            n_kept += 1
-    return keep
-
-
-@njit(cache=True)
-def update_archive(XA, FA, edges, X, F, u, capacity, n_edges, alpha, gamma, dedupe, tol,
-                   rebuild_first):
+def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
-    Non-dominated merge of archive and wolves, archive rows first; with ``dedupe`` copies
-    within ``tol`` go (clean).  With ``rebuild_first`` (clean, and the initial archive) the
-    grid is rebuilt from the merged archive before indexing; otherwise the current grid indexes
-    it [quirk].  On overflow, ``DeleteFromRep`` and a rebuilt grid; with ``rebuild_first`` the
-    survivors are re-indexed on it, otherwise they keep their old indices until the next
-    iteration's end, so leader selection lags [quirk].
+    Non-dominated merge of archive and wolves, archive rows first (``DetermineDomination``:
+    copies do not dominate each other); with ``tol >= 0`` copies within ``tol`` go (clean).
+    With ``current`` (clean, and the initial archive) the grid is rebuilt from the merged
+    archive before indexing; otherwise the current grid indexes it [quirk].  On overflow,
+    ``DeleteFromRep`` and a rebuilt grid; with ``current`` the survivors are re-indexed on it,
+    otherwise they keep their old indices until the next iteration's end, so leader selection
+    lags [quirk].
     """
-    Xc = np.concatenate((XA, X))
-    Fc = np.concatenate((FA, F))
-    keep = A.nondominated_mask_jit(Fc, 0)  # DetermineDomination: copies do not dominate
-    if dedupe:
-        keep = _dedupe_new(Fc, keep, XA.shape[0], tol)
-    XA = Xc[keep]
-    FA = Fc[keep]
-    if rebuild_first:
-        edges = grid_edges_jit(FA, n_edges, alpha)
-    cells = grid_index_jit(FA, edges)
+    XA, FA, cells, edges = grid.merge(XA, FA, edges, X, F, tol, alpha, current)
     n = FA.shape[0]
     if n > capacity:
-        alive = delete_by_grid_jit(cells, n - capacity, u, gamma)
-        XA = XA[alive]
-        FA = FA[alive]
-        cells = cells[alive]
-        edges = grid_edges_jit(FA, n_edges, alpha)
-        if rebuild_first:
-            cells = grid_index_jit(FA, edges)
+        XA, FA, cells, edges = grid.shrink(XA, FA, cells, edges, n - capacity, grid.POWER,
+                                           gamma, u, alpha, current)
     return XA, FA, cells, edges
 
 
@@ -461,8 +248,8 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
     F = np.ascontiguousarray(evaluate(X))
     n_edges = n_grid - 1
-    settings = (capacity, n_edges, float(prm["alpha"]), float(prm["gamma"]), clean,
-                float(prm["dedupe_tol"]))
+    tol = float(prm["dedupe_tol"]) if clean else KEEP_EVERY_COPY
+    settings = (capacity, float(prm["alpha"]), float(prm["gamma"]), tol)
     XA, FA, cells, edges = update_archive(np.empty((0, D)), np.empty((0, F.shape[1])),
                                           np.empty((F.shape[1], n_edges)), X, F,
                                           rng.random(2 * N), *settings, True)

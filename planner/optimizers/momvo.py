@@ -11,8 +11,9 @@ and delete members when it overflows (count, Eq. 19).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from planner.optimizers import archive as A
+from planner.optimizers.archive import dominance, niche, wheels
 from planner.optimizers.base import (
     Evaluator,
     OptimizeResult,
@@ -55,19 +56,22 @@ def normalized_inflation(I: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return I_sorted, NI
 
 
-def white_holes(weights: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Vectorised Mirjalili roulette over sorted universes, one spin per entry of ``u`` in [0,1).
+@njit(cache=True)
+def white_holes(weights, u):
+    """The white hole of every spin in ``u`` (any shape, values in [0, 1)): Mirjalili's wheel
+    over the sorted universes, falling back to 0 (the reference's universe 1).
 
-    Returns the first index whose cumulative weight exceeds ``u * total``, or 0 (the
-    reference's fallback to universe 1).  With all-positive objectives every weight ``-I`` is
-    negative and the answer is always 0: the minimum-f1 universe (3.3, white-hole degeneracy).
+    With all-positive objectives every weight ``-I`` is negative and the answer is always 0:
+    the minimum-f1 universe (3.3, white-hole degeneracy), found here without the wheel.
     """
+    out = np.zeros(u.size, dtype=np.int64)
     if np.all(weights <= 0):
-        return np.zeros(u.shape, dtype=np.int64)  # the degenerate case, without the wheel
-    c = np.cumsum(weights)
-    hit = c[None, None, :] > (u * c[-1])[..., None]
-    k = hit.argmax(axis=-1)
-    return np.where(hit.any(axis=-1), k, 0)
+        return out.reshape(u.shape)
+    w_total = wheels.total(weights)
+    spins = u.ravel()
+    for i in range(spins.size):
+        out[i] = max(wheels.mirjalili(weights, w_total, spins[i]), 0)
+    return out.reshape(u.shape)
 
 
 def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
@@ -95,11 +99,20 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
         # Its inflation row moves with it (the reference's X/F mismatch is a [bug], fixed).
         U[0] = S[0]
         I[0] = I[sigma[0]]
-        XA, FA = A.merge_archive(XA, FA, U, I, prm["duplicates"])
-        if len(FA) > prm["archive_size"]:
-            XA, FA = A.delete_by_niche(XA, FA, prm["archive_size"], rng, prm["niche_divisor"],
-                                       refresh=clean)
-        best = XA[A.select_leader_by_niche(FA, rng, prm["niche_divisor"], at_least_one=clean)]
+        XA, FA = dominance.merge(XA, FA, U, np.ascontiguousarray(I),
+                                 dominance.DUPLICATES.index(prm["duplicates"]),
+                                 dominance.KEEP_EVERY_COPY)
+        extra = len(FA) - prm["archive_size"]
+        divisor = float(prm["niche_divisor"])
+        if extra > 0:
+            if clean:
+                alive = niche.delete_by_spins(FA, extra, rng.random(extra), divisor, True)
+            else:
+                with np.errstate(divide="ignore"):
+                    log_u = np.log(rng.random(len(FA)))
+                alive = niche.delete_by_keys(FA, extra, log_u, divisor)
+            XA, FA = XA[alive], FA[alive]
+        best = XA[niche.leader(FA, divisor, clean, rng.random())]
         # Hole step then wormhole step, per component of universes 2..N (3.2, 3.3 step 6).
         r = rng.random((5, N - 1, D))  # r1 (hole), r2, r3, r4 (wormhole), white-hole spin
         k = white_holes(-I_sorted[:, 0], r[4])

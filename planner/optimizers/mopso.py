@@ -35,7 +35,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
+from planner.optimizers.archive import grid
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, dominates
 from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
 from planner.optimizers.base import budget_cap as base_budget_cap
 
@@ -85,206 +86,7 @@ def budget_cap(variant: str, pop_size: int, iterations: int, mu: float = 0.1) ->
 
 
 # ------------------------------------------------------------------------------------------
-# repository kernels (section 2.1, Yarpiz family; section 2.3, MOPSO grid)
-
-
-@njit(cache=True)
-def _dedupe(F, tol):
-    """Keep the first of rows that agree within ``tol`` in every objective: a row goes iff an
-    earlier *kept* row is that close (the semantics of ``archive.dedupe_mask``).  Rows are
-    visited in order; candidates come from a window of the f1-sorted order, so this is about
-    O(n log n) instead of O(n^2)."""
-    n, m = F.shape
-    keep = np.ones(n, dtype=np.bool_)
-    if n < 2:
-        return keep
-    o = np.argsort(F[:, 0], kind="mergesort")
-    where = np.empty(n, dtype=np.int64)
-    for p in range(n):
-        where[o[p]] = p
-    for j in range(n):
-        p = where[j]
-        for step in (-1, 1):
-            q = p + step
-            while 0 <= q < n and abs(F[o[q], 0] - F[j, 0]) <= tol:
-                i = o[q]
-                if i < j and keep[i]:
-                    close = True
-                    for k in range(1, m):
-                        if abs(F[i, k] - F[j, k]) > tol:
-                            close = False
-                            break
-                    if close:
-                        keep[j] = False
-                        break
-                q += step
-            if not keep[j]:
-                break
-    return keep
-
-
-@njit(cache=True)
-def _grid_cells(F, n_grid, alpha):
-    """Hypercube cell of every row over the grid built from F itself (Yarpiz ``CreateGrid`` and
-    ``FindGridIndex``): per objective ``n_grid + 1`` edges equally spaced on the range inflated
-    by ``alpha`` on both sides, ``n_grid + 2`` cells including the two open ones; a value's
-    cell is the number of edges at or below it (``searchsorted(side="right")``), combined in
-    mixed radix.  Edges follow ``numpy.linspace`` so they agree bit for bit with
-    ``archive.grid_edges``."""
-    n, m = F.shape
-    n_edges = n_grid + 1
-    cells = np.zeros(n, dtype=np.int64)
-    edges = np.empty(n_edges)
-    for k in range(m):
-        lo = np.inf
-        hi = -np.inf
-        for i in range(n):
-            lo = min(lo, F[i, k])
-            hi = max(hi, F[i, k])
-        span = hi - lo
-        a = lo - alpha * span
-        b = hi + alpha * span
-        step = (b - a) / (n_edges - 1)
-        for e in range(n_edges - 1):
-            edges[e] = e * step + a if step != 0.0 else a
-        edges[n_edges - 1] = b
-        for i in range(n):
-            v = F[i, k]
-            sub = 0
-            while sub < n_edges and edges[sub] <= v:
-                sub += 1
-            cells[i] = cells[i] * (n_edges + 1) + sub
-    return cells
-
-
-@njit(cache=True)
-def _cell_table(cells):
-    """Occupied cells in ascending order (MATLAB ``unique``), their member counts, and every
-    cell's members in index order (MATLAB ``find``) as one array with offsets."""
-    members = np.argsort(cells, kind="mergesort")
-    n = len(cells)
-    occ = np.empty(n, dtype=np.int64)
-    start = np.empty(n + 1, dtype=np.int64)
-    n_occ = 0
-    for p in range(n):
-        c = cells[members[p]]
-        if n_occ == 0 or c != occ[n_occ - 1]:
-            occ[n_occ] = c
-            start[n_occ] = p
-            n_occ += 1
-    start[n_occ] = n
-    cnt = np.empty(n_occ, dtype=np.int64)
-    for k in range(n_occ):
-        cnt[k] = start[k + 1] - start[k]
-    return occ[:n_occ], cnt, members, start[:n_occ + 1]
-
-
-@njit(cache=True)
-def _yarpiz_wheel(weights, total, u):
-    """Yarpiz ``RouletteWheelSelection``: the first i with ``u <= cumsum(w / total)_i``; 0 if
-    the weights cannot be normalised or no index qualifies (as ``archive.roulette_yarpiz``).
-    Zero weights (cells emptied by deletion) are never chosen."""
-    if not np.isfinite(total) or total <= 0.0:
-        return 0
-    c = 0.0
-    for i in range(len(weights)):
-        if weights[i] > 0.0:
-            c += weights[i] / total
-            if u <= c:
-                return i
-    return 0
-
-
-@njit(cache=True)
-def _select_leaders(cells, beta, u):
-    """One leader per pair of uniforms (Yarpiz ``SelectLeader``): a cell by roulette with
-    ``exp(-beta n)`` over the occupied cells, then a member of it uniformly (``randi``)."""
-    occ, cnt, members, start = _cell_table(cells)
-    w = np.exp(-beta * cnt.astype(np.float64))
-    total = w.sum()
-    k = len(u) // 2
-    out = np.empty(k, dtype=np.int64)
-    for p in range(k):
-        c = _yarpiz_wheel(w, total, u[2 * p])
-        r = min(int(u[2 * p + 1] * cnt[c]), cnt[c] - 1)
-        out[p] = members[start[c] + r]
-    return out
-
-
-@njit(cache=True)
-def _delete_members(cells, n_remove, gamma, u):
-    """Survivor mask after ``n_remove`` deletions, one at a time (Yarpiz
-    ``DeleteOneRepMemebr``): a cell by roulette with ``exp(gamma n)`` over the occupancy as it
-    is now, then a member of it uniformly.  Cells are not recomputed (Yarpiz grids before it
-    deletes); only the chosen cell's count and member list change between spins."""
-    occ, cnt, members, start = _cell_table(cells)
-    w = np.exp(gamma * cnt.astype(np.float64))
-    alive = np.ones(len(cells), dtype=np.bool_)
-    for p in range(n_remove):
-        total = 0.0
-        for k in range(len(w)):
-            total += w[k]
-        c = _yarpiz_wheel(w, total, u[2 * p])
-        r = min(int(u[2 * p + 1] * cnt[c]), cnt[c] - 1)
-        s = start[c]
-        alive[members[s + r]] = False
-        for q in range(s + r, s + cnt[c] - 1):  # keep the cell's list in index order
-            members[q] = members[q + 1]
-        cnt[c] -= 1
-        w[c] = np.exp(gamma * cnt[c]) if cnt[c] > 0 else 0.0
-    return alive
-
-
-@njit(cache=True)
-def _merge(FR, FS, tol, n_grid, alpha):
-    """Repository ∪ swarm -> the new repository (section 6, end of iteration): the rows of
-    ``[FR; FS]`` kept, in that order, and their grid cells.
-
-    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
-    once keeps the same rows, since a particle dominated within the swarm is dominated in the
-    union too.  Either way the swarm's domination is computed afresh (the 2015 code reuses
-    stale flags, a [bug]).  ``tol < 0`` keeps exact duplicates [quirk]; otherwise rows within
-    ``tol`` of an earlier kept row are dropped, so existing members win over new copies.
-    """
-    nr, m = FR.shape
-    FC = np.empty((nr + FS.shape[0], m))
-    FC[:nr] = FR
-    FC[nr:] = FS
-    sel = np.flatnonzero(A.nondominated_mask_jit(FC, 0))  # keep: copies stay [quirk]
-    if tol >= 0.0:
-        sel = sel[_dedupe(FC[sel], tol)]
-    return sel, _grid_cells(FC[sel], n_grid, alpha)
-
-
-@njit(cache=True)
-def _take(A, B, sel):
-    """Rows ``sel`` of ``[A; B]`` without building the stacked array."""
-    out = np.empty((len(sel), A.shape[1]))
-    na = A.shape[0]
-    for p in range(len(sel)):
-        i = sel[p]
-        if i < na:
-            out[p] = A[i]
-        else:
-            out[p] = B[i - na]
-    return out
-
-
-# ------------------------------------------------------------------------------------------
 # particle kernels
-
-
-@njit(cache=True, inline="always")
-def _dominates(a, b):
-    le = True
-    lt = False
-    for k in range(len(a)):
-        if a[k] > b[k]:
-            le = False
-            break
-        if a[k] < b[k]:
-            lt = True
-    return le and lt
 
 
 @njit(cache=True)
@@ -341,7 +143,7 @@ def _accept_mutants(X, F, fired, M, FM, coin):
     the particle dominates it; otherwise a coin decides (``coin[p] < 0.5``)."""
     for p in range(len(fired)):
         i = fired[p]
-        if _dominates(FM[p], F[i]) or (not _dominates(F[i], FM[p]) and coin[p] < 0.5):
+        if dominates(FM[p], F[i]) or (not dominates(F[i], FM[p]) and coin[p] < 0.5):
             X[i] = M[p]
             F[i] = FM[p]
 
@@ -350,7 +152,7 @@ def _accept_mutants(X, F, fired, M, FM, coin):
 def _update_pbest(X, F, PB, PF, coin):
     """Step 6: pbest := x if x dominates it; kept if it dominates x; else a coin decides."""
     for i in range(X.shape[0]):
-        if _dominates(F[i], PF[i]) or (not _dominates(PF[i], F[i]) and coin[i] < 0.5):
+        if dominates(F[i], PF[i]) or (not dominates(PF[i], F[i]) and coin[i] < 0.5):
             PB[i] = X[i]
             PF[i] = F[i]
 
@@ -361,20 +163,30 @@ def _update_pbest(X, F, PB, PF, coin):
 class Repository:
     """The external archive: positions, objectives and each member's grid cell."""
 
-    def __init__(self, D: int, M: int):
+    def __init__(self, D: int, M: int, n_edges: int):
         self.X = np.empty((0, D))
         self.F = np.empty((0, M))
         self.cells = np.empty(0, dtype=np.int64)
+        self.grid = np.empty((M, n_edges))  # nGrid + 1 edges per objective
 
     def update(self, X: np.ndarray, F: np.ndarray, prm: dict, tol: float,
                rng: np.random.Generator) -> None:
-        """Merge the swarm, re-grid, and delete the overflow (end of each iteration)."""
-        sel, cells = _merge(self.F, F, tol, prm["n_grid"], prm["alpha"])
-        extra = len(sel) - prm["repository_size"]
+        """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
+
+        Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
+        once keeps the same rows, since a particle dominated within the swarm is dominated in
+        the union too.  Either way the swarm's domination is computed afresh (the 2015 code
+        reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
+        survivors of a deletion keep its cells.
+        """
+        XR, FR, cells, self.grid = grid.merge(self.X, self.F, self.grid, X, F, tol,
+                                              prm["alpha"], True)
+        extra = len(FR) - prm["repository_size"]
         if extra > 0:
-            alive = _delete_members(cells, extra, prm["gamma"], rng.random(2 * extra))
-            sel, cells = sel[alive], cells[alive]
-        self.X, self.F, self.cells = _take(self.X, X, sel), _take(self.F, F, sel), cells
+            XR, FR, cells, self.grid = grid.shrink(XR, FR, cells, self.grid, extra, grid.EXP,
+                                                   prm["gamma"], rng.random(2 * extra),
+                                                   prm["alpha"], False)
+        self.X, self.F, self.cells = XR, FR, cells
 
 
 def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
@@ -388,14 +200,14 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     T = iterations - 1 if clean else iterations
     reflect = clean if prm["reflect_velocity"] is None else bool(prm["reflect_velocity"])
     tol = prm["dedupe_tol"]
-    tol = (CLEAN_DEDUPE_TOL if clean else -1.0) if tol is None else float(tol)
+    tol = (CLEAN_DEDUPE_TOL if clean else KEEP_EVERY_COPY) if tol is None else float(tol)
     evaluate = Evaluator(fun, budget_cap(variant, N, iterations, prm["mu"]))
 
     X = initial_population(rng, lower, upper, N, x0)
     V = np.zeros_like(X)
     F = evaluate(X)
     PB, PF = X.copy(), F.copy()
-    rep = Repository(D, F.shape[1])
+    rep = Repository(D, F.shape[1], prm["n_grid"] + 1)
     rep.update(X, F, prm, tol, rng)  # the non-dominated particles, gridded (cap kept if N > nRep)
     w = prm["w"]
     for t in range(1, T + 1):
@@ -404,7 +216,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
         # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
         u = rng.random(N * (2 + 2 * D + 5))
         a, b, c = 2 * N, 2 * N + 2 * N * D, 2 * N + 2 * N * D + 3 * N
-        leaders = _select_leaders(rep.cells, prm["beta"], u[:a])
+        leaders = grid.leaders(rep.cells, grid.EXP, -prm["beta"], u[:a])
         X = _fly(X, V, PB, rep.X[leaders], w, prm["c1"], prm["c2"], lower, upper, reflect,
                  u[a:b])
         fired, M = _mutants(X, pm, lower, upper, u[b:c])

@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
+from planner.optimizers.archive import dominance, niche
 from planner.optimizers.base import (
     Evaluator,
     OptimizeResult,
@@ -63,159 +63,6 @@ def n_leaders(pop_size: int, share: float = 0.5) -> int:
     return max(1, min(pop_size, int(math.floor(share * pop_size))))
 
 
-# ------------------------------------------------------------------------------------------
-# compiled pieces (each mirrors a function of archive.py; tests/test_mssa.py checks them)
-
-
-@njit(cache=True)
-def _niche_radius(F, alive, divisor):
-    """``(max_k - min_k) / divisor`` over the alive rows (2.2)."""
-    m = F.shape[1]
-    r = np.empty(m)
-    for k in range(m):
-        lo = np.inf
-        hi = -np.inf
-        for i in range(F.shape[0]):
-            if alive[i]:
-                lo = min(lo, F[i, k])
-                hi = max(hi, F[i, k])
-        r[k] = (hi - lo) / divisor
-    return r
-
-
-@njit(cache=True)
-def _near(F, i, j, r):
-    for k in range(F.shape[1]):
-        if not abs(F[j, k] - F[i, k]) < r[k]:
-            return False
-    return True
-
-
-@njit(cache=True)
-def _counts(F, alive, r):
-    """Mirjalili's ``RankingProcess`` over the alive rows (0 for dead rows).
-
-    The same counts as the all-pairs loop: rows are visited in f1 order and each row is only
-    compared with the rows after it whose f1 lies within ``r_1`` (``fl(a - b)`` is monotone in
-    ``a``, so the window ends exactly where the all-pairs test would start failing in f1).
-    """
-    n = F.shape[0]
-    idx = np.flatnonzero(alive)
-    order = idx[np.argsort(F[idx, 0])]
-    counts = np.zeros(n)
-    for p in range(order.shape[0]):
-        i = order[p]
-        if _near(F, i, i, r):
-            counts[i] += 1.0
-        for q in range(p + 1, order.shape[0]):
-            j = order[q]
-            if not F[j, 0] - F[i, 0] < r[0]:
-                break
-            if _near(F, i, j, r):
-                counts[i] += 1.0
-                counts[j] += 1.0
-    return counts
-
-
-@njit(cache=True)
-def niche_counts_jit(F, divisor, at_least_one):
-    """:func:`archive.niche_counts` in numba: neighbours within ``range / divisor``."""
-    alive = np.ones(F.shape[0], dtype=np.bool_)
-    counts = _counts(F, alive, _niche_radius(F, alive, divisor))
-    if at_least_one:
-        counts = np.maximum(counts, 1.0)
-    return counts
-
-
-@njit(cache=True)
-def wheel_mirjalili(w, u):
-    """:func:`archive.roulette_mirjalili` with the spin ``u`` given: first index whose
-    cumulative weight exceeds ``u * total``, -1 when there is none (inf, NaN or zero weights)."""
-    n = w.shape[0]
-    c = np.empty(n)
-    total = 0.0
-    for i in range(n):
-        total += w[i]
-        c[i] = total
-    threshold = u * total
-    for i in range(n):
-        if c[i] > threshold:
-            return i
-    return -1
-
-
-@njit(cache=True)
-def delete_by_niche_jit(F, n_remove, u, divisor, refresh):
-    """Survivor mask after ``n_remove`` count-roulette deletions (2.2, Eq. 19), spins ``u``.
-
-    ``refresh=False`` (reference): counts computed once on the full archive [quirk].
-    ``refresh=True`` (clean): counts of the survivors, at least 1, after every removal - kept
-    up to date by decrementing the removed member's neighbours, with a full recount only when
-    the removal changed the objective range (and so the niche radius).
-    Each spin is the Mirjalili wheel over the survivors in archive order; the weights are
-    whole numbers, so the running sums are exact and equal ``np.cumsum``'s.  A failed spin
-    (all-zero weights) removes the first survivor, as the reference falls back to index 1.
-    """
-    n, m = F.shape
-    alive = np.ones(n, dtype=np.bool_)
-    r = _niche_radius(F, alive, divisor)
-    counts = _counts(F, alive, r)
-    w = np.maximum(counts, 1.0) if refresh else counts.copy()
-    total = 0.0
-    for i in range(n):
-        total += w[i]
-    lo = np.empty(m)
-    hi = np.empty(m)
-    for k in range(m):
-        lo[k] = F[:, k].min()
-        hi[k] = F[:, k].max()
-    for s in range(n_remove):
-        threshold = u[s] * total
-        acc = 0.0
-        victim = -1
-        first = -1
-        for i in range(n):
-            if alive[i]:
-                if first < 0:
-                    first = i
-                acc += w[i]
-                if acc > threshold:
-                    victim = i
-                    break
-        if victim < 0:
-            victim = first
-        alive[victim] = False
-        total -= w[victim]
-        if not refresh:
-            continue
-        same_radius = True
-        for k in range(m):
-            if not lo[k] < F[victim, k] < hi[k]:  # the victim held a bound: re-measure
-                lo[k] = np.inf
-                hi[k] = -np.inf
-                for i in range(n):
-                    if alive[i]:
-                        lo[k] = min(lo[k], F[i, k])
-                        hi[k] = max(hi[k], F[i, k])
-                if (hi[k] - lo[k]) / divisor != r[k]:
-                    same_radius = False
-        if same_radius:  # only the victim's neighbours lose one
-            for j in range(n):
-                if alive[j] and _near(F, victim, j, r):
-                    counts[j] -= 1.0
-                    new_w = max(counts[j], 1.0)
-                    total -= w[j] - new_w
-                    w[j] = new_w
-        else:
-            r = _niche_radius(F, alive, divisor)
-            counts = _counts(F, alive, r)
-            total = 0.0
-            for i in range(n):
-                w[i] = max(counts[i], 1.0) if alive[i] else 0.0
-                total += w[i]
-    return alive
-
-
 @njit(cache=True)
 def move_chain(X, food, c1, c2, c3, lower, upper, n_lead, canonical):
     """The salp chain move of section 4 step 4, salp by salp, each clamped at once.
@@ -242,21 +89,13 @@ def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, c
                canonical, n_lead):
     """Section 4 steps 2-4 after the evaluation of step 1: archive, food, chain move."""
     N, D = X.shape
-    Xc = np.concatenate((XA, X))
-    Fc = np.concatenate((FA, F))
-    keep = A.nondominated_mask_jit(Fc, dup_mode)
-    XA = Xc[keep]
-    FA = Fc[keep]
+    XA, FA = dominance.merge(XA, FA, X, F, dup_mode, dominance.KEEP_EVERY_COPY)
     n = FA.shape[0]
     if n > capacity:
-        alive = delete_by_niche_jit(FA, n - capacity, u[:N], divisor, clean)
+        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, clean)
         XA = XA[alive]
         FA = FA[alive]
-    counts = niche_counts_jit(FA, divisor, clean)
-    w = np.empty(counts.shape[0])
-    for i in range(counts.shape[0]):
-        w[i] = 1.0 / counts[i] if counts[i] > 0 else np.inf  # c / N_i; 0 -> inf as in MATLAB
-    food_idx = max(wheel_mirjalili(w, u[N]), 0)
+    food_idx = niche.leader(FA, divisor, clean, u[N])
     m = n_lead * D
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
     c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
@@ -272,8 +111,8 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
         **params) -> OptimizeResult:
     """One MSSA run (section 4); the output is the archive.  ``pop_size * iterations`` evals."""
     prm = check_params("mssa", params, DEFAULTS)
-    if prm["duplicates"] not in A.DUPLICATE_MODES:
-        raise ValueError(f"mssa: duplicates must be one of {sorted(A.DUPLICATE_MODES)}")
+    if prm["duplicates"] not in dominance.DUPLICATES:
+        raise ValueError(f"mssa: duplicates must be one of {dominance.DUPLICATES}")
     if prm["step_form"] not in ("canonical", "range"):
         raise ValueError("mssa: step_form must be 'canonical' or 'range'")
     if int(prm["archive_size"]) < 1:
@@ -288,7 +127,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     XA = np.empty((0, D))
     FA = None
     args = (lower, upper, int(prm["archive_size"]), float(prm["niche_divisor"]),
-            A.DUPLICATE_MODES[prm["duplicates"]], clean, prm["step_form"] == "canonical",
+            dominance.DUPLICATES.index(prm["duplicates"]), clean, prm["step_form"] == "canonical",
             n_lead)
     for t in range(1, T + 1):
         F = np.ascontiguousarray(evaluate(X))

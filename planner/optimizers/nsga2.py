@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
+from planner.optimizers.archive.dominance import dedupe
 from planner.optimizers.base import (
     Evaluator,
     OptimizeResult,
@@ -490,7 +490,7 @@ def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations:
     first = rank == 1
     XF, FF = X[first], F[first]
     if clean:  # the Yarpiz-family duplicate rule for the native output (section 2.1)
-        keep = A.dedupe_mask(FF, prm["dedupe_tol"])
+        keep = dedupe(FF, float(prm["dedupe_tol"]))
         XF, FF = XF[keep], FF[keep]
     if clean and evaluate.n_evals != N * T:
         raise AssertionError(f"nsga2 clean spent {evaluate.n_evals} evaluations, not {N * T}")

@@ -1,0 +1,188 @@
+"""Mirjalili's niche archive of MOMVO and MSSA (docs/optimizers.md section 2.2).
+
+A member's niche count is the number of members (itself included) within ``range_k / divisor``
+of it in every objective k (``RankingProcess``).  Crowded members are deleted first: on
+overflow, members are removed one at a time by roulette with weights ``count`` (Eq. 19).
+Sparse members lead: the leader (MOMVO's ``Best``, MSSA's food source) is drawn by roulette
+with weights ``1 / count`` (the paper's ``P_i = c / N_i``).  Both roulettes are Mirjalili's
+wheel (:mod:`~planner.optimizers.archive.wheels`).
+
+The reference codes compute the counts once per overflow [quirk], and with a zero range (a
+one-member archive) every count is 0, whose infinite leader weight the wheel resolves to the
+first member.  ``refresh=True`` (the clean variants) lifts counts to at least 1 and recomputes
+them after every removal.
+
+Every random number is passed in: spins ``u`` in [0, 1), drawn by the caller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.optimizers.archive import wheels
+
+
+@njit(cache=True)
+def radius(F, alive, divisor):
+    """``(max_k - min_k) / divisor`` over the alive rows."""
+    m = F.shape[1]
+    r = np.empty(m)
+    for k in range(m):
+        lo = np.inf
+        hi = -np.inf
+        for i in range(F.shape[0]):
+            if alive[i]:
+                lo = min(lo, F[i, k])
+                hi = max(hi, F[i, k])
+        r[k] = (hi - lo) / divisor
+    return r
+
+
+@njit(cache=True)
+def _near(F, i, j, r):
+    for k in range(F.shape[1]):
+        if not abs(F[j, k] - F[i, k]) < r[k]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _counts(F, alive, r):
+    """Niche counts of the alive rows for radius ``r`` (0 for dead rows).
+
+    The same counts as the all-pairs loop: rows are visited in f1 order and each row is only
+    compared with the rows after it whose f1 lies within ``r_1`` (``fl(a - b)`` is monotone in
+    ``a``, so the window ends exactly where the all-pairs test would start failing in f1).
+    """
+    n = F.shape[0]
+    idx = np.flatnonzero(alive)
+    order = idx[np.argsort(F[idx, 0])]
+    counts = np.zeros(n)
+    for p in range(order.shape[0]):
+        i = order[p]
+        if _near(F, i, i, r):
+            counts[i] += 1.0
+        for q in range(p + 1, order.shape[0]):
+            j = order[q]
+            if not F[j, 0] - F[i, 0] < r[0]:
+                break
+            if _near(F, i, j, r):
+                counts[i] += 1.0
+                counts[j] += 1.0
+    return counts
+
+
+@njit(cache=True)
+def counts(F, divisor, at_least_one):
+    """Every member's niche count; with a zero range all are 0, lifted to 1 by
+    ``at_least_one``."""
+    alive = np.ones(F.shape[0], dtype=np.bool_)
+    c = _counts(F, alive, radius(F, alive, divisor))
+    if at_least_one:
+        c = np.maximum(c, 1.0)
+    return c
+
+
+@njit(cache=True)
+def leader(F, divisor, refresh, u):
+    """The leader's row: roulette with weights ``1 / count`` (a count of 0 weighs inf)."""
+    c = counts(F, divisor, refresh)
+    w = np.empty(c.shape[0])
+    for i in range(c.shape[0]):
+        w[i] = 1.0 / c[i] if c[i] > 0 else np.inf
+    return max(wheels.mirjalili(w, wheels.total(w), u), 0)
+
+
+@njit(cache=True)
+def delete_by_spins(F, n_remove, u, divisor, refresh):
+    """Survivor mask after ``n_remove`` removals, one wheel spin ``u[s]`` each (Eq. 19).
+
+    Each spin is Mirjalili's wheel over the members in archive order with weights ``count``
+    (0 for the removed); a failed spin (all-zero weights) removes the first survivor.  With
+    ``refresh`` the counts are the survivors', at least 1, after every removal: kept up to date
+    by decrementing the removed member's neighbours, with a full recount only when the removal
+    changed the objective range (and so the radius).  The weights are whole numbers, so the
+    running total stays exact.
+    """
+    n, m = F.shape
+    alive = np.ones(n, dtype=np.bool_)
+    r = radius(F, alive, divisor)
+    c = _counts(F, alive, r)
+    w = np.maximum(c, 1.0) if refresh else c.copy()
+    w_total = wheels.total(w)
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for k in range(m):
+        lo[k] = F[:, k].min()
+        hi[k] = F[:, k].max()
+    for s in range(n_remove):
+        victim = wheels.mirjalili(w, w_total, u[s])
+        if victim < 0:
+            victim = np.flatnonzero(alive)[0]
+        alive[victim] = False
+        w_total -= w[victim]
+        w[victim] = 0.0
+        if not refresh:
+            continue
+        same_radius = True
+        for k in range(m):
+            if not lo[k] < F[victim, k] < hi[k]:  # the victim held a bound: re-measure
+                lo[k] = np.inf
+                hi[k] = -np.inf
+                for i in range(n):
+                    if alive[i]:
+                        lo[k] = min(lo[k], F[i, k])
+                        hi[k] = max(hi[k], F[i, k])
+                if (hi[k] - lo[k]) / divisor != r[k]:
+                    same_radius = False
+        if same_radius:  # only the victim's neighbours lose one
+            for j in range(n):
+                if alive[j] and _near(F, victim, j, r):
+                    c[j] -= 1.0
+                    new_w = max(c[j], 1.0)
+                    w_total -= w[j] - new_w
+                    w[j] = new_w
+        else:
+            r = radius(F, alive, divisor)
+            c = _counts(F, alive, r)
+            w_total = 0.0
+            for i in range(n):
+                w[i] = max(c[i], 1.0) if alive[i] else 0.0
+                w_total += w[i]
+    return alive
+
+
+@njit(cache=True)
+def delete_by_keys(F, n_remove, log_u, divisor):
+    """Survivor mask after ``n_remove`` removals with the counts computed once, drawn in one
+    pass: member i gets the key ``log(u_i) / count_i`` and the largest keys go (Efraimidis and
+    Spirakis' weighted sampling without replacement, the same distribution as one spin per
+    removal).  Members of count 0 go only once the others are exhausted, in archive order.
+
+    ``log_u`` holds ``numpy.log`` of one uniform per member, taken by the caller in numpy
+    (numba's ``log`` may differ from numpy's in the last bit).
+    """
+    n = F.shape[0]
+    c = counts(F, divisor, False)
+    neg_key = np.empty(n)
+    n_positive = 0
+    for i in range(n):
+        if c[i] > 0:
+            neg_key[i] = -(log_u[i] / c[i])
+            n_positive += 1
+        else:
+            neg_key[i] = np.inf
+    alive = np.ones(n, dtype=np.bool_)
+    order = np.argsort(neg_key, kind="mergesort")
+    n_keyed = min(n_remove, n_positive)
+    for p in range(n_keyed):
+        alive[order[p]] = False
+    rest = n_remove - n_keyed
+    for i in range(n):
+        if rest == 0:
+            break
+        if alive[i]:
+            alive[i] = False
+            rest -= 1
+    return alive
