@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_waypoint.py [--repeats 15] [--variant reference]
 
-Prints one row per available algorithm: median and best wall time, evaluations, archive size,
+Prints one row per algorithm: median and best wall time, evaluations, archive size,
 and the time of the same run on a zero-cost objective (the algorithm's own overhead).
 Run it on an otherwise idle machine; it uses one core.
 """
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from planner.optimizers import available, minimize
+from planner.optimizers import REGISTRY, minimize
 from planner.problem import WaypointProblem
 from planner.world import find_scenario
 
@@ -56,7 +56,7 @@ def main() -> None:
           f"median of {args.repeats} (target <= {TARGET_MS:.0f} ms)")
     print(f"{'algorithm':<10}{'median ms':>11}{'best ms':>9}{'evals':>7}{'archive':>9}"
           f"{'zero-cost ms':>14}  target")
-    for name in available():
+    for name in REGISTRY:
         minimize(name, pb, pb.lower, pb.upper, pop_size=50, iterations=5,
                  rng=np.random.default_rng(0), variant=args.variant)  # warm up
         t, res = time_runs(name, pb, pb.lower, pb.upper, args.repeats, args.variant)

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from analysis.metrics import igd_plus
-from planner.optimizers import VARIANTS, available, minimize
+from planner.optimizers import REGISTRY, VARIANTS, minimize
 from planner.optimizers import archive as A
 from planner.zdt import ZDT, ZDT_NAMES, zdt_front
 
@@ -47,7 +47,7 @@ def main() -> None:
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 10])
     args = ap.parse_args()
     budget = args.pop * args.iterations
-    names = available()
+    names = list(REGISTRY)
     print(f"IGD+ on ZDT at {args.pop} x {args.iterations}, {args.seeds} seeds: "
           "median  [IQR]  (min-max); evals = median evaluations per run")
     print(f"algorithms: {', '.join(names)}; reference front: 1000 points")

@@ -8,14 +8,13 @@ optimizer's parameters) and ``[flight]`` (:class:`~dynamics.flight.FlightOptions
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from configmodel import ConfigError, Validated, build, param, values
 from dynamics.flight import FlightOptions
-from planner.optimizers import REGISTRY, VARIANTS
+from planner.optimizers import REGISTRY, VARIANTS, parameters
 from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml
 
 
@@ -80,11 +79,7 @@ def _check_algorithms(cfg: StudyConfig, where: str) -> None:
                               f"(known: {', '.join(REGISTRY)})")
         if not isinstance(params, dict):
             raise ConfigError(f"{where}: algorithm.{aid}: expected a table, got {params!r}")
-        defaults = importlib.import_module(REGISTRY[aid]).DEFAULTS
-        for pname in params:
-            if pname not in defaults:
-                raise ConfigError(f"{where}: algorithm.{aid}.{pname}: unknown parameter "
-                                  f"(known: {', '.join(sorted(defaults))})")
+        parameters(aid, cfg.variant, params, where)  # names, types and domains, one line
 
 
 def _check_scenarios(cfg: StudyConfig, where: str) -> list[Scenario]:

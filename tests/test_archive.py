@@ -261,6 +261,15 @@ def test_keyed_deletion_is_weighted_sampling_by_count():
 # hypercube grid (2.3)
 
 
+def test_edges_are_spaced_per_objective():
+    """An objective of zero range does not move the other objective's edges (numpy's linspace
+    over both at once would, by an ulp: 3 * 0.2 is not 3 / 5)."""
+    edges = grid.edges(np.array([[0.0, 0.0], [0.0, 1.0]]), 6, 0.0)
+    np.testing.assert_array_equal(edges[0], np.zeros(6))
+    np.testing.assert_array_equal(edges[1], np.arange(6) * 0.2)
+    assert edges[1, 3] == 3 * 0.2 != 0.6
+
+
 def test_grid_indexing_at_edges_and_open_cells():
     F = np.array([[0.0, 0.0], [10.0, 10.0]])
     edges = grid.edges(F, 9, 0.1)  # MOGWO: 9 edges, 10 cells per objective
@@ -278,6 +287,7 @@ def test_grid_indexing_at_edges_and_open_cells():
 def test_grid_matches_the_oracle(F, n_edges, alpha):
     edges = grid.edges(F, n_edges, alpha)
     np.testing.assert_array_equal(edges, O.grid_edges(F, n_edges, alpha))  # bit for bit
+    np.testing.assert_array_equal(grid.edges(F[:, ::-1].copy(), n_edges, alpha), edges[::-1])
     probe = np.vstack([F, F + 0.3, F - 7.0, edges.T, [[np.nan, 0.0], [0.0, np.nan]]])
     np.testing.assert_array_equal(grid.index(probe, edges), O.grid_index(probe, edges))
 

@@ -12,7 +12,7 @@ from pipeline.config import load_config
 from pipeline.seeds import mission_entropy, step_rng
 from planner.collision import closest_approach
 from planner.mission import choose, plan_mission
-from planner.optimizers import available
+from planner.optimizers import REGISTRY
 from planner.world import find_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -97,7 +97,7 @@ def test_mission_command_prints_a_summary():
         assert needle in r.stdout
 
 
-@pytest.mark.parametrize("algorithm", available())
+@pytest.mark.parametrize("algorithm", list(REGISTRY))
 def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
     """Issue 4's acceptance: status done, tracking RMS under 1 m with feed-forward, no obstacle
     entered, and the flown clearance re-checked independently from the 10 Hz log."""

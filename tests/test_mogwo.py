@@ -1,15 +1,15 @@
-"""MOGWO (specs/optimizers.md section 5): grid, leaders, deletion, budgets, seeds, ZDT1 quality.
+"""MOGWO (docs/optimizers.md section 5): grid, leaders, archive update, schedule, ZDT1 quality.
 
 The grid archive it uses is checked against its numpy oracle in tests/test_archive.py; here the
 MOGWO column of section 2.3 (nGrid - 1 edges) and MOGWO's own leader draw and archive update.
+What every optimizer promises (budget, invariants, seeds, parameters) is in
+test_optimizer_contract.py.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
@@ -18,13 +18,7 @@ from planner.optimizers import mogwo as G
 from planner.optimizers.archive import grid, nondominated_mask
 from planner.zdt import zdt1
 
-
-def coarse(U: np.ndarray) -> np.ndarray:
-    """ZDT1 rounded to 1/8: many exact duplicates and ties, the case 2.1 is about."""
-    return np.round(zdt1(U) * 8.0) / 8.0
-
-
-DEFAULT_N_GRID = G.DEFAULTS["n_grid"]
+DEFAULT_N_GRID = G.PRESETS["reference"].n_grid
 
 
 def spins(n: int) -> np.ndarray:
@@ -173,14 +167,14 @@ def test_grid_rebuilt_after_overflow_and_reference_indices_lag():
 
 
 # ------------------------------------------------------------------------------------------
-# budgets, seeds, parameters
+# schedule and evaluation pattern
 
 
 def test_schedules():
     assert G.a_schedule(1, 100) == pytest.approx(1.98)
     assert G.a_schedule(100, 100) == 0.0
-    assert G.update_iterations(100, "reference") == 100
-    assert G.update_iterations(100, "clean") == 99
+    assert G.steps(G.PRESETS["reference"], 50, 100) == 100
+    assert G.steps(G.PRESETS["clean"], 50, 100) == 99
     assert G.a_schedule(99, 99) == 0.0
     assert G.a_schedule(1, 99) == pytest.approx(2 - 2 / 99)
 
@@ -197,56 +191,6 @@ def test_budget(variant, evals):
                    rng=np.random.default_rng(0), variant=variant)
     assert res.n_evals == evals == sum(calls)
     assert len(calls) == evals // 50  # the initial wolves, then one sweep per iteration
-    assert 1 <= len(res.X) <= 100
-
-
-def test_clean_single_iteration_is_the_initial_archive():
-    res = minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=1,
-                   rng=np.random.default_rng(0), variant="clean")
-    assert res.n_evals == 20
-
-
-@pytest.mark.parametrize("variant", ["reference", "clean"])
-def test_same_seed_same_archive(variant):
-    runs = [minimize("mogwo", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(np.random.SeedSequence(7)), variant=variant)
-            for _ in range(2)]
-    assert runs[0].X.tobytes() == runs[1].X.tobytes()
-    assert runs[0].F.tobytes() == runs[1].F.tobytes()
-    other = minimize("mogwo", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(8), variant=variant)
-    assert other.F.tobytes() != runs[0].F.tobytes()
-
-
-def test_parameters_by_name():
-    res = minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
-                   rng=np.random.default_rng(0), archive_size=7, n_grid=5, alpha=0.2,
-                   beta=2.0, gamma=1.0)
-    assert len(res.X) <= 7
-    assert res.params["n_grid"] == 5 and res.params["beta"] == 2.0
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("mogwo", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=2,
-                 rng=np.random.default_rng(0), nGrid=3)
-
-
-# ------------------------------------------------------------------------------------------
-# archive invariants (hypothesis)
-
-
-@settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), pop=st.integers(2, 16), iters=st.integers(1, 12),
-       cap=st.integers(1, 12), variant=st.sampled_from(["reference", "clean"]),
-       fun=st.sampled_from([zdt1, coarse]))
-def test_archive_invariants(seed, pop, iters, cap, variant, fun):
-    res = minimize("mogwo", fun, np.zeros(2), np.ones(2), pop_size=pop, iterations=iters,
-                   rng=np.random.default_rng(seed), variant=variant, archive_size=cap)
-    assert 1 <= len(res.F) <= cap
-    assert res.n_evals == pop * (iters if variant == "clean" else iters + 1)
-    assert nondominated_mask(res.F, "keep").all()  # no member dominated by another
-    if variant == "clean":
-        assert O.dedupe_mask(res.F, 1e-12).all()
-    np.testing.assert_array_equal(fun(res.X), res.F)  # X and F stay paired
-    assert np.all((res.X >= 0) & (res.X <= 1))
 
 
 # ------------------------------------------------------------------------------------------

@@ -1,16 +1,13 @@
-"""MOMVO (specs/optimizers.md section 3) and its unit checks of section 12."""
+"""MOMVO (docs/optimizers.md section 3) and its unit checks of section 12; what every optimizer
+promises is in test_optimizer_contract.py."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import minimize
-from planner.optimizers.archive import nondominated_mask
 from planner.optimizers.momvo import normalized_inflation, tdr, wep, white_holes
-from planner.zdt import zdt1, zdt_front
+from planner.zdt import zdt_front
 
 
 def test_schedules():
@@ -41,32 +38,6 @@ def test_white_holes_match_the_scalar_wheel_for_positive_weights():
     c = np.cumsum(w)
     for idx in np.ndindex(u.shape):
         assert k[idx] == np.flatnonzero(c > u[idx] * c[-1])[0]
-
-
-@pytest.mark.parametrize("variant", ["reference", "clean"])
-def test_budget_and_archive(variant):
-    res = minimize("momvo", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                   rng=np.random.default_rng(3), variant=variant)
-    assert res.n_evals == 5000
-    assert 1 <= len(res.F) <= 100
-    assert nondominated_mask(res.F, "keep").all()
-    assert np.allclose(zdt1(res.X), res.F)  # the archive's X and F agree (row-1 bug fixed)
-
-
-def test_same_seed_same_archive():
-    runs = [minimize("momvo", zdt1, np.zeros(2), np.ones(2), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(7)) for _ in range(2)]
-    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
-
-
-@settings(max_examples=25, deadline=None)
-@given(st.integers(0, 2**31), st.integers(2, 30), st.integers(1, 20),
-       st.sampled_from(["reference", "clean"]))
-def test_archive_invariants(seed, pop, iters, variant):
-    res = minimize("momvo", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
-                   rng=np.random.default_rng(seed), variant=variant, archive_size=15)
-    assert len(res.F) <= 15 and res.n_evals == pop * iters
-    assert nondominated_mask(res.F, "first").all()  # no dominated member, no duplicate
 
 
 def test_quality_on_zdt1_beats_random_search():

@@ -1,7 +1,8 @@
-"""MOPSO, Yarpiz YPEA121 (specs/optimizers.md section 6) and its section 12 unit checks.
+"""MOPSO, Yarpiz YPEA121 (docs/optimizers.md section 6) and its section 12 unit checks.
 
 The grid archive it uses is checked against its numpy oracle in tests/test_archive.py; here the
-MOPSO column of section 2.3 (nGrid + 1 edges), the particles and the repository.
+MOPSO column of section 2.3 (nGrid + 1 edges), the particles and the repository.  What every
+optimizer promises (budget, invariants, seeds, parameters) is in test_optimizer_contract.py.
 """
 
 import numpy as np
@@ -12,17 +13,19 @@ from hypothesis.extra import numpy as hnp
 from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import minimize
+from planner.optimizers import minimize, parameters
 from planner.optimizers.archive import grid, nondominated_mask
+from planner.optimizers.driver import budget_cap
 from planner.optimizers.mopso import (
-    DEFAULTS,
-    Repository,
+    PRESETS,
     _fly,
-    budget_cap,
+    budget,
+    empty_repository,
     expected_mutants,
     mutation_probability,
+    update_repository,
 )
-from planner.zdt import zdt1, zdt_front
+from planner.zdt import zdt_front
 
 
 def test_mutation_schedule():
@@ -33,15 +36,19 @@ def test_mutation_schedule():
     assert mutation_probability(1, 1) == 1.0  # T = 1: 0/0 in the formula
     # about 9.5 N extra evaluations over 100 iterations (section 6), so about 5525 in all
     assert 50 + 5000 + expected_mutants(50, 100) == pytest.approx(5525, abs=5)
-    assert budget_cap("reference", 50, 100) == 6000 and budget_cap("clean", 50, 100) == 5000
+    for variant, cap in (("reference", 6000), ("clean", 5000)):
+        assert budget_cap(variant, 50, 100, budget(PRESETS[variant], 50, 100).needed) == cap
+
+
+DEFAULTS = PRESETS["reference"]
 
 
 def test_grid_has_8_edges_and_9_cells_per_objective():
     rng = np.random.default_rng(0)
     F = rng.random((30, 2))
-    edges = O.grid_edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"])
+    edges = O.grid_edges(F, DEFAULTS.n_grid + 1, DEFAULTS.alpha)
     assert edges.shape == (2, 8)
-    cells = grid.index(F, grid.edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"]))
+    cells = grid.index(F, grid.edges(F, DEFAULTS.n_grid + 1, DEFAULTS.alpha))
     assert np.array_equal(cells, O.grid_index(F, edges))
     sub = np.column_stack([cells // 9, cells % 9])
     assert sub.min() >= 1 and sub.max() <= 7  # members fill the 7 inner cells only
@@ -73,12 +80,11 @@ swarms = st.lists(hnp.arrays(np.float64, st.tuples(st.integers(1, 25), st.just(2
        st.integers(0, 2**32 - 1))
 def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap, variant,
                                                                         seed):
-    prm = {**DEFAULTS, "repository_size": cap}
-    tol = 1e-12 if variant == "clean" else -1.0
+    prm = parameters("mopso", variant, {"repository_size": cap})
     rng = np.random.default_rng(seed)
-    rep = Repository(1, 2, DEFAULTS["n_grid"] + 1)
+    rep = empty_repository(1, 2, prm)
     for F in seq:
-        rep.update(F[:, :1].copy(), F, prm, tol, rng)
+        rep = update_repository(rep, F[:, :1].copy(), F, prm, rng)
         assert 1 <= len(rep.F) <= cap
         assert nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
         assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting
@@ -101,40 +107,6 @@ def test_reference_repository_keeps_exact_duplicates_clean_drops_them():
         sizes[variant] = len(np.unique(res.F, axis=0)), len(res.F)
     assert sizes["reference"][1] > sizes["reference"][0]  # duplicates piled up
     assert sizes["clean"][0] == sizes["clean"][1] == 2
-
-
-@settings(max_examples=20, deadline=None)
-@given(st.integers(0, 2**31), st.integers(2, 30), st.integers(1, 15),
-       st.sampled_from(["reference", "clean"]), st.integers(2, 15))
-def test_run_invariants(seed, pop, iters, variant, cap):
-    res = minimize("mopso", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
-                   rng=np.random.default_rng(seed), variant=variant, repository_size=cap)
-    assert 1 <= len(res.F) <= cap
-    assert nondominated_mask(res.F, "keep").all()
-    assert np.allclose(zdt1(res.X), res.F)
-    if variant == "clean":
-        assert res.n_evals == pop * iters
-    else:
-        assert pop * (1 + iters) <= res.n_evals <= budget_cap("reference", pop, iters)
-
-
-def test_same_seed_same_repository():
-    runs = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(7), variant=v) for v in ("clean", "clean")]
-    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
-    ref = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
-                    rng=np.random.default_rng(7)) for _ in range(2)]
-    assert np.array_equal(ref[0].X, ref[1].X) and ref[0].n_evals == ref[1].n_evals
-
-
-def test_parameters_are_overridable():
-    res = minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
-                   rng=np.random.default_rng(0), c1=1.0, n_grid=10, repository_size=12,
-                   reflect_velocity=True, dedupe_tol=1e-9)
-    assert res.params["c1"] == 1.0 and res.params["n_grid"] == 10 and len(res.F) <= 12
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=10, iterations=2,
-                 rng=np.random.default_rng(0), inertia=0.4)
 
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])

@@ -1,26 +1,16 @@
-"""MSSA (specs/optimizers.md section 4): schedule, archive kernels, budgets, seeds, ZDT1 quality.
+"""MSSA (docs/optimizers.md section 4): schedule, leaders, chain move, ZDT1 quality.
 
-The niche archive it uses is checked against its numpy oracle in tests/test_archive.py.
+The niche archive it uses is checked against its numpy oracle in tests/test_archive.py, and what
+every optimizer promises (budget, invariants, seeds, parameters) in test_optimizer_contract.py.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import minimize
 from planner.optimizers import mssa as S
-from planner.optimizers.archive import nondominated_mask
-from planner.zdt import zdt1
-
-
-def coarse(U: np.ndarray) -> np.ndarray:
-    """ZDT1 rounded to 1/8: many exact duplicates and ties, the case 2.1 is about."""
-    return np.round(zdt1(U) * 8.0) / 8.0
-
 
 # ------------------------------------------------------------------------------------------
 # section 12 unit checks
@@ -57,78 +47,6 @@ def test_chain_move_by_hand():
     Xr = S.move_chain(X, food, 5.0, c2, c3, lower, upper, 2, False)
     np.testing.assert_array_equal(Xr[0], [1.0, 1.0])
     assert np.all((Xr >= lower) & (Xr <= upper))
-
-
-# ------------------------------------------------------------------------------------------
-# budgets, seeds, parameters
-
-
-@pytest.mark.parametrize("variant", ["reference", "clean"])
-def test_budget_is_5000(variant):
-    res = minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                   rng=np.random.default_rng(0), variant=variant)
-    assert res.n_evals == 5000
-    assert res.algorithm == "mssa" and res.variant == variant
-    assert 1 <= len(res.X) <= 100
-
-
-@pytest.mark.parametrize("variant", ["reference", "clean"])
-def test_same_seed_same_archive(variant):
-    runs = [minimize("mssa", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(np.random.SeedSequence(7)), variant=variant)
-            for _ in range(2)]
-    assert runs[0].X.tobytes() == runs[1].X.tobytes()
-    assert runs[0].F.tobytes() == runs[1].F.tobytes()
-    other = minimize("mssa", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(8), variant=variant)
-    assert other.F.tobytes() != runs[0].F.tobytes()
-
-
-def test_parameters_by_name():
-    res = minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
-                   rng=np.random.default_rng(0), archive_size=7, niche_divisor=10.0,
-                   step_form="range", duplicates="drop", c1_scale=1.0, leader_share=0.3)
-    assert len(res.X) <= 7
-    assert res.params["archive_size"] == 7 and res.params["step_form"] == "range"
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=2,
-                 rng=np.random.default_rng(0), nGrid=3)
-    with pytest.raises(ValueError):
-        minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=2,
-                 rng=np.random.default_rng(0), duplicates="some")
-
-
-def test_shared_initial_population_is_evaluated_first():
-    x0 = np.random.default_rng(5).random((10, 2))
-    seen = []
-
-    def spy(U):
-        seen.append(U.copy())
-        return zdt1(U)
-
-    minimize("mssa", spy, np.zeros(2), np.ones(2), pop_size=10, iterations=3,
-             rng=np.random.default_rng(0), x0=x0)
-    np.testing.assert_array_equal(seen[0], x0)
-    assert len(seen) == 3
-
-
-# ------------------------------------------------------------------------------------------
-# archive invariants (hypothesis)
-
-
-@settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), pop=st.integers(2, 16), iters=st.integers(1, 12),
-       cap=st.integers(1, 12), variant=st.sampled_from(["reference", "clean"]),
-       fun=st.sampled_from([zdt1, coarse]))
-def test_archive_invariants(seed, pop, iters, cap, variant, fun):
-    res = minimize("mssa", fun, np.zeros(2), np.ones(2), pop_size=pop, iterations=iters,
-                   rng=np.random.default_rng(seed), variant=variant, archive_size=cap)
-    assert 1 <= len(res.F) <= cap
-    assert res.n_evals == pop * iters
-    assert nondominated_mask(res.F, "keep").all()  # no member dominated by another
-    assert len(np.unique(res.F, axis=0)) == len(res.F)  # duplicates keep one copy (2.1)
-    np.testing.assert_array_equal(fun(res.X), res.F)  # X and F stay paired
-    assert np.all((res.X >= 0) & (res.X <= 1))
 
 
 # ------------------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""NSGA-II, Yarpiz YPEA120 (specs/optimizers.md section 7) and its section 12 unit checks."""
+"""NSGA-II, Yarpiz YPEA120 (docs/optimizers.md section 7) and its section 12 unit checks; what
+every optimizer promises is in test_optimizer_contract.py."""
 
 import numpy as np
 import pytest
@@ -9,11 +10,11 @@ from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
 from planner.optimizers import minimize
-from planner.optimizers.archive import nondominated_mask
 from planner.optimizers.nsga2 import (
+    PRESETS,
     _survive,
+    budget,
     clean_schedule,
-    evaluation_count,
     fronts,
     matlab_round,
     offspring_counts,
@@ -129,16 +130,9 @@ def test_three_objectives_use_the_general_sort():
     assert np.array_equal(rank, _peel(F)) and not np.isnan(crowd).any()
 
 
-def test_budgets_and_output():
-    for variant, expected in [("reference", 5650), ("clean", 5000)]:
-        res = minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                       rng=np.random.default_rng(1), variant=variant)
-        assert res.n_evals == expected == evaluation_count(50, 100, 2, variant)
-        assert 1 <= len(res.F) <= 50
-        assert nondominated_mask(res.F, "keep").all()  # F1 only
-        assert np.allclose(zdt1(res.X), res.F)
-        if variant == "clean":
-            assert O.dedupe_mask(res.F).all()
+def test_budgets():
+    for variant, expected in [("reference", 50 + (36 + 20) * 100), ("clean", 5000)]:
+        assert budget(PRESETS[variant], 50, 100).needed == expected
     res = minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=10,
                    rng=np.random.default_rng(1), p_crossover=0.5)
     assert res.n_evals == 50 + (26 + 20) * 10
@@ -158,25 +152,6 @@ def test_reference_mutants_leave_the_box_clean_ones_do_not():
                  iterations=30, rng=np.random.default_rng(4), variant=variant)
     assert seen["reference"] < 0.0  # unclamped mutants [quirk]
     assert seen["clean"] == 0.0 or seen["clean"] > -1e-15
-
-
-def test_same_seed_same_result_and_no_global_rng():
-    np.random.seed(0)
-    runs = [minimize("nsga2", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(7), variant=v) for v in ("reference",) * 2]
-    state = np.random.get_state()[1]
-    np.random.seed(0)
-    assert np.array_equal(state, np.random.get_state()[1])  # the global RNG was not touched
-    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
-    other = minimize("nsga2", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(8))
-    assert not np.array_equal(runs[0].F, other.F)
-
-
-def test_unknown_parameter_is_an_error():
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=10, iterations=2,
-                 rng=np.random.default_rng(0), pc=0.9)
 
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])

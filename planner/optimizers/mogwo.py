@@ -1,4 +1,4 @@
-"""MOGWO: the multi-objective grey wolf optimizer (specs/optimizers.md section 5).
+"""MOGWO: the multi-objective grey wolf optimizer (docs/optimizers.md section 5).
 
 Every wolf draws its own three leaders from the archive by hypercube-grid roulette (2.3, MOGWO
 column: ``n^(-beta)`` per occupied cell, then a uniform member): the delta wolf from the whole
@@ -14,7 +14,7 @@ The grid has ``nGrid - 1 = 9`` inner edges per objective over the inflated archi
 ``U(0,1) <= cumsum`` - the Yarpiz form of 2.4 (the weights are always positive and finite, so
 its fallback, the first occupied cell, only catches rounding).
 
-Variants:
+Variants (:data:`PRESETS`):
 
 * ``"reference"`` - MOGWO v1.0 with its [quirk]s: the archive keeps identical objective vectors
   (``DetermineDomination`` lets copies stand, 2.1), the beta and alpha wolves use one scalar
@@ -40,26 +40,40 @@ reference's one-by-one evaluation reordered.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
+from configmodel import Validated, param
 from planner.optimizers.archive import grid, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
-from planner.optimizers.base import (
-    Evaluator,
-    OptimizeResult,
-    budget_cap,
-    check_params,
-    initial_population,
-)
+from planner.optimizers.driver import Algorithm, Budget, Run
 
-DEFAULTS = {
-    "alpha": 0.1,  # grid inflation, Table 2
-    "n_grid": 10,  # grids per dimension, Table 2: nGrid - 1 edges, nGrid cells incl. 2 open
-    "beta": 4.0,  # leader selection pressure, Table 2
-    "gamma": 2.0,  # repository member (deletion) selection pressure, Table 2
-    "archive_size": 100,  # code default (section 9)
-    "dedupe_tol": 1e-12,  # clean mode only (2.1)
+
+@dataclass(frozen=True)
+class MogwoParams(Validated):
+    alpha: float = param(0.1, range=(0.0, 10.0), doc="grid inflation (Table 2)")
+    n_grid: int = param(10, range=(2, 100),
+                        doc="grids per dimension (Table 2): nGrid - 1 edges, nGrid cells per "
+                        "objective including the two open ones")
+    beta: float = param(4.0, range=(0.0, 50.0), doc="leader selection pressure (Table 2)")
+    gamma: float = param(2.0, range=(0.0, 50.0), doc="deletion selection pressure (Table 2)")
+    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity (code default)")
+    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
+                                     doc="objective vectors within this of an earlier member "
+                                     "are dropped (section 2.1); none: every copy stays [quirk]")
+    # variant behaviours, set by the presets only
+    initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
+    scalar_A: bool = True  # the beta and alpha wolves share one scalar A (10.10) [quirk]
+    current_grid: bool = False  # rebuild and re-index on every update (no lag, 10.9)
+
+
+PRESETS = {
+    "reference": MogwoParams(),
+    "clean": MogwoParams(dedupe_tol=1e-12, initial_iteration=True, scalar_A=False,
+                         current_grid=True),
 }
 
 N_SPINS = 6  # per wolf: cell and member spins for the delta, beta and alpha wolves
@@ -70,10 +84,15 @@ def a_schedule(t: int, T: int) -> float:
     return 2.0 - t * (2.0 / T)
 
 
-def update_iterations(iterations: int, variant: str) -> int:
-    """Grid update iterations T after the initial evaluation: ``iterations`` in reference,
-    ``iterations - 1`` in clean, so that N + N T = N * iterations (section 8)."""
-    return iterations - 1 if variant == "clean" else iterations
+def steps(p: MogwoParams, pop_size: int, iterations: int) -> int:
+    """Grid update iterations after the initial evaluation: ``iterations``, or one fewer when
+    the initial evaluation counts as the first, so that N + N T = N * iterations (section 8)."""
+    return iterations - 1 if p.initial_iteration else iterations
+
+
+def budget(p: MogwoParams, pop_size: int, iterations: int) -> Budget:
+    """The initial wolves, then one sweep per update: 5050 (reference) or 5000 at 50 x 100."""
+    return Budget(pop_size * (1 + steps(p, pop_size, iterations)))
 
 
 # ------------------------------------------------------------------------------------------
@@ -225,49 +244,50 @@ def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current)
 # ------------------------------------------------------------------------------------------
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MOGWO run (section 5); the output is the archive.
+class State(NamedTuple):
+    X: np.ndarray  # the pack
+    XA: np.ndarray  # the archive
+    FA: np.ndarray
+    cells: np.ndarray  # each member's grid cell, as leader selection sees it
+    edges: np.ndarray  # the grid, (m, nGrid - 1)
+    updates: int  # update iterations after the initial evaluation
+    fixed: tuple  # update_archive's arguments that stay fixed for the run
 
-    Reference: N + N * iterations evaluations; clean: exactly N * iterations (section 8).
-    """
-    prm = check_params("mogwo", params, DEFAULTS)
-    n_grid = int(prm["n_grid"])
-    if n_grid < 2:
-        raise ValueError("mogwo: n_grid must be >= 2 (nGrid - 1 edges per objective)")
-    capacity = int(prm["archive_size"])
-    if capacity < 1:
-        raise ValueError("mogwo: archive_size must be >= 1")
-    clean = variant == "clean"
-    N, D = pop_size, len(lower)
-    T = update_iterations(iterations, variant)
-    lower = np.ascontiguousarray(lower, dtype=np.float64)
-    upper = np.ascontiguousarray(upper, dtype=np.float64)
-    evaluate = Evaluator(fun, budget_cap(variant, N, iterations, N * (iterations + 1)))
-    X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
-    F = np.ascontiguousarray(evaluate(X))
-    n_edges = n_grid - 1
-    tol = float(prm["dedupe_tol"]) if clean else KEEP_EVERY_COPY
-    settings = (capacity, float(prm["alpha"]), float(prm["gamma"]), tol)
-    XA, FA, cells, edges = update_archive(np.empty((0, D)), np.empty((0, F.shape[1])),
-                                          np.empty((F.shape[1], n_edges)), X, F,
-                                          rng.random(2 * N), *settings, True)
-    beta = float(prm["beta"])
+
+def start(run: Run, X: np.ndarray) -> State:
+    """Evaluate the initial wolves and build the initial archive (trimmed if N > capacity)."""
+    p = run.params
+    F = run.evaluate(X)
+    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+    fixed = (p.archive_size, p.alpha, p.gamma, tol)
+    XA, FA, cells, edges = update_archive(np.empty((0, len(run.lower))),
+                                          np.empty((0, F.shape[1])),
+                                          np.empty((F.shape[1], p.n_grid - 1)), X, F,
+                                          run.rng.random(2 * run.pop_size), *fixed, True)
+    return State(X, XA, FA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
+
+
+def step(run: Run, s: State, t: int) -> State:
+    """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
+    p = run.params
+    N, D = run.pop_size, len(run.lower)
+    a = a_schedule(t, s.updates)
     n_sel, n_move = N_SPINS * N, 3 * N * D
-    for t in range(1, T + 1):
-        a = a_schedule(t, T)
-        # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
-        # the archive holds <= capacity before the merge, so at most N can overflow)
-        u = rng.random(n_sel + 2 * n_move + 2 * N)
-        leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
-        uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
-        uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
-        X = move_wolves(X, XA, leaders, uC, uA, a, lower, upper, not clean)
-        F = np.ascontiguousarray(evaluate(X))
-        XA, FA, cells, edges = update_archive(XA, FA, edges, X, F, u[n_sel + 2 * n_move:],
-                                              *settings, clean)
-    if clean and evaluate.n_evals != N * iterations:
-        raise AssertionError(f"mogwo clean spent {evaluate.n_evals} evaluations, "
-                             f"not {N * iterations}")
-    return OptimizeResult(XA, FA, evaluate.n_evals, "mogwo", variant, prm)
+    # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
+    # the archive holds <= capacity before the merge, so at most N can overflow)
+    u = run.rng.random(n_sel + 2 * n_move + 2 * N)
+    leaders = select_leaders(s.XA, s.cells, u[:n_sel].reshape((N, N_SPINS)), p.beta)
+    uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
+    uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
+    X = move_wolves(s.X, s.XA, leaders, uC, uA, a, run.lower, run.upper, p.scalar_A)
+    F = run.evaluate(X)
+    XA, FA, cells, edges = update_archive(s.XA, s.FA, s.edges, X, F, u[n_sel + 2 * n_move:],
+                                          *s.fixed, p.current_grid)
+    return State(X, XA, FA, cells, edges, s.updates, s.fixed)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.XA, s.FA
+
+
+ALGORITHM = Algorithm("mogwo", MogwoParams, PRESETS, start, step, output, steps, budget)

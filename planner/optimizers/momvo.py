@@ -1,35 +1,53 @@
-"""MOMVO: the multi-objective multi-verse optimizer (specs/optimizers.md section 3).
+"""MOMVO: the multi-objective multi-verse optimizer (docs/optimizers.md section 3).
 
 Universes ``U`` carry inflation rates ``I = phi(U)``.  Each iteration the universes are sorted by
 the first inflation rate, white holes pass components of the sorted universes on to the others
 with probability ``NI`` (black/white-hole exchange), and wormholes throw components around the
 archive leader ``Best`` with probability WEP over a travelling distance TDR (Eq. 16-18 as
-corrected in the spec, 3.2).  The archive is Mirjalili's: niche counts pick the leader (1/count)
-and delete members when it overflows (count, Eq. 19).
+corrected in docs/optimizers.md section 3.2).  The archive is Mirjalili's niche archive: niche
+counts pick the leader (1/count) and delete members when it overflows (count, Eq. 19).
+
+Variants (section 1): ``reference`` is the MATLAB loop with its [quirk]s (counts computed once
+per overflow, a wormhole spin of exactly 0.5 moves nowhere); ``clean`` refreshes the counts and
+takes the minus branch at 0.5.  Both spend exactly ``N T`` evaluations.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
-from planner.optimizers.archive import dominance, niche, wheels
-from planner.optimizers.base import (
-    Evaluator,
-    OptimizeResult,
-    budget_cap,
-    check_params,
-    initial_population,
-)
+from configmodel import Validated, param
+from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
+from planner.optimizers.driver import Algorithm, Run
 
-DEFAULTS = {
-    "wep_min": 0.2,  # rho_min, Table 2
-    "wep_max": 1.0,  # rho_max, Table 2
-    "p": 6.0,  # exploitation accuracy (the paper's gamma in Eq. 18)
-    "archive_size": 100,
-    "niche_divisor": 20.0,
-    "step_form": "canonical",  # "canonical": TDR*((ub-lb) r4 + lb); "range": TDR*(ub-lb) r4
-    "duplicates": "first",  # Mirjalili's merge drops all copies [bug]; "drop" restores that
+
+@dataclass(frozen=True)
+class MomvoParams(Validated):
+    wep_min: float = param(0.2, range=(0.0, 1.0), doc="rho_min of Eq. 17 (Table 2)")
+    wep_max: float = param(1.0, range=(0.0, 1.0), doc="rho_max of Eq. 17 (Table 2)")
+    p: float = param(6.0, positive=True, range=(0.0, 100.0),
+                     doc="exploitation accuracy of Eq. 18 (the paper's gamma, Table 2)")
+    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
+    niche_divisor: float = param(20.0, positive=True, range=(0.0, 1e6),
+                                 doc="niche radius = objective range / divisor (section 2.2)")
+    step_form: str = param("canonical", choices=("canonical", "range"),
+                           doc="wormhole step: TDR ((ub - lb) r4 + lb) as the code has it "
+                           "[quirk], or TDR (ub - lb) r4")
+    duplicates: str = param("first", choices=DUPLICATES,
+                            doc="identical objective vectors in the archive (section 2.1): the "
+                            "first copy stays; 'drop' is Mirjalili's merge [bug]")
+    # variant behaviours, set by the presets only
+    refresh_counts: bool = False  # counts >= 1, recomputed after every deletion (2.2)
+    minus_at_half: bool = False  # a wormhole spin r3 = 0.5 takes the minus branch (r3 >= 0.5)
+
+
+PRESETS = {
+    "reference": MomvoParams(),
+    "clean": MomvoParams(refresh_counts=True, minus_at_half=True),
 }
 
 
@@ -74,59 +92,64 @@ def white_holes(weights, u):
     return out.reshape(u.shape)
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MOMVO run; the output is the archive (3.3).  Exactly ``pop_size * iterations`` evals."""
-    prm = check_params("momvo", params, DEFAULTS)
-    clean = variant == "clean"
-    N, D, T = pop_size, len(lower), iterations
+class State(NamedTuple):
+    U: np.ndarray  # the universes, about to be evaluated
+    XA: np.ndarray  # the archive
+    FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
+
+
+def start(run: Run, U: np.ndarray) -> State:
+    return State(U, np.empty((0, len(run.lower))), None)
+
+
+def step(run: Run, s: State, t: int) -> State:
+    """Iteration t (section 3.3): evaluate, archive, leader, then move universes 2..N."""
+    p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
+    N, D, T = run.pop_size, len(lower), run.iterations
+    U = np.clip(s.U, lower, upper)
+    I = run.evaluate(U)
+    FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
+    WEP = wep(t, T, p.wep_min, p.wep_max)
+    TDR = tdr(t, T, p.p)
+    sigma = np.argsort(I[:, 0], kind="stable")
+    S = U[sigma]
+    I_sorted, NI = normalized_inflation(I)
+    # Elitism: universe 1 becomes the minimum-f1 universe and stays put this iteration.
+    # Its inflation row moves with it (the reference's X/F mismatch is a [bug], fixed).
+    U[0] = S[0]
+    I[0] = I[sigma[0]]
+    XA, FA = dominance.merge(s.XA, FA, U, I, DUPLICATES.index(p.duplicates),
+                             dominance.KEEP_EVERY_COPY)
+    extra = len(FA) - p.archive_size
+    if extra > 0:
+        if p.refresh_counts:  # one spin per removal
+            alive = niche.delete_by_spins(FA, extra, rng.random(extra), p.niche_divisor, True)
+        else:  # one key per member
+            with np.errstate(divide="ignore"):
+                log_u = np.log(rng.random(len(FA)))
+            alive = niche.delete_by_keys(FA, extra, log_u, p.niche_divisor)
+        XA, FA = XA[alive], FA[alive]
+    best = XA[niche.leader(FA, p.niche_divisor, p.refresh_counts, rng.random())]
+    # Hole step then wormhole step, per component of universes 2..N (3.2, 3.3 step 6).
+    r = rng.random((5, N - 1, D))  # r1 (hole), r2, r3, r4 (wormhole), white-hole spin
+    k = white_holes(-I_sorted[:, 0], r[4])
+    moved = U[1:].copy()
+    hole = r[0] < NI[1:, None]  # NI_i is the i-th *sorted* value [quirk]
+    moved[hole] = S[k, np.broadcast_to(np.arange(D), k.shape)][hole]
     span = upper - lower
-    evaluate = Evaluator(fun, budget_cap(variant, N, T))
-    U = initial_population(rng, lower, upper, N, x0)
-    XA = FA = None
-    for t in range(1, T + 1):
-        U = np.clip(U, lower, upper)
-        I = evaluate(U)
-        if FA is None:
-            XA, FA = np.empty((0, D)), np.empty((0, I.shape[1]))
-        WEP = wep(t, T, prm["wep_min"], prm["wep_max"])
-        TDR = tdr(t, T, prm["p"])
-        sigma = np.argsort(I[:, 0], kind="stable")
-        S = U[sigma]
-        I_sorted, NI = normalized_inflation(I)
-        # Elitism: universe 1 becomes the minimum-f1 universe and stays put this iteration.
-        # Its inflation row moves with it (the reference's X/F mismatch is a [bug], fixed).
-        U[0] = S[0]
-        I[0] = I[sigma[0]]
-        XA, FA = dominance.merge(XA, FA, U, np.ascontiguousarray(I),
-                                 dominance.DUPLICATES.index(prm["duplicates"]),
-                                 dominance.KEEP_EVERY_COPY)
-        extra = len(FA) - prm["archive_size"]
-        divisor = float(prm["niche_divisor"])
-        if extra > 0:
-            if clean:
-                alive = niche.delete_by_spins(FA, extra, rng.random(extra), divisor, True)
-            else:
-                with np.errstate(divide="ignore"):
-                    log_u = np.log(rng.random(len(FA)))
-                alive = niche.delete_by_keys(FA, extra, log_u, divisor)
-            XA, FA = XA[alive], FA[alive]
-        best = XA[niche.leader(FA, divisor, clean, rng.random())]
-        # Hole step then wormhole step, per component of universes 2..N (3.2, 3.3 step 6).
-        r = rng.random((5, N - 1, D))  # r1 (hole), r2, r3, r4 (wormhole), white-hole spin
-        k = white_holes(-I_sorted[:, 0], r[4])
-        moved = U[1:].copy()
-        hole = r[0] < NI[1:, None]  # NI_i is the i-th *sorted* value [quirk]
-        moved[hole] = S[k, np.broadcast_to(np.arange(D), k.shape)][hole]
-        base = span * r[3] + lower if prm["step_form"] == "canonical" else span * r[3]
-        plus = best + TDR * base
-        minus = best - TDR * base
-        worm = r[1] < WEP
-        moved = np.where(worm & (r[2] < 0.5), plus, moved)
-        second = r[2] >= 0.5 if clean else r[2] > 0.5  # the reference tests r3 > 0.5
-        moved = np.where(worm & second, minus, moved)
-        U[1:] = moved
-    if clean and evaluate.n_evals != N * T:
-        raise AssertionError(f"momvo clean spent {evaluate.n_evals} evaluations, not {N * T}")
-    return OptimizeResult(XA, FA, evaluate.n_evals, "momvo", variant, prm)
+    base = span * r[3] + lower if p.step_form == "canonical" else span * r[3]
+    plus = best + TDR * base
+    minus = best - TDR * base
+    worm = r[1] < WEP
+    moved = np.where(worm & (r[2] < 0.5), plus, moved)
+    second = r[2] >= 0.5 if p.minus_at_half else r[2] > 0.5  # the reference tests r3 > 0.5
+    moved = np.where(worm & second, minus, moved)
+    U[1:] = moved
+    return State(U, XA, FA)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.XA, s.FA
+
+
+ALGORITHM = Algorithm("momvo", MomvoParams, PRESETS, start, step, output)

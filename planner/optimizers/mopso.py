@@ -1,4 +1,4 @@
-"""MOPSO as in Yarpiz YPEA121 (specs/optimizers.md section 6; Coello Coello et al. 2004).
+"""MOPSO as in Yarpiz YPEA121 (docs/optimizers.md section 6; Coello Coello et al. 2004).
 
 Particles fly with inertia ``w`` (damped by ``wdamp`` each iteration) towards their personal
 best (pbest) and a leader drawn from the repository by hypercube-grid roulette (section 2.3,
@@ -8,7 +8,7 @@ per occupied cell), one leader per particle.  A mutation whose probability
 ``pm (ub - lb)``.  The repository keeps the non-dominated particles, is re-gridded every
 iteration and, when it overflows, loses members one at a time by ``exp(gamma n)`` roulette.
 
-Variants (section 8):
+Variants (section 8, :data:`PRESETS`):
 
 * ``reference``: Yarpiz's loop.  Each mutant is evaluated on its own (one extra evaluation,
   about 475 in all, so the count is random, about 5525 at 50 x 100) and replaces the particle
@@ -31,30 +31,48 @@ per overflow), and the per-particle and repository work runs in small numba kern
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from configmodel import Validated, param
 from planner.optimizers.archive import grid
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, dominates
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
-from planner.optimizers.base import budget_cap as base_budget_cap
+from planner.optimizers.driver import Algorithm, Budget, Run
 
-DEFAULTS = {
-    "c1": 2.0,  # Table 2: cognitive (personal) acceleration
-    "c2": 2.0,  # Table 2: social (global) acceleration
-    "alpha": 0.1,  # Table 2: grid inflation
-    "beta": 2.0,  # Table 2: leader selection pressure
-    "n_grid": 7,  # Table 2: grids per dimension
-    "repository_size": 100,  # nRep (Yarpiz)
-    "w": 0.5,  # inertia weight (Yarpiz)
-    "wdamp": 0.99,  # inertia damping per iteration (Yarpiz)
-    "gamma": 2.0,  # deletion selection pressure (Yarpiz)
-    "mu": 0.1,  # mutation rate: pm = (1 - (t-1)/(T-1))^(1/mu) (Yarpiz)
-    "reflect_velocity": None,  # None: the variant decides (reference off, clean on)
-    "dedupe_tol": None,  # None: the variant decides (reference keeps duplicates, clean 1e-12)
+
+@dataclass(frozen=True)
+class MopsoParams(Validated):
+    c1: float = param(2.0, range=(0.0, 10.0), doc="cognitive (personal) acceleration (Table 2)")
+    c2: float = param(2.0, range=(0.0, 10.0), doc="social (global) acceleration (Table 2)")
+    alpha: float = param(0.1, range=(0.0, 10.0), doc="grid inflation (Table 2)")
+    beta: float = param(2.0, range=(0.0, 10.0), doc="leader selection pressure (Table 2)")
+    n_grid: int = param(7, range=(1, 100),
+                        doc="grids per dimension (Table 2): nGrid + 1 edges, nGrid + 2 cells "
+                        "per objective including the two open ones")
+    repository_size: int = param(100, range=(1, 100_000), doc="repository capacity nRep (Yarpiz)")
+    w: float = param(0.5, range=(0.0, 10.0), doc="inertia weight (Yarpiz)")
+    wdamp: float = param(0.99, range=(0.0, 1.0), doc="inertia damping per iteration (Yarpiz)")
+    gamma: float = param(2.0, range=(0.0, 10.0), doc="deletion selection pressure (Yarpiz)")
+    mu: float = param(0.1, positive=True, range=(0.0, 10.0),
+                      doc="mutation rate: pm = (1 - (t - 1) / (T - 1))^(1 / mu) (Yarpiz)")
+    reflect_velocity: bool = param(False, doc="velocity components whose position was clamped "
+                                   "change sign (Coello 2004)")
+    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
+                                     doc="objective vectors within this of an earlier member "
+                                     "are dropped (section 2.1); none: every copy stays [quirk]")
+    # variant behaviours, set by the presets only
+    initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
+    mutate_in_place: bool = False  # mutate before evaluating, not as an extra evaluation
+
+
+PRESETS = {
+    "reference": MopsoParams(),
+    "clean": MopsoParams(reflect_velocity=True, dedupe_tol=1e-12, initial_iteration=True,
+                         mutate_in_place=True),
 }
-CLEAN_DEDUPE_TOL = 1e-12
 
 
 def mutation_probability(t: int, T: int, mu: float = 0.1) -> float:
@@ -73,16 +91,22 @@ def expected_mutants(pop_size: int, iterations: int, mu: float = 0.1) -> float:
                           for t in range(1, iterations + 1))
 
 
-def budget_cap(variant: str, pop_size: int, iterations: int, mu: float = 0.1) -> int:
-    """The evaluator's cap: exactly ``N T`` in clean; 6000 at 50 x 100 in reference (section 8).
+def steps(p: MopsoParams, pop_size: int, iterations: int) -> int:
+    """Iterations after the initial evaluation: ``iterations``, or one fewer when the initial
+    evaluation counts as the first (section 8)."""
+    return iterations - 1 if p.initial_iteration else iterations
 
-    For other sizes the reference cap scales with ``N T`` and stays well above the expected
-    ``N + N T + N sum pm`` (half as many mutants again; the count's standard deviation is
-    about sqrt(N sum pm), some 20 at 50 x 100, so this is never hit by chance).
-    """
-    likely = pop_size * (1 + iterations) + math.ceil(1.5 * expected_mutants(pop_size,
-                                                                            iterations, mu))
-    return base_budget_cap(variant, pop_size, iterations, likely)
+
+def budget(p: MopsoParams, pop_size: int, iterations: int) -> Budget:
+    """``N + N T`` with mutation in place (``N T`` in clean); with the reference's separate
+    mutants a random count, for which the reference cap (6000 at 50 x 100, section 8) stays
+    well above the expected ``N + N T + N sum pm`` (half as many mutants again; the count's
+    standard deviation is about sqrt(N sum pm), some 20 at 50 x 100, never hit by chance)."""
+    T = steps(p, pop_size, iterations)
+    if p.mutate_in_place:
+        return Budget(pop_size * (1 + T))
+    likely = pop_size * (1 + T) + math.ceil(1.5 * expected_mutants(pop_size, T, p.mu))
+    return Budget(likely, exact=False)
 
 
 # ------------------------------------------------------------------------------------------
@@ -160,77 +184,84 @@ def _update_pbest(X, F, PB, PF, coin):
 # ------------------------------------------------------------------------------------------
 
 
-class Repository:
-    """The external archive: positions, objectives and each member's grid cell."""
+class Repository(NamedTuple):
+    """The external archive: positions, objectives, each member's grid cell and the grid."""
 
-    def __init__(self, D: int, M: int, n_edges: int):
-        self.X = np.empty((0, D))
-        self.F = np.empty((0, M))
-        self.cells = np.empty(0, dtype=np.int64)
-        self.grid = np.empty((M, n_edges))  # nGrid + 1 edges per objective
-
-    def update(self, X: np.ndarray, F: np.ndarray, prm: dict, tol: float,
-               rng: np.random.Generator) -> None:
-        """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
-
-        Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
-        once keeps the same rows, since a particle dominated within the swarm is dominated in
-        the union too.  Either way the swarm's domination is computed afresh (the 2015 code
-        reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
-        survivors of a deletion keep its cells.
-        """
-        XR, FR, cells, self.grid = grid.merge(self.X, self.F, self.grid, X, F, tol,
-                                              prm["alpha"], True)
-        extra = len(FR) - prm["repository_size"]
-        if extra > 0:
-            XR, FR, cells, self.grid = grid.shrink(XR, FR, cells, self.grid, extra, grid.EXP,
-                                                   prm["gamma"], rng.random(2 * extra),
-                                                   prm["alpha"], False)
-        self.X, self.F, self.cells = XR, FR, cells
+    X: np.ndarray
+    F: np.ndarray
+    cells: np.ndarray
+    grid: np.ndarray  # (m, nGrid + 1) edges
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MOPSO run (section 6); the output is the repository."""
-    prm = check_params("mopso", params, DEFAULTS)
-    clean = variant == "clean"
-    N, D = pop_size, len(lower)
-    # clean: the initial evaluation plus T - 1 iterations of one evaluation per particle
-    T = iterations - 1 if clean else iterations
-    reflect = clean if prm["reflect_velocity"] is None else bool(prm["reflect_velocity"])
-    tol = prm["dedupe_tol"]
-    tol = (CLEAN_DEDUPE_TOL if clean else KEEP_EVERY_COPY) if tol is None else float(tol)
-    evaluate = Evaluator(fun, budget_cap(variant, N, iterations, prm["mu"]))
+def empty_repository(D: int, M: int, p: MopsoParams) -> Repository:
+    return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0, dtype=np.int64),
+                      np.empty((M, p.n_grid + 1)))
 
-    X = initial_population(rng, lower, upper, N, x0)
-    V = np.zeros_like(X)
-    F = evaluate(X)
-    PB, PF = X.copy(), F.copy()
-    rep = Repository(D, F.shape[1], prm["n_grid"] + 1)
-    rep.update(X, F, prm, tol, rng)  # the non-dominated particles, gridded (cap kept if N > nRep)
-    w = prm["w"]
-    for t in range(1, T + 1):
-        pm = mutation_probability(t, T, prm["mu"])
-        # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
-        # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
-        u = rng.random(N * (2 + 2 * D + 5))
-        a, b, c = 2 * N, 2 * N + 2 * N * D, 2 * N + 2 * N * D + 3 * N
-        leaders = grid.leaders(rep.cells, grid.EXP, -prm["beta"], u[:a])
-        X = _fly(X, V, PB, rep.X[leaders], w, prm["c1"], prm["c2"], lower, upper, reflect,
-                 u[a:b])
-        fired, M = _mutants(X, pm, lower, upper, u[b:c])
-        if clean:  # mutate before evaluating: one evaluation per particle
-            X[fired] = M
-            F = evaluate(X)
-        else:  # evaluate the particles and their mutants in one call, counted per row
-            FF = evaluate(np.concatenate((X, M)))
-            F, FM = FF[:N], FF[N:]
-            _accept_mutants(X, F, fired, M, FM, u[c:c + N])
-        _update_pbest(X, F, PB, PF, u[c + N:])
-        rep.update(X, F, prm, tol, rng)
-        w *= prm["wdamp"]
-    if clean and evaluate.n_evals != N * iterations:
-        raise AssertionError(f"mopso clean spent {evaluate.n_evals} evaluations, "
-                             f"not {N * iterations}")
-    return OptimizeResult(rep.X, rep.F, evaluate.n_evals, "mopso", variant, prm)
+
+def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, p: MopsoParams,
+                      rng: np.random.Generator) -> Repository:
+    """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
+
+    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
+    once keeps the same rows, since a particle dominated within the swarm is dominated in
+    the union too.  Either way the swarm's domination is computed afresh (the 2015 code
+    reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
+    survivors of a deletion keep its cells.
+    """
+    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+    XR, FR, cells, edges = grid.merge(rep.X, rep.F, rep.grid, X, F, tol, p.alpha, True)
+    extra = len(FR) - p.repository_size
+    if extra > 0:
+        XR, FR, cells, edges = grid.shrink(XR, FR, cells, edges, extra, grid.EXP, p.gamma,
+                                           rng.random(2 * extra), p.alpha, False)
+    return Repository(XR, FR, cells, edges)
+
+
+class State(NamedTuple):
+    X: np.ndarray  # the swarm
+    V: np.ndarray  # its velocities
+    PB: np.ndarray  # pbest positions
+    PF: np.ndarray  # pbest objectives
+    rep: Repository
+    w: float  # the inertia weight of the next iteration
+
+
+def start(run: Run, X: np.ndarray) -> State:
+    """Evaluate the swarm; pbest is where each particle starts; the repository takes the
+    non-dominated particles, gridded (capacity kept if N > nRep)."""
+    F = run.evaluate(X)
+    rep = empty_repository(X.shape[1], F.shape[1], run.params)
+    rep = update_repository(rep, X, F, run.params, run.rng)
+    return State(X, np.zeros_like(X), X.copy(), F.copy(), rep, run.params.w)
+
+
+def step(run: Run, s: State, t: int) -> State:
+    """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
+    p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
+    N, D = run.pop_size, len(lower)
+    pm = mutation_probability(t, steps(p, N, run.iterations), p.mu)
+    # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
+    # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
+    u = rng.random(N * (2 + 2 * D + 5))
+    a, b, c = 2 * N, 2 * N + 2 * N * D, 2 * N + 2 * N * D + 3 * N
+    leaders = grid.leaders(s.rep.cells, grid.EXP, -p.beta, u[:a])
+    X = _fly(s.X, s.V, s.PB, s.rep.X[leaders], s.w, p.c1, p.c2, lower, upper,
+             p.reflect_velocity, u[a:b])
+    fired, M = _mutants(X, pm, lower, upper, u[b:c])
+    if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
+        X[fired] = M
+        F = run.evaluate(X)
+    else:  # evaluate the particles and their mutants in one call, counted per row
+        FF = run.evaluate(np.concatenate((X, M)))
+        F, FM = FF[:N], FF[N:]
+        _accept_mutants(X, F, fired, M, FM, u[c:c + N])
+    _update_pbest(X, F, s.PB, s.PF, u[c + N:])
+    rep = update_repository(s.rep, X, F, p, rng)
+    return State(X, s.V, s.PB, s.PF, rep, s.w * p.wdamp)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.rep.X, s.rep.F
+
+
+ALGORITHM = Algorithm("mopso", MopsoParams, PRESETS, start, step, output, steps, budget)

@@ -1,4 +1,4 @@
-"""MSSA: the multi-objective salp swarm algorithm (specs/optimizers.md section 4).
+"""MSSA: the multi-objective salp swarm algorithm (docs/optimizers.md section 4).
 
 A salp chain moves towards one food source per iteration.  The first half of the chain are
 leaders: each component jumps to ``food +/- c1 * ((ub - lb) c2 + lb)`` (the SSA code's N/2
@@ -8,7 +8,7 @@ moved (Gauss-Seidel along the chain).  The archive is Mirjalili's (section 2.2):
 pick the food (roulette on ``1 / count``) and delete members when it overflows (roulette on
 ``count``, Eq. 19).
 
-Variants (section 1 conventions):
+Variants (section 1 conventions, :data:`PRESETS`):
 
 * ``"reference"``: the MSSA v1.0 loop with its [quirk]s - the lb-offset leader step, counts
   computed once before an overflow deletion and not refreshed, a zero count (a one-member
@@ -28,29 +28,40 @@ batch per iteration, and passed in (sections 12.1 and 13).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from planner.optimizers.archive import dominance, niche
-from planner.optimizers.base import (
-    Evaluator,
-    OptimizeResult,
-    budget_cap,
-    check_params,
-    initial_population,
-)
+from configmodel import Validated, param
+from planner.optimizers.archive import DUPLICATES, dominance, niche
+from planner.optimizers.driver import Algorithm, Run
 
-DEFAULTS = {
+
+@dataclass(frozen=True)
+class MssaParams(Validated):
     # Table 2 calls MSSA "parameter-free"; these are the values the paper leaves out (section 9).
-    "archive_size": 100,
-    "niche_divisor": 20.0,
-    "c1_scale": 2.0,  # c1(t) = c1_scale * exp(-(c1_decay * t / T)^2), Eq. 3.2 of the SSA paper
-    "c1_decay": 4.0,
-    "leader_share": 0.5,  # salps i <= share * N lead (the code's N/2)
-    "step_form": "canonical",  # "canonical": c1*((ub-lb) c2 + lb) [quirk]; "range": c1*(ub-lb) c2
-    "duplicates": "first",  # Mirjalili's merge drops all copies [bug]; "drop" restores that
-}
+    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
+    niche_divisor: float = param(20.0, positive=True, range=(0.0, 1e6),
+                                 doc="niche radius = objective range / divisor (section 2.2)")
+    c1_scale: float = param(2.0, range=(0.0, 100.0),
+                            doc="c1(t) = c1_scale exp(-(c1_decay t / T)^2), Eq. 3.2 of the SSA "
+                            "paper")
+    c1_decay: float = param(4.0, range=(0.0, 100.0), doc="see c1_scale")
+    leader_share: float = param(0.5, range=(0.0, 1.0),
+                                doc="salps i <= share N lead (the code's N/2; at least one)")
+    step_form: str = param("canonical", choices=("canonical", "range"),
+                           doc="leader step: c1 ((ub - lb) c2 + lb) as the code has it [quirk], "
+                           "or c1 (ub - lb) c2")
+    duplicates: str = param("first", choices=DUPLICATES,
+                            doc="identical objective vectors in the archive (section 2.1): the "
+                            "first copy stays; 'drop' is Mirjalili's merge [bug]")
+    # variant behaviour, set by the presets only
+    refresh_counts: bool = False  # counts >= 1, recomputed after every deletion (2.2)
+
+
+PRESETS = {"reference": MssaParams(), "clean": MssaParams(refresh_counts=True)}
 
 
 def c1_schedule(t: int, T: int, scale: float = 2.0, decay: float = 4.0) -> float:
@@ -85,17 +96,17 @@ def move_chain(X, food, c1, c2, c3, lower, upper, n_lead, canonical):
 
 
 @njit(cache=True)
-def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, clean,
+def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, refresh,
                canonical, n_lead):
     """Section 4 steps 2-4 after the evaluation of step 1: archive, food, chain move."""
     N, D = X.shape
     XA, FA = dominance.merge(XA, FA, X, F, dup_mode, dominance.KEEP_EVERY_COPY)
     n = FA.shape[0]
     if n > capacity:
-        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, clean)
+        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh)
         XA = XA[alive]
         FA = FA[alive]
-    food_idx = niche.leader(FA, divisor, clean, u[N])
+    food_idx = niche.leader(FA, divisor, refresh, u[N])
     m = n_lead * D
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
     c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
@@ -106,37 +117,39 @@ def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, c
 # ------------------------------------------------------------------------------------------
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MSSA run (section 4); the output is the archive.  ``pop_size * iterations`` evals."""
-    prm = check_params("mssa", params, DEFAULTS)
-    if prm["duplicates"] not in dominance.DUPLICATES:
-        raise ValueError(f"mssa: duplicates must be one of {dominance.DUPLICATES}")
-    if prm["step_form"] not in ("canonical", "range"):
-        raise ValueError("mssa: step_form must be 'canonical' or 'range'")
-    if int(prm["archive_size"]) < 1:
-        raise ValueError("mssa: archive_size must be >= 1")
-    clean = variant == "clean"
-    N, D, T = pop_size, len(lower), iterations
-    n_lead = n_leaders(N, prm["leader_share"])
-    lower = np.ascontiguousarray(lower, dtype=np.float64)
-    upper = np.ascontiguousarray(upper, dtype=np.float64)
-    evaluate = Evaluator(fun, budget_cap(variant, N, T))
-    X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
-    XA = np.empty((0, D))
-    FA = None
-    args = (lower, upper, int(prm["archive_size"]), float(prm["niche_divisor"]),
-            dominance.DUPLICATES.index(prm["duplicates"]), clean, prm["step_form"] == "canonical",
-            n_lead)
-    for t in range(1, T + 1):
-        F = np.ascontiguousarray(evaluate(X))
-        if FA is None:
-            FA = np.empty((0, F.shape[1]))
-        c1 = c1_schedule(t, T, prm["c1_scale"], prm["c1_decay"])
-        # spins: N deletions at most (archive <= capacity before the merge), the food, c2, c3
-        u = rng.random(N + 1 + 2 * n_lead * D)
-        XA, FA, X = _iteration(XA, FA, X, F, u, c1, *args)
-    if clean and evaluate.n_evals != N * T:
-        raise AssertionError(f"mssa clean spent {evaluate.n_evals} evaluations, not {N * T}")
-    return OptimizeResult(XA, FA, evaluate.n_evals, "mssa", variant, prm)
+class State(NamedTuple):
+    X: np.ndarray  # the salp chain, about to be evaluated
+    XA: np.ndarray  # the archive
+    FA: np.ndarray | None  # its objectives (None until the first evaluation)
+    n_spins: int  # uniforms per iteration
+    fixed: tuple  # the kernel's arguments that stay fixed for the run
+
+
+def start(run: Run, X: np.ndarray) -> State:
+    p = run.params
+    N, D = run.pop_size, len(run.lower)
+    n_lead = n_leaders(N, p.leader_share)
+    # spins: N deletions at most (archive <= capacity before the merge), the food, c2, c3
+    n_spins = N + 1 + 2 * n_lead * D
+    fixed = (run.lower, run.upper, p.archive_size, p.niche_divisor,
+             DUPLICATES.index(p.duplicates), p.refresh_counts, p.step_form == "canonical",
+             n_lead)
+    return State(X, np.empty((0, D)), None, n_spins, fixed)
+
+
+def step(run: Run, s: State, t: int) -> State:
+    """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
+    p = run.params
+    F = run.evaluate(s.X)
+    FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
+    c1 = c1_schedule(t, run.iterations, p.c1_scale, p.c1_decay)
+    u = run.rng.random(s.n_spins)
+    XA, FA, X = _iteration(s.XA, FA, s.X, F, u, c1, *s.fixed)
+    return State(X, XA, FA, s.n_spins, s.fixed)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.XA, s.FA
+
+
+ALGORITHM = Algorithm("mssa", MssaParams, PRESETS, start, step, output)

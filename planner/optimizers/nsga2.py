@@ -1,4 +1,4 @@
-"""NSGA-II as in Yarpiz YPEA120 (specs/optimizers.md section 7; Deb et al. 2002).
+"""NSGA-II as in Yarpiz YPEA120 (docs/optimizers.md section 7; Deb et al. 2002).
 
 The Table 2 parameters are Yarpiz's offspring *percentages*, not Deb's probabilities: every
 generation makes ``nC = 2 round(0.7 N / 2) = 36`` crossover children from parents drawn uniformly
@@ -8,7 +8,7 @@ that each get ``nMu = ceil(0.02 D) = 1`` gene moved by ``sigma N(0, 1)``,
 non-dominated sort and crowding distance, and truncated back to N.  The output is the first
 front F1 of the final population.
 
-Variants (section 8):
+Variants (section 8, :data:`PRESETS`):
 
 * ``reference``: mutants are not clamped [quirk]; ``N + 56 T`` = 5650 evaluations.
 * ``clean``: mutants are clamped; exactly ``N T`` evaluations: ``floor(N (T - 1) / 56)`` full
@@ -25,26 +25,39 @@ numpy: two calls per generation.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from configmodel import Validated, param
 from planner.optimizers.archive.dominance import dedupe
-from planner.optimizers.base import (
-    Evaluator,
-    OptimizeResult,
-    budget_cap,
-    check_params,
-    initial_population,
-)
+from planner.optimizers.driver import Algorithm, Budget, Run
 
-DEFAULTS = {
-    "p_crossover": 0.7,  # Table 2 "pc": crossover percentage -> nC = 2 round(pc N / 2)
-    "p_mutation": 0.4,  # Table 2 "pm": mutation percentage -> nM = round(pm N)
-    "mutation_rate": 0.02,  # Table 2: share of genes per mutant -> nMu = ceil(rate D)
-    "sigma": 0.1,  # mutation step as a share of (ub - lb) (Yarpiz)
-    "clamp_mutants": None,  # None: the variant decides (reference no [quirk], clean yes)
-    "dedupe_tol": 1e-12,  # clean mode's duplicate tolerance on the output F1 (section 2.1)
+
+@dataclass(frozen=True)
+class Nsga2Params(Validated):
+    p_crossover: float = param(0.7, range=(0.0, 1.0),
+                               doc="Table 2 'pc': crossover percentage, nC = 2 round(pc N / 2)")
+    p_mutation: float = param(0.4, range=(0.0, 1.0),
+                              doc="Table 2 'pm': mutation percentage, nM = round(pm N)")
+    mutation_rate: float = param(0.02, range=(0.0, 1.0),
+                                 doc="Table 2: share of genes per mutant, nMu = ceil(rate D)")
+    sigma: float = param(0.1, range=(0.0, 10.0),
+                         doc="mutation step as a share of (ub - lb) (Yarpiz)")
+    clamp_mutants: bool = param(False, doc="mutants are clamped to the box (the reference's "
+                                "are not [quirk])")
+    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
+                                     doc="output F1 rows within this of an earlier one are "
+                                     "dropped (section 2.1); none: every copy stays")
+    # variant behaviour, set by the presets only
+    fit_budget: bool = False  # cut the generations so that the run spends exactly N T
+
+
+PRESETS = {
+    "reference": Nsga2Params(),
+    "clean": Nsga2Params(clamp_mutants=True, dedupe_tol=1e-12, fit_budget=True),
 }
 
 
@@ -53,25 +66,18 @@ def matlab_round(x: float) -> int:
     return int(math.floor(x + 0.5)) if x >= 0 else -int(math.floor(-x + 0.5))
 
 
+def offspring_sizes(pop_size: int, p_crossover: float = 0.7, p_mutation: float = 0.4
+                    ) -> tuple[int, int]:
+    """``(nC, nM)``: crossover children and mutants per generation (36, 20 at N = 50)."""
+    return 2 * matlab_round(p_crossover * pop_size / 2), matlab_round(p_mutation * pop_size)
+
+
 def offspring_counts(pop_size: int, n_var: int, p_crossover: float = 0.7,
                      p_mutation: float = 0.4, mutation_rate: float = 0.02
                      ) -> tuple[int, int, int]:
     """``(nC, nM, nMu)``: crossover children, mutants, genes per mutant (36, 20, 1 at N = 50)."""
-    n_c = 2 * matlab_round(p_crossover * pop_size / 2)
-    n_m = matlab_round(p_mutation * pop_size)
     n_mu = min(max(math.ceil(mutation_rate * n_var), 1 if mutation_rate > 0 else 0), n_var)
-    return n_c, n_m, n_mu
-
-
-def evaluation_count(pop_size: int, iterations: int, n_var: int, variant: str,
-                     **params) -> int:
-    """Evaluations one run spends: ``N + (nC + nM) T`` in reference, ``N T`` in clean."""
-    prm = check_params("nsga2", params, DEFAULTS)
-    n_c, n_m, _ = offspring_counts(pop_size, n_var, prm["p_crossover"], prm["p_mutation"],
-                                   prm["mutation_rate"])
-    if variant == "clean":
-        return pop_size * iterations
-    return pop_size + (n_c + n_m) * iterations
+    return (*offspring_sizes(pop_size, p_crossover, p_mutation), n_mu)
 
 
 def clean_schedule(pop_size: int, iterations: int, n_c: int, n_m: int
@@ -92,6 +98,23 @@ def clean_schedule(pop_size: int, iterations: int, n_c: int, n_m: int
         children = min(n_c, rest - rest % 2)
         schedule.append((children, rest - children))
     return schedule
+
+
+def generations(p: Nsga2Params, pop_size: int, iterations: int) -> list[tuple[int, int]]:
+    """(children, mutants) of each generation: ``(nC, nM)`` T times (``N + (nC + nM) T``
+    evaluations, 5650 at 50 x 100), or cut to fit exactly ``N T`` (:func:`clean_schedule`)."""
+    n_c, n_m = offspring_sizes(pop_size, p.p_crossover, p.p_mutation)
+    if p.fit_budget:
+        return clean_schedule(pop_size, iterations, n_c, n_m)
+    return [(n_c, n_m)] * iterations
+
+
+def steps(p: Nsga2Params, pop_size: int, iterations: int) -> int:
+    return len(generations(p, pop_size, iterations))
+
+
+def budget(p: Nsga2Params, pop_size: int, iterations: int) -> Budget:
+    return Budget(pop_size + sum(c + m for c, m in generations(p, pop_size, iterations)))
 
 
 # ------------------------------------------------------------------------------------------
@@ -456,42 +479,51 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
     return Y
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One NSGA-II run (section 7); the output is F1 of the final population."""
-    prm = check_params("nsga2", params, DEFAULTS)
-    clean = variant == "clean"
-    N, D, T = pop_size, len(lower), iterations
-    n_c, n_m, n_mu = offspring_counts(N, D, prm["p_crossover"], prm["p_mutation"],
-                                      prm["mutation_rate"])
-    sigma = prm["sigma"] * (upper - lower)
-    clamp_mutants = clean if prm["clamp_mutants"] is None else bool(prm["clamp_mutants"])
-    schedule = clean_schedule(N, T, n_c, n_m) if clean else [(n_c, n_m)] * T
-    needed = N + sum(c + m for c, m in schedule)
-    evaluate = Evaluator(fun, budget_cap(variant, N, T, needed))
+class State(NamedTuple):
+    X: np.ndarray  # the population, sorted by rank and crowding
+    F: np.ndarray
+    rank: np.ndarray
+    schedule: list[tuple[int, int]]  # (children, mutants) of each generation
+    n_mu: int  # genes per mutant
+    sigma: np.ndarray  # mutation step per gene
 
-    X = initial_population(rng, lower, upper, N, x0)
-    F = evaluate(X)
+
+def start(run: Run, X: np.ndarray) -> State:
+    """Evaluate and sort the initial population."""
+    p, N = run.params, run.pop_size
+    F = run.evaluate(X)
     perm, rank, _ = _sort_population(F, N)
-    X, F = X[perm], F[perm]
-    for n_children, n_mutants in schedule:
-        pairs = n_children // 2
-        # all the generation's draws in two calls: parents and blend weights, mutant parents
-        # and genes (uniform), mutation steps (normal)
-        u = rng.random(pairs * (2 + D) + n_mutants * (1 + n_mu))
-        z = rng.standard_normal(n_mutants * n_mu)
-        Y = _make_offspring(X, pairs, n_mutants, n_mu, sigma, u, z, lower, upper,
-                            clamp_mutants)
-        XM = np.concatenate((X, Y))
-        FM = np.concatenate((F, evaluate(Y)))
-        idx, rank = _survive(FM, N)
-        X, F = XM[idx], FM[idx]
-    first = rank == 1
-    XF, FF = X[first], F[first]
-    if clean:  # the Yarpiz-family duplicate rule for the native output (section 2.1)
-        keep = dedupe(FF, float(prm["dedupe_tol"]))
+    _, _, n_mu = offspring_counts(N, len(run.lower), p.p_crossover, p.p_mutation,
+                                  p.mutation_rate)
+    return State(X[perm], F[perm], rank, generations(p, N, run.iterations), n_mu,
+                 p.sigma * (run.upper - run.lower))
+
+
+def step(run: Run, s: State, t: int) -> State:
+    """Generation t (section 7): children and mutants, evaluation, sort and truncation."""
+    D = len(run.lower)
+    n_children, n_mutants = s.schedule[t - 1]
+    pairs = n_children // 2
+    # all the generation's draws in two calls: parents and blend weights, mutant parents
+    # and genes (uniform), mutation steps (normal)
+    u = run.rng.random(pairs * (2 + D) + n_mutants * (1 + s.n_mu))
+    z = run.rng.standard_normal(n_mutants * s.n_mu)
+    Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
+                        run.params.clamp_mutants)
+    XM = np.concatenate((s.X, Y))
+    FM = np.concatenate((s.F, run.evaluate(Y)))
+    idx, rank = _survive(FM, run.pop_size)
+    return State(XM[idx], FM[idx], rank, s.schedule, s.n_mu, s.sigma)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    """F1 of the final population; with a tolerance, without near copies (section 2.1)."""
+    first = s.rank == 1
+    XF, FF = s.X[first], s.F[first]
+    if run.params.dedupe_tol is not None:
+        keep = dedupe(FF, run.params.dedupe_tol)
         XF, FF = XF[keep], FF[keep]
-    if clean and evaluate.n_evals != N * T:
-        raise AssertionError(f"nsga2 clean spent {evaluate.n_evals} evaluations, not {N * T}")
-    return OptimizeResult(XF, FF, evaluate.n_evals, "nsga2", variant, prm)
+    return XF, FF
+
+
+ALGORITHM = Algorithm("nsga2", Nsga2Params, PRESETS, start, step, output, steps, budget)

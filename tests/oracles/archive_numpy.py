@@ -172,11 +172,17 @@ def delete_by_keys(F, n_remove: int, u: np.ndarray, divisor: float = 20.0) -> np
 
 
 def grid_edges(F: np.ndarray, n_edges: int, alpha: float = 0.1) -> np.ndarray:
-    """Edges per objective, shape (M, n_edges), on ``[min - alpha range, max + alpha range]``."""
+    """Edges per objective, shape (M, n_edges), on ``[min - alpha range, max + alpha range]``.
+
+    One ``linspace`` per objective, as the MATLAB codes loop over objectives: numpy's
+    linspace over all objectives at once switches every column to its zero-step formula as
+    soon as one objective has a zero range, which moves edges by an ulp.
+    """
     F = np.asarray(F, dtype=np.float64)
     lo, hi = F.min(axis=0), F.max(axis=0)
     span = hi - lo
-    return np.linspace(lo - alpha * span, hi + alpha * span, n_edges).T
+    return np.array([np.linspace(a, b, n_edges)
+                     for a, b in zip(lo - alpha * span, hi + alpha * span, strict=True)])
 
 
 def grid_index(F: np.ndarray, edges: np.ndarray) -> np.ndarray:

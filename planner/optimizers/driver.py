@@ -1,0 +1,177 @@
+"""The run every optimizer shares: checks, counted objective, initial population, loop, result.
+
+An algorithm is an :class:`Algorithm`: its parameter class and one preset per variant (the
+whole difference between ``reference`` and ``clean``, docs/optimizers.md section 1), how many
+evaluations a run spends, and three functions the driver calls in this order::
+
+    state = start(run, X0)                 # X0: the initial population (or the caller's x0)
+    for t in 1 .. steps(params, N, T):
+        state = step(run, state, t)
+    X, F = output(run, state)
+
+Each function spends evaluations through ``run.evaluate`` and draws random numbers from
+``run.rng`` only, so a run is a pure function of its inputs and its generator's state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from configmodel import ConfigError, build, describe, values
+
+Objective = Callable[[np.ndarray], np.ndarray]
+VARIANTS = ("reference", "clean")
+REFERENCE_CAP_AT_5000 = 6000  # the evaluator's cap in reference mode at 50 x 100 (section 8)
+
+
+class BudgetExceeded(RuntimeError):
+    """An optimizer asked for more evaluations than its cap (docs/optimizers.md section 8)."""
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """The native output of one run: the archive (or NSGA-II's first front) and its cost."""
+
+    X: np.ndarray  # (k, d) decision variables
+    F: np.ndarray  # (k, m) objectives as the optimizer saw them (penalised)
+    n_evals: int
+    algorithm: str
+    variant: str
+    params: dict = field(default_factory=dict)
+
+
+class Evaluator:
+    """Counts every call of ``fun`` by rows and refuses to go past ``cap`` (section 1)."""
+
+    def __init__(self, fun: Objective, cap: int):
+        self.fun = fun
+        self.cap = int(cap)
+        self.n_evals = 0
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        if self.n_evals + len(X) > self.cap:
+            raise BudgetExceeded(f"{self.n_evals + len(X)} evaluations exceed the cap {self.cap}")
+        self.n_evals += len(X)
+        F = np.ascontiguousarray(self.fun(X), dtype=np.float64)
+        if F.ndim != 2 or F.shape[0] != len(X):
+            raise ValueError(f"fun returned shape {F.shape} for {len(X)} points; "
+                             "expected (n, m)")
+        return F
+
+
+def budget_cap(variant: str, pop_size: int, iterations: int, needed: int = 0) -> int:
+    """The evaluator's cap: exactly ``N T`` in clean; in reference 6000 at 50 x 100, scaled
+    with ``N T`` for other sizes and never below what the run is known to need."""
+    if variant == "clean":
+        return pop_size * iterations
+    scaled = -(-REFERENCE_CAP_AT_5000 * pop_size * iterations // 5000)
+    return max(scaled, needed)
+
+
+def initial_population(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
+                       pop_size: int, x0: np.ndarray | None = None) -> np.ndarray:
+    """Uniform population in the box, or ``x0`` when the caller shares one across algorithms."""
+    if x0 is not None:
+        x0 = np.array(x0, dtype=np.float64)
+        if x0.shape != (pop_size, len(lower)):
+            raise ValueError(f"x0 has shape {x0.shape}; expected {(pop_size, len(lower))}")
+        return np.ascontiguousarray(x0)
+    return lower + rng.random((pop_size, len(lower))) * (upper - lower)
+
+
+@dataclass(frozen=True)
+class Run:
+    """What the algorithm's functions see of one run."""
+
+    lower: np.ndarray  # (d,) box, C-contiguous float64
+    upper: np.ndarray
+    pop_size: int  # N
+    iterations: int  # T, as the caller asked
+    params: Any  # the algorithm's parameter instance (its variant's preset, overridden)
+    evaluate: Evaluator
+    rng: np.random.Generator
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The evaluations a run spends: ``needed`` exactly when ``exact``, else about that many
+    at most (MOPSO's reference mutants are random)."""
+
+    needed: int
+    exact: bool = True
+
+
+def every_iteration(params: Any, pop_size: int, iterations: int) -> int:
+    """``steps`` of an algorithm that evaluates inside its step: one step per iteration."""
+    return iterations
+
+
+def one_population_per_iteration(params: Any, pop_size: int, iterations: int) -> Budget:
+    """``budget`` of an algorithm that evaluates its population once per iteration: N T."""
+    return Budget(pop_size * iterations)
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One optimizer: its parameters, its variants and the three functions of its run."""
+
+    name: str
+    Params: type  # a frozen configmodel dataclass: declared fields are the user's parameters
+    presets: Mapping[str, Any]  # variant -> Params instance
+    start: Callable[[Run, np.ndarray], Any]
+    step: Callable[[Run, Any, int], Any]
+    output: Callable[[Run, Any], tuple[np.ndarray, np.ndarray]]
+    steps: Callable[[Any, int, int], int] = every_iteration
+    budget: Callable[[Any, int, int], Budget] = one_population_per_iteration
+
+    def parameters(self, variant: str, given: Mapping[str, Any], where: str = "",
+                   prefix: str = "") -> Any:
+        """The variant's preset with ``given`` applied; a mistake is one ConfigError line."""
+        if variant not in self.presets:
+            raise ValueError(f"unknown variant {variant!r} (known: {', '.join(self.presets)})")
+        where = where or self.name
+        try:
+            return build(self.Params, given, where, base=self.presets[variant], prefix=prefix,
+                         kind="parameter")
+        except ConfigError as e:  # name the domain where the message does not ("nan is not
+            message = str(e)      # finite", "must be > 0"), so that one line says it all
+            name = message[len(f"{where}: {prefix}"):].split(":")[0]
+            domain = {f.name: f.domain for f in describe(self.Params)}.get(name)
+            if domain and domain not in message and "allowed" not in message:
+                message += f" (allowed: {domain})"
+            raise ConfigError(message) from None
+
+
+def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
+        rng: np.random.Generator, variant: str = "reference", x0=None,
+        **given) -> OptimizeResult:
+    """One run of ``algorithm`` on ``fun`` (an (n, d) array to an (n, m) array) in the box."""
+    params = algorithm.parameters(variant, given)
+    if pop_size < 2 or iterations < 1:
+        raise ValueError(f"pop_size must be >= 2 and iterations >= 1, got {pop_size}, "
+                         f"{iterations}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator (no global RNG)")
+    lower = np.ascontiguousarray(lower, dtype=np.float64)
+    upper = np.ascontiguousarray(upper, dtype=np.float64)
+    if lower.shape != upper.shape or lower.ndim != 1 or np.any(upper <= lower):
+        raise ValueError("lower and upper must be 1-D of equal length with upper > lower")
+    budget = algorithm.budget(params, pop_size, iterations)
+    if variant == "clean" and budget != Budget(pop_size * iterations):
+        raise AssertionError(f"{algorithm.name}: the clean variant must spend exactly N T = "
+                             f"{pop_size * iterations} evaluations, not {budget}")
+    evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed))
+    ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
+    state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
+    for t in range(1, algorithm.steps(params, pop_size, iterations) + 1):
+        state = algorithm.step(ctx, state, t)
+    X, F = algorithm.output(ctx, state)
+    if budget.exact and evaluate.n_evals != budget.needed:
+        raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "
+                             f"not {budget.needed}")
+    return OptimizeResult(X, F, evaluate.n_evals, algorithm.name, variant, values(params))
