@@ -12,16 +12,51 @@ from zdt_baseline import igd_plus_against_random_search
 from planner.optimizers import minimize
 from planner.optimizers.nsga2 import (
     PRESETS,
+    _crowding,
+    _fronts_2d,
+    _fronts_general,
+    _rank_and_crowding,
+    _sort_population,
     _survive,
     budget,
     clean_schedule,
-    fronts,
     matlab_round,
     offspring_counts,
-    rank_and_crowding,
-    sort_population,
 )
 from planner.zdt import zdt1, zdt_front
+
+# ------------------------------------------------------------------------------------------
+# the ranking kernels seen whole (every front, no truncation)
+
+
+def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Non-domination rank (1 = first front) and crowding distance of each row of F.
+
+    ``general=True`` forces Deb's O(M n^2) sort even for two objectives (the literal port).
+    """
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    if general:
+        rank, order, starts = _fronts_general(F)
+        return rank, _crowding(F, order, starts, len(F))
+    rank, crowd, _ = _rank_and_crowding(F, len(F))
+    return rank, crowd
+
+
+def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
+    """The fronts of F as index arrays, each in Yarpiz's order."""
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
+    _, order, starts = _fronts_2d(F, len(F)) if use_2d else _fronts_general(F)
+    return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
+
+
+def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    return _sort_population(F, len(F))
+
+
+# ------------------------------------------------------------------------------------------
 
 
 def test_offspring_counts_are_36_20_1():

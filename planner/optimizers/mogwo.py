@@ -46,24 +46,20 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import like, param
 from planner.optimizers.archive import grid, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
+from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
 
 @dataclass(frozen=True)
-class MogwoParams(Validated):
-    alpha: float = param(0.1, range=(0.0, 10.0), doc="grid inflation (Table 2)")
+class MogwoParams(GridParams):
     n_grid: int = param(10, range=(2, 100),
                         doc="grids per dimension (Table 2): nGrid - 1 edges, nGrid cells per "
                         "objective including the two open ones")
-    beta: float = param(4.0, range=(0.0, 50.0), doc="leader selection pressure (Table 2)")
-    gamma: float = param(2.0, range=(0.0, 50.0), doc="deletion selection pressure (Table 2)")
+    beta: float = like(GridParams, "beta", 4.0)  # Table 2
     archive_size: int = param(100, range=(1, 100_000), doc="archive capacity (code default)")
-    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
-                                     doc="objective vectors within this of an earlier member "
-                                     "are dropped (section 2.1); none: every copy stays [quirk]")
     # variant behaviours, set by the presets only
     initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
     scalar_A: bool = True  # the beta and alpha wolves share one scalar A (10.10) [quirk]

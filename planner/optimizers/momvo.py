@@ -20,28 +20,22 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import param
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
+from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
 
 @dataclass(frozen=True)
-class MomvoParams(Validated):
+class MomvoParams(NicheParams):
     wep_min: float = param(0.2, range=(0.0, 1.0), doc="rho_min of Eq. 17 (Table 2)")
     wep_max: float = param(1.0, range=(0.0, 1.0), doc="rho_max of Eq. 17 (Table 2)")
     p: float = param(6.0, positive=True, range=(0.0, 100.0),
                      doc="exploitation accuracy of Eq. 18 (the paper's gamma, Table 2)")
-    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
-    niche_divisor: float = param(20.0, positive=True, range=(0.0, 1e6),
-                                 doc="niche radius = objective range / divisor (section 2.2)")
     step_form: str = param("canonical", choices=("canonical", "range"),
                            doc="wormhole step: TDR ((ub - lb) r4 + lb) as the code has it "
                            "[quirk], or TDR (ub - lb) r4")
-    duplicates: str = param("first", choices=DUPLICATES,
-                            doc="identical objective vectors in the archive (section 2.1): the "
-                            "first copy stays; 'drop' is Mirjalili's merge [bug]")
-    # variant behaviours, set by the presets only
-    refresh_counts: bool = False  # counts >= 1, recomputed after every deletion (2.2)
+    # variant behaviour, set by the presets only (and refresh_counts of the niche archive)
     minus_at_half: bool = False  # a wormhole spin r3 = 0.5 takes the minus branch (r3 >= 0.5)
 
 

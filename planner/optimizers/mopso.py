@@ -37,32 +37,27 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import param
 from planner.optimizers.archive import grid
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, dominates
+from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
 
 @dataclass(frozen=True)
-class MopsoParams(Validated):
+class MopsoParams(GridParams):
     c1: float = param(2.0, range=(0.0, 10.0), doc="cognitive (personal) acceleration (Table 2)")
     c2: float = param(2.0, range=(0.0, 10.0), doc="social (global) acceleration (Table 2)")
-    alpha: float = param(0.1, range=(0.0, 10.0), doc="grid inflation (Table 2)")
-    beta: float = param(2.0, range=(0.0, 10.0), doc="leader selection pressure (Table 2)")
     n_grid: int = param(7, range=(1, 100),
                         doc="grids per dimension (Table 2): nGrid + 1 edges, nGrid + 2 cells "
                         "per objective including the two open ones")
     repository_size: int = param(100, range=(1, 100_000), doc="repository capacity nRep (Yarpiz)")
     w: float = param(0.5, range=(0.0, 10.0), doc="inertia weight (Yarpiz)")
     wdamp: float = param(0.99, range=(0.0, 1.0), doc="inertia damping per iteration (Yarpiz)")
-    gamma: float = param(2.0, range=(0.0, 10.0), doc="deletion selection pressure (Yarpiz)")
     mu: float = param(0.1, positive=True, range=(0.0, 10.0),
                       doc="mutation rate: pm = (1 - (t - 1) / (T - 1))^(1 / mu) (Yarpiz)")
     reflect_velocity: bool = param(False, doc="velocity components whose position was clamped "
                                    "change sign (Coello 2004)")
-    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
-                                     doc="objective vectors within this of an earlier member "
-                                     "are dropped (section 2.1); none: every copy stays [quirk]")
     # variant behaviours, set by the presets only
     initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
     mutate_in_place: bool = False  # mutate before evaluating, not as an extra evaluation

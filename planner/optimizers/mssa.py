@@ -34,17 +34,15 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import param
 from planner.optimizers.archive import DUPLICATES, dominance, niche
+from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
 
 @dataclass(frozen=True)
-class MssaParams(Validated):
+class MssaParams(NicheParams):
     # Table 2 calls MSSA "parameter-free"; these are the values the paper leaves out (section 9).
-    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
-    niche_divisor: float = param(20.0, positive=True, range=(0.0, 1e6),
-                                 doc="niche radius = objective range / divisor (section 2.2)")
     c1_scale: float = param(2.0, range=(0.0, 100.0),
                             doc="c1(t) = c1_scale exp(-(c1_decay t / T)^2), Eq. 3.2 of the SSA "
                             "paper")
@@ -54,11 +52,6 @@ class MssaParams(Validated):
     step_form: str = param("canonical", choices=("canonical", "range"),
                            doc="leader step: c1 ((ub - lb) c2 + lb) as the code has it [quirk], "
                            "or c1 (ub - lb) c2")
-    duplicates: str = param("first", choices=DUPLICATES,
-                            doc="identical objective vectors in the archive (section 2.1): the "
-                            "first copy stays; 'drop' is Mirjalili's merge [bug]")
-    # variant behaviour, set by the presets only
-    refresh_counts: bool = False  # counts >= 1, recomputed after every deletion (2.2)
 
 
 PRESETS = {"reference": MssaParams(), "clean": MssaParams(refresh_counts=True)}

@@ -31,8 +31,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import Validated, like, param
 from planner.optimizers.archive.dominance import dedupe
+from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
 
@@ -48,9 +49,7 @@ class Nsga2Params(Validated):
                          doc="mutation step as a share of (ub - lb) (Yarpiz)")
     clamp_mutants: bool = param(False, doc="mutants are clamped to the box (the reference's "
                                 "are not [quirk])")
-    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
-                                     doc="output F1 rows within this of an earlier one are "
-                                     "dropped (section 2.1); none: every copy stays")
+    dedupe_tol: float | None = like(GridParams, "dedupe_tol")  # on the output F1
     # variant behaviour, set by the presets only
     fit_budget: bool = False  # cut the generations so that the run spends exactly N T
 
@@ -403,33 +402,6 @@ def _survive(F, n_keep):
         Fk[p] = F[keep[p]]
     perm2, rank, _ = _sort_population(Fk, n_keep)
     return keep[perm2], rank
-
-
-def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Non-domination rank (1 = first front) and crowding distance of each row of F.
-
-    ``general=True`` forces Deb's O(M n^2) sort even for two objectives (for cross-checks).
-    """
-    F = np.ascontiguousarray(F, dtype=np.float64)
-    if general:
-        rank, order, starts = _fronts_general(F)
-        return rank, _crowding(F, order, starts, len(F))
-    rank, crowd, _ = _rank_and_crowding(F, len(F))
-    return rank, crowd
-
-
-def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
-    """The fronts of F as index arrays, each in Yarpiz's order."""
-    F = np.ascontiguousarray(F, dtype=np.float64)
-    use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
-    _, order, starts = _fronts_2d(F, len(F)) if use_2d else _fronts_general(F)
-    return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
-
-
-def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
-    F = np.ascontiguousarray(F, dtype=np.float64)
-    return _sort_population(F, len(F))
 
 
 # ------------------------------------------------------------------------------------------

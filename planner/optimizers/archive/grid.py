@@ -16,10 +16,30 @@ When the grid is rebuilt differs between the codes (``regrid`` and ``reindex`` o
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
+from configmodel import Validated, param
 from planner.optimizers.archive import dominance, wheels
+
+
+@dataclass(frozen=True)
+class GridParams(Validated):
+    """The grid archive's parameters, part of MOPSO's and MOGWO's (``nGrid``, which counts
+    edges differently in the two, is each algorithm's own)."""
+
+    alpha: float = param(0.1, range=(0.0, 10.0), doc="grid inflation (Table 2)")
+    beta: float = param(2.0, range=(0.0, 20.0),
+                        doc="leader selection pressure (Table 2): a cell of n members weighs "
+                        "exp(-beta n) in MOPSO, n^-beta in MOGWO")
+    gamma: float = param(2.0, range=(0.0, 20.0),
+                         doc="deletion selection pressure: a cell of n members weighs "
+                         "exp(gamma n) in MOPSO, n^gamma in MOGWO")
+    dedupe_tol: float | None = param(None, range=(0.0, 1.0),
+                                     doc="objective vectors within this of an earlier member "
+                                     "are dropped (section 2.1); none: every copy stays [quirk]")
 
 EXP, POWER = 0, 1  # weight forms: exp(pressure n), n^pressure
 

@@ -17,10 +17,28 @@ Every random number is passed in: spins ``u`` in [0, 1), drawn by the caller.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
+from configmodel import Validated, param
 from planner.optimizers.archive import wheels
+from planner.optimizers.archive.dominance import DUPLICATES
+
+
+@dataclass(frozen=True)
+class NicheParams(Validated):
+    """The niche archive's parameters, part of MOMVO's and MSSA's."""
+
+    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
+    niche_divisor: float = param(20.0, positive=True, range=(0.0, 1e6),
+                                 doc="niche radius = objective range / divisor (section 2.2)")
+    duplicates: str = param("first", choices=DUPLICATES,
+                            doc="identical objective vectors in the archive (section 2.1): the "
+                            "first copy stays; 'drop' is Mirjalili's merge [bug]")
+    # variant behaviour, set by the presets only
+    refresh_counts: bool = False  # counts >= 1, recomputed after every deletion
 
 
 @njit(cache=True)
