@@ -284,6 +284,9 @@ def test_the_old_silent_mistakes_are_refused():
         run("momvo", p=0)
     with pytest.raises(ConfigError, match=r"^momvo: wep_min: must be in \[0, 1\], got 2$"):
         run("momvo", wep_min=2)
+    with pytest.raises(ValueError, match="clean variant spends exactly N T = 100 evaluations; "
+                       "these parameters spend 10"):  # no offspring at all
+        run("nsga2", "clean", pop=10, iters=10, p_crossover=0.0, p_mutation=0.0)
     with pytest.raises(ValueError, match="unknown algorithm 'pso'"):
         run("pso")
     with pytest.raises(ValueError, match="unknown variant 'fast'"):

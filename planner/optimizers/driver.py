@@ -162,9 +162,10 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     if lower.shape != upper.shape or lower.ndim != 1 or np.any(upper <= lower):
         raise ValueError("lower and upper must be 1-D of equal length with upper > lower")
     budget = algorithm.budget(params, pop_size, iterations)
-    if variant == "clean" and budget != Budget(pop_size * iterations):
-        raise AssertionError(f"{algorithm.name}: the clean variant must spend exactly N T = "
-                             f"{pop_size * iterations} evaluations, not {budget}")
+    if variant == "clean" and budget != Budget(pop_size * iterations):  # e.g. no offspring
+        spends = budget.needed if budget.exact else "a random number of"
+        raise ValueError(f"{algorithm.name}: the clean variant spends exactly N T = "
+                         f"{pop_size * iterations} evaluations; these parameters spend {spends}")
     evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed))
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
