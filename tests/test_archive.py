@@ -175,6 +175,11 @@ def test_leader_matches_the_oracle(F, divisor, refresh, u):
     assert niche.leader(F[:1], divisor, False, u) == 0
 
 
+def test_an_empty_archive_has_no_leader():
+    with pytest.raises(ValueError, match="archive is empty"):
+        niche.leader(np.empty((0, 2)), 20.0, False, 0.5)
+
+
 @settings(max_examples=60, deadline=None)
 @given(fronts, st.integers(1, 30), st.integers(0, 2**31), st.booleans())
 def test_deletion_keeps_capacity_and_members(F, capacity, seed, refresh):

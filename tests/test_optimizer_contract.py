@@ -293,6 +293,18 @@ def test_the_old_silent_mistakes_are_refused():
         run("momvo", "fast")
 
 
+@pytest.mark.parametrize("name", ["momvo", "mssa"])
+def test_an_archive_emptied_by_the_bug_compatible_rule_is_an_error(name):
+    """duplicates='drop' (Mirjalili's merge) loses every copy of a repeated vector: on a flat
+    objective the whole archive.  MSSA used to read a food source past the end of it."""
+    def flat(X):
+        return np.zeros((len(X), 2))
+
+    with pytest.raises(ValueError, match="archive is empty"):
+        run(name, fun=flat, pop=10, iters=3, duplicates="drop")
+    assert len(run(name, fun=flat, pop=10, iters=3).F) == 1  # "first" keeps one copy
+
+
 @pytest.mark.parametrize(("name", "given"), [
     ("momvo", {"archive_size": 7, "niche_divisor": 10.0, "step_form": "range",
                "duplicates": "drop", "p": 3.0, "wep_min": 0.1}),

@@ -104,7 +104,13 @@ def counts(F, divisor, at_least_one):
 
 @njit(cache=True)
 def leader(F, divisor, refresh, u):
-    """The leader's row: roulette with weights ``1 / count`` (a count of 0 weighs inf)."""
+    """The leader's row: roulette with weights ``1 / count`` (a count of 0 weighs inf).
+
+    An empty archive has no leader: only the bug-compatible rule ``duplicates="drop"`` can
+    empty it, and the reference code fails there too.
+    """
+    if F.shape[0] == 0:
+        raise ValueError("the archive is empty: duplicates='drop' removed every member")
     c = counts(F, divisor, refresh)
     w = np.empty(c.shape[0])
     for i in range(c.shape[0]):
