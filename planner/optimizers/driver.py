@@ -53,7 +53,8 @@ class Evaluator:
         self.n_evals = 0
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        X = np.atleast_2d(X)
+        if X.ndim != 2:  # (np.atleast_2d costs more than a solve's kernels can spare)
+            X = np.atleast_2d(X)
         if self.n_evals + len(X) > self.cap:
             raise BudgetExceeded(f"{self.n_evals + len(X)} evaluations exceed the cap {self.cap}")
         self.n_evals += len(X)
@@ -169,8 +170,9 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed))
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
+    step = algorithm.step
     for t in range(1, algorithm.steps(params, pop_size, iterations) + 1):
-        state = algorithm.step(ctx, state, t)
+        state = step(ctx, state, t)
     X, F = algorithm.output(ctx, state)
     if budget.exact and evaluate.n_evals != budget.needed:
         raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "

@@ -218,6 +218,18 @@ def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
+def _hunt(X, XA, cells, u, beta, a, lower, upper, scalar_A):
+    """Every wolf's three leaders and its move, from the iteration's batch of uniforms
+    ``u``: leader spins (6 per wolf), then C and A (3 D each per wolf)."""
+    N, D = X.shape
+    n_sel, n_move = N_SPINS * N, 3 * N * D
+    leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
+    uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
+    uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
+    return move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A)
+
+
+@njit(cache=True)
 def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
@@ -272,10 +284,7 @@ def step(run: Run, s: State, t: int) -> State:
     # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
     # the archive holds <= capacity before the merge, so at most N can overflow)
     u = run.rng.random(n_sel + 2 * n_move + 2 * N)
-    leaders = select_leaders(s.XA, s.cells, u[:n_sel].reshape((N, N_SPINS)), p.beta)
-    uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
-    uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
-    X = move_wolves(s.X, s.XA, leaders, uC, uA, a, run.lower, run.upper, p.scalar_A)
+    X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
     F = run.evaluate(X)
     XA, FA, cells, edges = update_archive(s.XA, s.FA, s.edges, X, F, u[n_sel + 2 * n_move:],
                                           *s.fixed, p.current_grid)

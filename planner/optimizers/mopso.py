@@ -157,6 +157,18 @@ def _mutants(X, pm, lower, upper, u):
 
 
 @njit(cache=True)
+def _move(X, V, PB, RX, cells, w, c1, c2, beta, pm, lower, upper, reflect, u):
+    """Steps 1-4 for every particle: a leader from the repository's grid, the flight towards
+    it and pbest, and the mutants; ``u`` is the iteration's batch of uniforms."""
+    N, D = X.shape
+    a, b = 2 * N, 2 * N + 2 * N * D
+    L = RX[grid.leaders(cells, grid.EXP, -beta, u[:a])]
+    X = _fly(X, V, PB, L, w, c1, c2, lower, upper, reflect, u[a:b])
+    fired, M = _mutants(X, pm, lower, upper, u[b:b + 3 * N])
+    return X, fired, M
+
+
+@njit(cache=True)
 def _accept_mutants(X, F, fired, M, FM, coin):
     """Reference step 5: a mutant replaces its particle if it dominates it; it is rejected if
     the particle dominates it; otherwise a coin decides (``coin[p] < 0.5``)."""
@@ -238,11 +250,9 @@ def step(run: Run, s: State, t: int) -> State:
     # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
     # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
     u = rng.random(N * (2 + 2 * D + 5))
-    a, b, c = 2 * N, 2 * N + 2 * N * D, 2 * N + 2 * N * D + 3 * N
-    leaders = grid.leaders(s.rep.cells, grid.EXP, -p.beta, u[:a])
-    X = _fly(s.X, s.V, s.PB, s.rep.X[leaders], s.w, p.c1, p.c2, lower, upper,
-             p.reflect_velocity, u[a:b])
-    fired, M = _mutants(X, pm, lower, upper, u[b:c])
+    c = 2 * N + 2 * N * D + 3 * N
+    X, fired, M = _move(s.X, s.V, s.PB, s.rep.X, s.rep.cells, s.w, p.c1, p.c2, p.beta, pm,
+                        lower, upper, p.reflect_velocity, u)
     if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
         X[fired] = M
         F = run.evaluate(X)

@@ -404,6 +404,16 @@ def _survive(F, n_keep):
     return keep[perm2], rank
 
 
+@njit(cache=True)
+def _next_population(X, F, Y, FY, n_keep):
+    """Parents and offspring merged, sorted and truncated to ``n_keep`` (:func:`_survive`):
+    the next population, its objectives and its ranks."""
+    XM = np.concatenate((X, Y))
+    FM = np.concatenate((F, FY))
+    idx, rank = _survive(FM, n_keep)
+    return XM[idx], FM[idx], rank
+
+
 # ------------------------------------------------------------------------------------------
 # variation
 
@@ -482,10 +492,8 @@ def step(run: Run, s: State, t: int) -> State:
     z = run.rng.standard_normal(n_mutants * s.n_mu)
     Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
                         run.params.clamp_mutants)
-    XM = np.concatenate((s.X, Y))
-    FM = np.concatenate((s.F, run.evaluate(Y)))
-    idx, rank = _survive(FM, run.pop_size)
-    return State(XM[idx], FM[idx], rank, s.schedule, s.n_mu, s.sigma)
+    X, F, rank = _next_population(s.X, s.F, Y, run.evaluate(Y), run.pop_size)
+    return State(X, F, rank, s.schedule, s.n_mu, s.sigma)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
