@@ -6,7 +6,7 @@ evaluations a run spends, and three functions the driver calls in this order::
 
     state = start(run, X0)                 # X0: the initial population (or the caller's x0)
     for t in 1 .. steps(params, N, T):
-        state = step(run, state, t)
+        step(run, state, t)                # advances the state in place
     X, F = output(run, state)
 
 Each function spends evaluations through ``run.evaluate`` and draws random numbers from
@@ -125,7 +125,7 @@ class Algorithm:
     Params: type  # a frozen configmodel dataclass: declared fields are the user's parameters
     presets: Mapping[str, Any]  # variant -> Params instance
     start: Callable[[Run, np.ndarray], Any]
-    step: Callable[[Run, Any, int], Any]
+    step: Callable[[Run, Any, int], None]
     output: Callable[[Run, Any], tuple[np.ndarray, np.ndarray]]
     steps: Callable[[Any, int, int], int] = every_iteration
     budget: Callable[[Any, int, int], Budget] = one_population_per_iteration
@@ -172,7 +172,7 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
     step = algorithm.step
     for t in range(1, algorithm.steps(params, pop_size, iterations) + 1):
-        state = step(ctx, state, t)
+        step(ctx, state, t)
     X, F = algorithm.output(ctx, state)
     if budget.exact and evaluate.n_evals != budget.needed:
         raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "

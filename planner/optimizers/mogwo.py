@@ -41,7 +41,6 @@ reference's one-by-one evaluation reordered.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -252,7 +251,8 @@ def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current)
 # ------------------------------------------------------------------------------------------
 
 
-class State(NamedTuple):
+@dataclass(slots=True)
+class State:
     X: np.ndarray  # the pack
     XA: np.ndarray  # the archive
     FA: np.ndarray
@@ -275,7 +275,7 @@ def start(run: Run, X: np.ndarray) -> State:
     return State(X, XA, FA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
 
 
-def step(run: Run, s: State, t: int) -> State:
+def step(run: Run, s: State, t: int) -> None:
     """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
     p = run.params
     N, D = run.pop_size, len(run.lower)
@@ -284,11 +284,11 @@ def step(run: Run, s: State, t: int) -> State:
     # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
     # the archive holds <= capacity before the merge, so at most N can overflow)
     u = run.rng.random(n_sel + 2 * n_move + 2 * N)
-    X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
-    F = run.evaluate(X)
-    XA, FA, cells, edges = update_archive(s.XA, s.FA, s.edges, X, F, u[n_sel + 2 * n_move:],
-                                          *s.fixed, p.current_grid)
-    return State(X, XA, FA, cells, edges, s.updates, s.fixed)
+    s.X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
+    F = run.evaluate(s.X)
+    s.XA, s.FA, s.cells, s.edges = update_archive(s.XA, s.FA, s.edges, s.X, F,
+                                                  u[n_sel + 2 * n_move:], *s.fixed,
+                                                  p.current_grid)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

@@ -15,7 +15,6 @@ takes the minus branch at 0.5.  Both spend exactly ``N T`` evaluations.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -86,7 +85,8 @@ def white_holes(weights, u):
     return out.reshape(u.shape)
 
 
-class State(NamedTuple):
+@dataclass(slots=True)
+class State:
     U: np.ndarray  # the universes, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
@@ -96,7 +96,7 @@ def start(run: Run, U: np.ndarray) -> State:
     return State(U, np.empty((0, len(run.lower))), None)
 
 
-def step(run: Run, s: State, t: int) -> State:
+def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 3.3): evaluate, archive, leader, then move universes 2..N."""
     p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
     N, D, T = run.pop_size, len(lower), run.iterations
@@ -139,7 +139,7 @@ def step(run: Run, s: State, t: int) -> State:
     second = r[2] >= 0.5 if p.minus_at_half else r[2] > 0.5  # the reference tests r3 > 0.5
     moved = np.where(worm & second, minus, moved)
     U[1:] = moved
-    return State(U, XA, FA)
+    s.U, s.XA, s.FA = U, XA, FA
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

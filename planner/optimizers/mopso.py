@@ -224,7 +224,8 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, p: MopsoPar
     return Repository(XR, FR, cells, edges)
 
 
-class State(NamedTuple):
+@dataclass(slots=True)
+class State:
     X: np.ndarray  # the swarm
     V: np.ndarray  # its velocities
     PB: np.ndarray  # pbest positions
@@ -242,7 +243,7 @@ def start(run: Run, X: np.ndarray) -> State:
     return State(X, np.zeros_like(X), X.copy(), F.copy(), rep, run.params.w)
 
 
-def step(run: Run, s: State, t: int) -> State:
+def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
     p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
     N, D = run.pop_size, len(lower)
@@ -261,8 +262,9 @@ def step(run: Run, s: State, t: int) -> State:
         F, FM = FF[:N], FF[N:]
         _accept_mutants(X, F, fired, M, FM, u[c:c + N])
     _update_pbest(X, F, s.PB, s.PF, u[c + N:])
-    rep = update_repository(s.rep, X, F, p, rng)
-    return State(X, s.V, s.PB, s.PF, rep, s.w * p.wdamp)
+    s.X = X
+    s.rep = update_repository(s.rep, X, F, p, rng)
+    s.w *= p.wdamp
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

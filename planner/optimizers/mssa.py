@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -110,10 +109,12 @@ def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, r
 # ------------------------------------------------------------------------------------------
 
 
-class State(NamedTuple):
+@dataclass(slots=True)
+class State:
     X: np.ndarray  # the salp chain, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its objectives (None until the first evaluation)
+    c1: list[float]  # c1(t) for t = 1..T
     n_spins: int  # uniforms per iteration
     fixed: tuple  # the kernel's arguments that stay fixed for the run
 
@@ -127,18 +128,17 @@ def start(run: Run, X: np.ndarray) -> State:
     fixed = (run.lower, run.upper, p.archive_size, p.niche_divisor,
              DUPLICATES.index(p.duplicates), p.refresh_counts, p.step_form == "canonical",
              n_lead)
-    return State(X, np.empty((0, D)), None, n_spins, fixed)
+    T = run.iterations
+    c1 = [c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)]
+    return State(X, np.empty((0, D)), None, c1, n_spins, fixed)
 
 
-def step(run: Run, s: State, t: int) -> State:
+def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
-    p = run.params
     F = run.evaluate(s.X)
     FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
-    c1 = c1_schedule(t, run.iterations, p.c1_scale, p.c1_decay)
     u = run.rng.random(s.n_spins)
-    XA, FA, X = _iteration(s.XA, FA, s.X, F, u, c1, *s.fixed)
-    return State(X, XA, FA, s.n_spins, s.fixed)
+    s.XA, s.FA, s.X = _iteration(s.XA, FA, s.X, F, u, s.c1[t - 1], *s.fixed)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

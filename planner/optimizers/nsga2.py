@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -461,7 +460,8 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
     return Y
 
 
-class State(NamedTuple):
+@dataclass(slots=True)
+class State:
     X: np.ndarray  # the population, sorted by rank and crowding
     F: np.ndarray
     rank: np.ndarray
@@ -481,7 +481,7 @@ def start(run: Run, X: np.ndarray) -> State:
                  p.sigma * (run.upper - run.lower))
 
 
-def step(run: Run, s: State, t: int) -> State:
+def step(run: Run, s: State, t: int) -> None:
     """Generation t (section 7): children and mutants, evaluation, sort and truncation."""
     D = len(run.lower)
     n_children, n_mutants = s.schedule[t - 1]
@@ -492,8 +492,7 @@ def step(run: Run, s: State, t: int) -> State:
     z = run.rng.standard_normal(n_mutants * s.n_mu)
     Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
                         run.params.clamp_mutants)
-    X, F, rank = _next_population(s.X, s.F, Y, run.evaluate(Y), run.pop_size)
-    return State(X, F, rank, s.schedule, s.n_mu, s.sigma)
+    s.X, s.F, s.rank = _next_population(s.X, s.F, Y, run.evaluate(Y), run.pop_size)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
