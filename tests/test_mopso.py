@@ -1,7 +1,8 @@
-"""MOPSO, Yarpiz YPEA121 (specs/optimizers.md section 6) and its section 12 unit checks.
+"""MOPSO, Yarpiz YPEA121 (docs/optimizers.md section 6) and its section 12 unit checks.
 
-The compiled kernels are checked against the shared, plain-numpy machinery of
-``planner.optimizers.archive`` (given the same uniform draws, the same answers).
+The grid archive it uses is checked against its numpy oracle in tests/test_archive.py; here the
+MOPSO column of section 2.3 (nGrid + 1 edges), the particles and the repository.  What every
+optimizer promises (budget, invariants, seeds, parameters) is in test_optimizer_contract.py.
 """
 
 import numpy as np
@@ -9,23 +10,22 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
-from planner.optimizers import minimize
+from planner.optimizers import minimize, parameters
+from planner.optimizers.archive import grid, nondominated_mask
+from planner.optimizers.driver import budget_cap
 from planner.optimizers.mopso import (
-    DEFAULTS,
-    Repository,
-    _dedupe,
-    _delete_members,
+    PRESETS,
     _fly,
-    _grid_cells,
-    _select_leaders,
-    budget_cap,
+    budget,
+    empty_repository,
     expected_mutants,
     mutation_probability,
+    update_repository,
 )
-from planner.zdt import zdt1, zdt_front
+from planner.zdt import zdt_front
 
 
 def test_mutation_schedule():
@@ -36,63 +36,28 @@ def test_mutation_schedule():
     assert mutation_probability(1, 1) == 1.0  # T = 1: 0/0 in the formula
     # about 9.5 N extra evaluations over 100 iterations (section 6), so about 5525 in all
     assert 50 + 5000 + expected_mutants(50, 100) == pytest.approx(5525, abs=5)
-    assert budget_cap("reference", 50, 100) == 6000 and budget_cap("clean", 50, 100) == 5000
+    for variant, cap in (("reference", 6000), ("clean", 5000)):
+        assert budget_cap(variant, 50, 100, budget(PRESETS[variant], 50, 100).needed) == cap
+
+
+DEFAULTS = PRESETS["reference"]
 
 
 def test_grid_has_8_edges_and_9_cells_per_objective():
     rng = np.random.default_rng(0)
     F = rng.random((30, 2))
-    edges = A.grid_edges(F, DEFAULTS["n_grid"] + 1, DEFAULTS["alpha"])
+    edges = O.grid_edges(F, DEFAULTS.n_grid + 1, DEFAULTS.alpha)
     assert edges.shape == (2, 8)
-    cells = _grid_cells(F, DEFAULTS["n_grid"], DEFAULTS["alpha"])
-    assert np.array_equal(cells, A.grid_index(F, edges))
+    cells = grid.index(F, grid.edges(F, DEFAULTS.n_grid + 1, DEFAULTS.alpha))
+    assert np.array_equal(cells, O.grid_index(F, edges))
     sub = np.column_stack([cells // 9, cells % 9])
     assert sub.min() >= 1 and sub.max() <= 7  # members fill the 7 inner cells only
     # the inflated minimum is in the first inner cell; beyond the range, the open cells
     probe = np.vstack([edges[:, 0], edges[:, 0] - 1.0, edges[:, -1] + 1.0])
-    assert list(A.grid_index(probe, edges)) == [1 * 9 + 1, 0, 8 * 9 + 8]
+    assert list(grid.index(probe, edges)) == [1 * 9 + 1, 0, 8 * 9 + 8]
 
 
-finite = st.floats(-3, 3, allow_nan=False, width=32)
 coarse = st.integers(0, 4).map(float)
-fronts2 = hnp.arrays(np.float64, st.tuples(st.integers(1, 60), st.just(2)),
-                     elements=st.one_of(finite, coarse))
-
-
-@settings(max_examples=120, deadline=None)
-@given(fronts2)
-def test_kernels_match_the_shared_machinery(F):
-    assert np.array_equal(_dedupe(F, 1e-12), A.dedupe_mask(F, 1e-12))
-    assert np.array_equal(_dedupe(F, 0.5), A.dedupe_mask(F, 0.5))
-    assert np.array_equal(_grid_cells(F, 7, 0.1), A.grid_index(F, A.grid_edges(F, 8, 0.1)))
-
-
-class Scripted:
-    """Stands in for a Generator: replays uniforms, ``integers(n)`` as ``floor(u n)``."""
-
-    def __init__(self, u):
-        self.u = list(u)
-
-    def random(self):
-        return self.u.pop(0)
-
-    def integers(self, n):
-        return min(int(self.u.pop(0) * n), n - 1)
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.integers(0, 6), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
-def test_leader_and_deletion_roulettes_match_the_shared_ones(cells, seed):
-    cells = np.array(cells, dtype=np.int64)
-    u = np.random.default_rng(seed).random(2 * len(cells))
-    leaders = _select_leaders(cells, 2.0, u)
-    rng = Scripted(u)
-    for k in leaders:
-        assert k == A.grid_select(cells, rng, lambda n: np.exp(-2.0 * n), "yarpiz")
-    n_remove = len(cells) // 2
-    alive = _delete_members(cells, n_remove, 2.0, u)
-    assert np.array_equal(alive, A.grid_delete(cells, n_remove, Scripted(u),
-                                               lambda n: np.exp(2.0 * n), "yarpiz"))
 
 
 def test_velocity_reflection_flag():
@@ -115,17 +80,16 @@ swarms = st.lists(hnp.arrays(np.float64, st.tuples(st.integers(1, 25), st.just(2
        st.integers(0, 2**32 - 1))
 def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap, variant,
                                                                         seed):
-    prm = {**DEFAULTS, "repository_size": cap}
-    tol = 1e-12 if variant == "clean" else -1.0
+    prm = parameters("mopso", variant, {"repository_size": cap})
     rng = np.random.default_rng(seed)
-    rep = Repository(1, 2)
+    rep = empty_repository(1, 2, prm)
     for F in seq:
-        rep.update(F[:, :1].copy(), F, prm, tol, rng)
+        rep = update_repository(rep, F[:, :1].copy(), F, prm, rng)
         assert 1 <= len(rep.F) <= cap
-        assert A.nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
+        assert nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
         assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting
         if variant == "clean":
-            assert A.dedupe_mask(rep.F, 1e-12).all()
+            assert O.dedupe_mask(rep.F, 1e-12).all()
         assert np.array_equal(rep.X[:, 0], rep.F[:, 0])  # X and F rows stay paired
 
 
@@ -139,44 +103,10 @@ def test_reference_repository_keeps_exact_duplicates_clean_drops_them():
         res = minimize("mopso", coarse_fun, np.zeros(2), np.ones(2), pop_size=20,
                        iterations=10, rng=np.random.default_rng(0), variant=variant,
                        repository_size=30)
-        assert A.nondominated_mask(res.F, "keep").all() and len(res.F) <= 30
+        assert nondominated_mask(res.F, "keep").all() and len(res.F) <= 30
         sizes[variant] = len(np.unique(res.F, axis=0)), len(res.F)
     assert sizes["reference"][1] > sizes["reference"][0]  # duplicates piled up
     assert sizes["clean"][0] == sizes["clean"][1] == 2
-
-
-@settings(max_examples=20, deadline=None)
-@given(st.integers(0, 2**31), st.integers(2, 30), st.integers(1, 15),
-       st.sampled_from(["reference", "clean"]), st.integers(2, 15))
-def test_run_invariants(seed, pop, iters, variant, cap):
-    res = minimize("mopso", zdt1, np.zeros(3), np.ones(3), pop_size=pop, iterations=iters,
-                   rng=np.random.default_rng(seed), variant=variant, repository_size=cap)
-    assert 1 <= len(res.F) <= cap
-    assert A.nondominated_mask(res.F, "keep").all()
-    assert np.allclose(zdt1(res.X), res.F)
-    if variant == "clean":
-        assert res.n_evals == pop * iters
-    else:
-        assert pop * (1 + iters) <= res.n_evals <= budget_cap("reference", pop, iters)
-
-
-def test_same_seed_same_repository():
-    runs = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(7), variant=v) for v in ("clean", "clean")]
-    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
-    ref = [minimize("mopso", zdt1, np.zeros(4), np.ones(4), pop_size=30, iterations=40,
-                    rng=np.random.default_rng(7)) for _ in range(2)]
-    assert np.array_equal(ref[0].X, ref[1].X) and ref[0].n_evals == ref[1].n_evals
-
-
-def test_parameters_are_overridable():
-    res = minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=20, iterations=20,
-                   rng=np.random.default_rng(0), c1=1.0, n_grid=10, repository_size=12,
-                   reflect_velocity=True, dedupe_tol=1e-9)
-    assert res.params["c1"] == 1.0 and res.params["n_grid"] == 10 and len(res.F) <= 12
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("mopso", zdt1, np.zeros(2), np.ones(2), pop_size=10, iterations=2,
-                 rng=np.random.default_rng(0), inertia=0.4)
 
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])

@@ -1,25 +1,62 @@
-"""NSGA-II, Yarpiz YPEA120 (specs/optimizers.md section 7) and its section 12 unit checks."""
+"""NSGA-II, Yarpiz YPEA120 (docs/optimizers.md section 7) and its section 12 unit checks; what
+every optimizer promises is in test_optimizer_contract.py."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
-from planner.optimizers import archive as A
 from planner.optimizers import minimize
 from planner.optimizers.nsga2 import (
+    PRESETS,
+    _crowding,
+    _fronts_2d,
+    _fronts_general,
+    _rank_and_crowding,
+    _sort_population,
     _survive,
+    budget,
     clean_schedule,
-    evaluation_count,
-    fronts,
     matlab_round,
     offspring_counts,
-    rank_and_crowding,
-    sort_population,
 )
 from planner.zdt import zdt1, zdt_front
+
+# ------------------------------------------------------------------------------------------
+# the ranking kernels seen whole (every front, no truncation)
+
+
+def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Non-domination rank (1 = first front) and crowding distance of each row of F.
+
+    ``general=True`` forces Deb's O(M n^2) sort even for two objectives (the literal port).
+    """
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    if general:
+        rank, order, starts = _fronts_general(F)
+        return rank, _crowding(F, order, starts, len(F))
+    rank, crowd, _ = _rank_and_crowding(F, len(F))
+    return rank, crowd
+
+
+def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
+    """The fronts of F as index arrays, each in Yarpiz's order."""
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
+    _, order, starts = _fronts_2d(F, len(F)) if use_2d else _fronts_general(F)
+    return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
+
+
+def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
+    F = np.ascontiguousarray(F, dtype=np.float64)
+    return _sort_population(F, len(F))
+
+
+# ------------------------------------------------------------------------------------------
 
 
 def test_offspring_counts_are_36_20_1():
@@ -75,7 +112,7 @@ def _peel(F):
     left = np.arange(len(F))
     r = 1
     while left.size:
-        nd = A.nondominated_mask_general(F[left])
+        nd = O.nondominated_mask_general(F[left])
         rank[left[nd]] = r
         left = left[~nd]
         r += 1
@@ -128,16 +165,9 @@ def test_three_objectives_use_the_general_sort():
     assert np.array_equal(rank, _peel(F)) and not np.isnan(crowd).any()
 
 
-def test_budgets_and_output():
-    for variant, expected in [("reference", 5650), ("clean", 5000)]:
-        res = minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
-                       rng=np.random.default_rng(1), variant=variant)
-        assert res.n_evals == expected == evaluation_count(50, 100, 2, variant)
-        assert 1 <= len(res.F) <= 50
-        assert A.nondominated_mask(res.F, "keep").all()  # F1 only
-        assert np.allclose(zdt1(res.X), res.F)
-        if variant == "clean":
-            assert A.dedupe_mask(res.F).all()
+def test_budgets():
+    for variant, expected in [("reference", 50 + (36 + 20) * 100), ("clean", 5000)]:
+        assert budget(PRESETS[variant], 50, 100).needed == expected
     res = minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=10,
                    rng=np.random.default_rng(1), p_crossover=0.5)
     assert res.n_evals == 50 + (26 + 20) * 10
@@ -157,25 +187,6 @@ def test_reference_mutants_leave_the_box_clean_ones_do_not():
                  iterations=30, rng=np.random.default_rng(4), variant=variant)
     assert seen["reference"] < 0.0  # unclamped mutants [quirk]
     assert seen["clean"] == 0.0 or seen["clean"] > -1e-15
-
-
-def test_same_seed_same_result_and_no_global_rng():
-    np.random.seed(0)
-    runs = [minimize("nsga2", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(7), variant=v) for v in ("reference",) * 2]
-    state = np.random.get_state()[1]
-    np.random.seed(0)
-    assert np.array_equal(state, np.random.get_state()[1])  # the global RNG was not touched
-    assert np.array_equal(runs[0].X, runs[1].X) and np.array_equal(runs[0].F, runs[1].F)
-    other = minimize("nsga2", zdt1, np.zeros(3), np.ones(3), pop_size=30, iterations=40,
-                     rng=np.random.default_rng(8))
-    assert not np.array_equal(runs[0].F, other.F)
-
-
-def test_unknown_parameter_is_an_error():
-    with pytest.raises(ValueError, match="unknown parameter"):
-        minimize("nsga2", zdt1, np.zeros(2), np.ones(2), pop_size=10, iterations=2,
-                 rng=np.random.default_rng(0), pc=0.9)
 
 
 @pytest.mark.parametrize("variant", ["reference", "clean"])

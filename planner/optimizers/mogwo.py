@@ -1,4 +1,4 @@
-"""MOGWO: the multi-objective grey wolf optimizer (specs/optimizers.md section 5).
+"""MOGWO: the multi-objective grey wolf optimizer (docs/optimizers.md section 5).
 
 Every wolf draws its own three leaders from the archive by hypercube-grid roulette (2.3, MOGWO
 column: ``n^(-beta)`` per occupied cell, then a uniform member): the delta wolf from the whole
@@ -14,7 +14,7 @@ The grid has ``nGrid - 1 = 9`` inner edges per objective over the inflated archi
 ``U(0,1) <= cumsum`` - the Yarpiz form of 2.4 (the weights are always positive and finite, so
 its fallback, the first occupied cell, only catches rounding).
 
-Variants:
+Variants (:data:`PRESETS`):
 
 * ``"reference"`` - MOGWO v1.0 with its [quirk]s: the archive keeps identical objective vectors
   (``DetermineDomination`` lets copies stand, 2.1), the beta and alpha wolves use one scalar
@@ -40,25 +40,35 @@ reference's one-by-one evaluation reordered.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
-from planner.optimizers.base import (
-    Evaluator,
-    OptimizeResult,
-    budget_cap,
-    check_params,
-    initial_population,
-)
+from configmodel import like, param
+from planner.optimizers.archive import grid, wheels
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
+from planner.optimizers.archive.grid import GridParams
+from planner.optimizers.driver import Algorithm, Budget, Run
 
-DEFAULTS = {
-    "alpha": 0.1,  # grid inflation, Table 2
-    "n_grid": 10,  # grids per dimension, Table 2: nGrid - 1 edges, nGrid cells incl. 2 open
-    "beta": 4.0,  # leader selection pressure, Table 2
-    "gamma": 2.0,  # repository member (deletion) selection pressure, Table 2
-    "archive_size": 100,  # code default (section 9)
-    "dedupe_tol": 1e-12,  # clean mode only (2.1)
+
+@dataclass(frozen=True)
+class MogwoParams(GridParams):
+    n_grid: int = param(10, range=(2, 100),
+                        doc="grids per dimension (Table 2): nGrid - 1 edges, nGrid cells per "
+                        "objective including the two open ones")
+    beta: float = like(GridParams, "beta", 4.0)  # Table 2
+    archive_size: int = param(100, range=(1, 100_000), doc="archive capacity (code default)")
+    # variant behaviours, set by the presets only
+    initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
+    scalar_A: bool = True  # the beta and alpha wolves share one scalar A (10.10) [quirk]
+    current_grid: bool = False  # rebuild and re-index on every update (no lag, 10.9)
+
+
+PRESETS = {
+    "reference": MogwoParams(),
+    "clean": MogwoParams(dedupe_tol=1e-12, initial_iteration=True, scalar_A=False,
+                         current_grid=True),
 }
 
 N_SPINS = 6  # per wolf: cell and member spins for the delta, beta and alpha wolves
@@ -69,165 +79,19 @@ def a_schedule(t: int, T: int) -> float:
     return 2.0 - t * (2.0 / T)
 
 
-def update_iterations(iterations: int, variant: str) -> int:
-    """Grid update iterations T after the initial evaluation: ``iterations`` in reference,
-    ``iterations - 1`` in clean, so that N + N T = N * iterations (section 8)."""
-    return iterations - 1 if variant == "clean" else iterations
+def steps(p: MogwoParams, pop_size: int, iterations: int) -> int:
+    """Grid update iterations after the initial evaluation: ``iterations``, or one fewer when
+    the initial evaluation counts as the first, so that N + N T = N * iterations (section 8)."""
+    return iterations - 1 if p.initial_iteration else iterations
+
+
+def budget(p: MogwoParams, pop_size: int, iterations: int) -> Budget:
+    """The initial wolves, then one sweep per update: 5050 (reference) or 5000 at 50 x 100."""
+    return Budget(pop_size * (1 + steps(p, pop_size, iterations)))
 
 
 # ------------------------------------------------------------------------------------------
-# hypercube grid (2.3), compiled; the same numbers as archive.grid_edges / grid_index
-
-
-@njit(cache=True)
-def grid_edges_jit(F, n_edges, alpha):
-    """Inner edges per objective, shape (m, n_edges), as ``np.linspace`` computes them."""
-    m = F.shape[1]
-    edges = np.empty((m, n_edges))
-    for k in range(m):
-        lo = np.inf
-        hi = -np.inf
-        for i in range(F.shape[0]):
-            lo = min(lo, F[i, k])
-            hi = max(hi, F[i, k])
-        span = hi - lo
-        start = lo - alpha * span
-        stop = hi + alpha * span
-        if n_edges == 1:
-            edges[k, 0] = start
-            continue
-        div = n_edges - 1
-        delta = stop - start
-        step = delta / div
-        for q in range(n_edges):
-            # numpy: q * step + start, or (q / div) * delta + start when the step is zero
-            edges[k, q] = (q * step if step != 0 else (q / div) * delta) + start
-        edges[k, n_edges - 1] = stop
-    return edges
-
-
-@njit(cache=True)
-def grid_index_jit(F, edges):
-    """Cell id per row: per objective the number of edges <= value (``searchsorted`` right),
-    mixed radix with ``n_edges + 1`` cells per objective, first objective most significant."""
-    n, m = F.shape
-    n_edges = edges.shape[1]
-    cells = np.zeros(n, dtype=np.int64)
-    for k in range(m):
-        for i in range(n):
-            v = F[i, k]
-            if np.isnan(v):  # numpy sorts NaN after everything
-                sub = n_edges
-            else:  # binary search for the number of edges <= v
-                lo, hi = 0, n_edges
-                while lo < hi:
-                    mid = (lo + hi) // 2
-                    if edges[k, mid] <= v:
-                        lo = mid + 1
-                    else:
-                        hi = mid
-                sub = lo
-            cells[i] = cells[i] * (n_edges + 1) + sub
-    return cells
-
-
-@njit(cache=True)
-def _cell_slots(cells):
-    """Occupied cells as slots 0..K-1 (ascending cell id): each member's slot, the occupancy
-    per slot, and the members grouped by slot in archive order (``by_slot[start[k]:start[k+1]]``).
-
-    A counting sort over the cell ids (nGrid^M of them, 100 here) when that table is small, which
-    is several times faster than ``np.unique`` on an archive of 150.
-    """
-    n = cells.shape[0]
-    top = 0
-    for i in range(n):
-        top = max(top, cells[i] + 1)
-    if top > 1 << 16:  # a fine grid in many objectives: sort instead of a table
-        occupied = np.unique(cells)
-        slot = np.searchsorted(occupied, cells)
-        K = occupied.shape[0]
-    else:
-        slot_of_cell = np.full(top, -1, dtype=np.int64)
-        for i in range(n):
-            slot_of_cell[cells[i]] = 0
-        K = 0
-        for c in range(top):
-            if slot_of_cell[c] == 0:
-                slot_of_cell[c] = K
-                K += 1
-        slot = np.empty(n, dtype=np.int64)
-        for i in range(n):
-            slot[i] = slot_of_cell[cells[i]]
-    counts = np.zeros(K)
-    for i in range(n):
-        counts[slot[i]] += 1.0
-    start = np.zeros(K + 1, dtype=np.int64)
-    for k in range(K):
-        start[k + 1] = start[k] + int(counts[k])
-    by_slot = np.empty(n, dtype=np.int64)
-    fill = start[:K].copy()
-    for i in range(n):  # stable: archive order within each slot
-        by_slot[fill[slot[i]]] = i
-        fill[slot[i]] += 1
-    return slot, counts, start, by_slot
-
-
-@njit(cache=True)
-def wheel_yarpiz(weights, u):
-    """``RouletteWheelSelection``: normalise, then the first slot with ``u <= cumsum``.
-
-    Slots of weight 0 are not occupied and never chosen.  When the wheel is undefined (no
-    positive finite total) or rounding leaves ``u`` above the last sum, the first occupied slot
-    (the Yarpiz fallback of 2.4).  -1 only when no slot has weight.
-    """
-    K = weights.shape[0]
-    first = -1
-    total = 0.0
-    for k in range(K):
-        if weights[k] > 0:
-            if first < 0:
-                first = k
-            total += weights[k]
-    if not (np.isfinite(total) and total > 0):
-        return first
-    acc = 0.0
-    for k in range(K):
-        if weights[k] > 0:
-            acc += weights[k] / total
-            if u <= acc:
-                return k
-    return first
-
-
-@njit(cache=True)
-def _power_table(n, power):
-    """``c^power`` for occupancies c = 0..n, with 0 for an empty cell."""
-    table = np.zeros(n + 1)
-    for c in range(1, n + 1):
-        table[c] = float(c) ** power
-    return table
-
-
-@njit(cache=True)
-def _weights(counts, table, out):
-    for k in range(counts.shape[0]):
-        out[k] = table[int(counts[k])]
-    return out
-
-
-@njit(cache=True)
-def _member(start, by_slot, out, stamp, chosen, n_in_cell, u):
-    """The ``floor(u n)``-th member of slot ``chosen`` not stamped ``stamp`` (``randi``)."""
-    j = min(int(u * n_in_cell), int(n_in_cell) - 1)
-    seen = 0
-    for q in range(start[chosen], start[chosen + 1]):
-        i = by_slot[q]
-        if out[i] != stamp:
-            if seen == j:
-                return i
-            seen += 1
-    return -1
+# leaders
 
 
 @njit(cache=True)
@@ -270,10 +134,10 @@ def select_leaders(XA, cells, u, beta):
     back to the full archive: the reference indexes an empty ``rep`` there [bug].
     """
     n = XA.shape[0]
-    slot, counts, start, by_slot = _cell_slots(cells)
+    slot, counts, start, by_slot = grid.slots(cells)
     K = counts.shape[0]
-    table = _power_table(n, -beta)
-    w_all = _weights(counts, table, np.empty(K))
+    table = grid.weights(int(counts.max()), grid.POWER, -beta)
+    w_all = grid.cell_weights(counts, table, np.empty(K))
     group, gstart, members = _position_groups(XA)
     # out[i] == stamp: member i is not a candidate for the current draw.  Stamps are fresh per
     # wolf and per draw (2v for rep2, 2v + 1 for rep3), so nothing needs resetting; NONE is
@@ -284,8 +148,8 @@ def select_leaders(XA, cells, u, beta):
     w = np.empty(K)
     picks = np.empty((u.shape[0], 3), dtype=np.int64)
     for v in range(u.shape[0]):
-        c = wheel_yarpiz(w_all, u[v, 0])
-        delta = _member(start, by_slot, out, NONE, c, counts[c], u[v, 1])
+        c = wheels.yarpiz(w_all, u[v, 0])
+        delta = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 1])
         if n > 1:  # beta from rep2: without delta's position
             stamp2 = 2 * v
             cnt[:] = counts
@@ -298,13 +162,13 @@ def select_leaders(XA, cells, u, beta):
                 stamp2 = NONE
                 cnt[:] = counts
                 left = n
-            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 2])
-            beta_w = _member(start, by_slot, out, stamp2, c, cnt[c], u[v, 3])
+            c = wheels.yarpiz(grid.cell_weights(cnt, table, w), u[v, 2])
+            beta_w = grid.member(start, by_slot, out, stamp2, c, cnt[c], u[v, 3])
         else:
             stamp2 = NONE
             left = n
-            c = wheel_yarpiz(w_all, u[v, 2])
-            beta_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 3])
+            c = wheels.yarpiz(w_all, u[v, 2])
+            beta_w = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 3])
         if n > 2:  # alpha from rep3: rep2 without beta's position
             stamp3 = 2 * v + 1
             if stamp2 != NONE:
@@ -320,11 +184,11 @@ def select_leaders(XA, cells, u, beta):
             if left == 0:  # rep3 empty: the full archive
                 stamp3 = NONE
                 cnt[:] = counts
-            c = wheel_yarpiz(_weights(cnt, table, w), u[v, 4])
-            alpha_w = _member(start, by_slot, out, stamp3, c, cnt[c], u[v, 5])
+            c = wheels.yarpiz(grid.cell_weights(cnt, table, w), u[v, 4])
+            alpha_w = grid.member(start, by_slot, out, stamp3, c, cnt[c], u[v, 5])
         else:
-            c = wheel_yarpiz(w_all, u[v, 4])
-            alpha_w = _member(start, by_slot, out, NONE, c, counts[c], u[v, 5])
+            c = wheels.yarpiz(w_all, u[v, 4])
+            alpha_w = grid.member(start, by_slot, out, NONE, c, counts[c], u[v, 5])
         picks[v, 0] = delta
         picks[v, 1] = beta_w
         picks[v, 2] = alpha_w
@@ -353,134 +217,82 @@ def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def delete_by_grid_jit(cells, n_remove, u, gamma):
-    """Survivor mask after ``n_remove`` deletions (``DeleteFromRep``): each a cell by roulette
-    with ``occupancy^gamma`` over the current occupancy, then a uniform member of it."""
-    n = cells.shape[0]
-    slot, counts, start, by_slot = _cell_slots(cells)
-    table = _power_table(n, gamma)
-    w = _weights(counts, table, np.empty(counts.shape[0]))
-    dead = np.zeros(n, dtype=np.int64)  # 1: removed (the stamp _member skips)
-    alive = np.ones(n, dtype=np.bool_)
-    for s in range(n_remove):
-        c = wheel_yarpiz(w, u[2 * s])
-        victim = _member(start, by_slot, dead, 1, c, counts[c], u[2 * s + 1])
-        dead[victim] = 1
-        alive[victim] = False
-        counts[c] -= 1.0
-        w[c] = table[int(counts[c])]
-    return alive
+def _hunt(X, XA, cells, u, beta, a, lower, upper, scalar_A):
+    """Every wolf's three leaders and its move, from the iteration's batch of uniforms
+    ``u``: leader spins (6 per wolf), then C and A (3 D each per wolf)."""
+    N, D = X.shape
+    n_sel, n_move = N_SPINS * N, 3 * N * D
+    leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
+    uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
+    uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
+    return move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A)
 
 
 @njit(cache=True)
-def _dedupe_new(F, keep, n_old, tol):
-    """Drop surviving new rows within ``tol`` (every objective) of an earlier survivor.
-
-    The same as ``archive.dedupe_mask`` on the survivors: the old rows (the archive, first)
-    are already pairwise apart, so only the new rows need checking.
-    """
-    n, m = F.shape
-    kept = np.empty(n, dtype=np.int64)
-    n_kept = 0
-    for i in range(n):
-        if not keep[i]:
-            continue
-        if i >= n_old:
-            for q in range(n_kept):
-                close = True
-                for k in range(m):
-                    if not abs(F[i, k] - F[kept[q], k]) <= tol:
-                        close = False
-                        break
-                if close:
-                    keep[i] = False
-                    break
-        if keep[i]:
-            kept[n_kept] = i
-            n_kept += 1
-    return keep
-
-
-@njit(cache=True)
-def update_archive(XA, FA, edges, X, F, u, capacity, n_edges, alpha, gamma, dedupe, tol,
-                   rebuild_first):
+def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
-    Non-dominated merge of archive and wolves, archive rows first; with ``dedupe`` copies
-    within ``tol`` go (clean).  With ``rebuild_first`` (clean, and the initial archive) the
-    grid is rebuilt from the merged archive before indexing; otherwise the current grid indexes
-    it [quirk].  On overflow, ``DeleteFromRep`` and a rebuilt grid; with ``rebuild_first`` the
-    survivors are re-indexed on it, otherwise they keep their old indices until the next
-    iteration's end, so leader selection lags [quirk].
+    Non-dominated merge of archive and wolves, archive rows first (``DetermineDomination``:
+    copies do not dominate each other); with ``tol >= 0`` copies within ``tol`` go (clean).
+    With ``current`` (clean, and the initial archive) the grid is rebuilt from the merged
+    archive before indexing; otherwise the current grid indexes it [quirk].  On overflow,
+    ``DeleteFromRep`` and a rebuilt grid; with ``current`` the survivors are re-indexed on it,
+    otherwise they keep their old indices until the next iteration's end, so leader selection
+    lags [quirk].
     """
-    Xc = np.concatenate((XA, X))
-    Fc = np.concatenate((FA, F))
-    keep = A.nondominated_mask_jit(Fc, 0)  # DetermineDomination: copies do not dominate
-    if dedupe:
-        keep = _dedupe_new(Fc, keep, XA.shape[0], tol)
-    XA = Xc[keep]
-    FA = Fc[keep]
-    if rebuild_first:
-        edges = grid_edges_jit(FA, n_edges, alpha)
-    cells = grid_index_jit(FA, edges)
+    XA, FA, cells, edges = grid.merge(XA, FA, edges, X, F, tol, alpha, current)
     n = FA.shape[0]
     if n > capacity:
-        alive = delete_by_grid_jit(cells, n - capacity, u, gamma)
-        XA = XA[alive]
-        FA = FA[alive]
-        cells = cells[alive]
-        edges = grid_edges_jit(FA, n_edges, alpha)
-        if rebuild_first:
-            cells = grid_index_jit(FA, edges)
+        XA, FA, cells, edges = grid.shrink(XA, FA, cells, edges, n - capacity, grid.POWER,
+                                           gamma, u, alpha, current)
     return XA, FA, cells, edges
 
 
 # ------------------------------------------------------------------------------------------
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MOGWO run (section 5); the output is the archive.
+@dataclass(slots=True)
+class State:
+    X: np.ndarray  # the pack
+    XA: np.ndarray  # the archive
+    FA: np.ndarray
+    cells: np.ndarray  # each member's grid cell, as leader selection sees it
+    edges: np.ndarray  # the grid, (m, nGrid - 1)
+    updates: int  # update iterations after the initial evaluation
+    fixed: tuple  # update_archive's arguments that stay fixed for the run
 
-    Reference: N + N * iterations evaluations; clean: exactly N * iterations (section 8).
-    """
-    prm = check_params("mogwo", params, DEFAULTS)
-    n_grid = int(prm["n_grid"])
-    if n_grid < 2:
-        raise ValueError("mogwo: n_grid must be >= 2 (nGrid - 1 edges per objective)")
-    capacity = int(prm["archive_size"])
-    if capacity < 1:
-        raise ValueError("mogwo: archive_size must be >= 1")
-    clean = variant == "clean"
-    N, D = pop_size, len(lower)
-    T = update_iterations(iterations, variant)
-    lower = np.ascontiguousarray(lower, dtype=np.float64)
-    upper = np.ascontiguousarray(upper, dtype=np.float64)
-    evaluate = Evaluator(fun, budget_cap(variant, N, iterations, N * (iterations + 1)))
-    X = np.ascontiguousarray(initial_population(rng, lower, upper, N, x0))
-    F = np.ascontiguousarray(evaluate(X))
-    n_edges = n_grid - 1
-    settings = (capacity, n_edges, float(prm["alpha"]), float(prm["gamma"]), clean,
-                float(prm["dedupe_tol"]))
-    XA, FA, cells, edges = update_archive(np.empty((0, D)), np.empty((0, F.shape[1])),
-                                          np.empty((F.shape[1], n_edges)), X, F,
-                                          rng.random(2 * N), *settings, True)
-    beta = float(prm["beta"])
+
+def start(run: Run, X: np.ndarray) -> State:
+    """Evaluate the initial wolves and build the initial archive (trimmed if N > capacity)."""
+    p = run.params
+    F = run.evaluate(X)
+    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+    fixed = (p.archive_size, p.alpha, p.gamma, tol)
+    XA, FA, cells, edges = update_archive(np.empty((0, len(run.lower))),
+                                          np.empty((0, F.shape[1])),
+                                          np.empty((F.shape[1], p.n_grid - 1)), X, F,
+                                          run.rng.random(2 * run.pop_size), *fixed, True)
+    return State(X, XA, FA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
+
+
+def step(run: Run, s: State, t: int) -> None:
+    """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
+    p = run.params
+    N, D = run.pop_size, len(run.lower)
+    a = a_schedule(t, s.updates)
     n_sel, n_move = N_SPINS * N, 3 * N * D
-    for t in range(1, T + 1):
-        a = a_schedule(t, T)
-        # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
-        # the archive holds <= capacity before the merge, so at most N can overflow)
-        u = rng.random(n_sel + 2 * n_move + 2 * N)
-        leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
-        uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
-        uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
-        X = move_wolves(X, XA, leaders, uC, uA, a, lower, upper, not clean)
-        F = np.ascontiguousarray(evaluate(X))
-        XA, FA, cells, edges = update_archive(XA, FA, edges, X, F, u[n_sel + 2 * n_move:],
-                                              *settings, clean)
-    if clean and evaluate.n_evals != N * iterations:
-        raise AssertionError(f"mogwo clean spent {evaluate.n_evals} evaluations, "
-                             f"not {N * iterations}")
-    return OptimizeResult(XA, FA, evaluate.n_evals, "mogwo", variant, prm)
+    # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
+    # the archive holds <= capacity before the merge, so at most N can overflow)
+    u = run.rng.random(n_sel + 2 * n_move + 2 * N)
+    s.X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
+    F = run.evaluate(s.X)
+    s.XA, s.FA, s.cells, s.edges = update_archive(s.XA, s.FA, s.edges, s.X, F,
+                                                  u[n_sel + 2 * n_move:], *s.fixed,
+                                                  p.current_grid)
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.XA, s.FA
+
+
+ALGORITHM = Algorithm("mogwo", MogwoParams, PRESETS, start, step, output, steps, budget)

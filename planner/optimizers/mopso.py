@@ -1,4 +1,4 @@
-"""MOPSO as in Yarpiz YPEA121 (specs/optimizers.md section 6; Coello Coello et al. 2004).
+"""MOPSO as in Yarpiz YPEA121 (docs/optimizers.md section 6; Coello Coello et al. 2004).
 
 Particles fly with inertia ``w`` (damped by ``wdamp`` each iteration) towards their personal
 best (pbest) and a leader drawn from the repository by hypercube-grid roulette (section 2.3,
@@ -8,7 +8,7 @@ per occupied cell), one leader per particle.  A mutation whose probability
 ``pm (ub - lb)``.  The repository keeps the non-dominated particles, is re-gridded every
 iteration and, when it overflows, loses members one at a time by ``exp(gamma n)`` roulette.
 
-Variants (section 8):
+Variants (section 8, :data:`PRESETS`):
 
 * ``reference``: Yarpiz's loop.  Each mutant is evaluated on its own (one extra evaluation,
   about 475 in all, so the count is random, about 5525 at 50 x 100) and replaces the particle
@@ -31,29 +31,43 @@ per overflow), and the per-particle and repository work runs in small numba kern
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from planner.optimizers import archive as A
-from planner.optimizers.base import Evaluator, OptimizeResult, check_params, initial_population
-from planner.optimizers.base import budget_cap as base_budget_cap
+from configmodel import param
+from planner.optimizers.archive import grid
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, dominates
+from planner.optimizers.archive.grid import GridParams
+from planner.optimizers.driver import Algorithm, Budget, Run
 
-DEFAULTS = {
-    "c1": 2.0,  # Table 2: cognitive (personal) acceleration
-    "c2": 2.0,  # Table 2: social (global) acceleration
-    "alpha": 0.1,  # Table 2: grid inflation
-    "beta": 2.0,  # Table 2: leader selection pressure
-    "n_grid": 7,  # Table 2: grids per dimension
-    "repository_size": 100,  # nRep (Yarpiz)
-    "w": 0.5,  # inertia weight (Yarpiz)
-    "wdamp": 0.99,  # inertia damping per iteration (Yarpiz)
-    "gamma": 2.0,  # deletion selection pressure (Yarpiz)
-    "mu": 0.1,  # mutation rate: pm = (1 - (t-1)/(T-1))^(1/mu) (Yarpiz)
-    "reflect_velocity": None,  # None: the variant decides (reference off, clean on)
-    "dedupe_tol": None,  # None: the variant decides (reference keeps duplicates, clean 1e-12)
+
+@dataclass(frozen=True)
+class MopsoParams(GridParams):
+    c1: float = param(2.0, range=(0.0, 10.0), doc="cognitive (personal) acceleration (Table 2)")
+    c2: float = param(2.0, range=(0.0, 10.0), doc="social (global) acceleration (Table 2)")
+    n_grid: int = param(7, range=(1, 100),
+                        doc="grids per dimension (Table 2): nGrid + 1 edges, nGrid + 2 cells "
+                        "per objective including the two open ones")
+    repository_size: int = param(100, range=(1, 100_000), doc="repository capacity nRep (Yarpiz)")
+    w: float = param(0.5, range=(0.0, 10.0), doc="inertia weight (Yarpiz)")
+    wdamp: float = param(0.99, range=(0.0, 1.0), doc="inertia damping per iteration (Yarpiz)")
+    mu: float = param(0.1, positive=True, range=(0.0, 10.0),
+                      doc="mutation rate: pm = (1 - (t - 1) / (T - 1))^(1 / mu) (Yarpiz)")
+    reflect_velocity: bool = param(False, doc="velocity components whose position was clamped "
+                                   "change sign (Coello 2004)")
+    # variant behaviours, set by the presets only
+    initial_iteration: bool = False  # the initial evaluation is iteration 1: T - 1 updates
+    mutate_in_place: bool = False  # mutate before evaluating, not as an extra evaluation
+
+
+PRESETS = {
+    "reference": MopsoParams(),
+    "clean": MopsoParams(reflect_velocity=True, dedupe_tol=1e-12, initial_iteration=True,
+                         mutate_in_place=True),
 }
-CLEAN_DEDUPE_TOL = 1e-12
 
 
 def mutation_probability(t: int, T: int, mu: float = 0.1) -> float:
@@ -72,219 +86,26 @@ def expected_mutants(pop_size: int, iterations: int, mu: float = 0.1) -> float:
                           for t in range(1, iterations + 1))
 
 
-def budget_cap(variant: str, pop_size: int, iterations: int, mu: float = 0.1) -> int:
-    """The evaluator's cap: exactly ``N T`` in clean; 6000 at 50 x 100 in reference (section 8).
-
-    For other sizes the reference cap scales with ``N T`` and stays well above the expected
-    ``N + N T + N sum pm`` (half as many mutants again; the count's standard deviation is
-    about sqrt(N sum pm), some 20 at 50 x 100, so this is never hit by chance).
-    """
-    likely = pop_size * (1 + iterations) + math.ceil(1.5 * expected_mutants(pop_size,
-                                                                            iterations, mu))
-    return base_budget_cap(variant, pop_size, iterations, likely)
+def steps(p: MopsoParams, pop_size: int, iterations: int) -> int:
+    """Iterations after the initial evaluation: ``iterations``, or one fewer when the initial
+    evaluation counts as the first (section 8)."""
+    return iterations - 1 if p.initial_iteration else iterations
 
 
-# ------------------------------------------------------------------------------------------
-# repository kernels (section 2.1, Yarpiz family; section 2.3, MOPSO grid)
-
-
-@njit(cache=True)
-def _dedupe(F, tol):
-    """Keep the first of rows that agree within ``tol`` in every objective: a row goes iff an
-    earlier *kept* row is that close (the semantics of ``archive.dedupe_mask``).  Rows are
-    visited in order; candidates come from a window of the f1-sorted order, so this is about
-    O(n log n) instead of O(n^2)."""
-    n, m = F.shape
-    keep = np.ones(n, dtype=np.bool_)
-    if n < 2:
-        return keep
-    o = np.argsort(F[:, 0], kind="mergesort")
-    where = np.empty(n, dtype=np.int64)
-    for p in range(n):
-        where[o[p]] = p
-    for j in range(n):
-        p = where[j]
-        for step in (-1, 1):
-            q = p + step
-            while 0 <= q < n and abs(F[o[q], 0] - F[j, 0]) <= tol:
-                i = o[q]
-                if i < j and keep[i]:
-                    close = True
-                    for k in range(1, m):
-                        if abs(F[i, k] - F[j, k]) > tol:
-                            close = False
-                            break
-                    if close:
-                        keep[j] = False
-                        break
-                q += step
-            if not keep[j]:
-                break
-    return keep
-
-
-@njit(cache=True)
-def _grid_cells(F, n_grid, alpha):
-    """Hypercube cell of every row over the grid built from F itself (Yarpiz ``CreateGrid`` and
-    ``FindGridIndex``): per objective ``n_grid + 1`` edges equally spaced on the range inflated
-    by ``alpha`` on both sides, ``n_grid + 2`` cells including the two open ones; a value's
-    cell is the number of edges at or below it (``searchsorted(side="right")``), combined in
-    mixed radix.  Edges follow ``numpy.linspace`` so they agree bit for bit with
-    ``archive.grid_edges``."""
-    n, m = F.shape
-    n_edges = n_grid + 1
-    cells = np.zeros(n, dtype=np.int64)
-    edges = np.empty(n_edges)
-    for k in range(m):
-        lo = np.inf
-        hi = -np.inf
-        for i in range(n):
-            lo = min(lo, F[i, k])
-            hi = max(hi, F[i, k])
-        span = hi - lo
-        a = lo - alpha * span
-        b = hi + alpha * span
-        step = (b - a) / (n_edges - 1)
-        for e in range(n_edges - 1):
-            edges[e] = e * step + a if step != 0.0 else a
-        edges[n_edges - 1] = b
-        for i in range(n):
-            v = F[i, k]
-            sub = 0
-            while sub < n_edges and edges[sub] <= v:
-                sub += 1
-            cells[i] = cells[i] * (n_edges + 1) + sub
-    return cells
-
-
-@njit(cache=True)
-def _cell_table(cells):
-    """Occupied cells in ascending order (MATLAB ``unique``), their member counts, and every
-    cell's members in index order (MATLAB ``find``) as one array with offsets."""
-    members = np.argsort(cells, kind="mergesort")
-    n = len(cells)
-    occ = np.empty(n, dtype=np.int64)
-    start = np.empty(n + 1, dtype=np.int64)
-    n_occ = 0
-    for p in range(n):
-        c = cells[members[p]]
-        if n_occ == 0 or c != occ[n_occ - 1]:
-            occ[n_occ] = c
-            start[n_occ] = p
-            n_occ += 1
-    start[n_occ] = n
-    cnt = np.empty(n_occ, dtype=np.int64)
-    for k in range(n_occ):
-        cnt[k] = start[k + 1] - start[k]
-    return occ[:n_occ], cnt, members, start[:n_occ + 1]
-
-
-@njit(cache=True)
-def _yarpiz_wheel(weights, total, u):
-    """Yarpiz ``RouletteWheelSelection``: the first i with ``u <= cumsum(w / total)_i``; 0 if
-    the weights cannot be normalised or no index qualifies (as ``archive.roulette_yarpiz``).
-    Zero weights (cells emptied by deletion) are never chosen."""
-    if not np.isfinite(total) or total <= 0.0:
-        return 0
-    c = 0.0
-    for i in range(len(weights)):
-        if weights[i] > 0.0:
-            c += weights[i] / total
-            if u <= c:
-                return i
-    return 0
-
-
-@njit(cache=True)
-def _select_leaders(cells, beta, u):
-    """One leader per pair of uniforms (Yarpiz ``SelectLeader``): a cell by roulette with
-    ``exp(-beta n)`` over the occupied cells, then a member of it uniformly (``randi``)."""
-    occ, cnt, members, start = _cell_table(cells)
-    w = np.exp(-beta * cnt.astype(np.float64))
-    total = w.sum()
-    k = len(u) // 2
-    out = np.empty(k, dtype=np.int64)
-    for p in range(k):
-        c = _yarpiz_wheel(w, total, u[2 * p])
-        r = min(int(u[2 * p + 1] * cnt[c]), cnt[c] - 1)
-        out[p] = members[start[c] + r]
-    return out
-
-
-@njit(cache=True)
-def _delete_members(cells, n_remove, gamma, u):
-    """Survivor mask after ``n_remove`` deletions, one at a time (Yarpiz
-    ``DeleteOneRepMemebr``): a cell by roulette with ``exp(gamma n)`` over the occupancy as it
-    is now, then a member of it uniformly.  Cells are not recomputed (Yarpiz grids before it
-    deletes); only the chosen cell's count and member list change between spins."""
-    occ, cnt, members, start = _cell_table(cells)
-    w = np.exp(gamma * cnt.astype(np.float64))
-    alive = np.ones(len(cells), dtype=np.bool_)
-    for p in range(n_remove):
-        total = 0.0
-        for k in range(len(w)):
-            total += w[k]
-        c = _yarpiz_wheel(w, total, u[2 * p])
-        r = min(int(u[2 * p + 1] * cnt[c]), cnt[c] - 1)
-        s = start[c]
-        alive[members[s + r]] = False
-        for q in range(s + r, s + cnt[c] - 1):  # keep the cell's list in index order
-            members[q] = members[q + 1]
-        cnt[c] -= 1
-        w[c] = np.exp(gamma * cnt[c]) if cnt[c] > 0 else 0.0
-    return alive
-
-
-@njit(cache=True)
-def _merge(FR, FS, tol, n_grid, alpha):
-    """Repository ∪ swarm -> the new repository (section 6, end of iteration): the rows of
-    ``[FR; FS]`` kept, in that order, and their grid cells.
-
-    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
-    once keeps the same rows, since a particle dominated within the swarm is dominated in the
-    union too.  Either way the swarm's domination is computed afresh (the 2015 code reuses
-    stale flags, a [bug]).  ``tol < 0`` keeps exact duplicates [quirk]; otherwise rows within
-    ``tol`` of an earlier kept row are dropped, so existing members win over new copies.
-    """
-    nr, m = FR.shape
-    FC = np.empty((nr + FS.shape[0], m))
-    FC[:nr] = FR
-    FC[nr:] = FS
-    sel = np.flatnonzero(A.nondominated_mask_jit(FC, 0))  # keep: copies stay [quirk]
-    if tol >= 0.0:
-        sel = sel[_dedupe(FC[sel], tol)]
-    return sel, _grid_cells(FC[sel], n_grid, alpha)
-
-
-@njit(cache=True)
-def _take(A, B, sel):
-    """Rows ``sel`` of ``[A; B]`` without building the stacked array."""
-    out = np.empty((len(sel), A.shape[1]))
-    na = A.shape[0]
-    for p in range(len(sel)):
-        i = sel[p]
-        if i < na:
-            out[p] = A[i]
-        else:
-            out[p] = B[i - na]
-    return out
+def budget(p: MopsoParams, pop_size: int, iterations: int) -> Budget:
+    """``N + N T`` with mutation in place (``N T`` in clean); with the reference's separate
+    mutants a random count, for which the reference cap (6000 at 50 x 100, section 8) stays
+    well above the expected ``N + N T + N sum pm`` (half as many mutants again; the count's
+    standard deviation is about sqrt(N sum pm), some 20 at 50 x 100, never hit by chance)."""
+    T = steps(p, pop_size, iterations)
+    if p.mutate_in_place:
+        return Budget(pop_size * (1 + T))
+    likely = pop_size * (1 + T) + math.ceil(1.5 * expected_mutants(pop_size, T, p.mu))
+    return Budget(likely, exact=False)
 
 
 # ------------------------------------------------------------------------------------------
 # particle kernels
-
-
-@njit(cache=True, inline="always")
-def _dominates(a, b):
-    le = True
-    lt = False
-    for k in range(len(a)):
-        if a[k] > b[k]:
-            le = False
-            break
-        if a[k] < b[k]:
-            lt = True
-    return le and lt
 
 
 @njit(cache=True)
@@ -336,12 +157,24 @@ def _mutants(X, pm, lower, upper, u):
 
 
 @njit(cache=True)
+def _move(X, V, PB, RX, cells, w, c1, c2, beta, pm, lower, upper, reflect, u):
+    """Steps 1-4 for every particle: a leader from the repository's grid, the flight towards
+    it and pbest, and the mutants; ``u`` is the iteration's batch of uniforms."""
+    N, D = X.shape
+    a, b = 2 * N, 2 * N + 2 * N * D
+    L = RX[grid.leaders(cells, grid.EXP, -beta, u[:a])]
+    X = _fly(X, V, PB, L, w, c1, c2, lower, upper, reflect, u[a:b])
+    fired, M = _mutants(X, pm, lower, upper, u[b:b + 3 * N])
+    return X, fired, M
+
+
+@njit(cache=True)
 def _accept_mutants(X, F, fired, M, FM, coin):
     """Reference step 5: a mutant replaces its particle if it dominates it; it is rejected if
     the particle dominates it; otherwise a coin decides (``coin[p] < 0.5``)."""
     for p in range(len(fired)):
         i = fired[p]
-        if _dominates(FM[p], F[i]) or (not _dominates(F[i], FM[p]) and coin[p] < 0.5):
+        if dominates(FM[p], F[i]) or (not dominates(F[i], FM[p]) and coin[p] < 0.5):
             X[i] = M[p]
             F[i] = FM[p]
 
@@ -350,7 +183,7 @@ def _accept_mutants(X, F, fired, M, FM, coin):
 def _update_pbest(X, F, PB, PF, coin):
     """Step 6: pbest := x if x dominates it; kept if it dominates x; else a coin decides."""
     for i in range(X.shape[0]):
-        if _dominates(F[i], PF[i]) or (not _dominates(PF[i], F[i]) and coin[i] < 0.5):
+        if dominates(F[i], PF[i]) or (not dominates(PF[i], F[i]) and coin[i] < 0.5):
             PB[i] = X[i]
             PF[i] = F[i]
 
@@ -358,67 +191,84 @@ def _update_pbest(X, F, PB, PF, coin):
 # ------------------------------------------------------------------------------------------
 
 
-class Repository:
-    """The external archive: positions, objectives and each member's grid cell."""
+class Repository(NamedTuple):
+    """The external archive: positions, objectives, each member's grid cell and the grid."""
 
-    def __init__(self, D: int, M: int):
-        self.X = np.empty((0, D))
-        self.F = np.empty((0, M))
-        self.cells = np.empty(0, dtype=np.int64)
-
-    def update(self, X: np.ndarray, F: np.ndarray, prm: dict, tol: float,
-               rng: np.random.Generator) -> None:
-        """Merge the swarm, re-grid, and delete the overflow (end of each iteration)."""
-        sel, cells = _merge(self.F, F, tol, prm["n_grid"], prm["alpha"])
-        extra = len(sel) - prm["repository_size"]
-        if extra > 0:
-            alive = _delete_members(cells, extra, prm["gamma"], rng.random(2 * extra))
-            sel, cells = sel[alive], cells[alive]
-        self.X, self.F, self.cells = _take(self.X, X, sel), _take(self.F, F, sel), cells
+    X: np.ndarray
+    F: np.ndarray
+    cells: np.ndarray
+    grid: np.ndarray  # (m, nGrid + 1) edges
 
 
-def run(fun, lower: np.ndarray, upper: np.ndarray, *, pop_size: int, iterations: int,
-        rng: np.random.Generator, variant: str = "reference", x0=None,
-        **params) -> OptimizeResult:
-    """One MOPSO run (section 6); the output is the repository."""
-    prm = check_params("mopso", params, DEFAULTS)
-    clean = variant == "clean"
-    N, D = pop_size, len(lower)
-    # clean: the initial evaluation plus T - 1 iterations of one evaluation per particle
-    T = iterations - 1 if clean else iterations
-    reflect = clean if prm["reflect_velocity"] is None else bool(prm["reflect_velocity"])
-    tol = prm["dedupe_tol"]
-    tol = (CLEAN_DEDUPE_TOL if clean else -1.0) if tol is None else float(tol)
-    evaluate = Evaluator(fun, budget_cap(variant, N, iterations, prm["mu"]))
+def empty_repository(D: int, M: int, p: MopsoParams) -> Repository:
+    return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0, dtype=np.int64),
+                      np.empty((M, p.n_grid + 1)))
 
-    X = initial_population(rng, lower, upper, N, x0)
-    V = np.zeros_like(X)
-    F = evaluate(X)
-    PB, PF = X.copy(), F.copy()
-    rep = Repository(D, F.shape[1])
-    rep.update(X, F, prm, tol, rng)  # the non-dominated particles, gridded (cap kept if N > nRep)
-    w = prm["w"]
-    for t in range(1, T + 1):
-        pm = mutation_probability(t, T, prm["mu"])
-        # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
-        # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
-        u = rng.random(N * (2 + 2 * D + 5))
-        a, b, c = 2 * N, 2 * N + 2 * N * D, 2 * N + 2 * N * D + 3 * N
-        leaders = _select_leaders(rep.cells, prm["beta"], u[:a])
-        X = _fly(X, V, PB, rep.X[leaders], w, prm["c1"], prm["c2"], lower, upper, reflect,
-                 u[a:b])
-        fired, M = _mutants(X, pm, lower, upper, u[b:c])
-        if clean:  # mutate before evaluating: one evaluation per particle
-            X[fired] = M
-            F = evaluate(X)
-        else:  # evaluate the particles and their mutants in one call, counted per row
-            FF = evaluate(np.concatenate((X, M)))
-            F, FM = FF[:N], FF[N:]
-            _accept_mutants(X, F, fired, M, FM, u[c:c + N])
-        _update_pbest(X, F, PB, PF, u[c + N:])
-        rep.update(X, F, prm, tol, rng)
-        w *= prm["wdamp"]
-    if clean and evaluate.n_evals != N * iterations:
-        raise AssertionError(f"mopso clean spent {evaluate.n_evals} evaluations, "
-                             f"not {N * iterations}")
-    return OptimizeResult(rep.X, rep.F, evaluate.n_evals, "mopso", variant, prm)
+
+def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, p: MopsoParams,
+                      rng: np.random.Generator) -> Repository:
+    """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
+
+    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
+    once keeps the same rows, since a particle dominated within the swarm is dominated in
+    the union too.  Either way the swarm's domination is computed afresh (the 2015 code
+    reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
+    survivors of a deletion keep its cells.
+    """
+    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+    XR, FR, cells, edges = grid.merge(rep.X, rep.F, rep.grid, X, F, tol, p.alpha, True)
+    extra = len(FR) - p.repository_size
+    if extra > 0:
+        XR, FR, cells, edges = grid.shrink(XR, FR, cells, edges, extra, grid.EXP, p.gamma,
+                                           rng.random(2 * extra), p.alpha, False)
+    return Repository(XR, FR, cells, edges)
+
+
+@dataclass(slots=True)
+class State:
+    X: np.ndarray  # the swarm
+    V: np.ndarray  # its velocities
+    PB: np.ndarray  # pbest positions
+    PF: np.ndarray  # pbest objectives
+    rep: Repository
+    w: float  # the inertia weight of the next iteration
+
+
+def start(run: Run, X: np.ndarray) -> State:
+    """Evaluate the swarm; pbest is where each particle starts; the repository takes the
+    non-dominated particles, gridded (capacity kept if N > nRep)."""
+    F = run.evaluate(X)
+    rep = empty_repository(X.shape[1], F.shape[1], run.params)
+    rep = update_repository(rep, X, F, run.params, run.rng)
+    return State(X, np.zeros_like(X), X.copy(), F.copy(), rep, run.params.w)
+
+
+def step(run: Run, s: State, t: int) -> None:
+    """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
+    p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
+    N, D = run.pop_size, len(lower)
+    pm = mutation_probability(t, steps(p, N, run.iterations), p.mu)
+    # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
+    # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
+    u = rng.random(N * (2 + 2 * D + 5))
+    c = 2 * N + 2 * N * D + 3 * N
+    X, fired, M = _move(s.X, s.V, s.PB, s.rep.X, s.rep.cells, s.w, p.c1, p.c2, p.beta, pm,
+                        lower, upper, p.reflect_velocity, u)
+    if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
+        X[fired] = M
+        F = run.evaluate(X)
+    else:  # evaluate the particles and their mutants in one call, counted per row
+        FF = run.evaluate(np.concatenate((X, M)))
+        F, FM = FF[:N], FF[N:]
+        _accept_mutants(X, F, fired, M, FM, u[c:c + N])
+    _update_pbest(X, F, s.PB, s.PF, u[c + N:])
+    s.X = X
+    s.rep = update_repository(s.rep, X, F, p, rng)
+    s.w *= p.wdamp
+
+
+def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
+    return s.rep.X, s.rep.F
+
+
+ALGORITHM = Algorithm("mopso", MopsoParams, PRESETS, start, step, output, steps, budget)
