@@ -24,7 +24,12 @@ import math
 import types
 import typing
 from collections.abc import Callable, Mapping
+from reprlib import Repr
 from typing import Any
+
+_REPR = Repr()  # Python 3.11's Repr takes no keywords
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong, _REPR.maxlevel = 60, 60, 40, 3
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 8
 
 __all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "like", "param",
            "values"]
@@ -40,17 +45,20 @@ def param(default: Any = dataclasses.MISSING, *, doc: str, unit: str = "",
           factory: Callable[[], Any] | None = None,
           range: tuple[float, float] | None = None, positive: bool = False,
           choices: tuple | None = None, length: int | None = None,
+          max_length: int | None = None,
           check: Callable[[Any], str | None] | None = None) -> Any:
     """Declare a field: its default and its domain.
 
     ``range`` is inclusive and applies to every number (each component of a vector);
     ``positive`` excludes zero from it.  ``choices`` lists the allowed strings (for a union
     such as ``tuple[float, float, float] | str`` it constrains the string member only).
-    ``length`` fixes a tuple's size; ``factory`` makes a mutable default (a table).
+    ``length`` fixes a tuple's size and ``max_length`` bounds a list of any length (so a
+    derived size, such as the number of obstacles, has a declared limit too); ``factory``
+    makes a mutable default (a table).
     ``check(value)`` returns a message for a cross-component rule the declaration cannot
     express (for example "must not be the zero vector"), or None.
     """
-    meta = {_META: _Domain(doc, unit, range, positive, choices, length, check)}
+    meta = {_META: _Domain(doc, unit, range, positive, choices, length, check, max_length)}
     if factory is not None:
         return dataclasses.field(default_factory=factory, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -73,10 +81,18 @@ class _Domain:
     choices: tuple | None
     length: int | None
     check: Callable[[Any], str | None] | None
+    max_length: int | None = None
 
 
 class _Invalid(Exception):
-    """One field's value is outside its domain (internal; becomes a ConfigError line)."""
+    """One field's value is outside its domain (internal; becomes a ConfigError line).
+
+    ``path`` locates the bad component inside a list (``"[2][1]"``), so the line names it.
+    """
+
+    def __init__(self, message: str, path: str = "") -> None:
+        super().__init__(message)
+        self.path = path
 
 
 class Validated:
@@ -92,7 +108,7 @@ class Validated:
             try:
                 value = _coerce(f, getattr(self, f.name))
             except _Invalid as e:
-                raise ConfigError(f"{f.name}: {e}") from None
+                raise ConfigError(f"{f.name}{e.path}: {e}") from None
             object.__setattr__(self, f.name, value)
         problem = self.check()
         if problem:
@@ -133,7 +149,7 @@ def build(cls: type, table: Any, where: str = "", *, base: Any = None, prefix: s
     """
     if not isinstance(table, Mapping):
         head = f"{where}: {prefix.rstrip('.')}" if where or prefix else "value"
-        raise ConfigError(f"{head}: expected a table, got {table!r}")
+        raise ConfigError(f"{head}: expected a table, got {_short(table)}")
     by_name = {f.name: f for f in _declared(cls)}
     unknown = sorted(set(table) - set(by_name), key=str)
     if unknown:
@@ -145,13 +161,13 @@ def build(cls: type, table: Any, where: str = "", *, base: Any = None, prefix: s
                     and f.default_factory is dataclasses.MISSING]
         missing = [name for name in required if name not in table]
         if missing:
-            raise ConfigError(f"{_where(where, prefix, missing[0])}: missing")
+            raise ConfigError(f"{_where(where, prefix, missing[0])}: missing {kind}")
     given = {}
     for name, value in table.items():
         try:
             given[name] = _coerce(by_name[name], value)
         except _Invalid as e:
-            raise ConfigError(f"{_where(where, prefix, name)}: {e}") from None
+            raise ConfigError(f"{_where(where, prefix, name)}{e.path}: {e}") from None
     try:
         return dataclasses.replace(base, **given) if base is not None else cls(**given)
     except ConfigError as e:
@@ -198,29 +214,31 @@ def _as_type(hint: Any, value: Any, d: _Domain) -> Any:
             try:
                 return _as_type(member, value, d)
             except _Invalid as e:
-                problems.append(str(e))
-        raise _Invalid(" or ".join(dict.fromkeys(problems)))
+                problems.append(e)
+        if len(problems) == 1:  # X | None: the one member's message, with its path
+            raise problems[0]
+        raise _Invalid(" or ".join(dict.fromkeys(map(str, problems))))
     if origin is tuple:
         return _as_tuple(hint, value, d)
     if hint is dict or origin is dict:  # a sub-table, validated by its own model later
         if not isinstance(value, Mapping):
-            raise _Invalid(f"expected a table, got {value!r}")
+            raise _Invalid(f"expected a table, got {_short(value)}")
         return dict(value)
     if hint is bool:
         if not isinstance(value, bool):
-            raise _Invalid(f"expected true or false, got {value!r}")
+            raise _Invalid(f"expected true or false, got {_short(value)}")
         return value
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise _Invalid(f"expected an integer, got {value!r}")
+            raise _Invalid(f"expected an integer, got {_short(value)}")
         return int(_in_range(value, d))
     if hint is float:
         return _number(value, d)
     if hint is str:
         if not isinstance(value, str):
-            raise _Invalid(f"expected a string, got {value!r}")
+            raise _Invalid(f"expected a string, got {_short(value)}")
         if d.choices is not None and value not in d.choices:
-            raise _Invalid(f"{value!r} is not allowed (allowed: "
+            raise _Invalid(f"{_short(value)} is not allowed (allowed: "
                            f"{', '.join(map(str, d.choices))})")
         return value
     if isinstance(hint, type):  # a configuration object, e.g. QuadParams
@@ -232,22 +250,22 @@ def _as_type(hint: Any, value: Any, d: _Domain) -> Any:
 
 def _number(value: Any, d: _Domain) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _Invalid(f"expected a number, got {value!r}")
+        raise _Invalid(f"expected a number, got {_short(value)}")
     try:
         x = float(value)
     except OverflowError:
-        raise _Invalid(f"{value!r} is too large") from None
+        raise _Invalid(f"{_short(value)} is too large") from None
     if not math.isfinite(x):
-        raise _Invalid(f"{value!r} is not finite")
+        raise _Invalid(f"{_short(value)} is not finite")
     return _in_range(x, d, value)
 
 
 def _in_range(x: float, d: _Domain, given: Any = None) -> float:
     shown = x if given is None else given
     if d.positive and not x > 0:
-        raise _Invalid(f"must be > 0, got {shown!r}")
+        raise _Invalid(f"must be > 0, got {_short(shown)}")
     if d.range is not None and not d.range[0] <= x <= d.range[1]:
-        raise _Invalid(f"must be in {_range_text(d)}, got {shown!r}")
+        raise _Invalid(f"must be in {_range_text(d)}, got {_short(shown)}")
     return x
 
 
@@ -257,17 +275,26 @@ def _as_tuple(hint: Any, value: Any, d: _Domain) -> tuple:
         value = value if isinstance(value, list) else [value]
     args = typing.get_args(hint)
     variable = len(args) == 2 and args[1] is Ellipsis
-    if variable and isinstance(value, args[0]) and not isinstance(value, bool):
+    if variable and isinstance(args[0], type) and isinstance(value, args[0]) \
+            and not isinstance(value, bool):
         value = [value]  # one value where a list of any length is expected
     if isinstance(value, str) or not isinstance(value, list | tuple):
-        raise _Invalid(f"expected a list, got {value!r}")
+        raise _Invalid(f"expected a list, got {_short(value)}")
     if variable:
         element, n = args[0], d.length
     else:
         element, n = (args[0] if args else float), len(args)
     if n is not None and len(value) != n:
-        raise _Invalid(f"expected {n} values, got {len(value)} ({list(value)!r})")
-    return tuple(_as_type(element, x, d) for x in value)
+        raise _Invalid(f"expected {n} values, got {len(value)} ({_short(value)})")
+    if d.max_length is not None and len(value) > d.max_length:
+        raise _Invalid(f"at most {d.max_length} values, got {len(value)}")
+    out = []
+    for i, x in enumerate(value):
+        try:
+            out.append(_as_type(element, x, d))
+        except _Invalid as e:
+            raise _Invalid(str(e), f"[{i}]{e.path}") from None
+    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -307,7 +334,16 @@ def _domain_text(d: _Domain) -> str:
         parts.append(" | ".join(map(str, d.choices)))
     if d.length is not None:
         parts.append(f"{d.length} values")
+    if d.max_length is not None:
+        parts.append(f"at most {d.max_length} values")
     return "; ".join(parts)
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters: a message stays one readable line whatever a
+    hostile file holds (a megabyte string, a list of a million numbers)."""
+    text = _REPR.repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _range_text(d: _Domain) -> str:

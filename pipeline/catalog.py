@@ -1,28 +1,44 @@
-"""``study.duckdb``: views over the Parquet tree, with relative globs and nothing hashed.
+"""The study's views: over exactly the study's own files, and reachable only read-only.
 
-The views hold globs relative to the study folder; :func:`connect` opens the catalog read-only
-and points DuckDB's ``file_search_path`` at the folder, so queries work from any directory.
-The file is written with storage version v1.5.0 so the separate ``duckdb-cli`` can read it too.
+The views list their files explicitly (:func:`catalog_files`): the run tables read the files the
+manifest records, the derived tables the ``part.parquet`` files of the layout whose columns are
+the declared ones.  A foreign file under ``tables/`` (another schema, not Parquet at all, a
+folder named like a table) is therefore never read: it cannot break a view or a query, and
+``verify`` names it.
+
+* ``study.duckdb`` (:func:`build_catalog`, under the writer's lock) holds the views with paths
+  relative to the study folder, for the separate ``duckdb-cli`` (storage version v1.5.0);
+  it is a build artefact, never hashed.
+* :func:`connect`, the project's own reader (``sql``, ``report``, ``verify``), builds the same
+  views in an in-memory database with absolute paths, then locks DuckDB down: no file outside
+  ``DIR/tables/`` (``enable_external_access = false`` with ``allowed_directories``), no
+  extension loading, and ``lock_configuration`` so no statement can undo it.  One thread, so
+  sums come out the same to the last bit.
+
+Every statement that names a path or a text takes it through :func:`literal` (quotes doubled)
+and every identifier through :func:`ident`; nothing from a user or a folder name is pasted
+into SQL otherwise.
 """
 
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
 
 import duckdb
+import pyarrow.parquet as pq
 
 from analysis import paper
-from pipeline import schema
+from configmodel import ConfigError
+from pipeline import schema, store
 
 CATALOG = "study.duckdb"
 HIVE = "hive_partitioning = true, hive_types = {'scenario': VARCHAR, 'algorithm': VARCHAR}"
-
-
-def table_names(root: Path) -> list[str]:
-    tables = Path(root) / "tables"
-    if not tables.exists():
-        return []
-    return sorted(p.name for p in tables.iterdir() if p.is_dir() and any(p.rglob("*.parquet")))
+_DERIVED_FILE = re.compile(rf"tables/({'|'.join(schema.DERIVED_TABLES)})/scenario=[A-Za-z0-9_-]+"
+                           r"/algorithm=[A-Za-z0-9_-]+/part\.parquet")
+# DuckDB splits file_search_path at commas and reads key=value folders as hive partitions
+UNSAFE_IN_ROOT = (",", "=")
 
 
 def literal(text: str) -> str:
@@ -30,44 +46,80 @@ def literal(text: str) -> str:
     return "'" + str(text).replace("'", "''") + "'"
 
 
-def _describe(con: duckdb.DuckDBPyConnection, view: str) -> None:
-    """The data dictionary as comments on the view and its columns (``duckdb_columns()``)."""
-    if view in schema.TABLE_DOCS:
-        con.execute(f"COMMENT ON VIEW s.{view} IS {literal(schema.TABLE_DOCS[view])}")
-    declared = {c.name: c for c in schema.dictionary().get(view, ())}
-    for (column,) in con.execute("SELECT column_name FROM duckdb_columns() WHERE database_name "
-                                 "= 's' AND table_name = ?", [view]).fetchall():
-        c = declared.get(column)
-        if c is not None:
-            note = f"{c.doc} [{c.unit}]" if c.unit else c.doc
-            con.execute(f'COMMENT ON COLUMN s.{view}."{column}" IS {literal(note)}')
+def ident(name: str) -> str:
+    """``name`` as a quoted SQL identifier."""
+    return '"' + str(name).replace('"', '""') + '"'
 
 
-def build_catalog(root: Path) -> Path:
-    """(Re)write the catalog with one view per table folder; the only writer."""
-    root = Path(root)
-    path = root / CATALOG
-    tmp = root / f".{CATALOG}.tmp"
-    for p in (tmp, tmp.with_name(tmp.name + ".wal")):
-        p.unlink(missing_ok=True)
-    con = duckdb.connect()
-    try:
-        con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")
-        con.execute(f"SET file_search_path = {literal(root.as_posix())}")
-        for name in table_names(root):
-            glob = f"tables/{name}/**/*.parquet"
-            con.execute(f"CREATE OR REPLACE VIEW s.{name} AS SELECT * FROM "
-                        f"read_parquet({literal(glob)}, {HIVE})")
-            _describe(con, name)
-        _algorithms_view(con)
-        con.execute("DETACH s")
-    finally:
-        con.close()
-    tmp.replace(path)
+def check_root(root: Path) -> Path:
+    """The study folder as an absolute path, refused (one line) if DuckDB would misread it."""
+    path = Path(root).resolve()
+    bad = [c for c in UNSAFE_IN_ROOT if c in path.as_posix()]
+    if bad:
+        raise ConfigError(f"{path}: a study folder's path may not contain {' or '.join(bad)!r} "
+                          "(DuckDB reads ',' as a list and 'key=value' folders as columns)")
     return path
 
 
-def _algorithms_view(con: duckdb.DuckDBPyConnection) -> None:
+def _declared_columns(name: str) -> list[str]:
+    return [c.name for c in schema.dictionary()[name] if c not in schema.PARTITIONS]
+
+
+def is_derived_file(root: Path, rel: str) -> bool:
+    """``rel`` is a derived table's file: named as the layout says, its columns the declared."""
+    if not _DERIVED_FILE.fullmatch(rel) or not (Path(root) / rel).is_file():
+        return False
+    try:
+        names = pq.read_schema(Path(root) / rel).names
+    except Exception:  # not Parquet, truncated
+        return False
+    return names == _declared_columns(rel.split("/")[1])
+
+
+def catalog_files(root: Path) -> dict[str, list[str]]:
+    """Table name -> the relative paths of the files its view reads, sorted."""
+    root = Path(root)
+    out: dict[str, list[str]] = {}
+    manifest = store.read_manifest(root) or {}
+    files = manifest.get("files")
+    for rel in sorted(files) if isinstance(files, dict) else []:
+        if isinstance(rel, str) and store.is_run_file(rel) and (root / rel).is_file():
+            out.setdefault(rel.split("/")[1], []).append(rel)
+    for name in schema.DERIVED_TABLES:
+        folder = root / "tables" / name
+        for path in sorted(folder.rglob("part.parquet")) if folder.is_dir() else []:
+            rel = path.relative_to(root).as_posix()
+            if is_derived_file(root, rel):
+                out.setdefault(name, []).append(rel)
+    return out
+
+
+def _describe(con: duckdb.DuckDBPyConnection, database: str, view: str) -> None:
+    """The data dictionary as comments on the view and its columns (``duckdb_columns()``)."""
+    target = f"{ident(database)}.{ident(view)}"
+    if view in schema.TABLE_DOCS:
+        con.execute(f"COMMENT ON VIEW {target} IS {literal(schema.TABLE_DOCS[view])}")
+    declared = {c.name: c for c in schema.dictionary().get(view, ())}
+    for (column,) in con.execute("SELECT column_name FROM duckdb_columns() WHERE database_name "
+                                 "= ? AND table_name = ?", [database, view]).fetchall():
+        c = declared.get(column)
+        if c is not None:
+            note = f"{c.doc} [{c.unit}]" if c.unit else c.doc
+            con.execute(f"COMMENT ON COLUMN {target}.{ident(column)} IS {literal(note)}")
+
+
+def _views(con: duckdb.DuckDBPyConnection, database: str, files: dict[str, list[str]],
+           base: str) -> None:
+    """One view per table over its files (``base`` + relative path), plus ``algorithms``."""
+    for name in sorted(files):
+        listed = ", ".join(literal(base + rel) for rel in files[name])
+        con.execute(f"CREATE OR REPLACE VIEW {ident(database)}.{ident(name)} AS SELECT * FROM "
+                    f"read_parquet([{listed}], {HIVE})")
+        _describe(con, database, name)
+    _algorithms_view(con, database)
+
+
+def _algorithms_view(con: duckdb.DuckDBPyConnection, database: str) -> None:
     """`algorithms` (algorithm, position, label): the paper's order, for ORDER BY position.
 
     From analysis.paper; an algorithm the paper does not know has no row (its position is
@@ -75,26 +127,64 @@ def _algorithms_view(con: duckdb.DuckDBPyConnection) -> None:
     """
     rows = ", ".join(f"({literal(a)}, {i}, {literal(paper.label(a))})"
                      for i, a in enumerate(paper.ALGORITHMS, start=1))
-    con.execute("CREATE OR REPLACE VIEW s.algorithms AS SELECT * FROM "
+    con.execute(f"CREATE OR REPLACE VIEW {ident(database)}.algorithms AS SELECT * FROM "
                 f"(VALUES {rows}) AS t(algorithm, position, label)")
-    _describe(con, "algorithms")
+    _describe(con, database, "algorithms")
+
+
+def build_catalog(root: Path) -> Path:
+    """(Re)write ``study.duckdb``, the views with relative paths (the writer holds the lock)."""
+    root = check_root(root)
+    path = root / CATALOG
+    tmp = store.tmp_path(root / f".{CATALOG}")
+    wal = tmp.with_name(tmp.name + ".wal")
+    con = duckdb.connect()
+    try:
+        con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")
+        con.execute(f"SET file_search_path = {literal(root.as_posix())}")
+        _views(con, "s", catalog_files(root), base="")
+        con.execute("DETACH s")
+        con.close()
+        os.replace(tmp, path)
+    except BaseException:
+        con.close()
+        for p in (tmp, wal):
+            p.unlink(missing_ok=True)
+        raise
+    return path
 
 
 def connect(root: Path) -> duckdb.DuckDBPyConnection:
-    """Open the study read-only: its views, resolved against the study folder."""
-    root = Path(root).resolve()
-    path = root / CATALOG
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: no catalog; run `python -m pipeline run` first")
-    con = duckdb.connect(str(path), read_only=True)
-    con.execute(f"SET file_search_path = {literal(root.as_posix())}")
-    # One thread sums floats in one order, so averages come out the same to the last bit on
-    # every run; the store is small enough that a second thread buys nothing.
-    con.execute("SET threads = 1")
+    """The study's views, read-only, in a database that can read nothing but ``DIR/tables/``.
+
+    Raises FileNotFoundError for a folder without a manifest (no study, or a lost manifest
+    that ``run`` rebuilds).
+    """
+    root = check_root(root)
+    if store.read_manifest(root) is None:
+        raise FileNotFoundError(f"{root / 'manifest.json'}: missing or unreadable; run "
+                                f"`python -m pipeline run CONFIG --out {root}` first")
+    con = duckdb.connect(":memory:")
+    try:
+        # One thread sums floats in one order, so averages come out the same to the last bit on
+        # every run; the store is small enough that a second thread buys nothing.
+        con.execute("SET threads = 1")
+        _views(con, "memory", catalog_files(root), base=root.as_posix() + "/")
+        tables = literal((root / "tables").as_posix() + "/")
+        for setting in (f"SET allowed_directories = [{tables}]",
+                        "SET enable_external_access = false",
+                        "SET autoinstall_known_extensions = false",
+                        "SET autoload_known_extensions = false",
+                        "SET lock_configuration = true"):
+            con.execute(setting)
+    except BaseException:
+        con.close()
+        raise
     return con
 
 
 def query(root: Path, sql: str) -> tuple[list[str], list[tuple]]:
+    """One internal query (the project's own SQL); user SQL goes through pipeline.sqlguard."""
     con = connect(root)
     try:
         cur = con.execute(sql)
@@ -104,8 +194,9 @@ def query(root: Path, sql: str) -> tuple[list[str], list[tuple]]:
         con.close()
 
 
-def format_table(cols: list[str], rows: list[tuple], max_rows: int = 200) -> str:
-    """A plain aligned text table."""
+def format_table(cols: list[str], rows: list[tuple], max_rows: int = 200,
+                 more: bool = False) -> str:
+    """A plain aligned text table; ``more``: rows beyond ``rows`` exist but were not fetched."""
     def cell(v) -> str:
         if isinstance(v, float):
             return f"{v:.6g}"
@@ -116,6 +207,10 @@ def format_table(cols: list[str], rows: list[tuple], max_rows: int = 200) -> str
     lines = ["  ".join(c.ljust(w) for c, w in zip(cols, widths, strict=True)),
              "  ".join("-" * w for w in widths)]
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in body]
+    if more:
+        lines.append(f"... more rows (the first {max_rows} shown; --max-rows shows more)")
+        lines.append(f"(more than {max_rows} rows)")
+        return "\n".join(lines)
     if len(rows) > max_rows:
         lines.append(f"... {len(rows) - max_rows} more rows")
     lines.append(f"({len(rows)} row{'s' if len(rows) != 1 else ''})")

@@ -4,27 +4,84 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from configmodel import Validated, build, describe, param
 from planner.world import ConfigError
 
 DEFAULT_CONFIG = "configs/paper.toml"
 
 
+# The numeric options, declared like every other configuration: each has a finite domain and a
+# mistake is one line naming the option ("--max-rows: must be in [0, 1e+06], got -1").
+
+@dataclass(frozen=True)
+class MissionOptions(Validated):
+    run: int = param(0, range=(0, 1_000_000), doc="run number (seeds are keyed by it)")
+
+
+@dataclass(frozen=True)
+class RunOptions(Validated):
+    workers: int = param(2, range=(1, 1024), doc="local Ray CPUs")
+
+
+@dataclass(frozen=True)
+class SqlOptions(Validated):
+    max_rows: int = param(200, range=(0, 1_000_000), doc="rows printed")
+    timeout: float | None = param(None, positive=True, range=(0.0, 86_400.0), unit="s",
+                                  doc="interrupt the query after this long")
+
+
+@dataclass(frozen=True)
+class SweepOptions(Validated):
+    runs: int | None = param(None, range=(1, 10_000), doc="runs per cell")
+    workers: int = param(2, range=(1, 1024), doc="local Ray CPUs")
+
+
+def _options(cls: type, args: argparse.Namespace):
+    """The declared options of ``cls`` from the parsed arguments, validated."""
+    given = {f.name: getattr(args, f.name) for f in describe(cls)
+             if getattr(args, f.name, None) is not None}
+    try:
+        return build(cls, given, kind="option")
+    except ConfigError as e:  # "max_rows: ..." -> "--max-rows: ..."
+        name, _, rest = str(e).partition(": ")
+        raise ConfigError(f"--{name.replace('_', '-')}: {rest}") from None
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage mistake is one line like every other refusal."""
+
+    def error(self, message: str):
+        print(f"error: {self.prog}: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def _mission(args: argparse.Namespace) -> int:
+    from pipeline import budget
     from pipeline.config import load_config
     from pipeline.tasks import MissionSpec, plan_for
     from planner.optimizers import REGISTRY
 
+    opts = _options(MissionOptions, args)
     cfg = load_config(args.config)
     if args.algorithm not in REGISTRY:
         raise ConfigError(f"algorithm: unknown id {args.algorithm!r} "
                           f"(known: {', '.join(REGISTRY)})")
-    if args.run < 0:
-        raise ConfigError(f"--run: must be >= 0, got {args.run}")
+    from planner.world import check_id
+
+    problem = check_id(args.scenario)  # an id, never a path to some other file
+    if problem:
+        raise ConfigError(f"scenario: {problem}")
     scenario = cfg.scenario(args.scenario)
+    e, steps, gib = budget.mission_size(cfg, scenario, args.algorithm)
+    too_big = budget.check(budget.Size(1, e, steps, gib))
+    if too_big and not args.force:
+        raise ConfigError(f"mission: {too_big}")
+    args.run = opts.run
 
     def progress(done: int, total: int) -> None:
         if sys.stderr.isatty():
@@ -89,12 +146,11 @@ def _run(args: argparse.Namespace) -> int:
     from pipeline.config import load_config
     from pipeline.runner import run_study
 
+    opts = _options(RunOptions, args)
     cfg = load_config(args.config)
-    if args.workers < 1:
-        raise ConfigError(f"--workers: must be >= 1, got {args.workers}")
     out = Path(args.out) if args.out else Path("results") / cfg.name
-    summary = run_study(cfg, out, executor=args.executor, workers=args.workers,
-                        ray_address=args.ray_address)
+    summary = run_study(cfg, out, executor=args.executor, workers=opts.workers,
+                        ray_address=args.ray_address, redo=args.redo, force=args.force)
     for label, error in summary.failed:
         print(f"FAILED {label}: {error}", file=sys.stderr)
     print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
@@ -105,20 +161,21 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sql(args: argparse.Namespace) -> int:
-    import duckdb
+    from pipeline import sqlguard
+    from pipeline.catalog import connect, format_table
 
-    from pipeline.catalog import format_table, query
-
+    opts = _options(SqlOptions, args)
+    stmt = sqlguard.statement(args.query)  # refused before the study is even opened
     root = Path(args.dir)
-    if not (root / "study.duckdb").exists():
-        raise ConfigError(f"{root}: no study here (no study.duckdb); run `python -m pipeline "
+    if not (root / "manifest.json").is_file():
+        raise ConfigError(f"{root}: no study here (no manifest.json); run `python -m pipeline "
                           "run CONFIG --out DIR` first")
+    con = connect(root)
     try:
-        cols, rows = query(root, args.query)
-    except duckdb.Error as e:
-        first = str(e).strip().splitlines()[0]
-        raise ConfigError(f"sql: {first}") from None
-    print(format_table(cols, rows, args.max_rows))
+        res = sqlguard.run(con, stmt, opts.max_rows, opts.timeout)
+    finally:
+        con.close()
+    print(format_table(res.columns, res.rows, opts.max_rows, res.more))
     return 0
 
 
@@ -129,8 +186,9 @@ def _verify(args: argparse.Namespace) -> int:
     for line in problems:
         print(line)
     if problems:
-        print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run` "
-              "redoes the damaged missions", file=sys.stderr)
+        print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run "
+              f"CONFIG --out {args.dir}` redoes the damaged missions and records the "
+              "unrecorded ones", file=sys.stderr)
         return 1
     from pipeline.verify import outcomes
 
@@ -175,11 +233,10 @@ def _schema(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from pipeline.sweep import parse_budget, reading_configs, run_sweep
 
+    opts = _options(SweepOptions, args)
     budgets = [parse_budget(b) for b in args.budgets]
-    if args.runs is not None and args.runs < 1:
-        raise ConfigError(f"--runs: must be >= 1, got {args.runs}")
-    path = run_sweep(Path(args.out), reading_configs(args.readings), budgets, args.runs,
-                     executor=args.executor, workers=args.workers)
+    path = run_sweep(Path(args.out), reading_configs(args.readings), budgets, opts.runs,
+                     executor=args.executor, workers=opts.workers)
     print(f"sweep: {path}")
     return 0
 
@@ -201,7 +258,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__)
+    parser = _Parser(prog="python -m pipeline", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     m = sub.add_parser("mission", help="plan one mission and print a summary")
     m.add_argument("scenario", help="scenario id, e.g. s5")
@@ -213,6 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--waypoint-step", action="store_true",
                    help="step the position setpoint from waypoint to waypoint (ablation)")
     m.add_argument("--no-flight", action="store_true", help="plan only")
+    m.add_argument("--force", action="store_true",
+                   help="plan a mission larger than the stated bounds (pipeline/budget.py)")
     m.set_defaults(func=_mission)
     r = sub.add_parser("run", help="run every mission of a study config not yet complete")
     r.add_argument("config", help="study config, e.g. configs/paper.toml")
@@ -220,12 +279,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--executor", choices=["ray", "serial"], default="ray")
     r.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
     r.add_argument("--ray-address", help="an existing Ray cluster, e.g. 10.0.0.5:6379")
+    r.add_argument("--redo", action="store_true",
+                   help="recompute the missions DIR holds from other inputs (config, "
+                        "scenarios or code); without it such a DIR is refused")
+    r.add_argument("--force", action="store_true",
+                   help="run a study larger than the stated bounds (pipeline/budget.py)")
     r.set_defaults(func=_run)
     q = sub.add_parser("sql", help="run one read-only SQL query over a study's views")
     q.add_argument("dir", help="study folder")
     q.add_argument("query", help='e.g. "SELECT algorithm, avg(path_length_km) FROM missions '
                    'GROUP BY ALL ORDER BY ALL"')
-    q.add_argument("--max-rows", type=int, default=200)
+    q.add_argument("--max-rows", type=int, default=200, help="rows printed (default 200)")
+    q.add_argument("--timeout", type=float, help="seconds before the query is interrupted")
     q.set_defaults(func=_sql)
     v = sub.add_parser("verify", help="re-check a finished study from its files")
     v.add_argument("dir", help="study folder")
@@ -259,13 +324,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupted(e: KeyboardInterrupt) -> int:
+    from pipeline.signals import Interrupted
+
+    signum = e.signum if isinstance(e, Interrupted) else 2
+    name = {2: "SIGINT (Ctrl-C)", 15: "SIGTERM"}.get(signum, f"signal {signum}")
+    s = getattr(e, "summary", None)
+    held = (f": {s.skipped + s.done} of {s.total} missions complete, the manifest says which; "
+            "run again to resume") if s is not None else ""
+    print(f"interrupted by {name}{held}", file=sys.stderr)
+    return 128 + signum
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Every refusal and every environment failure is one line on stderr: ``error: ...`` and
+    exit code 2; an interruption is one line and 128 + the signal; a failed mission is
+    listed and the exit code is 1."""
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        return _interrupted(e)
+    except OSError as e:  # a full or read-only disk, a file where a folder should be, ...
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2

@@ -15,13 +15,7 @@ from typing import Any
 from configmodel import ConfigError, Validated, build, param, values
 from dynamics.flight import FlightOptions
 from planner.optimizers import REGISTRY, VARIANTS, parameters
-from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml
-
-
-def _path_safe(name: str) -> str | None:
-    if name and all(c.isalnum() or c in "_-" for c in name):
-        return None
-    return f"expected a path-safe name (letters, digits, _ and -), got {name!r}"
+from planner.world import SCENARIO_DIR, Scenario, check_id, find_scenario, read_toml
 
 
 def _ids(items: tuple[str, ...]) -> str | None:
@@ -37,7 +31,7 @@ class StudyConfig(Validated):
     """A resolved study: which missions, with which budgets, world and parameters."""
 
     name: str = param(doc="the study's name (its default folder is results/<name>)",
-                      check=_path_safe)
+                      check=check_id)
     seed: int = param(range=(0, 2**63 - 1), doc="study seed; every stream is keyed by it and "
                       "by names (docs/design.md section 4)")
     scenarios: tuple[str, ...] = param(doc="scenario ids (files scenarios/<id>.toml)", check=_ids)

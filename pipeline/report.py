@@ -31,6 +31,7 @@ from analysis.significance import RankAnalysis, mission_analyses
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.derived import derive
+from pipeline.lock import locked
 from pipeline.store import complete_missions
 from planner.world import ConfigError
 
@@ -82,6 +83,7 @@ class Built:
     status: str  # one line: complete, or how many missions are missing
 
 
+@locked("report")  # one writer per study (pipeline.lock)
 def build_report(root: Path, gif_frames: int = 96) -> Built:
     """Build DIR/report/ (report.md, tables/, figures/) from the store.
 
@@ -90,7 +92,7 @@ def build_report(root: Path, gif_frames: int = 96) -> Built:
     root = Path(root)
     inv = read_inventory(root)
     final = root / REPORT
-    tmp = root / f".{REPORT}.tmp"
+    tmp = store.tmp_path(root / f".{REPORT}")  # .report.tmp.<pid>
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     res: Results | None = None

@@ -1,25 +1,43 @@
-"""Run a study: skip complete missions, fan the rest out (Ray or in-process), write as they land.
+"""Run a study: check what the store holds, fan the rest out (Ray or serial), write as they land.
 
-Workers compute and return tables; only this driver writes.  A mission that raises is recorded
-under ``DIR/failed/`` with its error and the others go on.  At the end the driver writes the
-manifest (resolved config and scenarios, versions, per-file digests, ``content_sha256``) and
-rebuilds the DuckDB catalog.
+Workers compute and return tables; only this driver writes, under the study's lock
+(pipeline.lock).  Before the first mission runs the driver
+
+1. refuses a study larger than its stated bounds (pipeline.budget) unless ``force``;
+2. takes the lock, reaps the Ray processes a killed previous run left behind (pipeline.rayproc),
+   refuses a file where the store needs a folder, and sweeps dead writers' temp files;
+3. checks every complete mission's files (pipeline.verify.check_mission) against the inputs
+   they should have been computed from (pipeline.fingerprint): sound ones are kept, damaged
+   ones (altered, truncated, mixed, NaN) are removed and redone, and missions computed from
+   other inputs (another protocol, an edited scenario, other code) refuse the run with one
+   line naming what changed, unless ``redo``;
+4. writes the manifest with the current inputs and every mission's fingerprint, so even a
+   killed run leaves a record of what its files must carry.
+
+A mission that raises is recorded under ``DIR/failed/`` with its error and the others go on.
+SIGINT and SIGTERM stop the study in both executors (pipeline.signals); the manifest and the
+catalog are written in any case.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import socket
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-from pipeline import store
-from pipeline.catalog import build_catalog
+from pipeline import budget, fingerprint, rayproc, store
+from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
+from pipeline.lock import StudyLock
+from pipeline.signals import Interrupted, Interruptible, hard_deadline
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
+from pipeline.verify import check_mission, foreign
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -30,6 +48,8 @@ LOCAL_RAY_ENV = {
     "OPENBLAS_NUM_THREADS": "1",
 }
 VERSIONED = ("numpy", "scipy", "pyarrow", "duckdb", "numba", "ray", "pandas", "matplotlib")
+RAY_CONNECT_TIMEOUT_S = 10.0  # TCP connect to --ray-address
+RAY_INIT_TIMEOUT_S = {"remote": 60.0, "local": 180.0}  # ray.init, then the study gives up
 
 
 @dataclass
@@ -41,6 +61,7 @@ class RunSummary:
     wall_s: float
     content_sha256: str
     missions_wall_s: float = 0.0  # first submission to last result (no executor start or stop)
+    notes: list[str] = field(default_factory=list)  # one line each: what the run found
 
 
 class Progress:
@@ -83,56 +104,121 @@ def _failure_path(root: Path, spec: MissionSpec) -> Path:
     return root / "failed" / f"{s}__{a}__run={r:03d}.json"
 
 
-def mission_with_digests(spec: MissionSpec) -> tuple[dict, dict[str, str]]:
-    """``run_mission`` plus each table's content digest, computed where the mission ran."""
+def mission_with_digests(spec: MissionSpec) -> tuple[dict, dict[str, str], str]:
+    """``run_mission`` plus each table's content digest and the source hash of the code that
+    computed it, all taken where the mission ran (a worker of another tree is caught)."""
     tables = run_mission(spec)
-    return tables, {name: store.table_digest(t) for name, t in tables.items()}
+    return (tables, {name: store.table_digest(t) for name, t in tables.items()},
+            fingerprint.code()["source"])
 
 
-def _record(root: Path, spec: MissionSpec, result=None, error: str | None = None,
-            digests: dict[str, str] | None = None) -> None:
-    fail = _failure_path(root, spec)
-    if error is None:
-        tables, table_digests = result
-        store.write_mission(root, spec.key, tables)
-        rel = store.relative_paths(root, spec.key)
-        digests.update({rel[t]: d for t, d in table_digests.items()})
-        fail.unlink(missing_ok=True)
-    else:
+@dataclass
+class _Study:
+    """What the driver writes with: the folder, the missions' stamps and the digests so far."""
+
+    root: Path
+    stamps: dict[str, tuple[str, str]]  # mission label -> (fingerprint, inputs as JSON text)
+    source: str  # the driver's source hash
+    digests: dict[str, str] = field(default_factory=dict)
+
+    def record(self, spec: MissionSpec, result=None, error: str | None = None) -> str | None:
+        """Write a finished mission (or its failure record); returns the failure, if any."""
+        fail = _failure_path(self.root, spec)
+        if error is None:
+            tables, table_digests, source = result
+            if source != self.source:
+                error = (f"its worker runs other code (source {source[:12]}) than the driver "
+                         f"({self.source[:12]}); install the same tree on every node")
+        if error is None:
+            fp, inputs = self.stamps[spec.label]
+            store.write_mission(self.root, spec.key, tables, fp, inputs)
+            rel = store.relative_paths(self.root, spec.key)
+            self.digests.update({rel[t]: d for t, d in table_digests.items()})
+            fail.unlink(missing_ok=True)
+            return None
         fail.parent.mkdir(parents=True, exist_ok=True)
         store.write_json(fail, {"mission": spec.label, "error": error})
+        return error
 
 
-def _run_serial(todo: list[MissionSpec], root: Path, progress: Progress,
-                digests: dict[str, str]) -> list:
+def _error_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {text[0] if text else ''}".rstrip(": ")
+
+
+def _run_serial(todo: list[MissionSpec], study: _Study, progress: Progress,
+                sig: Interruptible) -> list:
     failed = []
     for spec in todo:
         try:
             result = mission_with_digests(spec)
         except Exception as e:  # a failed mission must not stop the study
-            failed.append((spec.label, f"{type(e).__name__}: {e}"))
-            _record(root, spec, error=failed[-1][1])
+            if sig.requested:  # an interrupt that landed in a compiled kernel, re-raised as
+                raise Interrupted(sig.signum) from e  # something else: stop the study
+            failed.append((spec.label, study.record(spec, error=_error_line(e))))
         else:
-            _record(root, spec, result, digests=digests)
+            error = study.record(spec, result)
+            if error:
+                failed.append((spec.label, error))
         progress.step(spec.label)
     return failed
 
 
-def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: int,
-             address: str | None, digests: dict[str, str]) -> list:
+def check_ray_address(address: str) -> None:
+    """Refuse an address nothing listens on within RAY_CONNECT_TIMEOUT_S (ray.init itself
+    would wait minutes, and then through C code that no signal reaches)."""
+    if address in ("auto", "local"):
+        return
+    text = address.removeprefix("ray://")
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigError(f"--ray-address: expected HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)),
+                                 timeout=RAY_CONNECT_TIMEOUT_S).close()
+    except OSError as e:
+        reason = e.strerror or str(e) or type(e).__name__
+        raise ConfigError(f"--ray-address {address}: not reachable within "
+                          f"{RAY_CONNECT_TIMEOUT_S:g} s ({reason})") from None
+
+
+def _ray_init(address: str | None, workers: int):
+    import ray
+
+    where = "remote" if address else "local"
+    limit = RAY_INIT_TIMEOUT_S[where]
+    what = f"connecting to Ray at {address}" if address else "starting a local Ray instance"
+    message = (f"--ray-address {address}: no Ray cluster answered within {limit:g} s"
+               if address else f"the local Ray instance did not start within {limit:g} s")
+    try:
+        with hard_deadline(limit, what, message):
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address="local", num_cpus=workers, include_dashboard=False,
+                         log_to_driver=False, object_store_memory=512 * 2**20)
+    except SystemExit as e:  # ray.init's own SIGTERM handler exits
+        raise Interrupted(signal.SIGTERM) from e
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
+        raise ConfigError(f"ray: {what} failed ({_error_line(e)})") from None
+    return ray
+
+
+def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers: int,
+             address: str | None, sig: Interruptible, lock: StudyLock) -> list:
     if address is None:
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
-    import ray
-
-    if address:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
-    else:
-        ray.init(address="local", num_cpus=workers, include_dashboard=False,
-                 log_to_driver=False, object_store_memory=512 * 2**20)
+    ray = _ray_init(address, workers)
+    sig.install()  # ray.init put its own SIGTERM handler in place of ours
+    guardian = None
     failed = []
-    progress.start()
     try:
+        if address is None:  # the local instance's processes must not outlive this driver
+            procs = rayproc.descendants(os.getpid())
+            lock.note(ray=procs)
+            guardian = rayproc.Guardian(procs)
+        progress.start()
         remote = ray.remote(max_retries=3, num_cpus=1)(mission_with_digests)
         pending = {remote.remote(spec): spec for spec in todo}
         while pending:
@@ -143,13 +229,18 @@ def _run_ray(todo: list[MissionSpec], root: Path, progress: Progress, workers: i
                     result = ray.get(ref)
                 except Exception as e:  # RayTaskError wraps the mission's own exception
                     cause = getattr(e, "cause", None) or e
-                    failed.append((spec.label, f"{type(cause).__name__}: {cause}"))
-                    _record(root, spec, error=failed[-1][1])
+                    failed.append((spec.label, study.record(spec, error=_error_line(cause))))
                 else:
-                    _record(root, spec, result, digests=digests)
+                    error = study.record(spec, result)
+                    if error:
+                        failed.append((spec.label, error))
                 progress.step(spec.label)
     finally:
-        ray.shutdown()
+        with sig.closing():
+            ray.shutdown()
+            if guardian is not None:
+                guardian.close()
+            lock.note(ray=[])
     return failed
 
 
@@ -173,90 +264,178 @@ def versions() -> dict[str, str]:
 
 
 def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
-                   digests: dict[str, str]) -> str:
-    """Write ``manifest.json`` from every run file's digest; returns ``content_sha256``.
+                   digests: dict[str, str], inputs: dict | None = None) -> str:
+    """Write ``manifest.json`` from every kept run file's digest; returns ``content_sha256``.
 
-    ``complete`` says whether every mission of the config is in the store; a partial study
-    still gets a manifest, so the report can say what is missing.
+    ``inputs`` (from :func:`study_inputs`) adds what the missions are bound to: the protocol
+    per algorithm, the code record and every mission's fingerprint.  ``complete`` says whether
+    every mission of the config is in the store; a partial study still gets a manifest.
     """
+    kept = {rel for rel in digests}
+    complete = all(set(store.relative_paths(root, s.key).values()) <= kept for s in specs)
     content = store.combine(digests)
-    complete = all(store.is_complete(root, s.key) for s in specs)
     scenarios = {s.scenario.id: s.scenario for s in specs}
+    inputs = inputs or study_inputs(cfg, specs)
     store.write_json(root / "manifest.json", {
         "study": cfg.name,
         "config": cfg.to_dict(),
         "config_file": cfg.source,
         "scenarios": {sid: sc.to_dict() for sid, sc in sorted(scenarios.items())},
+        "protocols": inputs["protocols"],
+        "code": inputs["code"],
+        "fingerprints": {label: fp for label, (fp, _) in sorted(inputs["stamps"].items())},
         "missions": len(specs),
         "complete": complete,
         "versions": versions(),
         "git_commit": _git_commit(),
-        "files": digests,
+        "files": dict(sorted(digests.items())),
         "content_sha256": content,
     })
     return content
 
 
-def check_complete(root: Path, specs: list[MissionSpec]) -> tuple[list, dict[str, str]]:
-    """Digest the files of every complete mission: those that no longer match the manifest
-    (or do not read) are returned as damaged, the digests of the sound ones as a dict."""
-    manifest = store.read_manifest(root) or {}
-    known = manifest.get("files", {})
-    bad, digests = [], {}
+def study_inputs(cfg: StudyConfig, specs: list[MissionSpec]) -> dict:
+    """Each mission's inputs and fingerprint (pipeline.fingerprint), from the current config,
+    scenarios and code."""
+    code = fingerprint.code()
+    protocols = {a: fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
+    scenarios = {s.scenario.id: s.scenario.to_dict() for s in specs}
+    stamps, parsed = {}, {}
     for spec in specs:
-        if not store.is_complete(root, spec.key):
-            continue
-        found = {}
-        for rel in store.relative_paths(root, spec.key).values():
-            try:
-                found[rel] = store.file_digest(root / rel)
-            except Exception:  # truncated or not Parquet at all
-                break
-            if rel in known and known[rel] != found[rel]:
-                break
-        else:
-            digests.update(found)
-            continue
-        bad.append(spec)
-    return bad, digests
+        inputs = fingerprint.mission_inputs(spec.key, protocols[spec.algorithm],
+                                            scenarios[spec.scenario.id], code)
+        text = fingerprint.canonical(inputs)
+        stamps[spec.label] = (fingerprint.digest(inputs), text)
+        parsed[spec.label] = inputs
+    return {"code": code, "protocols": protocols, "stamps": stamps, "parsed": parsed}
+
+
+def _refusal(root: Path, stale: list[tuple[MissionSpec, dict | None]], inputs: dict,
+             manifest: dict) -> str:
+    """The one line that refuses a rerun over missions computed from other inputs."""
+    per = [fingerprint.changes(old, inputs["parsed"][spec.label]) for spec, old in stale]
+    files = fingerprint.code_changes(manifest.get("code"), inputs["code"])
+    what = fingerprint.summarize(per)
+    if files and "code.source" in what:
+        shown = ", ".join(files[:3]) + (f" and {len(files) - 3} more" if len(files) > 3 else "")
+        what = f"code changed in {shown}; " + what
+    n = len(stale)
+    return (f"{root}: {n} complete mission{'s were' if n != 1 else ' was'} computed from other "
+            f"inputs ({what}); `--redo` recomputes {'them' if n != 1 else 'it'}, or choose "
+            "another --out")
+
+
+def _prepare(root: Path) -> None:
+    """Create the study folder, refusing a file in its place or a place that cannot be written
+    with one line naming the path."""
+    if root.exists() and not root.is_dir():
+        raise ConfigError(f"{root}: is a file, not a study folder; choose another --out")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"{e.filename or root}: cannot create the study folder "
+                          f"({e.strerror})") from None
 
 
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
-              ray_address: str | None = None, stream=sys.stderr) -> RunSummary:
-    """Run every mission of ``cfg`` that is not complete in ``out``; return a summary."""
+              ray_address: str | None = None, stream=sys.stderr, redo: bool = False,
+              force: bool = False) -> RunSummary:
+    """Run every mission of ``cfg`` that is not complete in ``out``; return a summary.
+
+    ``redo`` recomputes missions whose files were computed from other inputs (otherwise such a
+    store is refused); ``force`` runs a study larger than pipeline.budget's bounds.
+    """
     t0 = time.perf_counter()
     root = Path(out)
-    previous = store.read_manifest(root)
-    if previous is not None and previous.get("config") != cfg.to_dict():
-        raise ConfigError(f"{root}: holds the study {previous.get('study')!r} of another config; "
-                          "choose another --out (or delete the folder)")
-    if previous is not None and previous.get("git_commit") not in (None, _git_commit()):
-        print(f"warning: {root} was started at commit {str(previous['git_commit'])[:10]}; "
-              "missions already there are kept, new ones use the current code", file=stream)
-    root.mkdir(parents=True, exist_ok=True)
-    swept = store.sweep_tmp(root)
     specs = mission_specs(cfg)
-    damaged, digests = check_complete(root, specs)
-    for spec in damaged:
-        print(f"redoing {spec.label}: its files do not match the manifest", file=stream)
-        store.remove_mission(root, spec.key)
-    todo = [s for s in specs if not store.is_complete(root, s.key)]
-    skipped = len(specs) - len(todo)
-    print(f"study {cfg.name}: {len(specs)} missions, {skipped} already complete, "
-          f"{len(todo)} to run ({executor}"
-          f"{', ' + str(workers) + ' workers' if executor == 'ray' and not ray_address else ''})"
-          + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
-    progress = Progress(len(todo), stream)
-    try:
-        if not todo:
-            failed = []
-        elif executor == "serial":
-            failed = _run_serial(todo, root, progress, digests)
-        else:
-            failed = _run_ray(todo, root, progress, workers, ray_address, digests)
-    finally:  # an interrupted study still says what it holds
-        content = write_manifest(cfg, root, specs, digests)
-        build_catalog(root)
-    return RunSummary(len(specs), skipped, len(todo) - len(failed), failed,
-                      time.perf_counter() - t0, content, progress.t_last - progress.t0)
-
+    scenarios = list({s.scenario.id: s.scenario for s in specs}.values())
+    too_big = budget.check(budget.study_size(cfg, scenarios))
+    if too_big and not force:
+        raise ConfigError(f"{cfg.source or cfg.name}: {too_big}")
+    if ray_address and executor == "ray":
+        check_ray_address(ray_address)
+    check_root(root)
+    _prepare(root)
+    with StudyLock(root, "run") as lock:
+        notes = []
+        left = lock.previous.get("ray") if isinstance(lock.previous, dict) else None
+        if left and (reaped := rayproc.reap(left)):
+            notes.append(f"reaped {reaped} Ray processes that a killed run (pid "
+                         f"{lock.previous.get('pid')}) left behind")
+        store.check_layout(root, [s.key for s in specs])
+        swept = store.sweep_tmp(root, locked=True)
+        inputs = study_inputs(cfg, specs)
+        manifest = store.read_manifest(root) or {}
+        recorded = manifest.get("fingerprints")
+        recorded = recorded if isinstance(recorded, dict) else {}
+        known = manifest.get("files")
+        known = known if isinstance(known, dict) else {}
+        digests: dict[str, str] = {}
+        damaged, stale = [], []
+        for spec in specs:
+            if not store.is_complete(root, spec.key):
+                continue
+            expected = inputs["stamps"][spec.label][0]
+            chk = check_mission(root, spec.key, spec.scenario, expected,
+                                recorded.get(spec.label), known)
+            if chk.status == "sound":
+                digests.update(chk.digests)
+            elif chk.status == "stale":
+                stale.append((spec, chk.inputs))
+            else:
+                damaged.append((spec, chk.problems[0]))
+        if stale and not redo:
+            raise ConfigError(_refusal(root, stale, inputs, manifest))
+        for spec, why in damaged:
+            print(f"redoing {spec.label}: {why}", file=stream)
+        for spec, _ in damaged + stale:
+            store.remove_mission(root, spec.key)
+        if stale:
+            notes.append(f"recomputing {len(stale)} missions computed from other inputs (--redo)")
+        strays = foreign(root, [s.key for s in specs])
+        if strays:
+            notes.append(f"warning: {len(strays)} file(s) under tables/ are not this study's "
+                         f"(first: {strays[0]}); queries ignore them, verify lists them")
+        todo = [s for s in specs if not store.is_complete(root, s.key)]
+        for spec in todo:  # partial files of an unfinished mission are rewritten anyway
+            store.remove_mission(root, spec.key)
+        skipped = len(specs) - len(todo)
+        where = f", {workers} workers" if executor == "ray" and not ray_address else ""
+        print(f"study {cfg.name}: {len(specs)} missions, {skipped} already complete, "
+              f"{len(todo)} to run ({executor}{where})"
+              + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
+        for line in notes:
+            print(line, file=stream)
+        study = _Study(root, inputs["stamps"], inputs["code"]["source"], digests)
+        write_manifest(cfg, root, specs, study.digests, inputs)  # the record before any work
+        failed = []
+        blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
+        for spec in [s for s in todo if blocked[s.label]]:
+            error = f"{blocked[spec.label]}: a folder where the mission's file belongs; move it"
+            failed.append((spec.label, study.record(spec, error=error)))
+        todo = [s for s in todo if not blocked[s.label]]
+        progress = Progress(len(todo), stream)
+        with Interruptible() as sig:
+            try:
+                if todo and executor == "serial":
+                    failed += _run_serial(todo, study, progress, sig)
+                elif todo:
+                    failed += _run_ray(todo, study, progress, workers, ray_address, sig, lock)
+            except BaseException as e:
+                with sig.closing():  # an interrupted or failed study still says what it holds
+                    try:
+                        content = write_manifest(cfg, root, specs, study.digests, inputs)
+                        build_catalog(root)
+                    except Exception:  # e.g. the full disk that stopped the study: report that
+                        content = ""
+                if isinstance(e, Interrupted):
+                    e.summary = RunSummary(len(specs), skipped, progress.done - len(failed),
+                                           failed, time.perf_counter() - t0, content,
+                                           notes=notes)
+                raise
+            with sig.closing():
+                content = write_manifest(cfg, root, specs, study.digests, inputs)
+                build_catalog(root)
+    done = len([s for s in todo if s.label not in {f[0] for f in failed}])
+    return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
+                      progress.t_last - progress.t0, notes)

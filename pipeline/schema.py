@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import pyarrow as pa
+import pyarrow.compute as pc
 
 
 @dataclass(frozen=True)
@@ -230,6 +231,28 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
         missing = sorted(set(names) - set(columns))
         raise AssertionError(f"{name}: undeclared columns {extra}, missing columns {missing}")
     return pa.table({c.name: pa.array(columns[c.name], type=c.type) for c in declared})
+
+
+# The float columns whose NaN has a meaning (said in their doc); in every other float column of a
+# run table a NaN or an infinity is a failed computation: pipeline.tasks fails the mission
+# rather than store it, and verify reports it.
+MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"})}
+
+
+def nonfinite(name: str, table: pa.Table) -> list[str]:
+    """``"<column> (<k> of <n>)"`` for each float column of run table ``name`` holding a value
+    it may not: NaN outside :data:`MAY_BE_NAN`, or an infinity anywhere."""
+    out = []
+    for column in table.column_names:
+        if not pa.types.is_floating(table.schema.field(column).type):
+            continue
+        values = table[column]
+        nan = pc.sum(pc.is_nan(values)).as_py() or 0
+        bad = (nan if column not in MAY_BE_NAN.get(name, ()) else 0) + \
+            (pc.sum(pc.is_inf(values)).as_py() or 0)
+        if bad:
+            out.append(f"{column} ({bad} of {len(values)})")
+    return out
 
 
 def dictionary() -> dict[str, tuple[Column, ...]]:

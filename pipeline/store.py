@@ -1,9 +1,11 @@
 """The Parquet result store (docs/design.md section 3.2).
 
 ``DIR/tables/<table>/scenario=<id>/algorithm=<id>/run=<NNN>.parquet``, written by the driver
-only: a temp file, fsync, then ``os.replace``.  ``content_sha256`` covers every column that does
-not end in ``_wall_s`` of the four run tables, file by file in sorted path order, so it does not
-depend on executor, worker count or completion order.
+only, under the study's lock (pipeline.lock): a temp file ``<name>.tmp.<pid>``, fsync, then
+``os.replace``; each file carries its mission's stamp (fingerprint, inputs, own digest).
+``content_sha256`` covers every column that does not end in ``_wall_s`` of the four run tables,
+file by file in sorted path order, so it does not depend on executor, worker count or
+completion order, nor on the stamps.
 """
 
 from __future__ import annotations
@@ -13,19 +15,64 @@ import io
 import json
 import os
 import re
+import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from configmodel import ConfigError
 from pipeline.tasks import RUN_TABLES
 
 TMP_MARK = ".tmp."
-_RUN_FILE = re.compile(r"scenario=([^/]+)/algorithm=([^/]+)/run=(\d+)\.parquet$")
+_TMP = re.compile(r"\.tmp\.(\d+)(\.wal)?$")  # <name>.tmp.<pid>, and DuckDB's <name>.tmp.<pid>.wal
+_ID = r"[A-Za-z0-9_-]+"  # scenario and algorithm ids are path-safe (planner.world, config)
+_RUN_FILE = re.compile(rf"scenario=({_ID})/algorithm=({_ID})/run=(\d{{3,}})\.parquet$")
 MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
 # Dictionary pages do not pay for float columns: plain pages are 3x faster and a third smaller.
 WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
                   "write_statistics": True}
+# Parquet key-value metadata each run-table file carries (pipeline.fingerprint); the content
+# digest never sees it (table_digest drops schema metadata).
+FINGERPRINT_KEY, INPUTS_KEY, DIGEST_KEY = "quadmvo.fingerprint", "quadmvo.inputs", "quadmvo.digest"
+
+
+@dataclass(frozen=True)
+class Stamp:
+    """What a run-table file says about itself: its mission's fingerprint and inputs (JSON
+    text) and its own content digest; None where the file carries no such key."""
+
+    fingerprint: str | None
+    inputs: str | None
+    digest: str | None
+
+    @staticmethod
+    def of(meta: dict[bytes, bytes] | None) -> Stamp:
+        meta = meta or {}
+        found = [meta.get(k.encode()) for k in (FINGERPRINT_KEY, INPUTS_KEY, DIGEST_KEY)]
+        return Stamp(*(v.decode("utf-8", "replace") if v is not None else None for v in found))
+
+
+def tmp_path(path: Path) -> Path:
+    """The temp name this process writes ``path`` under: ``<name>.tmp.<pid>``."""
+    return path.with_name(f"{path.name}{TMP_MARK}{os.getpid()}")
+
+
+def tmp_owner(path: Path) -> int | None:
+    """The pid in a temp name, or None when ``path`` is not a temp name."""
+    m = _TMP.search(path.name)
+    return int(m.group(1)) if m else None
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
 
 
 def mission_path(root: Path, table: str, scenario: str, algorithm: str, run: int) -> Path:
@@ -33,20 +80,29 @@ def mission_path(root: Path, table: str, scenario: str, algorithm: str, run: int
             / f"run={run:03d}.parquet")
 
 
-def write_table(table: pa.Table, path: Path) -> None:
-    """Write ``table`` to ``path`` atomically, with no pandas metadata and fixed options."""
+def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = None) -> None:
+    """Write ``table`` to ``path`` atomically, with fixed options and no metadata but
+    ``metadata`` (no pandas key); a failed write (a full disk) leaves no temp file behind."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}{TMP_MARK}{os.getpid()}")
-    pq.write_table(table.replace_schema_metadata(None), tmp, **WRITER_OPTIONS)
-    with open(tmp, "rb") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    tmp = tmp_path(path)
+    try:
+        pq.write_table(table.replace_schema_metadata(metadata), tmp, **WRITER_OPTIONS)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
-def write_mission(root: Path, key: tuple[str, str, int], tables: dict[str, pa.Table]) -> None:
-    """Write one mission's tables; ``missions`` goes last and marks the mission complete."""
+def write_mission(root: Path, key: MissionKey, tables: dict[str, pa.Table],
+                  fingerprint: str, inputs: str) -> None:
+    """Write one mission's tables, each stamped with the mission's fingerprint and inputs and
+    its own digest; ``missions`` goes last and marks the mission complete."""
     for name in RUN_TABLES:
-        write_table(tables[name], mission_path(root, name, *key))
+        meta = {FINGERPRINT_KEY: fingerprint, INPUTS_KEY: inputs,
+                DIGEST_KEY: table_digest(tables[name])}
+        write_table(tables[name], mission_path(root, name, *key), meta)
 
 
 def relative_paths(root: Path, key: tuple[str, str, int]) -> dict[str, str]:
@@ -54,29 +110,84 @@ def relative_paths(root: Path, key: tuple[str, str, int]) -> dict[str, str]:
     return {t: mission_path(root, t, *key).relative_to(root).as_posix() for t in RUN_TABLES}
 
 
-def is_complete(root: Path, key: tuple[str, str, int]) -> bool:
-    return all(mission_path(root, t, *key).exists() for t in RUN_TABLES)
+def is_complete(root: Path, key: MissionKey) -> bool:
+    return all(mission_path(root, t, *key).is_file() for t in RUN_TABLES)
 
 
-def remove_mission(root: Path, key: tuple[str, str, int]) -> None:
+def blocked_path(root: Path, key: MissionKey) -> Path | None:
+    """A folder (or other non-file) where one of the mission's files belongs, if any: the
+    mission cannot be written until someone moves it away."""
     for t in RUN_TABLES:
-        mission_path(root, t, *key).unlink(missing_ok=True)
+        p = mission_path(root, t, *key)
+        if p.exists() and not p.is_file():
+            return p
+    return None
 
 
-def sweep_tmp(root: Path) -> int:
-    """Delete temp files that an interrupted writer left behind; returns how many."""
-    tables = Path(root) / "tables"
-    stray = [p for p in tables.rglob(f"*{TMP_MARK}*")] if tables.exists() else []
-    for p in stray:
-        p.unlink(missing_ok=True)
-    return len(stray)
+def remove_mission(root: Path, key: MissionKey) -> None:
+    """Delete the mission's files (only files: a folder in the way is reported, not removed)."""
+    for t in RUN_TABLES:
+        p = mission_path(root, t, *key)
+        if p.is_file() or p.is_symlink():
+            p.unlink(missing_ok=True)
+
+
+def sweep_tmp(root: Path, locked: bool = False) -> int:
+    """Delete temp files and folders that dead writers left behind; returns how many.
+
+    A temp name carries its writer's pid: it is swept when that process is gone, or, while
+    this process holds the study's lock (``locked``; no other writer can be running), when it is
+    anyone's but this process's.
+    """
+    root = Path(root)
+    candidates = list(root.glob(f"*{TMP_MARK}*")) + list(root.glob(f".*{TMP_MARK}*"))
+    tables = root / "tables"
+    if tables.is_dir():
+        candidates += tables.rglob(f"*{TMP_MARK}*")
+    swept = 0
+    for p in sorted(set(candidates)):
+        owner = tmp_owner(p)
+        if owner is None or owner == os.getpid() or (not locked and pid_alive(owner)):
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+        swept += 1
+    return swept
+
+
+def check_layout(root: Path, keys: list[MissionKey]) -> None:
+    """Refuse, with one line naming it, a file where the store needs a folder (or the other
+    way round) before any work starts, instead of failing on it mission after mission."""
+    root = Path(root)
+    folders = {root / "tables", root / "failed"}
+    for s, a, _ in keys:
+        for t in RUN_TABLES:
+            leaf = mission_path(root, t, s, a, 0).parent
+            folders |= {leaf, leaf.parent, leaf.parent.parent}
+    for p in sorted(folders):
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{p}: is a file where the study needs a folder; move it away")
+    for name in ("manifest.json", "study.duckdb"):
+        p = root / name
+        if p.exists() and not p.is_file():
+            raise ConfigError(f"{p}: is a folder where the study needs a file; move it away")
 
 
 def run_files(root: Path) -> list[Path]:
-    """Every run-table file, sorted by relative path."""
+    """Every run-table file (a file named as the layout says), sorted by relative path."""
     root = Path(root)
-    files = [p for t in RUN_TABLES for p in (root / "tables" / t).rglob("*.parquet")]
+    files = [p for t in RUN_TABLES for p in (root / "tables" / t).rglob("*.parquet")
+             if p.is_file() and _RUN_FILE.fullmatch(p.relative_to(root / "tables" / t)
+                                                    .as_posix())]
     return sorted(files, key=lambda p: p.relative_to(root).as_posix())
+
+
+def is_run_file(rel: str) -> bool:
+    """``rel`` (relative to the study folder) names a run-table file of the layout."""
+    table, _, rest = rel.removeprefix("tables/").partition("/")
+    return rel.startswith("tables/") and table in RUN_TABLES and bool(_RUN_FILE.fullmatch(rest))
 
 
 def content_columns(table: pa.Table) -> pa.Table:
@@ -115,19 +226,27 @@ def combine(digests: dict[str, str]) -> str:
 
 
 def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f"{path.name}{TMP_MARK}{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``data`` to ``path`` atomically; a failed write leaves no temp file behind."""
+    tmp = tmp_path(path)
+    try:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def read_manifest(root: Path) -> dict | None:
+    """The manifest, or None when it is missing, unreadable or not a JSON object (a study
+    whose manifest is lost is rebuilt from its files' own stamps)."""
     p = Path(root) / "manifest.json"
-    if not p.exists():
+    if not p.is_file():
         return None
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
         return None
+    return data if isinstance(data, dict) else None
 
 
 def complete_missions(root: Path) -> list[MissionKey]:
@@ -138,9 +257,9 @@ def complete_missions(root: Path) -> list[MissionKey]:
     """
     folder = Path(root) / "tables" / "missions"
     keys = []
-    for path in folder.rglob("*.parquet") if folder.exists() else []:
-        m = _RUN_FILE.search(path.relative_to(folder).as_posix())
-        if m and TMP_MARK not in path.name:
+    for path in folder.rglob("*.parquet") if folder.is_dir() else []:
+        m = _RUN_FILE.fullmatch(path.relative_to(folder).as_posix())
+        if m and path.is_file():
             key = (m.group(1), m.group(2), int(m.group(3)))
             if is_complete(root, key):
                 keys.append(key)

@@ -91,19 +91,32 @@ def fly_plan(cfg: StudyConfig, plan: MissionPlan, **options) -> FlightResult:
         **options})
 
 
+class NonFiniteError(FloatingPointError):
+    """A run table holds a NaN or an infinity where the schema allows none."""
+
+
 def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
-    """Plan, fly and verify one mission; return its four run tables."""
+    """Plan, fly and verify one mission; return its four run tables.
+
+    A NaN or infinite objective, constraint or flown state fails the mission (NonFiniteError
+    naming the columns) instead of being stored as a result.
+    """
     _maybe_die()
     plan = plan_for(spec)
     t0 = time.perf_counter()
     flight = fly_plan(spec.config, plan)
     flight_wall = time.perf_counter() - t0
-    return {
+    tables = {
         "steps": steps_table(spec.run, plan, flight.passed_s),
         "fronts": fronts_table(spec.run, plan),
         "trajectories": trajectory_table(spec.run, flight.log),
         "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
     }
+    bad = [f"{name}.{col}" for name, t in tables.items() for col in schema.nonfinite(name, t)]
+    if bad:
+        raise NonFiniteError(f"NaN or infinite values in {', '.join(bad[:4])}"
+                             + (f" and {len(bad) - 4} more columns" if len(bad) > 4 else ""))
+    return tables
 
 
 def steps_table(run: int, plan: MissionPlan, passed_s: np.ndarray) -> pa.Table:

@@ -1,30 +1,50 @@
-"""``python -m pipeline verify DIR``: re-check a finished study from its files alone.
+"""``python -m pipeline verify DIR``: re-check a study from its files alone.
 
-Every mission of the manifest's config present, every file readable and matching its digest,
-no stray files, the planned clearance recomputed from the steps, the flown clearance recomputed
-from the 10 Hz trajectory against the true obstacle motion, and ``content_sha256`` recomputed.
+:func:`check_mission` is the one check of a mission's files, shared with ``run``: every file a
+readable Parquet file of the declared columns; its content matching the digest the manifest
+records and the one it carries; its fingerprint matching the inputs it carries, the other
+files' and the one expected; no NaN or infinity where the schema allows none; the planned
+clearance recomputed from the steps and the flown clearance from the 10 Hz trajectory against
+the true obstacle motion.  ``run`` redoes a mission this check calls damaged, so what
+``verify`` says ``run`` will redo, ``run`` redoes (with the manifest's inputs; ``run`` refuses
+other inputs unless ``--redo``).  :func:`verify` adds the study-wide checks: every mission of
+the manifest's config present, nothing under ``tables/`` that is not the study's, and
+``content_sha256`` recomputed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pipeline import store
-from pipeline.config import config_from_dict
-from pipeline.tasks import RUN_TABLES, mission_specs
-from planner.collision import polyline_clearance
-from planner.mission import timed_polyline
-from planner.world import scenario_from_resolved
+from pipeline import schema, store
+from pipeline.tasks import RUN_TABLES
 
 # At 10 Hz the drone moves at most ~3 m between log rows, so the minimum over the log can exceed
 # the simulation-rate minimum by up to about half of that; it can never be smaller.
 FLOWN_TOLERANCE_KM = 0.005
-# a NaN here would make every comparison below pass silently
-MUST_BE_FINITE = ("path_length_km", "planned_min_clearance_km", "flown_min_clearance_km",
-                  "flight_time_s", "planned_arrival_s")
+
+
+@dataclass
+class MissionCheck:
+    """The verdict on one mission's files (``status``: sound, damaged or stale)."""
+
+    status: str
+    problems: list[str] = field(default_factory=list)  # one line each
+    digests: dict[str, str] = field(default_factory=dict)  # relative path -> content digest
+    inputs: dict | None = None  # the inputs a stale mission's files carry
+    unrecorded: list[str] = field(default_factory=list)  # sound files the manifest lacks
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip()
+    return text.splitlines()[0][:200] if text else type(e).__name__
 
 
 def _flown_clearance(traj, scenario) -> float:
@@ -39,67 +59,170 @@ def _flown_clearance(traj, scenario) -> float:
     return best
 
 
+def _clearances(label: str, tables: dict[str, pa.Table], scenario) -> list[str]:
+    """The stored clearances against those recomputed from the steps and the trajectory."""
+    from planner.collision import polyline_clearance
+    from planner.mission import timed_polyline
+
+    if tables["missions"].num_rows != 1:
+        return [f"{label}: its missions file holds {tables['missions'].num_rows} rows, not 1"]
+    m = tables["missions"].to_pylist()[0]
+    steps = tables["steps"].sort_by("step")
+    sc = scenario
+    w = np.column_stack([np.r_[sc.start_km[k], steps[c].to_numpy()]
+                         for k, c in enumerate(("x_km", "y_km", "z_km"))])
+    t = np.r_[0.0, steps["t_s"].to_numpy()]
+    holds = np.r_[steps["hold_s"].to_numpy(), 0.0]  # step k's hold is at waypoint k
+    planned = float(polyline_clearance(*timed_polyline(w, t, holds), sc.center_km,
+                                       sc.velocity_kmps, sc.accel_kmps2, sc.radius_km).min())
+    out = []
+    if not abs(planned - m["planned_min_clearance_km"]) <= 1e-9:  # NaN fails too
+        out.append(f"{label}: planned clearance {m['planned_min_clearance_km']:.6f} km, "
+                   f"recomputed {planned:.6f} km")
+    if tables["trajectories"].num_rows:
+        flown = _flown_clearance(tables["trajectories"], sc)
+        stored = m["flown_min_clearance_km"]
+        if not stored - 1e-6 <= flown <= stored + FLOWN_TOLERANCE_KM:
+            out.append(f"{label}: flown clearance {stored:.6f} km, recomputed {flown:.6f} km "
+                       "from the trajectory")
+    return out
+
+
+def _declared(name: str) -> list[tuple[str, pa.DataType]]:
+    return [(c.name, c.type) for c in schema.RUN_TABLES[name]]
+
+
+def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | None,
+                  recorded: str | None, known: dict[str, str]) -> MissionCheck:
+    """Check one mission's four files.
+
+    ``expected`` is the fingerprint of the inputs it should have been computed from (run: the
+    current config, scenarios and code; verify: the manifest's), ``recorded`` the fingerprint
+    the manifest records for it (None without one), ``known`` the manifest's digests.  Files
+    carrying another fingerprint are *stale* when the manifest does not vouch for ``expected``
+    (the inputs changed: ``run`` refuses them unless ``--redo``), else *damaged*.
+    """
+    root = Path(root)
+    label = f"{key[0]}/{key[1]}/run={key[2]:03d}"
+    problems: list[str] = []
+    tables, stamps, digests, unrecorded = {}, {}, {}, []
+    for t in RUN_TABLES:
+        path = store.mission_path(root, t, *key)
+        rel = path.relative_to(root).as_posix()
+        if path.exists() and not path.is_file():
+            problems.append(f"{rel}: is a folder, not a mission file; move it away")
+            continue
+        if not path.is_file():
+            problems.append(f"{rel}: missing")
+            continue
+        try:
+            table = pq.read_table(path)
+            digest = store.table_digest(table)
+        except Exception as e:  # truncated, not Parquet, or types Arrow IPC cannot stream
+            problems.append(f"{rel}: unreadable ({type(e).__name__}: {_first_line(e)})")
+            continue
+        stamp = store.Stamp.of(table.schema.metadata)
+        if [(f.name, f.type) for f in table.schema] != _declared(t):
+            problems.append(f"{rel}: its columns are not the declared ones (a foreign file)")
+            continue
+        if rel in known and known[rel] != digest:
+            problems.append(f"{rel}: content does not match its digest in the manifest "
+                            "(altered)")
+        elif stamp.digest is not None and stamp.digest != digest:
+            problems.append(f"{rel}: content does not match the digest it carries (altered)")
+        if stamp.fingerprint is not None and (
+                stamp.inputs is None
+                or hashlib.sha256(stamp.inputs.encode()).hexdigest() != stamp.fingerprint):
+            problems.append(f"{rel}: its fingerprint does not match the inputs it carries")
+        bad = schema.nonfinite(t, table)
+        if bad:
+            problems.append(f"{rel}: NaN or infinite values in {', '.join(bad)}")
+        if rel not in known:
+            unrecorded.append(rel)
+        tables[t], stamps[t], digests[rel] = table, stamp, digest
+    fingerprints = {s.fingerprint for s in stamps.values()}
+    if len(fingerprints) > 1:
+        problems.append(f"{label}: its files carry different fingerprints (mixed inputs)")
+    found = fingerprints.pop() if len(fingerprints) == 1 else None
+    if not problems and found != expected:
+        if recorded != expected:  # the inputs changed since the manifest was written
+            inputs = stamps["missions"].inputs
+            try:
+                parsed = json.loads(inputs) if inputs else None
+            except ValueError:
+                parsed = None
+            return MissionCheck("stale", inputs=parsed if isinstance(parsed, dict) else None)
+        what = "no fingerprint" if found is None else "the fingerprint of other inputs"
+        problems.append(f"{label}: its files carry {what} than the manifest records")
+    if len(tables) == len(RUN_TABLES):  # recomputed even when something else is wrong
+        problems += _clearances(label, tables, scenario)
+    if problems:
+        return MissionCheck("damaged", problems)
+    return MissionCheck("sound", digests=digests, unrecorded=unrecorded)
+
+
+def expected_files(root: Path, keys: list[store.MissionKey]) -> set[str]:
+    return {rel for k in keys for rel in store.relative_paths(root, k).values()}
+
+
+def foreign(root: Path, keys: list[store.MissionKey]) -> list[str]:
+    """Every file under ``tables/`` that is neither a file of these missions nor a derived
+    table's file (nor the temp file of a live writer), sorted."""
+    from pipeline.catalog import is_derived_file
+
+    root = Path(root)
+    tables = root / "tables"
+    if not tables.is_dir():
+        return []
+    ours = expected_files(root, keys)
+    out = []
+    for path in tables.rglob("*"):
+        if path.is_dir() and not path.is_symlink():
+            continue
+        rel = path.relative_to(root).as_posix()
+        owner = store.tmp_owner(path)
+        if rel in ours or is_derived_file(root, rel) or (owner and store.pid_alive(owner)):
+            continue
+        out.append(rel)
+    return sorted(out)
+
+
 def verify(root: Path) -> list[str]:
     """All problems found, one line each (empty when the study is sound)."""
+    from pipeline.config import config_from_dict
+    from pipeline.tasks import mission_specs
+    from planner.world import scenario_from_resolved
+
     root = Path(root)
+    where = root / "manifest.json"
     manifest = store.read_manifest(root)
     if manifest is None:
-        return [f"{root / 'manifest.json'}: missing or unreadable"]
+        return [f"{where}: missing or unreadable; `python -m pipeline run CONFIG --out {root}` "
+                "rebuilds it from the files' own fingerprints"]
+    try:
+        cfg = config_from_dict(manifest["config"], f"{where}: config")
+        resolved = {sid: scenario_from_resolved(d) for sid, d in manifest["scenarios"].items()}
+        specs = mission_specs(cfg, resolved)
+        known = dict(manifest.get("files") or {})
+        fingerprints = dict(manifest.get("fingerprints") or {})
+    except Exception as e:  # a manifest edited by hand or by another version
+        return [f"{where}: malformed ({type(e).__name__}: {_first_line(e)})"]
     problems: list[str] = []
-    cfg = config_from_dict(manifest["config"], f"{root / 'manifest.json'}: config")
-    resolved = {sid: scenario_from_resolved(d) for sid, d in manifest["scenarios"].items()}
-    specs = mission_specs(cfg, resolved)
-    known = manifest.get("files", {})
-    expected = set()
+    if not fingerprints:
+        problems.append(f"{where}: written before fingerprints; `python -m pipeline run CONFIG "
+                        f"--out {root} --redo` recomputes the study with them")
+    digests: dict[str, str] = {}
     for spec in specs:
-        paths = {t: store.mission_path(root, t, *spec.key) for t in RUN_TABLES}
-        expected |= {p.relative_to(root).as_posix() for p in paths.values()}
-        tables = {}
-        for t, path in paths.items():
-            rel = path.relative_to(root).as_posix()
-            if not path.exists():
-                problems.append(f"{rel}: missing")
-                continue
-            try:
-                digest = store.file_digest(path)
-                tables[t] = pq.read_table(path)
-            except Exception as e:
-                problems.append(f"{rel}: unreadable ({type(e).__name__}: {e})")
-                continue
-            if rel not in known:
-                problems.append(f"{rel}: not in the manifest")
-            elif known[rel] != digest:
-                problems.append(f"{rel}: content does not match its digest (altered)")
-        if len(tables) != len(RUN_TABLES):
-            continue
-        m = tables["missions"].to_pylist()[0]
-        steps = tables["steps"].sort_by("step")
-        w = np.column_stack([np.r_[spec.scenario.start_km[k], steps[c].to_numpy()]
-                             for k, c in enumerate(("x_km", "y_km", "z_km"))])
-        t = np.r_[0.0, steps["t_s"].to_numpy()]
-        holds = np.r_[steps["hold_s"].to_numpy(), 0.0]  # step k's hold is at waypoint k
-        sc = spec.scenario
-        planned = float(polyline_clearance(*timed_polyline(w, t, holds), sc.center_km,
-                                           sc.velocity_kmps, sc.accel_kmps2,
-                                           sc.radius_km).min())
-        nan = sorted(k for k, v in m.items() if isinstance(v, float) and not np.isfinite(v)
-                     and k in MUST_BE_FINITE)
-        if nan:
-            problems.append(f"{spec.label}: {', '.join(nan)} not finite")
-        if not abs(planned - m["planned_min_clearance_km"]) <= 1e-9:
-            problems.append(f"{spec.label}: planned clearance {m['planned_min_clearance_km']:.6f}"
-                            f" km, recomputed {planned:.6f} km")
-        if "flown_min_clearance_km" in m and len(tables["trajectories"]):
-            flown = _flown_clearance(tables["trajectories"], sc)
-            stored = m["flown_min_clearance_km"]
-            if not stored - 1e-6 <= flown <= stored + FLOWN_TOLERANCE_KM:
-                problems.append(f"{spec.label}: flown clearance {stored:.6f} km, recomputed "
-                                f"{flown:.6f} km from the trajectory")
-    on_disk = {p.relative_to(root).as_posix() for p in store.run_files(root)}
-    for rel in sorted(on_disk - expected):
-        problems.append(f"{rel}: not a mission of the config")
+        fp = fingerprints.get(spec.label)
+        chk = check_mission(root, spec.key, spec.scenario, fp, fp, known)
+        problems += chk.problems
+        problems += [f"{rel}: not in the manifest (an interrupted run wrote it; `run` records "
+                     "it)" for rel in chk.unrecorded]
+        digests.update(chk.digests)
+    problems += [f"{rel}: not a file of this study (queries ignore it; move it away)"
+                 for rel in foreign(root, [s.key for s in specs])]
     if not problems:
-        content = store.combine(store.content_digests(root))
+        content = store.combine(digests)
         if content != manifest.get("content_sha256"):
             problems.append(f"content_sha256 {content} does not match the manifest's "
                             f"{manifest.get('content_sha256')}")

@@ -165,4 +165,11 @@ class WaypointProblem:
         return Evaluation(P, t_next, f, g, f + penalty[:, None])
 
     def __call__(self, U: np.ndarray) -> np.ndarray:
-        return self.evaluate(U).phi
+        phi = self.evaluate(U).phi
+        # A NaN or infinite objective or constraint would reach the optimizers' compiled
+        # kernels (grid indices, niche counts), which cannot handle it: fail the mission here.
+        if not np.isfinite(phi).all():
+            bad = int(np.count_nonzero(~np.isfinite(phi).all(axis=-1)))
+            raise FloatingPointError(f"{bad} of {len(phi)} candidates have a NaN or infinite "
+                                     f"objective or constraint at t = {self.t_s:.6g} s")
+        return phi

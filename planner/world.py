@@ -8,7 +8,6 @@ and the field.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,8 +17,9 @@ import numpy as np
 
 from configmodel import ConfigError, Validated, build, param, values
 
-__all__ = ["ConfigError", "Scenario", "World", "find_scenario", "load_scenario", "read_toml",
-           "resolve_world", "scenario_from_dict", "scenario_from_resolved"]
+__all__ = ["ConfigError", "ObstacleTable", "Scenario", "ScenarioFile", "World", "check_id",
+           "find_scenario", "load_scenario", "read_toml", "resolve_world", "scenario_from_dict",
+           "scenario_from_resolved"]
 
 CONSTRAINT_MODES = ("swept", "segment", "paper")
 VELOCITY_UNITS = {"m/s": 1e-3, "km/s": 1.0}  # factor to km/s
@@ -168,28 +168,60 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
-# validation helpers: every one raises ConfigError("<where>: <field>: <what is wrong>")
+# scenario files: declared with configmodel like the world, so every number has a finite domain
+# and every mistake is one ConfigError line "<file>: <field>: <what is wrong>"
+
+COORD_KM = (-1e4, 1e4)  # start, goal and centres: a map of at most 20,000 km across
+MAX_OBSTACLES = 1000  # every evaluation loops over them; Table 1 has 5
+MIN_X_STEP_KM = 1e-3  # waypoints are spaced along x; a leg shorter than 1 m is degenerate
+MAX_TOML_BYTES = 4 * 2**20  # a scenario or config file is a few KB; refuse a runaway one
 
 
-def _vector(where: str, name: str, value: Any, n: int) -> np.ndarray:
-    if not isinstance(value, list | tuple) or isinstance(value, str):
-        raise ConfigError(f"{where}: {name}: expected a list of {n} numbers, got {value!r}")
-    if len(value) != n:
-        raise ConfigError(f"{where}: {name}: expected {n} components, got {len(value)} ({value!r})")
-    out = []
-    for x in value:
-        if isinstance(x, bool) or not isinstance(x, int | float):
-            raise ConfigError(f"{where}: {name}: {x!r} is not a number")
-        if not math.isfinite(x):
-            raise ConfigError(f"{where}: {name}: {x!r} is not finite")
-        out.append(float(x))
-    return np.array(out)
+def check_id(name: str) -> str | None:
+    """None for a path-safe id (ASCII letters, digits, _ and -; at most 64), else why not: ids
+    name files and folders of the store (scenario=<id>/), so they can never be a path."""
+    if name and len(name) <= 64 and all(c.isascii() and (c.isalnum() or c in "_-") for c in name):
+        return None
+    return f"expected a path-safe name (letters, digits, _ and -), got {name!r:.70}"
 
 
-def _matrix(where: str, name: str, value: Any, cols: int) -> np.ndarray:
-    if not isinstance(value, list) or not value:
-        raise ConfigError(f"{where}: {name}: expected a non-empty list of [x, y, z] rows")
-    return np.array([_vector(where, f"{name}[{i}]", row, cols) for i, row in enumerate(value)])
+def _rows(name: str, rows: tuple | None, m: int) -> str | None:
+    if rows is not None and len(rows) != m:
+        return f"{name}: {len(rows)} rows for {m} obstacles"
+    return None
+
+
+@dataclass(frozen=True)
+class ObstacleTable(Validated):
+    """A scenario file's ``[obstacles]``: Table 1's spheres."""
+
+    center_km: tuple[tuple[float, float, float], ...] = param(
+        range=COORD_KM, max_length=MAX_OBSTACLES, unit="km", doc="centres at t = 0",
+        check=lambda rows: None if rows else "expected a non-empty list of [x, y, z] rows")
+    speed: tuple[tuple[float, float, float], ...] = param(
+        range=(-1e3, 1e3), max_length=MAX_OBSTACLES, doc="velocities, in world.velocity_unit")
+    accel: tuple[tuple[float, float, float], ...] | None = param(
+        None, range=(-1e2, 1e2), max_length=MAX_OBSTACLES,
+        doc="accelerations, in world.velocity_unit per second (default 0)")
+    radius_km: tuple[float, ...] | None = param(
+        None, positive=True, range=(0.0, 100.0), max_length=MAX_OBSTACLES, unit="km",
+        doc="radius per obstacle (default world.radius_km)")
+
+    def check(self) -> str | None:
+        m = len(self.center_km)
+        return (_rows("speed", self.speed, m) or _rows("accel", self.accel, m)
+                or _rows("radius_km", self.radius_km, m))
+
+
+@dataclass(frozen=True)
+class ScenarioFile(Validated):
+    """The top level of a scenario file (``scenarios/<id>.toml``)."""
+
+    id: str = param(check=check_id, doc="the scenario's id; equal to the file's name")
+    start_km: tuple[float, float, float] = param(range=COORD_KM, unit="km", doc="start pad")
+    goal_km: tuple[float, float, float] = param(range=COORD_KM, unit="km", doc="goal pad")
+    obstacles: dict = param(doc="[obstacles]: center_km, speed, optional accel and radius_km")
+    world: dict = param(factory=dict, doc="[world]: this scenario's values of World")
 
 
 def resolve_world(where: str, table: dict[str, Any], base: World | None = None) -> World:
@@ -203,76 +235,69 @@ def scenario_from_dict(data: dict[str, Any], where: str,
 
     ``overrides`` is a study config's ``[world]`` table, applied after the scenario's own.
     """
-    for key in ("id", "start_km", "goal_km", "obstacles"):
-        if key not in data:
-            raise ConfigError(f"{where}: {key}: missing field")
-    unknown = sorted(set(data) - {"id", "start_km", "goal_km", "obstacles", "world"})
-    if unknown:
-        raise ConfigError(f"{where}: {unknown[0]}: unknown field")
-    sid = data["id"]
-    if not isinstance(sid, str) or not sid or not all(c.isalnum() or c in "_-" for c in sid):
-        raise ConfigError(f"{where}: id: expected a path-safe name like 's1', got {sid!r}")
-    world = resolve_world(where, data.get("world", {}))
+    top = build(ScenarioFile, data, where)
+    world = resolve_world(where, top.world)
     if overrides:
         world = resolve_world(f"{where} (with config overrides)", overrides, world)
-    start = _vector(where, "start_km", data["start_km"], 3)
-    goal = _vector(where, "goal_km", data["goal_km"], 3)
+    obs = build(ObstacleTable, top.obstacles, where, prefix="obstacles.")
+    start, goal = np.array(top.start_km), np.array(top.goal_km)
     if goal[0] == start[0]:
         raise ConfigError(f"{where}: goal_km: start and goal have the same x ({start[0]}); "
                           "waypoints are spaced along x")
-    obs = data["obstacles"]
-    if not isinstance(obs, dict):
-        raise ConfigError(f"{where}: obstacles: expected a table")
-    unknown = sorted(set(obs) - {"center_km", "speed", "accel", "radius_km"})
-    if unknown:
-        raise ConfigError(f"{where}: obstacles.{unknown[0]}: unknown field")
-    for key in ("center_km", "speed"):
-        if key not in obs:
-            raise ConfigError(f"{where}: obstacles.{key}: missing field")
-    centers = _matrix(where, "obstacles.center_km", obs["center_km"], 3)
+    if abs(goal[0] - start[0]) / (world.n_waypoints - 1) < MIN_X_STEP_KM:
+        raise ConfigError(f"{where}: goal_km: legs of {abs(goal[0] - start[0]):g} km / "
+                          f"{world.n_waypoints - 1} along x are shorter than "
+                          f"{MIN_X_STEP_KM * 1e3:g} m (fewer world.n_waypoints, or a longer map)")
+    centers = np.array(obs.center_km)
     m = len(centers)
     unit = VELOCITY_UNITS[world.velocity_unit]
-    speed = _matrix(where, "obstacles.speed", obs["speed"], 3)
-    if len(speed) != m:
-        raise ConfigError(f"{where}: obstacles.speed: {len(speed)} rows for {m} obstacles")
-    accel = np.zeros((m, 3))
-    if "accel" in obs:
-        accel = _matrix(where, "obstacles.accel", obs["accel"], 3)
-        if len(accel) != m:
-            raise ConfigError(f"{where}: obstacles.accel: {len(accel)} rows for {m} obstacles")
-    radius = np.full(m, world.radius_km)
-    if "radius_km" in obs:
-        radius = _vector(where, "obstacles.radius_km", obs["radius_km"], m)
-        bad = np.flatnonzero(radius <= 0)
-        if bad.size:
-            raise ConfigError(f"{where}: obstacles.radius_km[{bad[0]}]: must be > 0, "
-                              f"got {radius[bad[0]]}")
+    speed = np.array(obs.speed)
+    accel = np.array(obs.accel) if obs.accel is not None else np.zeros((m, 3))
+    radius = np.array(obs.radius_km) if obs.radius_km is not None else np.full(m, world.radius_km)
     inside = np.linalg.norm(centers - start, axis=1) <= radius
     if inside.any():
         j = int(np.flatnonzero(inside)[0])
         raise ConfigError(f"{where}: start_km: the start lies inside obstacle {j} "
                           f"(center {centers[j].tolist()}, radius {radius[j]} km)")
     return Scenario(
-        id=sid, start_km=_frozen(start), goal_km=_frozen(goal), center_km=_frozen(centers),
+        id=top.id, start_km=_frozen(start), goal_km=_frozen(goal), center_km=_frozen(centers),
         velocity_kmps=_frozen(speed * unit), accel_kmps2=_frozen(accel * unit),
         radius_km=_frozen(radius), world=world, source=where,
     )
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing or malformed ``what`` file is one ConfigError line."""
+    """Parse a TOML file; a missing, unreadable, oversized or malformed ``what`` file is one
+    ConfigError line naming the path."""
     path = Path(path)
     try:
+        if path.is_dir():
+            raise ConfigError(f"{path}: is a folder, not a {what} file")
+        if path.stat().st_size > MAX_TOML_BYTES:
+            raise ConfigError(f"{path}: {path.stat().st_size} bytes; a {what} file holds at "
+                              f"most {MAX_TOML_BYTES} bytes")
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such {what} file") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML ({e})") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply to be a {what} file") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read the {what} file ({e.strerror})") from None
 
 
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
-    """Read and validate one scenario file."""
-    return scenario_from_dict(read_toml(path, "scenario"), str(path), overrides)
+    """Read and validate one scenario file; its ``id`` must be its file name, so a copied file
+    cannot pass for the scenario it was copied from (two missions would share one path)."""
+    path = Path(path)
+    scenario = scenario_from_dict(read_toml(path, "scenario"), str(path), overrides)
+    if scenario.id != path.stem:
+        raise ConfigError(f"{path}: id: {scenario.id!r} must equal the file's name "
+                          f"{path.stem!r}")
+    return scenario
 
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"

@@ -129,17 +129,19 @@ def test_sql_from_any_directory_and_read_only(serial_study, tmp_path):
     assert "momvo" in r.stdout and "(1 row)" in r.stdout
     cols, rows = query(out, "SELECT count(*) FROM fronts")
     assert rows[0][0] > 0
-    for stmt in ("CREATE TABLE x (a INT)", "DROP VIEW missions"):
-        with pytest.raises(duckdb.Error):
-            connect(out).execute(stmt)
-    r = cli("sql", out, "DELETE FROM missions", cwd=tmp_path)
-    assert r.returncode == 2 and "sql:" in r.stderr and "Traceback" not in r.stderr
+    for stmt in ("CREATE TABLE x (a INT)", "DROP VIEW missions", "DELETE FROM missions"):
+        r = cli("sql", out, stmt, cwd=tmp_path)
+        assert r.returncode == 2 and "sql: only queries run here" in r.stderr
+        assert "Traceback" not in r.stderr
+    with pytest.raises(duckdb.Error, match="file system operations are disabled"):
+        connect(out).execute("SELECT * FROM read_text('/etc/hostname')")
 
 
 def test_a_store_of_another_config_is_refused(serial_study, tmp_path):
     out, _ = serial_study
     other = config_from_dict({**load_config(TINY).to_dict(), "seed": 8}, "other.toml")
-    with pytest.raises(ConfigError, match="of another config"):
+    with pytest.raises(ConfigError, match=r"6 complete missions were computed from other inputs "
+                       r"\(protocol.seed 7 -> 8\); `--redo` recomputes them"):
         run_study(other, out, executor="serial")
 
 

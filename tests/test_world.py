@@ -69,10 +69,10 @@ def _base():
 @pytest.mark.parametrize("mutate, message", [
     (lambda d: d.pop("goal_km"), "goal_km: missing field"),
     (lambda d: d["obstacles"]["speed"].__setitem__(1, [3, 0.5, 0, 2]),
-     "obstacles.speed[1]: expected 3 components, got 4"),
+     "obstacles.speed[1]: expected 3 values, got 4"),
     (lambda d: d["obstacles"]["center_km"].__setitem__(0, [5, float("nan"), 2]),
-     "obstacles.center_km[0]: nan is not finite"),
-    (lambda d: d.__setitem__("start_km", [0, float("inf"), 0]), "start_km: inf is not finite"),
+     "obstacles.center_km[0][1]: nan is not finite"),
+    (lambda d: d.__setitem__("start_km", [0, float("inf"), 0]), "start_km[1]: inf is not finite"),
     (lambda d: d["obstacles"].__setitem__("radius_km", [1.0, -1.0]),
      "obstacles.radius_km[1]: must be > 0"),
     (lambda d: d.__setitem__("world", {"radius_km": 0}), "world.radius_km: must be > 0"),

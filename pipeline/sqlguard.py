@@ -1,0 +1,93 @@
+"""``python -m pipeline sql DIR QUERY``: a user's SQL, which may only query.
+
+* Exactly one statement, of the type DuckDB's own parser gives SELECT: ``SELECT``, ``WITH ...
+  SELECT``, ``VALUES``, ``FROM ...``, ``DESCRIBE``, ``SHOW`` and ``SUMMARIZE`` all parse as SELECT;
+  COPY, ATTACH, SET, PRAGMA, CALL, INSTALL/LOAD, EXPORT, EXPLAIN ANALYZE and every write do not.
+  The statement DuckDB parsed is the one executed, so no second reading of the text can differ.
+* It runs on :func:`pipeline.catalog.connect`'s connection, which reads nothing outside the
+  study's ``tables/`` and whose settings are locked.
+* It runs in a worker thread; the main thread waits, and on ``--timeout`` or Ctrl-C interrupts
+  the connection (``con.interrupt()``), so both end in one line.
+* At most ``max_rows + 1`` rows are fetched: an unbounded result cannot exhaust memory.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import duckdb
+
+from configmodel import ConfigError
+
+ALLOWED = (duckdb.StatementType.SELECT,)
+
+
+@dataclass(frozen=True)
+class Result:
+    columns: list[str]
+    rows: list[tuple]
+    more: bool  # rows beyond these exist (not fetched)
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip()
+    return text.splitlines()[0] if text else type(e).__name__
+
+
+def statement(sql: str) -> duckdb.Statement:
+    """The single querying statement of ``sql``; anything else is one ConfigError line."""
+    if not sql.strip():
+        raise ConfigError("sql: the query is empty")
+    try:
+        found = duckdb.extract_statements(sql)
+    except duckdb.Error as e:
+        raise ConfigError(f"sql: {_first_line(e)}") from None
+    if len(found) != 1:
+        raise ConfigError(f"sql: exactly one statement, please (got {len(found)})")
+    kind = found[0].type
+    if kind not in ALLOWED:
+        raise ConfigError(f"sql: only queries run here (SELECT, WITH ... SELECT, DESCRIBE, SHOW, "
+                          f"SUMMARIZE), not {kind.name}")
+    return found[0]
+
+
+def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
+        timeout_s: float | None = None) -> Result:
+    """Execute ``stmt`` and fetch up to ``max_rows`` rows; a timeout, an interrupt or a DuckDB
+    error is one ConfigError line (a KeyboardInterrupt stays one, after the query stopped)."""
+    out: dict[str, object] = {}
+
+    def work() -> None:
+        try:
+            cur = con.execute(stmt)
+            cols = [d[0] for d in cur.description] if cur.description else []
+            rows = cur.fetchmany(max_rows + 1) if cols else []
+            out["result"] = Result(cols, rows[:max_rows], len(rows) > max_rows)
+        except BaseException as e:  # reported by the main thread
+            out["error"] = e
+
+    worker = threading.Thread(target=work, name="sql", daemon=True)
+    start = time.monotonic()
+    worker.start()
+    try:
+        while worker.is_alive():
+            left = None if timeout_s is None else timeout_s - (time.monotonic() - start)
+            if left is not None and left <= 0:
+                con.interrupt()
+                worker.join()
+                raise ConfigError(f"sql: stopped after {timeout_s:g} s (--timeout)")
+            worker.join(0.1 if left is None else min(0.1, left))
+    except KeyboardInterrupt:
+        con.interrupt()
+        worker.join()
+        raise
+    error = out.get("error")
+    if isinstance(error, duckdb.InterruptException):
+        raise ConfigError("sql: interrupted") from None
+    if isinstance(error, duckdb.Error):
+        raise ConfigError(f"sql: {_first_line(error)}") from None
+    if error is not None:
+        raise error
+    return out["result"]
