@@ -1,3 +1,26 @@
-from pipeline.cli import main
+"""``python -m pipeline``: the command line (pipeline/cli.py).
 
+SIGTERM stops every command as Ctrl-C does (one line, exit 128 + the signal).  A Ctrl-C or
+SIGTERM while the modules import (numpy, numba, duckdb: a second or two) is held
+until they are in place and then ends the command with one line, instead of a traceback from
+inside an import (or numpy's misleading "bad install" message).
+"""
+
+import signal
+
+_held: list[int] = []
+_previous = {s: signal.signal(s, lambda signum, frame: _held.append(signum))
+             for s in (signal.SIGINT, signal.SIGTERM)}
+from pipeline.cli import _interrupted, main  # noqa: E402  (after the handlers, on purpose)
+from pipeline.signals import Interrupted  # noqa: E402
+
+
+def _stop(signum, frame):
+    raise Interrupted(signum)
+
+
+signal.signal(signal.SIGINT, _previous[signal.SIGINT])
+signal.signal(signal.SIGTERM, _stop)  # every command stops on SIGTERM as on Ctrl-C
+if _held:
+    raise SystemExit(_interrupted(Interrupted(_held[0])))
 raise SystemExit(main())

@@ -32,9 +32,12 @@ class Bounds(Validated):
     missions: int = param(20_000, range=(1, 10**9),
                           doc="missions per study (scenarios x algorithms x runs); the paper's "
                               "has 250")
-    evaluations: float = param(2e10, range=(1.0, 1e18),
+    evaluations: float = param(2e9, range=(1.0, 1e18),
                                doc="objective evaluations of the study's first solves (the "
-                                   "paper's: 2.25e7, about a core-minute)")
+                                   "paper's: 2.25e7, about four core-minutes with its flights)")
+    mission_evaluations: float = param(2e7, range=(1.0, 1e18),
+                                       doc="objective evaluations of one mission's first solves "
+                                           "(the paper's: 9e4)")
     sim_steps: float = param(5e7, range=(1.0, 1e12),
                              doc="RK4 steps of a mission's longest possible flight (the "
                                  "paper's: about 1e6)")
@@ -46,7 +49,8 @@ class Bounds(Validated):
 class Size:
     missions: int
     evaluations: float
-    sim_steps: float  # the largest over the study's missions
+    mission_evaluations: float  # the largest over the study's missions
+    sim_steps: float  # likewise
     memory_gib: float  # likewise
 
 
@@ -88,19 +92,20 @@ def mission_size(cfg, scenario, algorithm: str) -> tuple[float, float, float]:
 
 def study_size(cfg, scenarios: list) -> Size:
     missions = len(scenarios) * len(cfg.algorithms) * cfg.runs
-    evaluations, steps, memory = 0.0, 0.0, 0.0
+    evaluations, most, steps, memory = 0.0, 0.0, 0.0, 0.0
     for sc in scenarios:
         for a in cfg.algorithms:
             e, s, m = mission_size(cfg, sc, a)
             evaluations += e * cfg.runs
-            steps, memory = max(steps, s), max(memory, m)
-    return Size(missions, evaluations, steps, memory)
+            most, steps, memory = max(most, e), max(steps, s), max(memory, m)
+    return Size(missions, evaluations, most, steps, memory)
 
 
 def check(size: Size, bounds: Bounds | None = None) -> str | None:
     """The one line that refuses ``size``, or None when it is within every bound."""
     bounds = bounds or Bounds()
     for name, what in (("missions", "missions"), ("evaluations", "evaluations"),
+                       ("mission_evaluations", "evaluations in one mission"),
                        ("sim_steps", "RK4 steps in one flight"),
                        ("memory_gib", "GiB for one mission")):
         value, bound = getattr(size, name), getattr(bounds, name)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,7 +79,7 @@ def _mission(args: argparse.Namespace) -> int:
         raise ConfigError(f"scenario: {problem}")
     scenario = cfg.scenario(args.scenario)
     e, steps, gib = budget.mission_size(cfg, scenario, args.algorithm)
-    too_big = budget.check(budget.Size(1, e, steps, gib))
+    too_big = budget.check(budget.Size(1, e, e, steps, gib))
     if too_big and not args.force:
         raise ConfigError(f"mission: {too_big}")
     args.run = opts.run
@@ -156,7 +157,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
           f"of {summary.total} missions in {summary.wall_s:.1f} s; results in {out}/ "
           f"(content_sha256 {summary.content_sha256[:16]}...)")
-    print(f"query: python -m pipeline sql {out} \"SELECT * FROM missions LIMIT 5\"")
+    print(f"query: python -m pipeline sql {shlex.quote(str(out))} "
+          "\"SELECT * FROM missions LIMIT 5\"")
     return 1 if summary.failed else 0
 
 
@@ -231,11 +233,16 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from pipeline.sweep import parse_budget, reading_configs, run_sweep
+    from pipeline.sweep import BUDGETS, READINGS, parse_budget, reading_configs, run_sweep
+    from planner.world import check_id
 
     opts = _options(SweepOptions, args)
-    budgets = [parse_budget(b) for b in args.budgets]
-    path = run_sweep(Path(args.out), reading_configs(args.readings), budgets, opts.runs,
+    readings = args.readings or list(READINGS)
+    for name in readings:  # a reading names configs/<reading>.toml, never another path
+        if problem := check_id(name):
+            raise ConfigError(f"--readings: {problem}")
+    budgets = [parse_budget(b) for b in args.budgets] if args.budgets else list(BUDGETS)
+    path = run_sweep(Path(args.out), reading_configs(readings), budgets, opts.runs,
                      executor=args.executor, workers=opts.workers)
     print(f"sweep: {path}")
     return 0
@@ -300,14 +307,14 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
     d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
     d.set_defaults(func=_schema)
-    from pipeline.sweep import BUDGETS, READINGS
-
+    # the sweep's defaults are read when it runs: importing pipeline.sweep costs seconds
+    # (pandas, matplotlib), which every other command would pay
     w = sub.add_parser("sweep", help="the budget sweep: readings x budgets, then the sweep's "
                        "report OUT/README.md")
     w.add_argument("--out", default="results/sweep")
-    w.add_argument("--readings", nargs="+", default=list(READINGS),
+    w.add_argument("--readings", nargs="+",
                    help="configs/<reading>.toml (default: paper topsis-minmax)")
-    w.add_argument("--budgets", nargs="+", default=[f"{n}x{t}" for n, t in BUDGETS],
+    w.add_argument("--budgets", nargs="+",
                    help="POPxITERATIONS each (default: 10x10 20x25 30x50 50x100 100x200)")
     w.add_argument("--runs", type=int, help="runs per cell (default: the config's)")
     w.add_argument("--executor", choices=["ray", "serial"], default="ray")

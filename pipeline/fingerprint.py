@@ -175,7 +175,7 @@ def _flat(obj: Any, prefix: str = "") -> dict[str, Any]:
 
 def _shown(v: Any) -> str:
     text = "(none)" if v is None else canonical(v)
-    return text if len(text) <= 24 else text[:10] + "..." + text[-8:]
+    return text if len(text) <= 32 else text[:14] + "..." + text[-12:]
 
 
 def changes(old: dict | None, new: dict) -> list[str]:
@@ -188,9 +188,10 @@ def changes(old: dict | None, new: dict) -> list[str]:
     out = []
     for name in sorted(set(a) | set(b)):
         if a.get(name) != b.get(name):
+            shown = name
             if name.startswith("scenario."):
-                name = f"scenario {new.get('mission', {}).get('scenario')}: {name[9:]}"
-            out.append(f"{name} {_shown(a.get(name))} -> {_shown(b.get(name))}")
+                shown = f"scenario {new.get('mission', {}).get('scenario')}: {name[9:]}"
+            out.append(f"{shown} {_shown(a.get(name))} -> {_shown(b.get(name))}")
     return out or ["the same inputs, another fingerprint (a foreign file?)"]
 
 

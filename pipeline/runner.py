@@ -428,11 +428,13 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                         build_catalog(root)
                     except Exception:  # e.g. the full disk that stopped the study: report that
                         content = ""
-                if isinstance(e, Interrupted):
-                    e.summary = RunSummary(len(specs), skipped, progress.done - len(failed),
-                                           failed, time.perf_counter() - t0, content,
-                                           notes=notes)
-                raise
+                if not isinstance(e, KeyboardInterrupt):
+                    raise
+                # Ray's wait re-raises a plain KeyboardInterrupt; the handler knows the signal
+                stop = e if isinstance(e, Interrupted) else Interrupted(sig.signum or signal.SIGINT)
+                stop.summary = RunSummary(len(specs), skipped, progress.done - len(failed),
+                                          failed, time.perf_counter() - t0, content, notes=notes)
+                raise stop from (None if stop is e else e)
             with sig.closing():
                 content = write_manifest(cfg, root, specs, study.digests, inputs)
                 build_catalog(root)

@@ -58,6 +58,9 @@ def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
     """Execute ``stmt`` and fetch up to ``max_rows`` rows; a timeout, an interrupt or a DuckDB
     error is one ConfigError line (a KeyboardInterrupt stays one, after the query stopped)."""
     out: dict[str, object] = {}
+    # The worker says it is done with an Event: Python 3.11's Thread.join, interrupted by
+    # Ctrl-C, can mark a running thread as stopped, and the connection would close under it.
+    finished = threading.Event()
 
     def work() -> None:
         try:
@@ -67,22 +70,25 @@ def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
             out["result"] = Result(cols, rows[:max_rows], len(rows) > max_rows)
         except BaseException as e:  # reported by the main thread
             out["error"] = e
+        finally:
+            finished.set()
 
     worker = threading.Thread(target=work, name="sql", daemon=True)
     start = time.monotonic()
-    worker.start()
     try:
-        while worker.is_alive():
+        worker.start()
+        while not finished.is_set():
             left = None if timeout_s is None else timeout_s - (time.monotonic() - start)
             if left is not None and left <= 0:
-                con.interrupt()
-                worker.join()
                 raise ConfigError(f"sql: stopped after {timeout_s:g} s (--timeout)")
-            worker.join(0.1 if left is None else min(0.1, left))
-    except KeyboardInterrupt:
-        con.interrupt()
-        worker.join()
-        raise
+            finished.wait(0.1 if left is None else min(0.1, left))
+    finally:  # a timeout, or Ctrl-C at any moment: the query stops before the connection closes
+        while worker.ident is not None and not finished.is_set():
+            try:
+                con.interrupt()  # again and again: the query may not have started yet
+                finished.wait(0.1)
+            except KeyboardInterrupt:  # a second Ctrl-C changes nothing
+                continue
     error = out.get("error")
     if isinstance(error, duckdb.InterruptException):
         raise ConfigError("sql: interrupted") from None

@@ -90,8 +90,10 @@ def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = N
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         tmp.unlink(missing_ok=True)
+        if isinstance(e, OSError) and not e.filename:  # pyarrow's errors name no file
+            raise OSError(e.errno, e.strerror or str(e), str(tmp)) from None
         raise
 
 
