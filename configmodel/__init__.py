@@ -31,8 +31,8 @@ _REPR = Repr()  # Python 3.11's Repr takes no keywords
 _REPR.maxstring, _REPR.maxother, _REPR.maxlong, _REPR.maxlevel = 60, 60, 40, 3
 _REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 8
 
-__all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "like", "param",
-           "values"]
+__all__ = ["ConfigError", "FieldInfo", "Validated", "build", "describe", "first_line", "like",
+           "param", "values"]
 
 _META = "configmodel"
 
@@ -337,6 +337,13 @@ def _domain_text(d: _Domain) -> str:
     if d.max_length is not None:
         parts.append(f"at most {d.max_length} values")
     return "; ".join(parts)
+
+
+def first_line(e: BaseException, limit: int = 200) -> str:
+    """An exception as one line: its message's first line (at most ``limit`` characters), or
+    its type when it has no message; what a one-line refusal quotes of a lower layer's error."""
+    text = str(e).strip()
+    return text.splitlines()[0][:limit] if text else type(e).__name__
 
 
 def _short(value: Any, limit: int = 60) -> str:

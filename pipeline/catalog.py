@@ -138,6 +138,8 @@ def build_catalog(root: Path) -> Path:
     path = root / CATALOG
     tmp = store.tmp_path(root / f".{CATALOG}")
     wal = tmp.with_name(tmp.name + ".wal")
+    for leftover in (tmp, wal):  # this process's name; never write through a planted link
+        leftover.unlink(missing_ok=True)
     con = duckdb.connect()
     try:
         con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")

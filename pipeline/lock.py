@@ -65,7 +65,7 @@ class StudyLock:
             return self
         path = self.root / LOCK
         try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)  # never a link
         except OSError as e:
             raise ConfigError(f"{path}: cannot create the study's lock ({e.strerror})") from None
         try:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
+from configmodel import first_line
 from pipeline import budget, fingerprint, rayproc, store
 from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
@@ -142,8 +143,7 @@ class _Study:
 
 
 def _error_line(e: BaseException) -> str:
-    text = str(e).strip().splitlines()
-    return f"{type(e).__name__}: {text[0] if text else ''}".rstrip(": ")
+    return f"{type(e).__name__}: {first_line(e)}" if str(e).strip() else type(e).__name__
 
 
 def _run_serial(todo: list[MissionSpec], study: _Study, progress: Progress,

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import duckdb
 
-from configmodel import ConfigError
+from configmodel import ConfigError, first_line
 
 ALLOWED = (duckdb.StatementType.SELECT,)
 
@@ -31,10 +31,6 @@ class Result:
     more: bool  # rows beyond these exist (not fetched)
 
 
-def _first_line(e: BaseException) -> str:
-    text = str(e).strip()
-    return text.splitlines()[0] if text else type(e).__name__
-
 
 def statement(sql: str) -> duckdb.Statement:
     """The single querying statement of ``sql``; anything else is one ConfigError line."""
@@ -43,7 +39,7 @@ def statement(sql: str) -> duckdb.Statement:
     try:
         found = duckdb.extract_statements(sql)
     except duckdb.Error as e:
-        raise ConfigError(f"sql: {_first_line(e)}") from None
+        raise ConfigError(f"sql: {first_line(e)}") from None
     if len(found) != 1:
         raise ConfigError(f"sql: exactly one statement, please (got {len(found)})")
     kind = found[0].type
@@ -93,7 +89,7 @@ def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
     if isinstance(error, duckdb.InterruptException):
         raise ConfigError("sql: interrupted") from None
     if isinstance(error, duckdb.Error):
-        raise ConfigError(f"sql: {_first_line(error)}") from None
+        raise ConfigError(f"sql: {first_line(error)}") from None
     if error is not None:
         raise error
     return out["result"]

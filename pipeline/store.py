@@ -16,6 +16,7 @@ import json
 import os
 import re
 import shutil
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +60,15 @@ def tmp_path(path: Path) -> Path:
     return path.with_name(f"{path.name}{TMP_MARK}{os.getpid()}")
 
 
+def open_new(tmp: Path):
+    """Open this process's temp file for writing, never through a link: whatever sits at the
+    name (a leftover of a process with this pid, or a symlink planted in a shared folder) is
+    removed and the file is created afresh (``O_EXCL | O_NOFOLLOW``)."""
+    tmp.unlink(missing_ok=True)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+    return os.fdopen(fd, "wb")
+
+
 def tmp_owner(path: Path) -> int | None:
     """The pid in a temp name, or None when ``path`` is not a temp name."""
     m = _TMP.search(path.name)
@@ -84,15 +94,25 @@ def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = N
     """Write ``table`` to ``path`` atomically, with fixed options and no metadata but
     ``metadata`` (no pandas key); a failed write (a full disk) leaves no temp file behind."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic(path) as fh:
+        pq.write_table(table.replace_schema_metadata(metadata), fh, **WRITER_OPTIONS)
+
+
+@contextmanager
+def atomic(path: Path):
+    """Write ``path`` through this process's temp file: fsync, then rename over it.  A failure
+    (a full disk) leaves no temp file, and its error names the file (neither pyarrow's nor a
+    plain write's does)."""
     tmp = tmp_path(path)
     try:
-        pq.write_table(table.replace_schema_metadata(metadata), tmp, **WRITER_OPTIONS)
-        with open(tmp, "rb") as fh:
+        with open_new(tmp) as fh:
+            yield fh
+            fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException as e:
         tmp.unlink(missing_ok=True)
-        if isinstance(e, OSError) and not e.filename:  # pyarrow's errors name no file
+        if isinstance(e, OSError) and not e.filename:
             raise OSError(e.errno, e.strerror or str(e), str(tmp)) from None
         raise
 
@@ -229,13 +249,8 @@ def combine(digests: dict[str, str]) -> str:
 
 def write_json(path: Path, data: dict) -> None:
     """Write ``data`` to ``path`` atomically; a failed write leaves no temp file behind."""
-    tmp = tmp_path(path)
-    try:
-        tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic(path) as fh:
+        fh.write((json.dumps(data, indent=2, sort_keys=True) + "\n").encode("utf-8"))
 
 
 def read_manifest(root: Path) -> dict | None:

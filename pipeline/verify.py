@@ -23,6 +23,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from configmodel import first_line
 from pipeline import schema, store
 from pipeline.tasks import RUN_TABLES
 
@@ -41,10 +42,6 @@ class MissionCheck:
     inputs: dict | None = None  # the inputs a stale mission's files carry
     unrecorded: list[str] = field(default_factory=list)  # sound files the manifest lacks
 
-
-def _first_line(e: BaseException) -> str:
-    text = str(e).strip()
-    return text.splitlines()[0][:200] if text else type(e).__name__
 
 
 def _flown_clearance(traj, scenario) -> float:
@@ -119,7 +116,7 @@ def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | N
             table = pq.read_table(path)
             digest = store.table_digest(table)
         except Exception as e:  # truncated, not Parquet, or types Arrow IPC cannot stream
-            problems.append(f"{rel}: unreadable ({type(e).__name__}: {_first_line(e)})")
+            problems.append(f"{rel}: unreadable ({type(e).__name__}: {first_line(e)})")
             continue
         stamp = store.Stamp.of(table.schema.metadata)
         if [(f.name, f.type) for f in table.schema] != _declared(t):
@@ -206,7 +203,7 @@ def verify(root: Path) -> list[str]:
         known = dict(manifest.get("files") or {})
         fingerprints = dict(manifest.get("fingerprints") or {})
     except Exception as e:  # a manifest edited by hand or by another version
-        return [f"{where}: malformed ({type(e).__name__}: {_first_line(e)})"]
+        return [f"{where}: malformed ({type(e).__name__}: {first_line(e)})"]
     problems: list[str] = []
     if not fingerprints:
         problems.append(f"{where}: written before fingerprints; `python -m pipeline run CONFIG "

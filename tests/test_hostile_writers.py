@@ -142,36 +142,40 @@ def test_a_read_only_folder_is_one_line(copy, tmp_path, monkeypatch):
 def test_a_full_disk_names_the_path_and_leaves_no_temp_file(copy, study, monkeypatch):
     """It was a traceback, and a full disk left manifest.json.tmp.* behind."""
     (copy / MISSION.format("missions", 2)).unlink()
-    real = pq.write_table
+    real = store.open_new
 
-    def full(table, where, **kw):
-        with open(where, "wb") as fh:
-            fh.write(b"PAR1 half a file")
-        raise OSError("Error writing bytes to file. Detail: [errno 28] No space left on device")
+    class Full:  # a file on a full disk: the first bytes go, then ENOSPC
+        def __init__(self, tmp):
+            self.fh = real(tmp)
 
-    monkeypatch.setattr(pq, "write_table", full)
-    real_json = store.write_json
+        def write(self, data):  # a few bytes land, then the disk is full
+            self.fh.write(bytes(data)[:10])
+            raise OSError(errno.ENOSPC, "No space left on device")
 
-    def full_json(path, data):
-        if path.name == "manifest.json" and len(data.get("files", {})) == 8:
-            with open(store.tmp_path(path), "w") as fh:
-                fh.write("{")
-        return real_json(path, data) if False else _raise_full(path)
+        def __getattr__(self, name):
+            return getattr(self.fh, name)
 
-    def _raise_full(path):
-        store.tmp_path(path).unlink(missing_ok=True)
-        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        def __enter__(self):
+            return self
 
+        def __exit__(self, *exc):
+            self.fh.close()
+
+    def full_for(match):
+        return lambda tmp: Full(tmp) if match(tmp.name) else real(tmp)
+
+    monkeypatch.setattr(store, "open_new", full_for(lambda name: ".parquet" in name))
     with pytest.raises(OSError) as e:
         run_study(config(), copy, executor="serial")
-    assert "run=002.parquet.tmp." in e.value.filename and "No space left" in e.value.strerror
+    assert "run=002.parquet.tmp." in e.value.filename and "No space left" in str(e.value)
     assert not temp_files(copy)
-    monkeypatch.setattr(pq, "write_table", real)
-    monkeypatch.setattr(store, "write_json", full_json)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(store, "open_new", full_for(lambda name: "manifest" in name))
+    with pytest.raises(OSError) as e:
         run_study(config(), copy, executor="serial")
+    assert e.value.filename.endswith("manifest.json") or "manifest.json.tmp." in \
+        e.value.filename
     assert not temp_files(copy)
-    monkeypatch.setattr(store, "write_json", real_json)
+    monkeypatch.setattr(store, "open_new", real)
     summary = run_study(config(), copy, executor="serial")  # the disk was cleared
     assert summary.content_sha256 == study[1] and verify(copy) == []
 
