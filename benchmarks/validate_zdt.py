@@ -5,7 +5,7 @@
 For each problem (2 and 10 variables), algorithm and variant: the median of IGD+ over the seeds
 and its spread (interquartile range and min-max), measured on the native output (archive,
 repository or NSGA-II's F1) against a 1000-point sample of the analytic front
-(specs/analysis.md section 1.4).  A random search with the same number of evaluations (its
+(docs/analysis.md section 1.4).  A random search with the same number of evaluations (its
 non-dominated subset) is the floor row: an optimizer that does not beat it has not optimised.
 Seeds come from ``SeedSequence([problem, d, seed])`` so every algorithm sees the same seeds.
 """

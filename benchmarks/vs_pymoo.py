@@ -1,4 +1,4 @@
-"""Our NSGA-II beside pymoo's at the same budget (issue 3, item 5; specs/optimizers.md section 7).
+"""Our NSGA-II beside pymoo's at the same budget (issue 3, item 5; docs/optimizers.md section 7).
 
     .venv/bin/pip install -c constraints.txt pymoo==0.6.2   # the optional extra "peers"
     .venv/bin/python benchmarks/vs_pymoo.py [--seeds 10]
@@ -14,7 +14,7 @@ IGD+ with its min-max), and the median solve time with pymoo's time divided by o
 scored against its analytic front, HV normalised with ideal (0, 0) and nadir (1, 1).  The
 waypoint problem has no known front: IGD+ is measured against the pooled front of both
 solvers over all seeds, and HV after normalising with that pooled front's ideal and nadir,
-reference point (1.1, 1.1) (specs/optimizers.md section 12, item 6).  Seeds come from
+reference point (1.1, 1.1) (docs/optimizers.md section 12, item 6).  Seeds come from
 ``SeedSequence(2026).spawn``; pymoo gets an integer drawn from the same child.
 """
 
