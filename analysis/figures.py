@@ -397,6 +397,53 @@ def read_waypoints(con, scenario: Mapping, algorithm: str, run: int) -> np.ndarr
     return np.vstack([scenario["start_km"], np.column_stack([d["x_km"], d["y_km"], d["z_km"]])])
 
 
+# --------------------------------------------------------------------------- convergence
+
+CONVERGENCE = """
+SELECT scenario, algorithm, run, n_evals, hv FROM convergence ORDER BY ALL
+"""
+
+
+def convergence_traces(con) -> dict[str, dict[str, np.ndarray]]:
+    """{scenario: {algorithm: (runs, points, 2) array of (n_evals, hv)}}; empty when the store
+    has no convergence table (stores of the first version)."""
+    try:
+        d = _fetch(con, CONVERGENCE)
+    except Exception:  # noqa: BLE001 - no such view: nothing to draw
+        return {}
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for s in sorted(set(d["scenario"])):
+        for a in ordered(set(d["algorithm"][d["scenario"] == s])):
+            sel = (d["scenario"] == s) & (d["algorithm"] == a)
+            runs = sorted(set(d["run"][sel]))
+            per = [np.column_stack([d["n_evals"][sel & (d["run"] == r)],
+                                    d["hv"][sel & (d["run"] == r)]]) for r in runs]
+            n = min(len(p) for p in per)
+            out.setdefault(s, {})[a] = np.stack([p[:n] for p in per]).astype(float)
+    return out
+
+
+def plot_convergence(trace: Mapping[str, Mapping[str, np.ndarray]], path: Path) -> Path:
+    """One panel per scenario: per algorithm the median HV over the runs against the median
+    evaluations at each snapshot, with the interquartile band."""
+    fig, axes = plt.subplots(1, len(trace), figsize=(3.2 * len(trace), 3.0), sharey=True,
+                             squeeze=False)
+    for ax, (s, by_alg) in zip(axes[0], trace.items(), strict=True):
+        for a, arr in by_alg.items():
+            x = np.median(arr[:, :, 0], axis=0)
+            q1, med, q3 = np.quantile(arr[:, :, 1], [0.25, 0.5, 0.75], axis=0)
+            ax.plot(x, med, color=color(a), label=label(a), marker="o", ms=2)
+            ax.fill_between(x, q1, q3, color=color(a), alpha=0.15, lw=0)
+        ax.set_title(s)
+        ax.set_xlabel("evaluations")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("HV (normalised, ref 1.1)")
+    axes[0][-1].legend(fontsize=7)
+    fig.suptitle("First-step anytime HV against the reference front", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
                   runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
                   cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
@@ -455,6 +502,12 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
                 plot_boxes(runs[q], ylabel, out / f"box_{q}.png",
                            f"{ylabel} per scenario and algorithm (points: runs)", bound),
                 f"Box plots of {ylabel} per scenario and algorithm"))
+    trace = convergence_traces(con)
+    if trace:
+        figs.append(FigureFile(
+            plot_convergence(trace, out / "convergence_hv.png"),
+            "Anytime convergence at the first step: HV of the archive against the scenario's "
+            "reference front (median and quartiles over the runs)"))
     for criterion, (ranks, cd_value) in cd.items():
         figs.append(FigureFile(
             plot_cd(ranks, cd_value, out / f"cd_{criterion}.png",

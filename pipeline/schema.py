@@ -84,6 +84,21 @@ FRONTS = (
     _c("chosen", BOOL, "", "the member TOPSIS (or the fallback) chose as the next waypoint"),
 )
 
+CONVERGENCE = (
+    RUN,
+    _c("step", I32, "", "the traced planning step: 1 (the same problem in every mission of a "
+       "scenario)"),
+    _c("n_evals", I64, "", "evaluations the solve had spent when the archive was taken"),
+    _c("archive_size", I32, "", "archive members then"),
+    _c("feasible_size", I32, "", "feasible archive members then"),
+    _c("hv", F64, "", "hypervolume of the feasible members' raw (f1, f2), normalised by the "
+       "ideal and nadir of the scenario's brute-force reference front, reference point "
+       "(1.1, 1.1); 0 while nothing is feasible"),
+    _c("igd_plus", F64, "", "IGD+ of the same to the reference front, same normalisation; "
+       "NaN while nothing is feasible"),
+    _c("reference_size", I32, "", "points of the reference front (planner/reference_front.py)"),
+)
+
 _XYZ = ("x", "y", "z")
 TRAJECTORIES = (
     RUN,
@@ -147,7 +162,8 @@ MISSIONS = (
 )
 
 RUN_TABLES: dict[str, tuple[Column, ...]] = {
-    "steps": STEPS, "fronts": FRONTS, "trajectories": TRAJECTORIES, "missions": MISSIONS,
+    "steps": STEPS, "fronts": FRONTS, "convergence": CONVERGENCE, "trajectories": TRAJECTORIES,
+    "missions": MISSIONS,
 }
 # The derived tables `report` writes (analysis/derive.py computes them; tests/test_schema.py
 # checks that these declarations name its columns with its types). One file per scenario and
@@ -203,6 +219,8 @@ TABLE_DOCS = {
     "steps": "one row per waypoint after the start, the goal included (forced)",
     "fronts": "every member of every step's final archive",
     "trajectories": "the flown state at 10 Hz on the mission's time axis",
+    "convergence": "the first step's anytime trace: the archive's HV and IGD+ after every "
+                   "tenth of the solve",
     "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py "
                   "(no files, no partitions)",
     "metrics": "one row per mission: the first-step front's indicators (Tables 3 and 4) and "

@@ -6,6 +6,8 @@ Its result depends only on (config, scenario, algorithm, run, code): the seeds a
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import time
 from dataclasses import dataclass
@@ -14,17 +16,21 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyarrow as pa
 
+from analysis.metrics import igd_plus, normalize
+from analysis.sweep import first_step_hv
 from pipeline import schema
 from pipeline.config import StudyConfig
 from pipeline.seeds import mission_entropy, step_rng
 from planner.mission import MissionPlan, plan_mission
 from planner.problem import SpeedEnvelope
+from planner.reference_front import first_step_front
 
 if TYPE_CHECKING:
     from dynamics import FlightResult
 from planner.world import Scenario
 
-RUN_TABLES = ("steps", "fronts", "trajectories", "missions")  # missions last: completion marker
+# missions last: its file marks a mission complete
+RUN_TABLES = ("steps", "fronts", "convergence", "trajectories", "missions")
 FAULT_ENV = "QUADMVO_FAULT_DIE_ONCE"  # test hook: path of a marker; the first attempt dies
 
 
@@ -65,14 +71,33 @@ def _maybe_die() -> None:
         os._exit(1)  # a hard worker death, as a crash or the OOM killer would cause
 
 
+def envelope_for(cfg: StudyConfig, scenario: Scenario) -> SpeedEnvelope:
+    """The configured vehicle's speed along a leg, by its climb (dynamics.speed_envelope)."""
+    from dynamics import speed_envelope
+
+    return SpeedEnvelope(*speed_envelope(**cfg.flight_options(scenario)))
+
+
+_REFERENCES: dict[str, np.ndarray] = {}  # per worker process: scenario + world -> front
+
+
+def reference_front(cfg: StudyConfig, scenario: Scenario) -> np.ndarray:
+    """The scenario's brute-force first-step front (planner.reference_front), computed once
+    per worker for each scenario and world: the yardstick of the convergence table."""
+    envelope = envelope_for(cfg, scenario)
+    key = hashlib.sha256(json.dumps(scenario.to_dict(), sort_keys=True).encode()
+                         + envelope.speed_mps.tobytes()).hexdigest()
+    if key not in _REFERENCES:
+        _REFERENCES[key] = first_step_front(scenario, envelope)
+    return _REFERENCES[key]
+
+
 def plan_for(spec: MissionSpec, progress=None) -> MissionPlan:
     """Plan one mission under its config's protocol, with its name-keyed seeds, timing each
     leg at the speed the configured vehicle holds along it."""
-    from dynamics import speed_envelope
-
     cfg = spec.config
     entropy = mission_entropy(cfg.seed, spec.scenario.id, spec.algorithm, spec.run)
-    envelope = SpeedEnvelope(*speed_envelope(**cfg.flight_options(spec.scenario)))
+    envelope = envelope_for(cfg, spec.scenario)
     return plan_mission(spec.scenario, spec.algorithm,
                         step_rng=lambda k, attempt: step_rng(entropy, k, attempt),
                         pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
@@ -101,6 +126,8 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     return {
         "steps": steps_table(spec.run, plan, flight.passed_s),
         "fronts": fronts_table(spec.run, plan),
+        "convergence": convergence_table(spec.run, plan,
+                                         reference_front(spec.config, spec.scenario)),
         "trajectories": trajectory_table(spec.run, flight.log),
         "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
     }
@@ -152,6 +179,32 @@ def fronts_table(run: int, plan: MissionPlan) -> pa.Table:
         "max_g": cat([x.archive_max_g for x in rows]),
         "feasible": cat([x.archive_feasible for x in rows]),
         "chosen": chosen,
+    })
+
+
+def convergence_table(run: int, plan: MissionPlan, reference: np.ndarray) -> pa.Table:
+    """The first step's anytime trace: HV and IGD+ of the archive's feasible members after
+    every tenth of the solve, against the scenario's reference front (its ideal and nadir
+    normalise both; HV reference point 1.1, 1.1; IGD+ NaN while nothing is feasible)."""
+    trace = plan.steps[0].trace
+    hv, igd = [], []
+    for snap in trace:
+        hv.append(first_step_hv(snap.feasible_f, reference))
+        if snap.feasible_f.shape[0] and reference.shape[0]:
+            lo, hi = reference.min(axis=0), reference.max(axis=0)
+            igd.append(igd_plus(normalize(snap.feasible_f, lo, hi), normalize(reference, lo,
+                                                                              hi)))
+        else:
+            igd.append(float("nan"))
+    return schema.table("convergence", {
+        "run": np.full(len(trace), run, dtype=np.int32),
+        "step": np.full(len(trace), plan.steps[0].step, dtype=np.int32),
+        "n_evals": np.array([x.n_evals for x in trace], dtype=np.int64),
+        "archive_size": np.array([x.size for x in trace], dtype=np.int32),
+        "feasible_size": np.array([x.feasible_f.shape[0] for x in trace], dtype=np.int32),
+        "hv": np.array(hv, dtype=np.float64),
+        "igd_plus": np.array(igd, dtype=np.float64),
+        "reference_size": np.full(len(trace), reference.shape[0], dtype=np.int32),
     })
 
 

@@ -58,10 +58,23 @@ class Step:
     attempts: int = 1  # solves made for this step
     speed_mps: float = 0.0  # planned speed along the leg to the waypoint
     fallback_evals: int = 0  # evaluations of the attempts after the first
+    trace: tuple[Snapshot, ...] = ()  # the first solve's archive as it grew (step 1 only)
 
     @property
     def archive_feasible(self) -> np.ndarray:
         return self.archive_max_g <= 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Snapshot:
+    """The archive of a solve after some of its iterations (an anytime trace)."""
+
+    n_evals: int  # evaluations spent so far
+    size: int  # archive members
+    feasible_f: np.ndarray  # (k, 2) raw (f1, f2) of the feasible members
+
+
+TRACE_POINTS = 10  # snapshots per traced solve, evenly spaced over its iterations
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,6 +155,7 @@ class _Attempt:
     hold_s: float
     n_evals: int
     wall_s: float
+    trace: tuple[Snapshot, ...] = ()
 
     @property
     def max_g(self) -> float:
@@ -180,15 +194,31 @@ class _StepContext:
                                   float(sc.waypoint_x()[self.index + 1]), self.t_arrive + hold,
                                   check_goal_leg=self.index == w.n_waypoints - 3,
                                   envelope=self.envelope)
-        rng = self.step_rng(self.index + 1, next(self.counter))
+        attempt = next(self.counter)
+        rng = self.step_rng(self.index + 1, attempt)
+        trace: list[Snapshot] = []
+        # the first step's first solve is the same problem in every mission of a scenario:
+        # its anytime trace compares the algorithms (the `convergence` table)
+        observe = _tracer(problem, trace) if self.index == 0 and attempt == 0 else None
         t0 = time.perf_counter()
         res = minimize(self.algorithm, problem, problem.lower, problem.upper,
                        pop_size=self.pop_size, iterations=iterations, rng=rng,
-                       variant=self.variant, **self.params)
+                       variant=self.variant, observe=observe, **self.params)
         wall = time.perf_counter() - t0
         ev = problem.evaluate(res.X)
         k, closeness, feasible = choose(ev.f, ev.max_g, w.topsis_normalization)
-        return _Attempt(ev, k, closeness, feasible, hold, res.n_evals, wall)
+        return _Attempt(ev, k, closeness, feasible, hold, res.n_evals, wall, tuple(trace))
+
+
+def _tracer(problem: WaypointProblem, trace: list[Snapshot]):
+    """An observer that keeps TRACE_POINTS snapshots, evenly spaced over the solve's steps."""
+
+    def observe(t: int, steps: int, n_evals: int, X: np.ndarray, F: np.ndarray) -> None:
+        if t == steps or (t * TRACE_POINTS) // steps != ((t - 1) * TRACE_POINTS) // steps:
+            ev = problem.evaluate(X)
+            trace.append(Snapshot(n_evals, len(X), ev.f[ev.feasible]))
+
+    return observe
 
 
 def _fallbacks(ctx: _StepContext, iterations: int
@@ -249,7 +279,7 @@ def plan_mission(scenario: Scenario, algorithm: str, *, step_rng: StepRng,
                           chosen.max_g, chosen.closeness, chosen.feasible, False, ev.points_km,
                           ev.f, ev.max_g, k, sum(a.n_evals for a in made),
                           sum(a.wall_s for a in made), chosen.hold_s, used, len(made), speed,
-                          sum(a.n_evals for a in made[1:])))
+                          sum(a.n_evals for a in made[1:]), first.trace))
         heading = ev.points_km[k] - points[-1]
         holds.append(chosen.hold_s)
         points.append(ev.points_km[k])

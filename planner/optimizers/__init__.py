@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from planner.optimizers import driver, mogwo, momvo, mopso, mssa, nsga2
-from planner.optimizers.driver import VARIANTS, Algorithm, Objective, OptimizeResult
+from planner.optimizers.driver import VARIANTS, Algorithm, Objective, Observer, OptimizeResult
 
 __all__ = ["REGISTRY", "VARIANTS", "OptimizeResult", "minimize", "parameters"]
 
@@ -43,7 +43,9 @@ def parameters(name: str, variant: str = "reference", given: Mapping[str, Any] |
 
 def minimize(name: str, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
              rng: np.random.Generator, variant: str = "reference", x0=None,
-             **params) -> OptimizeResult:
-    """Run optimizer ``name`` on ``fun`` (an (n, d) array to an (n, m) array) in the box."""
+             observe: Observer | None = None, **params) -> OptimizeResult:
+    """Run optimizer ``name`` on ``fun`` (an (n, d) array to an (n, m) array) in the box;
+    ``observe(t, steps, n_evals, X, F)`` sees the archive after every step."""
     return driver.run(_algorithm(name), fun, lower, upper, pop_size=pop_size,
-                      iterations=iterations, rng=rng, variant=variant, x0=x0, **params)
+                      iterations=iterations, rng=rng, variant=variant, x0=x0, observe=observe,
+                      **params)

@@ -24,6 +24,8 @@ import numpy as np
 from configmodel import ConfigError, build, describe, values
 
 Objective = Callable[[np.ndarray], np.ndarray]
+# observe(t, steps, n_evals, X, F): after step t of ``steps``, the archive as output() gives it
+Observer = Callable[[int, int, int, np.ndarray, np.ndarray], None]
 VARIANTS = ("reference", "clean")
 REFERENCE_CAP_AT_5000 = 6000  # the evaluator's cap in reference mode at 50 x 100 (section 8)
 
@@ -150,8 +152,12 @@ class Algorithm:
 
 def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
         rng: np.random.Generator, variant: str = "reference", x0=None,
-        **given) -> OptimizeResult:
-    """One run of ``algorithm`` on ``fun`` (an (n, d) array to an (n, m) array) in the box."""
+        observe: Observer | None = None, **given) -> OptimizeResult:
+    """One run of ``algorithm`` on ``fun`` (an (n, d) array to an (n, m) array) in the box.
+
+    ``observe``, if given, sees the archive after every step (anytime traces); it must not
+    change what it is given, and the run is the same with or without it.
+    """
     params = algorithm.parameters(variant, given)
     if pop_size < 2 or iterations < 1:
         raise ValueError(f"pop_size must be >= 2 and iterations >= 1, got {pop_size}, "
@@ -171,8 +177,11 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
     step = algorithm.step
-    for t in range(1, algorithm.steps(params, pop_size, iterations) + 1):
+    n_steps = algorithm.steps(params, pop_size, iterations)
+    for t in range(1, n_steps + 1):
         step(ctx, state, t)
+        if observe is not None:
+            observe(t, n_steps, evaluate.n_evals, *algorithm.output(ctx, state))
     X, F = algorithm.output(ctx, state)
     if budget.exact and evaluate.n_evals != budget.needed:
         raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "
