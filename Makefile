@@ -35,7 +35,7 @@ test: $(STAMP)
 # The reading family: the paper as written, one study per contested reading, the clean
 # protocol. `make study` runs every study not yet complete, reports each, then writes the index
 # results/README.md (docs/design.md section 6).
-FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean
+FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean closest
 
 study: $(STAMP)
 	@for c in $(FAMILY); do \

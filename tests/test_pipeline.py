@@ -75,7 +75,7 @@ def test_bad_config_on_the_command_line_writes_nothing(tmp_path):
 
 def test_shipped_configs_load():
     for name in ("paper", "clean", "smoke", "topsis-minmax", "heading-goal",
-                 "constraint-printed", "flight-pid"):
+                 "constraint-printed", "flight-pid", "closest"):
         cfg = load_config(ROOT / "configs" / f"{name}.toml")
         assert cfg.name == name
     paper = load_config(ROOT / "configs" / "paper.toml")
