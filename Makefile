@@ -53,7 +53,7 @@ report: $(STAMP)
 index: $(STAMP)
 	$(PY) -m pipeline index results
 
-# The budget sweep: paper and topsis-minmax at 10x10 ... 100x200 (results/sweep/README.md).
+# The budget sweep: paper and closest at 10x10 ... 100x200 (results/sweep/README.md).
 sweep: $(STAMP)
 	$(PY) -m pipeline sweep --out results/sweep
 

@@ -241,7 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "report OUT/README.md")
     w.add_argument("--out", default="results/sweep")
     w.add_argument("--readings", nargs="+", default=list(READINGS),
-                   help="configs/<reading>.toml (default: paper topsis-minmax)")
+                   help="configs/<reading>.toml (default: paper closest)")
     w.add_argument("--budgets", nargs="+", default=[f"{n}x{t}" for n, t in BUDGETS],
                    help="POPxITERATIONS each (default: 10x10 20x25 30x50 50x100 100x200)")
     w.add_argument("--runs", type=int, help="runs per cell (default: the config's)")

@@ -29,7 +29,7 @@ from planner.world import ConfigError, scenario_from_resolved
 
 ROOT = Path(__file__).resolve().parent.parent
 BUDGETS = ((10, 10), (20, 25), (30, 50), (50, 100), (100, 200))
-READINGS = ("paper", "topsis-minmax")
+READINGS = ("paper", "closest")  # the text as written, and the reading closest to its paths
 INDEX = "README.md"
 
 
