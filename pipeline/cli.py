@@ -210,6 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="build DIR/report/ (report.md, tables, figures)")
     p.add_argument("dir", help="study folder")
     p.set_defaults(func=_report)
+    from pipeline.scenarios_cli import register  # scenarios generate | show | list
+
+    register(sub)
     return parser
 
 

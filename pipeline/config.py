@@ -16,7 +16,7 @@ from typing import Any
 from configmodel import ConfigError, Validated, build, param, values
 from dynamics.flight import FlightOptions
 from planner.optimizers import REGISTRY, VARIANTS
-from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml
+from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml, scenario_files
 
 
 def _path_safe(name: str) -> str | None:
@@ -29,7 +29,7 @@ def _ids(items: tuple[str, ...]) -> str | None:
     if not items:
         return "must not be empty"
     if len(set(items)) != len(items):
-        return f"duplicate ids in {list(items)!r}"
+        return f"duplicate ids {sorted({x for x in items if items.count(x) > 1})!r}"
     return None
 
 
@@ -41,7 +41,9 @@ class StudyConfig(Validated):
                       check=_path_safe)
     seed: int = param(range=(0, 2**63 - 1), doc="study seed; every stream is keyed by it and "
                       "by names (docs/design.md section 4)")
-    scenarios: tuple[str, ...] = param(doc="scenario ids (files scenarios/<id>.toml)", check=_ids)
+    scenarios: tuple[str, ...] = param(doc="scenario ids (files scenarios/<id>.toml, "
+                                       "scenarios/<suite>/<id>.toml; '<suite>/*' or "
+                                       "'<suite>/<tier>' name a suite)", check=_ids)
     algorithms: tuple[str, ...] = param(doc="algorithm ids", check=_ids)
     runs: int = param(range=(1, 10_000), doc="runs per scenario and algorithm")
     pop_size: int = param(range=(2, 10_000), doc="population (or swarm, or pack) size N")
@@ -87,8 +89,28 @@ def _check_algorithms(cfg: StudyConfig, where: str) -> None:
                                   f"(known: {', '.join(sorted(defaults))})")
 
 
+def expand_suites(items: Any, where: str) -> Any:
+    """``"<suite>/*"``: every id of ``scenarios/<suite>/``; ``"<suite>/<tier>"``: its ids
+    ``<suite>-<tier>-NN``; each sorted, in place (docs/suite.md).  Other items stay as given."""
+    if not isinstance(items, list):
+        return items
+    files, out = scenario_files(), []
+    for item in items:
+        suite, _, tier = item.partition("/") if isinstance(item, str) else (item, "", "")
+        if not tier:
+            out.append(item)
+            continue
+        ids = sorted(k for k, p in files.items() if p.parent.name == suite and
+                     p.parent != SCENARIO_DIR and (tier == "*" or k.startswith(f"{suite}-{tier}-")))
+        if not ids:
+            raise ConfigError(f"{where}: scenarios: {item!r} names no scenario of a suite "
+                              "folder scenarios/<suite>/ ('<suite>/*' or '<suite>/<tier>')")
+        out.extend(ids)
+    return out
+
+
 def _check_scenarios(cfg: StudyConfig, where: str) -> list[Scenario]:
-    known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    known = sorted(scenario_files())
     for item in cfg.scenarios:
         if item not in known:
             raise ConfigError(f"{where}: scenarios: unknown id {item!r} "
@@ -109,6 +131,8 @@ def _check_flight(cfg: StudyConfig, scenarios: list[Scenario], where: str) -> No
 
 def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
     """Validate a parsed config file; every mistake is one ConfigError naming the key."""
+    if "scenarios" in data:  # a suite expands to sorted ids before anything else sees them
+        data = {**data, "scenarios": expand_suites(data["scenarios"], where)}
     cfg = replace(build(StudyConfig, data, where, kind="key"), source=where)
     _check_algorithms(cfg, where)
     scenarios = _check_scenarios(cfg, where)

@@ -19,7 +19,7 @@ import numpy as np
 from configmodel import ConfigError, Validated, build, param, values
 
 __all__ = ["ConfigError", "Scenario", "World", "find_scenario", "load_scenario", "read_toml",
-           "resolve_world", "scenario_from_dict", "scenario_from_resolved"]
+           "resolve_world", "scenario_files", "scenario_from_dict", "scenario_from_resolved"]
 
 CONSTRAINT_MODES = ("swept", "segment", "paper")
 VELOCITY_UNITS = {"m/s": 1e-3, "km/s": 1.0}  # factor to km/s
@@ -253,12 +253,27 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
 
+def scenario_files(directory: str | Path | None = None) -> dict[str, Path]:
+    """Every scenario file by id: ``scenarios/<id>.toml`` and, for a generated suite,
+    ``scenarios/<suite>/<id>.toml`` (docs/suite.md); an id found twice is refused."""
+    directory = Path(directory) if directory else SCENARIO_DIR
+    found: dict[str, Path] = {}
+    for path in sorted(directory.glob("*.toml")) + sorted(directory.glob("*/*.toml")):
+        if path.stem in found:
+            raise ConfigError(f"{path}: scenario id {path.stem!r} is also {found[path.stem]}; "
+                              f"ids must be unique under {directory}")
+        found[path.stem] = path
+    return found
+
+
 def find_scenario(sid: str, overrides: dict[str, Any] | None = None,
                   directory: str | Path | None = None) -> Scenario:
-    """Load scenario ``sid`` (e.g. ``"s5"``) from the project's ``scenarios/`` folder."""
+    """Load scenario ``sid`` (e.g. ``"s5"``, ``"dyn3d-easy-01"``) from ``scenarios/``."""
     directory = Path(directory) if directory else SCENARIO_DIR
-    path = directory / f"{sid}.toml"
-    if not path.exists():
-        known = sorted(p.stem for p in directory.glob("*.toml"))
-        raise ConfigError(f"{path}: unknown scenario {sid!r} (known: {', '.join(known)})")
-    return load_scenario(path, overrides)
+    files = scenario_files(directory)
+    if sid not in files:
+        suites = sorted({p.parent.name for p in files.values() if p.parent != directory})
+        known = [k for k, p in files.items() if p.parent == directory] + [f"{d}/*" for d in suites]
+        raise ConfigError(f"{directory / (sid + '.toml')}: unknown scenario {sid!r} "
+                          f"(known: {', '.join(known)})")
+    return load_scenario(files[sid], overrides)
