@@ -42,13 +42,17 @@ def world_overrides() -> tuple[dict, str]:
     return {}, "least-violation"
 
 
-def run(suite: str, ids: list[str], algorithm: str, args: argparse.Namespace,
+def run(suite: str, files: dict[str, Path], algorithm: str, args: argparse.Namespace,
         world: dict) -> dict[str, dict]:
+    ids = sorted(files)
     cfg = config_from_dict({
         "name": f"check-{suite}-{algorithm}", "seed": 20260113, "scenarios": ids,
         "algorithms": [algorithm], "runs": 1, "pop_size": args.pop, "iterations": args.iters,
         "variant": "reference", "world": world}, "check_suite")
-    out = ROOT / "results" / f"check-{suite}-{algorithm}-{args.pop}x{args.iters}"
+    # A store is keyed by ids, not by content: name it by the files' digests, so a replaced
+    # instance (same id, new content) is planned again instead of read from an old store.
+    content = suite_files.sha256("".join(f"{k}\0{digest(files[k])}\n" for k in ids))[:12]
+    out = ROOT / "results" / f"check-{suite}-{algorithm}-{args.pop}x{args.iters}-{content}"
     summary = run_study(cfg, out, executor=args.executor, workers=args.workers)
     if summary.failed:
         print(f"{len(summary.failed)} missions raised, e.g. {summary.failed[0]}", file=sys.stderr)
@@ -56,6 +60,10 @@ def run(suite: str, ids: list[str], algorithm: str, args: argparse.Namespace,
                        "flown_min_clearance_km, path_length_km / straight_line_km "
                        "FROM missions ORDER BY scenario")
     return {r[0]: dict(zip(cols, r, strict=True)) | {"ratio": r[4]} for r in rows}
+
+
+def digest(path: Path) -> str:
+    return suite_files.sha256(path.read_text(encoding="utf-8"))
 
 
 def main() -> None:
@@ -67,6 +75,8 @@ def main() -> None:
     ap.add_argument("--iters", type=int, default=200)
     ap.add_argument("--executor", choices=["serial", "ray"], default="serial")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--ids", help="comma-separated instances to check (default: all); the "
+                    "record of the others is kept")
     ap.add_argument("--no-write", action="store_true", help="print only; leave the suite as is")
     args = ap.parse_args()
     for k, v in LOCAL_RAY_ENV.items():
@@ -77,27 +87,34 @@ def main() -> None:
     world, fallback = world_overrides()
     budget = f"{args.pop} x {args.iters}"
     t0 = time.perf_counter()
-    todo, checks = sorted(files), {}
+    todo = sorted(args.ids.split(",")) if args.ids else sorted(files)
+    unknown = [sid for sid in todo if sid not in files]
+    if unknown:
+        sys.exit(f"--ids: {unknown[0]!r} is not an instance of {spec.name}")
+    checks = {} if not args.ids else {
+        k: r for k, r in suite_files.read_checks(folder / suite_files.CHECK_FILE).items()
+        if k not in todo}
     for algorithm in args.algorithms.split(","):
         if not todo:
             break
         print(f"{algorithm}: {len(todo)} instances at {budget}, {fallback} fallback",
               file=sys.stderr)
-        results = run(spec.name, todo, algorithm, args, world)
+        results = run(spec.name, {sid: files[sid] for sid in todo}, algorithm, args, world)
         for sid in todo:
             r = results.get(sid)
             if r is None:
                 continue
             ok = bool(r["reached_goal"]) and int(r["collisions_flown"]) == 0
             checks[sid] = suite_files.CheckRow(
-                sid, suite_files.sha256(files[sid].read_text(encoding="utf-8")), budget,
+                sid, digest(files[sid]), budget,
                 fallback, algorithm, bool(r["reached_goal"]), int(r["collisions_flown"]),
                 float(r["flown_min_clearance_km"]), ok)
             print(f"{sid:<18} {algorithm:<6} reached {'yes' if r['reached_goal'] else 'no ':<3}  "
                   f"collisions {int(r['collisions_flown'])}  flown clearance "
                   f"{float(r['flown_min_clearance_km']):7.3f} km  path/line {r['ratio']:.3f}")
         todo = [sid for sid in todo if not (sid in checks and checks[sid].solvable)]
-    print(f"{len(files) - len(todo)} of {len(files)} solvable at {budget} ({fallback} fallback) "
+    checked = len(args.ids.split(",")) if args.ids else len(files)
+    print(f"{checked - len(todo)} of {checked} solvable at {budget} ({fallback} fallback) "
           f"in {time.perf_counter() - t0:.0f} s" + (f"; NOT: {', '.join(todo)}" if todo else ""))
     if todo:
         cands = {e.id: e.candidate.index for e in select(generate_pool(spec), spec)}
