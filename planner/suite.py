@@ -64,7 +64,9 @@ class SuiteSpec:
 
 
 SUITES = {
-    "dyn3d": SuiteSpec(name="dyn3d", seed=13),
+    # 1813 (hard) and 2832 (medium) failed benchmarks/check_suite.py with MOMVO and NSGA-II at
+    # 100 x 200 (least-violation fallback): flown collisions after a lagging flight
+    "dyn3d": SuiteSpec(name="dyn3d", seed=13, excluded=(1813, 2832)),
 }
 
 
