@@ -88,7 +88,7 @@ def tier_of(sc_id: str, path: Path) -> str:
 
 def _show(args: argparse.Namespace) -> int:
     sc = find_scenario(args.id)
-    path = scenario_files()[sc.id] if sc.id in scenario_files() else Path(sc.source)
+    path = Path(sc.source)
     f = features(sc)
     unit = sc.world.velocity_unit
     scale = 1.0 / VELOCITY_UNITS[unit]

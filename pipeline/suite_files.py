@@ -169,8 +169,7 @@ def render_readme(entries: list[Entry], texts: dict[str, str], spec: SuiteSpec, 
                   candidates: int, accepted: int, checks: dict[str, CheckRow]) -> str:
     """The suite's README: what it is, the tier rule, how to regenerate, one row per instance."""
     default = seed == spec.seed and candidates == spec.candidates
-    regen = "python -m pipeline scenarios generate" + (
-        f" --suite {spec.name}" if spec.name != "dyn3d" else "") + (
+    regen = f"python -m pipeline scenarios generate --suite {spec.name}" + (
         "" if default else f" --seed {seed} --candidates {candidates} --out DIR")
     tiers = {t.name: sum(e.tier == t.name for e in entries) for t in spec.tiers}
     lines = [
