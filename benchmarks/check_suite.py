@@ -108,7 +108,7 @@ def main() -> None:
             checks[sid] = suite_files.CheckRow(
                 sid, digest(files[sid]), budget,
                 fallback, algorithm, bool(r["reached_goal"]), int(r["collisions_flown"]),
-                float(r["flown_min_clearance_km"]), ok)
+                round(float(r["flown_min_clearance_km"]), 4), ok)  # as the record stores it
             print(f"{sid:<18} {algorithm:<6} reached {'yes' if r['reached_goal'] else 'no ':<3}  "
                   f"collisions {int(r['collisions_flown'])}  flown clearance "
                   f"{float(r['flown_min_clearance_km']):7.3f} km  path/line {r['ratio']:.3f}")
