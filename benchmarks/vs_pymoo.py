@@ -52,7 +52,8 @@ class Wrapped(Problem):
         self.fun = fun
 
     def _evaluate(self, x, out, *args, **kwargs):
-        out["F"] = self.fun(x)
+        F = self.fun(x)
+        out["F"] = F[0] if isinstance(F, tuple) else F  # (phi, cv): the penalised phi only
 
 
 def run_pymoo(fun, lower, upper, seed: int) -> tuple[np.ndarray, int, float]:

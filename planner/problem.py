@@ -2,8 +2,9 @@
 
 Optimizers search the unit box ``[0, 1]^2``; :meth:`WaypointProblem.to_physical` maps it to the
 physical (y, z) box.  :meth:`WaypointProblem.evaluate` returns raw f, raw g and the penalised
-objectives; calling the problem returns only the penalised objectives, which is all an optimizer
-ever sees (Eq. 15).
+objectives; calling the problem returns what an optimizer sees: the penalised objectives (Eq. 15)
+and the total violation, which only the clean variants' constraint domination reads
+(docs/optimizers.md section 2.5).
 """
 
 from __future__ import annotations
@@ -63,6 +64,11 @@ class Evaluation:
     @property
     def feasible(self) -> np.ndarray:
         return self.max_g <= 0.0
+
+    @property
+    def violation(self) -> np.ndarray:
+        """Total violation ``sum_j max(0, g_j)`` (n,): 0 exactly where the point is feasible."""
+        return np.maximum(self.g, 0.0).sum(axis=1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,5 +170,8 @@ class WaypointProblem:
         penalty = w.penalty_mu * np.sum(np.maximum(0.0, g) ** 2, axis=1)  # Eq. 15
         return Evaluation(P, t_next, f, g, f + penalty[:, None])
 
-    def __call__(self, U: np.ndarray) -> np.ndarray:
-        return self.evaluate(U).phi
+    def __call__(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The optimizer's view of ``U``: penalised objectives phi (n, 2) and total violation
+        (n,), the objective protocol of planner.optimizers.minimize."""
+        ev = self.evaluate(U)
+        return ev.phi, ev.violation

@@ -74,8 +74,8 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
         FA = FA[O.dedupe_mask(FA, tol)]
     XA, X = FA[:, :1] + 0.25, F[:, :1] + 0.25
     mode = DUPLICATES.index(duplicates)
-    XM, FM = dominance.merge(XA, FA, X, F, mode, dominance.KEEP_EVERY_COPY if tol is None
-                             else tol)
+    XM, FM, _ = dominance.merge(XA, FA, np.zeros(len(FA)), X, F, np.zeros(len(F)), mode,
+                                dominance.KEEP_EVERY_COPY if tol is None else tol)
     XO, FO = O.merge_archive(XA, FA, X, F, duplicates, tol)
     np.testing.assert_array_equal(FM, FO)
     np.testing.assert_array_equal(XM, XO)
@@ -84,7 +84,8 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
 def test_merge_archive_puts_old_members_first():
     XA, FA = np.array([[0.0], [1.0]]), np.array([[1.0, 2.0], [2.0, 1.0]])
     X, F = np.array([[2.0], [3.0]]), np.array([[1.0, 2.0], [3.0, 3.0]])
-    XM, FM = dominance.merge(XA, FA, X, F, DUPLICATES.index("first"), -1.0)
+    XM, FM, _ = dominance.merge(XA, FA, np.zeros(2), X, F, np.zeros(2), DUPLICATES.index("first"),
+                                -1.0)
     assert XM[:, 0].tolist() == [0.0, 1.0]
 
 

@@ -84,7 +84,7 @@ def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap
     rng = np.random.default_rng(seed)
     rep = empty_repository(1, 2, prm)
     for F in seq:
-        rep = update_repository(rep, F[:, :1].copy(), F, prm, rng)
+        rep = update_repository(rep, F[:, :1].copy(), F, np.zeros(len(F)), prm, rng)
         assert 1 <= len(rep.F) <= cap
         assert nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
         assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting

@@ -38,7 +38,7 @@ def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray,
     if general:
         rank, order, starts = _fronts_general(F)
         return rank, _crowding(F, order, starts, len(F))
-    rank, crowd, _ = _rank_and_crowding(F, len(F))
+    rank, crowd, _ = _rank_and_crowding(F, np.zeros(len(F)), len(F))
     return rank, crowd
 
 
@@ -53,7 +53,7 @@ def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
 def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
     F = np.ascontiguousarray(F, dtype=np.float64)
-    return _sort_population(F, len(F))
+    return _sort_population(F, np.zeros(len(F)), len(F))
 
 
 # ------------------------------------------------------------------------------------------
@@ -154,7 +154,7 @@ def test_sorting_and_truncation_follow_yarpiz(F, n_keep):
     rank2, crowd2 = rank_and_crowding(F[keep], general=True)
     by_crowd = np.argsort(-crowd2, kind="stable")
     perm2 = by_crowd[np.argsort(rank2[by_crowd], kind="stable")]
-    idx, r = _survive(np.ascontiguousarray(F), n_keep)
+    idx, r = _survive(np.ascontiguousarray(F), np.zeros(len(F)), n_keep)
     assert np.array_equal(idx, keep[perm2]) and np.array_equal(r, rank2[perm2])
 
 

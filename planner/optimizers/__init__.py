@@ -44,7 +44,8 @@ def parameters(name: str, variant: str = "reference", given: Mapping[str, Any] |
 def minimize(name: str, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
              rng: np.random.Generator, variant: str = "reference", x0=None,
              observe: Observer | None = None, **params) -> OptimizeResult:
-    """Run optimizer ``name`` on ``fun`` (an (n, d) array to an (n, m) array) in the box;
+    """Run optimizer ``name`` on ``fun`` (an (n, d) array to an (n, m) array, or to a pair
+    ``(F, cv)`` with cv >= 0 the total constraint violation) in the box;
     ``observe(t, steps, n_evals, X, F)`` sees the archive after every step."""
     return driver.run(_algorithm(name), fun, lower, upper, pop_size=pop_size,
                       iterations=iterations, rng=rng, variant=variant, x0=x0, observe=observe,

@@ -11,6 +11,12 @@ evaluations a run spends, and three functions the driver calls in this order::
 
 Each function spends evaluations through ``run.evaluate`` and draws random numbers from
 ``run.rng`` only, so a run is a pure function of its inputs and its generator's state.
+
+The objective ``fun(X)`` returns an (n, m) array (unconstrained: every point feasible) or a pair
+``(F, cv)`` with ``cv`` (n,) >= 0 the total constraint violation (0: feasible).
+``run.evaluate`` always answers ``(F, cv)``; the violation reaches the algorithm only under
+constraint domination (the clean variants, docs/optimizers.md section 2.5), otherwise it is 0
+for every point and the algorithm sees F alone, as the reference codes do.
 """
 
 from __future__ import annotations
@@ -23,7 +29,8 @@ import numpy as np
 
 from configmodel import ConfigError, build, describe, values
 
-Objective = Callable[[np.ndarray], np.ndarray]
+# X (n, d) -> F (n, m), or -> (F, cv) with cv (n,) >= 0 the total constraint violation
+Objective = Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]]
 # observe(t, steps, n_evals, X, F): after step t of ``steps``, the archive as output() gives it
 Observer = Callable[[int, int, int, np.ndarray, np.ndarray], None]
 VARIANTS = ("reference", "clean")
@@ -47,24 +54,42 @@ class OptimizeResult:
 
 
 class Evaluator:
-    """Counts every call of ``fun`` by rows and refuses to go past ``cap`` (section 1)."""
+    """Counts every call of ``fun`` by rows and refuses to go past ``cap`` (section 1).
 
-    def __init__(self, fun: Objective, cap: int):
+    Answers ``(F, cv)``.  ``cv`` is the objective's violation when ``violation`` is set (the
+    algorithm compares by constraint domination), else 0 for every point: then a constrained
+    objective is seen through its (penalised) F only.
+    """
+
+    def __init__(self, fun: Objective, cap: int, violation: bool = False):
         self.fun = fun
         self.cap = int(cap)
+        self.violation = violation
         self.n_evals = 0
 
-    def __call__(self, X: np.ndarray) -> np.ndarray:
+    def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if X.ndim != 2:  # (np.atleast_2d costs more than a solve's kernels can spare)
             X = np.atleast_2d(X)
-        if self.n_evals + len(X) > self.cap:
-            raise BudgetExceeded(f"{self.n_evals + len(X)} evaluations exceed the cap {self.cap}")
-        self.n_evals += len(X)
-        F = np.ascontiguousarray(self.fun(X), dtype=np.float64)
-        if F.ndim != 2 or F.shape[0] != len(X):
-            raise ValueError(f"fun returned shape {F.shape} for {len(X)} points; "
-                             "expected (n, m)")
-        return F
+        n = len(X)
+        if self.n_evals + n > self.cap:
+            raise BudgetExceeded(f"{self.n_evals + n} evaluations exceed the cap {self.cap}")
+        self.n_evals += n
+        out = self.fun(X)
+        cv = None
+        if isinstance(out, tuple):
+            if len(out) != 2:
+                raise ValueError(f"fun returned a tuple of {len(out)}; expected (F, cv)")
+            out, cv = out
+        F = np.ascontiguousarray(out, dtype=np.float64)
+        if F.ndim != 2 or F.shape[0] != n:
+            raise ValueError(f"fun returned shape {F.shape} for {n} points; expected (n, m)")
+        if cv is None or not self.violation:
+            return F, np.zeros(n)
+        cv = np.ascontiguousarray(cv, dtype=np.float64)
+        if cv.shape != (n,) or not np.all(cv >= 0.0):  # NaN fails too
+            raise ValueError(f"fun returned a violation of shape {cv.shape} for {n} points; "
+                             "expected (n,) values >= 0")
+        return F, cv
 
 
 def budget_cap(variant: str, pop_size: int, iterations: int, needed: int = 0) -> int:
@@ -153,7 +178,8 @@ class Algorithm:
 def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
         rng: np.random.Generator, variant: str = "reference", x0=None,
         observe: Observer | None = None, **given) -> OptimizeResult:
-    """One run of ``algorithm`` on ``fun`` (an (n, d) array to an (n, m) array) in the box.
+    """One run of ``algorithm`` on ``fun`` (an (n, d) array to an (n, m) array, or to
+``(F, cv)``) in the box.
 
     ``observe``, if given, sees the archive after every step (anytime traces); it must not
     change what it is given, and the run is the same with or without it.
@@ -173,7 +199,8 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
         spends = budget.needed if budget.exact else "a random number of"
         raise ValueError(f"{algorithm.name}: the clean variant spends exactly N T = "
                          f"{pop_size * iterations} evaluations; these parameters spend {spends}")
-    evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed))
+    evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed),
+                         violation=getattr(params, "constraint_domination", False))
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
     step = algorithm.step

@@ -26,7 +26,8 @@ Variants (:data:`PRESETS`):
   ``A`` is a vector for all three leaders, the grid is rebuilt from the merged archive before an
   overflow deletion and again from the survivors, which are re-indexed, so selection always
   sees a current grid; and T - 1 update iterations with ``a(t) = 2 - 2t/(T-1)``, so that
-  exactly ``pop_size * iterations`` evaluations are spent (5000, section 8).
+  exactly ``pop_size * iterations`` evaluations are spent (5000, section 8).  The archive
+  compares by constraint domination (2.5).
 
 Both variants fix the [bug] of an empty ``rep2`` or ``rep3`` (an archive of positional
 duplicates): the draw falls back to the full archive.  Both trim the initial archive when
@@ -68,7 +69,7 @@ class MogwoParams(GridParams):
 PRESETS = {
     "reference": MogwoParams(),
     "clean": MogwoParams(dedupe_tol=1e-12, initial_iteration=True, scalar_A=False,
-                         current_grid=True),
+                         current_grid=True, constraint_domination=True),
 }
 
 N_SPINS = 6  # per wolf: cell and member spins for the delta, beta and alpha wolves
@@ -229,23 +230,24 @@ def _hunt(X, XA, cells, u, beta, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def update_archive(XA, FA, edges, X, F, u, capacity, alpha, gamma, tol, current):
+def update_archive(XA, FA, CA, edges, X, F, C, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
-    Non-dominated merge of archive and wolves, archive rows first (``DetermineDomination``:
-    copies do not dominate each other); with ``tol >= 0`` copies within ``tol`` go (clean).
+    Non-dominated merge of archive and wolves (violations ``CA``, ``C``; section 2.5), archive
+    rows first (``DetermineDomination``: copies do not dominate each other); with ``tol >= 0``
+    copies within ``tol`` go (clean).
     With ``current`` (clean, and the initial archive) the grid is rebuilt from the merged
     archive before indexing; otherwise the current grid indexes it [quirk].  On overflow,
     ``DeleteFromRep`` and a rebuilt grid; with ``current`` the survivors are re-indexed on it,
     otherwise they keep their old indices until the next iteration's end, so leader selection
     lags [quirk].
     """
-    XA, FA, cells, edges = grid.merge(XA, FA, edges, X, F, tol, alpha, current)
+    XA, FA, CA, cells, edges = grid.merge(XA, FA, CA, edges, X, F, C, tol, alpha, current)
     n = FA.shape[0]
     if n > capacity:
-        XA, FA, cells, edges = grid.shrink(XA, FA, cells, edges, n - capacity, grid.POWER,
-                                           gamma, u, alpha, current)
-    return XA, FA, cells, edges
+        XA, FA, CA, cells, edges = grid.shrink(XA, FA, CA, cells, edges, n - capacity,
+                                               grid.POWER, gamma, u, alpha, current)
+    return XA, FA, CA, cells, edges
 
 
 # ------------------------------------------------------------------------------------------
@@ -256,6 +258,7 @@ class State:
     X: np.ndarray  # the pack
     XA: np.ndarray  # the archive
     FA: np.ndarray
+    CA: np.ndarray  # its violations (0 without constraint domination)
     cells: np.ndarray  # each member's grid cell, as leader selection sees it
     edges: np.ndarray  # the grid, (m, nGrid - 1)
     updates: int  # update iterations after the initial evaluation
@@ -265,14 +268,14 @@ class State:
 def start(run: Run, X: np.ndarray) -> State:
     """Evaluate the initial wolves and build the initial archive (trimmed if N > capacity)."""
     p = run.params
-    F = run.evaluate(X)
+    F, C = run.evaluate(X)
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
     fixed = (p.archive_size, p.alpha, p.gamma, tol)
-    XA, FA, cells, edges = update_archive(np.empty((0, len(run.lower))),
-                                          np.empty((0, F.shape[1])),
-                                          np.empty((F.shape[1], p.n_grid - 1)), X, F,
-                                          run.rng.random(2 * run.pop_size), *fixed, True)
-    return State(X, XA, FA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
+    XA, FA, CA, cells, edges = update_archive(np.empty((0, len(run.lower))),
+                                              np.empty((0, F.shape[1])), np.empty(0),
+                                              np.empty((F.shape[1], p.n_grid - 1)), X, F, C,
+                                              run.rng.random(2 * run.pop_size), *fixed, True)
+    return State(X, XA, FA, CA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
 
 
 def step(run: Run, s: State, t: int) -> None:
@@ -285,10 +288,10 @@ def step(run: Run, s: State, t: int) -> None:
     # the archive holds <= capacity before the merge, so at most N can overflow)
     u = run.rng.random(n_sel + 2 * n_move + 2 * N)
     s.X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
-    F = run.evaluate(s.X)
-    s.XA, s.FA, s.cells, s.edges = update_archive(s.XA, s.FA, s.edges, s.X, F,
-                                                  u[n_sel + 2 * n_move:], *s.fixed,
-                                                  p.current_grid)
+    F, C = run.evaluate(s.X)
+    s.XA, s.FA, s.CA, s.cells, s.edges = update_archive(s.XA, s.FA, s.CA, s.edges, s.X, F, C,
+                                                        u[n_sel + 2 * n_move:], *s.fixed,
+                                                        p.current_grid)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

@@ -8,8 +8,9 @@ corrected in docs/optimizers.md section 3.2).  The archive is Mirjalili's niche 
 counts pick the leader (1/count) and delete members when it overflows (count, Eq. 19).
 
 Variants (section 1): ``reference`` is the MATLAB loop with its [quirk]s (counts computed once
-per overflow, a wormhole spin of exactly 0.5 moves nowhere); ``clean`` refreshes the counts and
-takes the minus branch at 0.5.  Both spend exactly ``N T`` evaluations.
+per overflow, a wormhole spin of exactly 0.5 moves nowhere); ``clean`` refreshes the counts,
+takes the minus branch at 0.5, and compares by constraint domination in the archive and the
+elitism (section 2.5).  Both spend exactly ``N T`` evaluations.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ class MomvoParams(NicheParams):
 
 PRESETS = {
     "reference": MomvoParams(),
-    "clean": MomvoParams(refresh_counts=True, minus_at_half=True),
+    "clean": MomvoParams(refresh_counts=True, minus_at_half=True, constraint_domination=True),
 }
 
 
@@ -90,10 +91,11 @@ class State:
     U: np.ndarray  # the universes, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
+    CA: np.ndarray  # its violations (0 without constraint domination)
 
 
 def start(run: Run, U: np.ndarray) -> State:
-    return State(U, np.empty((0, len(run.lower))), None)
+    return State(U, np.empty((0, len(run.lower))), None, np.empty(0))
 
 
 def step(run: Run, s: State, t: int) -> None:
@@ -101,19 +103,22 @@ def step(run: Run, s: State, t: int) -> None:
     p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
     N, D, T = run.pop_size, len(lower), run.iterations
     U = np.clip(s.U, lower, upper)
-    I = run.evaluate(U)
+    I, C = run.evaluate(U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
     WEP = wep(t, T, p.wep_min, p.wep_max)
     TDR = tdr(t, T, p.p)
     sigma = np.argsort(I[:, 0], kind="stable")
     S = U[sigma]
     I_sorted, NI = normalized_inflation(I)
-    # Elitism: universe 1 becomes the minimum-f1 universe and stays put this iteration.
+    # Elitism: universe 1 becomes the minimum-f1 universe and stays put this iteration; under
+    # constraint domination the least violating one, then the minimum f1 (section 2.5).
     # Its inflation row moves with it (the reference's X/F mismatch is a [bug], fixed).
-    U[0] = S[0]
-    I[0] = I[sigma[0]]
-    XA, FA = dominance.merge(s.XA, FA, U, I, DUPLICATES.index(p.duplicates),
-                             dominance.KEEP_EVERY_COPY)
+    elite = np.lexsort((I[:, 0], C))[0] if p.constraint_domination else sigma[0]
+    U[0] = U[elite]
+    I[0] = I[elite]
+    C[0] = C[elite]
+    XA, FA, CA = dominance.merge(s.XA, FA, s.CA, U, I, C, DUPLICATES.index(p.duplicates),
+                                 dominance.KEEP_EVERY_COPY)
     extra = len(FA) - p.archive_size
     if extra > 0:
         if p.refresh_counts:  # one spin per removal
@@ -122,7 +127,7 @@ def step(run: Run, s: State, t: int) -> None:
             with np.errstate(divide="ignore"):
                 log_u = np.log(rng.random(len(FA)))
             alive = niche.delete_by_keys(FA, extra, log_u, p.niche_divisor)
-        XA, FA = XA[alive], FA[alive]
+        XA, FA, CA = XA[alive], FA[alive], CA[alive]
     best = XA[niche.leader(FA, p.niche_divisor, p.refresh_counts, rng.random())]
     # Hole step then wormhole step, per component of universes 2..N (3.2, 3.3 step 6).
     r = rng.random((5, N - 1, D))  # r1 (hole), r2, r3, r4 (wormhole), white-hole spin
@@ -139,7 +144,7 @@ def step(run: Run, s: State, t: int) -> None:
     second = r[2] >= 0.5 if p.minus_at_half else r[2] > 0.5  # the reference tests r3 > 0.5
     moved = np.where(worm & second, minus, moved)
     U[1:] = moved
-    s.U, s.XA, s.FA = U, XA, FA
+    s.U, s.XA, s.FA, s.CA = U, XA, FA, CA
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

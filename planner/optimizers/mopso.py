@@ -18,7 +18,8 @@ Variants (section 8, :data:`PRESETS`):
   particle costs one evaluation per iteration, and ``T - 1`` iterations follow the initial
   evaluation: exactly ``N T``; ``pm`` uses ``T - 1`` too.  Velocity components whose position
   was clamped are reversed (``reflect_velocity``).  The repository drops duplicates within
-  1e-12 in every objective.
+  1e-12 in every objective.  pbest and the repository compare by constraint domination
+  (section 2.5).
 
 Both variants fix the [bug] of the 2015 code that reuses the swarm's initial domination flags:
 the swarm's non-dominated particles are recomputed every iteration.  The table 2 values are
@@ -39,7 +40,7 @@ from numba import njit
 
 from configmodel import param
 from planner.optimizers.archive import grid
-from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, dominates
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, constrained_dominates
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
@@ -66,7 +67,7 @@ class MopsoParams(GridParams):
 PRESETS = {
     "reference": MopsoParams(),
     "clean": MopsoParams(reflect_velocity=True, dedupe_tol=1e-12, initial_iteration=True,
-                         mutate_in_place=True),
+                         mutate_in_place=True, constraint_domination=True),
 }
 
 
@@ -168,45 +169,58 @@ def _move(X, V, PB, RX, cells, w, c1, c2, beta, pm, lower, upper, reflect, u):
     return X, fired, M
 
 
+@njit(cache=True, inline="always")
+def _replaces(F_new, c_new, F_old, c_old, coin):
+    """Yarpiz's rule for a newcomer against an incumbent: it replaces it if it dominates it,
+    is rejected if the incumbent dominates it, and otherwise a coin decides (``coin < 0.5``);
+    dominance is constraint domination (section 2.5), Pareto dominance when both are 0."""
+    if constrained_dominates(F_new, c_new, F_old, c_old):
+        return True
+    return not constrained_dominates(F_old, c_old, F_new, c_new) and coin < 0.5
+
+
 @njit(cache=True)
-def _accept_mutants(X, F, fired, M, FM, coin):
-    """Reference step 5: a mutant replaces its particle if it dominates it; it is rejected if
-    the particle dominates it; otherwise a coin decides (``coin[p] < 0.5``)."""
+def _accept_mutants(X, F, C, fired, M, FM, CM, coin):
+    """Reference step 5: a mutant takes its particle's place by :func:`_replaces`."""
     for p in range(len(fired)):
         i = fired[p]
-        if dominates(FM[p], F[i]) or (not dominates(F[i], FM[p]) and coin[p] < 0.5):
+        if _replaces(FM[p], CM[p], F[i], C[i], coin[p]):
             X[i] = M[p]
             F[i] = FM[p]
+            C[i] = CM[p]
 
 
 @njit(cache=True)
-def _update_pbest(X, F, PB, PF, coin):
-    """Step 6: pbest := x if x dominates it; kept if it dominates x; else a coin decides."""
+def _update_pbest(X, F, C, PB, PF, PC, coin):
+    """Step 6: the particle takes the place of its pbest by :func:`_replaces`."""
     for i in range(X.shape[0]):
-        if dominates(F[i], PF[i]) or (not dominates(PF[i], F[i]) and coin[i] < 0.5):
+        if _replaces(F[i], C[i], PF[i], PC[i], coin[i]):
             PB[i] = X[i]
             PF[i] = F[i]
+            PC[i] = C[i]
 
 
 # ------------------------------------------------------------------------------------------
 
 
 class Repository(NamedTuple):
-    """The external archive: positions, objectives, each member's grid cell and the grid."""
+    """The external archive: positions, objectives, violations (0 without constraint
+    domination), each member's grid cell and the grid."""
 
     X: np.ndarray
     F: np.ndarray
+    cv: np.ndarray
     cells: np.ndarray
     grid: np.ndarray  # (m, nGrid + 1) edges
 
 
 def empty_repository(D: int, M: int, p: MopsoParams) -> Repository:
-    return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0, dtype=np.int64),
-                      np.empty((M, p.n_grid + 1)))
+    return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0),
+                      np.empty(0, dtype=np.int64), np.empty((M, p.n_grid + 1)))
 
 
-def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, p: MopsoParams,
-                      rng: np.random.Generator) -> Repository:
+def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarray,
+                      p: MopsoParams, rng: np.random.Generator) -> Repository:
     """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
 
     Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
@@ -216,12 +230,13 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, p: MopsoPar
     survivors of a deletion keep its cells.
     """
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
-    XR, FR, cells, edges = grid.merge(rep.X, rep.F, rep.grid, X, F, tol, p.alpha, True)
+    XR, FR, CR, cells, edges = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, tol,
+                                          p.alpha, True)
     extra = len(FR) - p.repository_size
     if extra > 0:
-        XR, FR, cells, edges = grid.shrink(XR, FR, cells, edges, extra, grid.EXP, p.gamma,
-                                           rng.random(2 * extra), p.alpha, False)
-    return Repository(XR, FR, cells, edges)
+        XR, FR, CR, cells, edges = grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP,
+                                               p.gamma, rng.random(2 * extra), p.alpha, False)
+    return Repository(XR, FR, CR, cells, edges)
 
 
 @dataclass(slots=True)
@@ -230,6 +245,7 @@ class State:
     V: np.ndarray  # its velocities
     PB: np.ndarray  # pbest positions
     PF: np.ndarray  # pbest objectives
+    PC: np.ndarray  # pbest violations
     rep: Repository
     w: float  # the inertia weight of the next iteration
 
@@ -237,10 +253,10 @@ class State:
 def start(run: Run, X: np.ndarray) -> State:
     """Evaluate the swarm; pbest is where each particle starts; the repository takes the
     non-dominated particles, gridded (capacity kept if N > nRep)."""
-    F = run.evaluate(X)
+    F, C = run.evaluate(X)
     rep = empty_repository(X.shape[1], F.shape[1], run.params)
-    rep = update_repository(rep, X, F, run.params, run.rng)
-    return State(X, np.zeros_like(X), X.copy(), F.copy(), rep, run.params.w)
+    rep = update_repository(rep, X, F, C, run.params, run.rng)
+    return State(X, np.zeros_like(X), X.copy(), F.copy(), C.copy(), rep, run.params.w)
 
 
 def step(run: Run, s: State, t: int) -> None:
@@ -256,14 +272,14 @@ def step(run: Run, s: State, t: int) -> None:
                         lower, upper, p.reflect_velocity, u)
     if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
         X[fired] = M
-        F = run.evaluate(X)
+        F, C = run.evaluate(X)
     else:  # evaluate the particles and their mutants in one call, counted per row
-        FF = run.evaluate(np.concatenate((X, M)))
-        F, FM = FF[:N], FF[N:]
-        _accept_mutants(X, F, fired, M, FM, u[c:c + N])
-    _update_pbest(X, F, s.PB, s.PF, u[c + N:])
+        FF, CC = run.evaluate(np.concatenate((X, M)))
+        F, FM, C, CM = FF[:N], FF[N:], CC[:N], CC[N:]
+        _accept_mutants(X, F, C, fired, M, FM, CM, u[c:c + N])
+    _update_pbest(X, F, C, s.PB, s.PF, s.PC, u[c + N:])
     s.X = X
-    s.rep = update_repository(s.rep, X, F, p, rng)
+    s.rep = update_repository(s.rep, X, F, C, p, rng)
     s.w *= p.wdamp
 
 

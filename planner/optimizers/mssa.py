@@ -13,7 +13,8 @@ Variants (section 1 conventions, :data:`PRESETS`):
 * ``"reference"``: the MSSA v1.0 loop with its [quirk]s - the lb-offset leader step, counts
   computed once before an overflow deletion and not refreshed, a zero count (a one-member
   archive) giving an infinite food weight that the Mirjalili wheel resolves to member 1.
-* ``"clean"``: counts lifted to at least 1 and refreshed after every deletion (2.2).
+* ``"clean"``: counts lifted to at least 1 and refreshed after every deletion (2.2); the archive
+  compares by constraint domination (2.5).
 
 Both variants fix the [bug] of 2.1: identical objective vectors keep their first copy
 (``duplicates="first"``; ``"drop"`` restores the wholesale drop for bug-compatibility only).
@@ -53,7 +54,8 @@ class MssaParams(NicheParams):
                            "or c1 (ub - lb) c2")
 
 
-PRESETS = {"reference": MssaParams(), "clean": MssaParams(refresh_counts=True)}
+PRESETS = {"reference": MssaParams(),
+           "clean": MssaParams(refresh_counts=True, constraint_domination=True)}
 
 
 def c1_schedule(t: int, T: int, scale: float = 2.0, decay: float = 4.0) -> float:
@@ -88,22 +90,23 @@ def move_chain(X, food, c1, c2, c3, lower, upper, n_lead, canonical):
 
 
 @njit(cache=True)
-def _iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode, refresh,
+def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode, refresh,
                canonical, n_lead):
     """Section 4 steps 2-4 after the evaluation of step 1: archive, food, chain move."""
     N, D = X.shape
-    XA, FA = dominance.merge(XA, FA, X, F, dup_mode, dominance.KEEP_EVERY_COPY)
+    XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
     n = FA.shape[0]
     if n > capacity:
         alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh)
         XA = XA[alive]
         FA = FA[alive]
+        CA = CA[alive]
     food_idx = niche.leader(FA, divisor, refresh, u[N])
     m = n_lead * D
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
     c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
     Xn = move_chain(X, XA[food_idx], c1, c2, c3, lower, upper, n_lead, canonical)
-    return XA, FA, Xn
+    return XA, FA, CA, Xn
 
 
 # ------------------------------------------------------------------------------------------
@@ -114,6 +117,7 @@ class State:
     X: np.ndarray  # the salp chain, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its objectives (None until the first evaluation)
+    CA: np.ndarray  # its violations (0 without constraint domination)
     c1: list[float]  # c1(t) for t = 1..T
     n_spins: int  # uniforms per iteration
     fixed: tuple  # the kernel's arguments that stay fixed for the run
@@ -130,15 +134,15 @@ def start(run: Run, X: np.ndarray) -> State:
              n_lead)
     T = run.iterations
     c1 = [c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)]
-    return State(X, np.empty((0, D)), None, c1, n_spins, fixed)
+    return State(X, np.empty((0, D)), None, np.empty(0), c1, n_spins, fixed)
 
 
 def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
-    F = run.evaluate(s.X)
+    F, C = run.evaluate(s.X)
     FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
     u = run.rng.random(s.n_spins)
-    s.XA, s.FA, s.X = _iteration(s.XA, FA, s.X, F, u, s.c1[t - 1], *s.fixed)
+    s.XA, s.FA, s.CA, s.X = _iteration(s.XA, FA, s.CA, s.X, F, C, u, s.c1[t - 1], *s.fixed)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,8 @@ Variants (section 8, :data:`PRESETS`):
 * ``reference``: mutants are not clamped [quirk]; ``N + 56 T`` = 5650 evaluations.
 * ``clean``: mutants are clamped; exactly ``N T`` evaluations: ``floor(N (T - 1) / 56)`` full
   generations (88 at 50 x 100) and a last, shorter one (22 crossover children at 50 x 100); the
-  output F1 is de-duplicated with the Yarpiz-family tolerance 1e-12.
+  output F1 is de-duplicated with the Yarpiz-family tolerance 1e-12; the sort is Deb's
+  constrained non-dominated sort (section 2.5), so survival and F1 put feasible points first.
 
 The zero-range crowding division (NaN in the reference) is a [bug], guarded in both variants.
 Ranking, crowding and sorting are numba kernels (an O(n log n) sweep for two objectives, Deb's
@@ -30,14 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, like, param
-from planner.optimizers.archive.dominance import dedupe
+from configmodel import like, param
+from planner.optimizers.archive.dominance import ConstraintParams, dedupe
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
 
 @dataclass(frozen=True)
-class Nsga2Params(Validated):
+class Nsga2Params(ConstraintParams):
     p_crossover: float = param(0.7, range=(0.0, 1.0),
                                doc="Table 2 'pc': crossover percentage, nC = 2 round(pc N / 2)")
     p_mutation: float = param(0.4, range=(0.0, 1.0),
@@ -55,7 +56,8 @@ class Nsga2Params(Validated):
 
 PRESETS = {
     "reference": Nsga2Params(),
-    "clean": Nsga2Params(clamp_mutants=True, dedupe_tol=1e-12, fit_budget=True),
+    "clean": Nsga2Params(clamp_mutants=True, dedupe_tol=1e-12, fit_budget=True,
+                         constraint_domination=True),
 }
 
 
@@ -315,6 +317,59 @@ def _fronts_2d(F, limit):
 
 
 @njit(cache=True)
+def _fronts(F, limit):
+    """The fronts by Pareto dominance in Yarpiz's order: the sweep for two objectives, else
+    Deb's sort.  NaN objectives never dominate nor are dominated in Yarpiz's test; the sweep's
+    ordering cannot express that, so such sets take the literal path."""
+    if F.shape[1] == 2 and not np.isnan(F).any():
+        return _fronts_2d(F, limit)
+    return _fronts_general(F)
+
+
+@njit(cache=True)
+def _constrained_fronts(F, cv, limit):
+    """Deb's constrained non-dominated sort (section 2.5): the rows grouped by violation in
+    ascending order, the feasible ones (0) first, and each group sorted into Pareto fronts by
+    :func:`_fronts` (its rows in index order), the fronts of one group ranked after those of
+    the last.  With one violation for every row (all feasible) this is :func:`_fronts` of F.
+    Same output as :func:`_fronts`: rank (1-based), the fronts in order, front offsets."""
+    n = F.shape[0]
+    same = True
+    for i in range(1, n):
+        if cv[i] != cv[0]:
+            same = False
+            break
+    if same:
+        return _fronts(F, limit)
+    o = np.argsort(cv, kind="mergesort")  # stable: each group in index order
+    rank = np.zeros(n, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    starts = np.zeros(n + 1, dtype=np.int64)
+    n_fronts = 0
+    s = 0
+    while s < n:
+        e = s + 1
+        while e < n and cv[o[e]] == cv[o[s]]:
+            e += 1
+        if e - s == 1:  # the common case among infeasible points: a front of its own
+            order[s] = o[s]
+            rank[o[s]] = n_fronts + 1
+            n_fronts += 1
+            starts[n_fronts] = e
+        else:
+            group = o[s:e]
+            g_rank, g_order, g_starts = _fronts(F[group], max(limit - s, 0))
+            for p in range(e - s):
+                order[s + p] = group[g_order[p]]
+                rank[group[p]] = n_fronts + g_rank[p]
+            for k in range(1, g_starts.shape[0]):
+                starts[n_fronts + k] = s + g_starts[k]
+            n_fronts += g_starts.shape[0] - 1
+        s = e
+    return rank, order, starts[:n_fronts + 1]
+
+
+@njit(cache=True)
 def _crowding(F, order, starts, limit):
     """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded; fronts
     starting at or after ``limit`` are skipped (left at 0)."""
@@ -345,19 +400,15 @@ def _crowding(F, order, starts, limit):
 
 
 @njit(cache=True)
-def _rank_and_crowding(F, limit):
-    """Rank and crowding, exact for every front that starts before position ``limit``."""
-    # NaN objectives never dominate nor are dominated in Yarpiz's test; the sweep's ordering
-    # cannot express that, so such sets take the literal path
-    if F.shape[1] == 2 and not np.isnan(F).any():
-        rank, order, starts = _fronts_2d(F, limit)
-    else:
-        rank, order, starts = _fronts_general(F)
+def _rank_and_crowding(F, cv, limit):
+    """Rank (by constraint domination, violations ``cv``) and crowding (on F), exact for every
+    front that starts before position ``limit``."""
+    rank, order, starts = _constrained_fronts(F, cv, limit)
     return rank, _crowding(F, order, starts, limit), starts
 
 
 @njit(cache=True)
-def _sort_population(F, limit):
+def _sort_population(F, cv, limit):
     """Yarpiz ``SortPopulation``: stable sort by crowding descending, then stable by rank.
 
     Equivalently: the fronts in rank order, each in index order and then stably by crowding
@@ -365,7 +416,7 @@ def _sort_population(F, limit):
     Returns the permutation, and rank and crowding in the new order.
     """
     n = F.shape[0]
-    rank, crowd, starts = _rank_and_crowding(F, limit)
+    rank, crowd, starts = _rank_and_crowding(F, cv, limit)
     perm = np.empty(n, dtype=np.int64)
     fill = starts[:-1].copy()
     for i in range(n):
@@ -391,26 +442,27 @@ def _sort_population(F, limit):
 
 
 @njit(cache=True)
-def _survive(F, n_keep):
+def _survive(F, cv, n_keep):
     """One generation's selection: sort the merged set, keep the first ``n_keep``, then rank,
     crowd and sort the survivors again (Yarpiz does both).  Indices into F, and their ranks."""
-    perm, _, _ = _sort_population(F, n_keep)
+    perm, _, _ = _sort_population(F, cv, n_keep)
     keep = perm[:n_keep]
     Fk = np.empty((n_keep, F.shape[1]))
     for p in range(n_keep):
         Fk[p] = F[keep[p]]
-    perm2, rank, _ = _sort_population(Fk, n_keep)
+    perm2, rank, _ = _sort_population(Fk, cv[keep], n_keep)
     return keep[perm2], rank
 
 
 @njit(cache=True)
-def _next_population(X, F, Y, FY, n_keep):
+def _next_population(X, F, C, Y, FY, CY, n_keep):
     """Parents and offspring merged, sorted and truncated to ``n_keep`` (:func:`_survive`):
-    the next population, its objectives and its ranks."""
+    the next population, its objectives, violations and ranks."""
     XM = np.concatenate((X, Y))
     FM = np.concatenate((F, FY))
-    idx, rank = _survive(FM, n_keep)
-    return XM[idx], FM[idx], rank
+    CM = np.concatenate((C, CY))
+    idx, rank = _survive(FM, CM, n_keep)
+    return XM[idx], FM[idx], CM[idx], rank
 
 
 # ------------------------------------------------------------------------------------------
@@ -464,6 +516,7 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
 class State:
     X: np.ndarray  # the population, sorted by rank and crowding
     F: np.ndarray
+    C: np.ndarray  # violations (0 without constraint domination)
     rank: np.ndarray
     schedule: list[tuple[int, int]]  # (children, mutants) of each generation
     n_mu: int  # genes per mutant
@@ -473,11 +526,11 @@ class State:
 def start(run: Run, X: np.ndarray) -> State:
     """Evaluate and sort the initial population."""
     p, N = run.params, run.pop_size
-    F = run.evaluate(X)
-    perm, rank, _ = _sort_population(F, N)
+    F, C = run.evaluate(X)
+    perm, rank, _ = _sort_population(F, C, N)
     _, _, n_mu = offspring_counts(N, len(run.lower), p.p_crossover, p.p_mutation,
                                   p.mutation_rate)
-    return State(X[perm], F[perm], rank, generations(p, N, run.iterations), n_mu,
+    return State(X[perm], F[perm], C[perm], rank, generations(p, N, run.iterations), n_mu,
                  p.sigma * (run.upper - run.lower))
 
 
@@ -492,7 +545,7 @@ def step(run: Run, s: State, t: int) -> None:
     z = run.rng.standard_normal(n_mutants * s.n_mu)
     Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
                         run.params.clamp_mutants)
-    s.X, s.F, s.rank = _next_population(s.X, s.F, Y, run.evaluate(Y), run.pop_size)
+    s.X, s.F, s.C, s.rank = _next_population(s.X, s.F, s.C, Y, *run.evaluate(Y), run.pop_size)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:

@@ -1,6 +1,7 @@
 """The archive library every optimizer shares (docs/optimizers.md section 2).
 
-* :mod:`.dominance`: Pareto dominance, the duplicate rules and the non-dominated merge (2.1);
+* :mod:`.dominance`: Pareto and constraint dominance, the duplicate rules and the
+  non-dominated merge (2.1, 2.5);
 * :mod:`.niche`: Mirjalili's niche archive of MOMVO and MSSA (2.2);
 * :mod:`.grid`: the hypercube grid archive of MOPSO and MOGWO (2.3);
 * :mod:`.wheels`: the Mirjalili and Yarpiz roulette wheels (2.4).

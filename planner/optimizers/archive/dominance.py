@@ -10,12 +10,33 @@ happens to identical objective vectors is the one thing the reference codes disa
 
 and on top of ``"keep"`` the clean variants of the Yarpiz family drop a row that lies within a
 tolerance of an earlier kept row in every objective (:func:`dedupe`).
+
+Every row also carries its total constraint violation ``cv >= 0`` (0: feasible).  Under
+constraint domination (Deb 2000, section 2.5; the clean variants) less violation wins and equal
+violation falls back to Pareto dominance, so an archive is feasible as soon as any feasible
+point was offered to it.  Without it the optimizer passes ``cv = 0`` for every row, and every
+function here reduces to plain Pareto dominance, bit for bit.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
+
+from configmodel import Validated, param
+
+
+@dataclass(frozen=True)
+class ConstraintParams(Validated):
+    """The dominance rule, part of every optimizer's parameters."""
+
+    constraint_domination: bool = param(
+        False, doc="Deb's constraint domination in every archive and selection (section 2.5): "
+        "less total violation wins, equal violation falls back to Pareto dominance; off, the "
+        "optimizer sees the penalised objectives only, as the paper's codes do")
+
 
 DUPLICATES = ("keep", "first", "drop")  # a rule's position is its code in the kernels
 KEEP_EVERY_COPY = -1.0  # the tolerance that means "no tolerance rule" in the kernels
@@ -33,6 +54,16 @@ def dominates(a, b):
         if a[k] < b[k]:
             lt = True
     return le and lt
+
+
+@njit(cache=True, inline="always")
+def constrained_dominates(a, ca, b, cb):
+    """``a`` (violation ``ca``) constraint-dominates ``b`` (``cb``): a feasible point beats an
+    infeasible one and of two infeasible ones the less violating wins (Deb 2000); equal
+    violation, both feasible in particular, is decided by Pareto dominance."""
+    if ca != cb:
+        return ca < cb
+    return dominates(a, b)
 
 
 @njit(cache=True)
@@ -98,10 +129,33 @@ def nondominated(F, mode):
     return mask
 
 
-def nondominated_mask(F: np.ndarray, duplicates: str = "keep") -> np.ndarray:
-    """:func:`nondominated` for any array-like, with the duplicate rule by name."""
+@njit(cache=True)
+def constrained_nondominated(F, cv, mode):
+    """Mask of the rows no other row constraint-dominates: the non-dominated rows (duplicate
+    rule ``mode``) among those of the least violation, which are the feasible rows whenever
+    there is one.  When every row has the same violation (all feasible) this is
+    :func:`nondominated` of F itself."""
+    n = F.shape[0]
+    least = np.inf
+    for i in range(n):
+        least = min(least, cv[i])
+    sel = np.flatnonzero(cv == least)
+    if sel.shape[0] == n:
+        return nondominated(F, mode)
+    mask = np.zeros(n, dtype=np.bool_)
+    mask[sel[nondominated(F[sel], mode)]] = True
+    return mask
+
+
+def nondominated_mask(F: np.ndarray, duplicates: str = "keep",
+                      cv: np.ndarray | None = None) -> np.ndarray:
+    """:func:`nondominated` for any array-like, with the duplicate rule by name; with ``cv``,
+    under constraint domination (:func:`constrained_nondominated`)."""
     F = np.ascontiguousarray(np.atleast_2d(F), dtype=np.float64)
-    return nondominated(F, DUPLICATES.index(duplicates))
+    if cv is None:
+        return nondominated(F, DUPLICATES.index(duplicates))
+    cv = np.ascontiguousarray(cv, dtype=np.float64)
+    return constrained_nondominated(F, cv, DUPLICATES.index(duplicates))
 
 
 @njit(cache=True)
@@ -139,17 +193,19 @@ def dedupe(F, tol):
 
 
 @njit(cache=True)
-def merge(XA, FA, X, F, mode, tol):
-    """The archive after offering it ``(X, F)``: the non-dominated rows of ``[FA; F]`` under
-    the duplicate rule ``mode``, then, when ``tol >= 0``, without rows within ``tol`` of an
-    earlier kept one.  Rows keep their order, archive rows first, so existing members win.
+def merge(XA, FA, CA, X, F, C, mode, tol):
+    """The archive after offering it ``(X, F)`` of violations ``C``: the rows of ``[FA; F]``
+    no other row constraint-dominates, under the duplicate rule ``mode``, then, when
+    ``tol >= 0``, without rows within ``tol`` of an earlier kept one.  Rows keep their order,
+    archive rows first, so existing members win; each keeps its violation for the next merge.
 
     An archive is always free of such near copies, so the tolerance rule only ever removes
     new points (the reference codes' order of checks).
     """
     Xc = np.concatenate((XA, X))
     Fc = np.concatenate((FA, F))
-    sel = np.flatnonzero(nondominated(Fc, mode))
+    Cc = np.concatenate((CA, C))
+    sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
     if tol >= 0.0:
         sel = sel[dedupe(Fc[sel], tol)]
-    return Xc[sel], Fc[sel]
+    return Xc[sel], Fc[sel], Cc[sel]

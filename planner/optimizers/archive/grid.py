@@ -21,12 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import param
 from planner.optimizers.archive import dominance, wheels
 
 
 @dataclass(frozen=True)
-class GridParams(Validated):
+class GridParams(dominance.ConstraintParams):
     """The grid archive's parameters, part of MOPSO's and MOGWO's (``nGrid``, which counts
     edges differently in the two, is each algorithm's own)."""
 
@@ -209,25 +209,27 @@ def delete(cells, n_remove, form, pressure, u):
 
 
 @njit(cache=True)
-def merge(XA, FA, grid, X, F, tol, alpha, regrid):
-    """Archive and new points merged (copies kept, or dropped within ``tol >= 0``) and indexed:
-    on a grid rebuilt from the merged archive when ``regrid``, else on ``grid`` as it is.
-    Returns the archive, its cells and the grid."""
-    XA, FA = dominance.merge(XA, FA, X, F, 0, tol)
+def merge(XA, FA, CA, grid, X, F, C, tol, alpha, regrid):
+    """Archive and new points (violations ``CA``, ``C``) merged (copies kept, or dropped
+    within ``tol >= 0``; :func:`dominance.merge`) and indexed: on a grid rebuilt from the
+    merged archive when ``regrid``, else on ``grid`` as it is.  Returns the archive, its
+    violations, its cells and the grid."""
+    XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, 0, tol)
     if regrid:
         grid = edges(FA, grid.shape[1], alpha)
-    return XA, FA, index(FA, grid), grid
+    return XA, FA, CA, index(FA, grid), grid
 
 
 @njit(cache=True)
-def shrink(XA, FA, cells, grid, n_remove, form, pressure, u, alpha, reindex):
+def shrink(XA, FA, CA, cells, grid, n_remove, form, pressure, u, alpha, reindex):
     """The archive after ``n_remove`` grid deletions, with a grid rebuilt from the survivors;
     with ``reindex`` their cells are recomputed on it, otherwise they keep the old ones."""
     alive = delete(cells, n_remove, form, pressure, u)
     XA = XA[alive]
     FA = FA[alive]
+    CA = CA[alive]
     cells = cells[alive]
     grid = edges(FA, grid.shape[1], alpha)
     if reindex:
         cells = index(FA, grid)
-    return XA, FA, cells, grid
+    return XA, FA, CA, cells, grid

@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from configmodel import Validated, param
+from configmodel import param
 from planner.optimizers.archive import wheels
-from planner.optimizers.archive.dominance import DUPLICATES
+from planner.optimizers.archive.dominance import DUPLICATES, ConstraintParams
 
 
 @dataclass(frozen=True)
-class NicheParams(Validated):
+class NicheParams(ConstraintParams):
     """The niche archive's parameters, part of MOMVO's and MSSA's."""
 
     archive_size: int = param(100, range=(1, 100_000), doc="archive capacity")
