@@ -12,6 +12,7 @@ quirks, kernels, quality on ZDT1) is tested in each algorithm's own file.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 import pytest
@@ -321,3 +322,81 @@ def test_parameters_by_name(name, given):
         assert res.params[key] == value
     assert len(res.X) <= given.get(CAPACITY.get(name), 20)
     assert dataclasses.replace(parameters(name), **given) == parameters(name, given=given)
+
+
+# ------------------------------------------------------------------------------------------
+# constraint domination (section 2.5) on a small feasible region
+
+
+def banded(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ZDT1 feasible only where x_1 is in [0.58, 0.62] and every other x_i <= 0.05 (0.2 % of
+    the square at d = 2), as ``(phi, cv)`` the way the waypoint problem answers: cv the summed
+    violations, phi ZDT1 plus the weak penalty 10 cv^2, whose front reaches outside the region
+    (a penalty-only archive keeps infeasible members)."""
+    U = np.clip(X, 0.0, 1.0)
+    cv = (np.maximum(np.abs(U[:, 0] - 0.6) - 0.02, 0.0)
+          + np.maximum(U[:, 1:] - 0.05, 0.0).sum(axis=1))
+    return zdt1(X) + 10.0 * cv[:, None] ** 2, cv
+
+
+class LeastViolation:
+    """:func:`banded`, noting the least violation of every point it was asked to evaluate."""
+
+    def __init__(self):
+        self.least = np.inf
+
+    def __call__(self, X):
+        F, cv = banded(X)
+        self.least = min(self.least, float(cv.min()))
+        return F, cv
+
+
+def check_constrained_archive(res, fun: LeastViolation):
+    """The promise of section 2.5: the archive is the non-dominated set of the least violating
+    points evaluated, so it is feasible whenever any evaluated point was."""
+    F, cv = banded(res.X)
+    np.testing.assert_array_equal(F, res.F)  # X and F stay paired
+    assert len(res.F) >= 1 and np.all(cv == fun.least)
+    assert O.nondominated_mask_general(res.F).all()
+
+
+@pytest.mark.parametrize("name", ALGORITHMS)
+def test_clean_archives_are_feasible_once_a_feasible_point_was_evaluated(name):
+    fun = LeastViolation()
+    res = run(name, "clean", fun)
+    assert fun.least == 0.0  # 5000 evaluations find the region
+    check_constrained_archive(res, fun)
+    reference = banded(run(name, "reference", banded).X)[1]
+    assert np.any(reference > 0)  # the penalty alone keeps infeasible members
+
+
+@pytest.mark.parametrize("name", ALGORITHMS)
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), pop=st.integers(2, 30), iters=st.integers(1, 15),
+       cap=st.integers(1, 15), d=st.sampled_from([2, 3]))
+def test_clean_archives_hold_the_least_violation_seen(name, seed, pop, iters, cap, d):
+    params = {CAPACITY[name]: cap} if name in CAPACITY else {}
+    fun = LeastViolation()
+    res = run(name, "clean", fun, d=d, pop=pop, iters=iters, seed=seed, **params)
+    check_constrained_archive(res, fun)
+    assert res.n_evals == pop * iters
+
+
+# sha256 of X, F and n_evals of each reference run of test_reference_variants_ignore_the_violation,
+# made on main 89dcf72 (before constraint domination) with the penalised objective banded(X)[0]
+BANDED_REFERENCE = {
+    "momvo": "f5c85f3f3bec17815e0d059759a872a8bab6aa95ab024e16c37db0048a407c62",
+    "mssa": "ee149e0356d02177a6066142f82737e876b74de66fe8e7a55f267fed9ff5cb4c",
+    "mogwo": "5755daf2056dddee7e5fa164100f0a075ebbe06c0e62aecac60116a09fd71235",
+    "mopso": "17381075b0c9e5ff3a3501883a934849c39cf813748f90f48962122155f1f298",
+    "nsga2": "ee24248e9a67886aa0cc3b967c6efbb29e48080c6cd455da760e2387e8f00db0",
+}
+
+
+@pytest.mark.parametrize("name", ALGORITHMS)
+def test_reference_variants_ignore_the_violation(name):
+    """The reference variants see the penalised objectives only, as the paper's codes do: the
+    same runs as before the objective could return a violation, bit for bit."""
+    res = run(name, "reference", banded, pop=30, iters=40, seed=2)
+    digest = hashlib.sha256(res.X.tobytes() + res.F.tobytes() + str(res.n_evals).encode())
+    assert digest.hexdigest() == BANDED_REFERENCE[name]
