@@ -19,6 +19,8 @@ from planner.optimizers.archive import DUPLICATES, dominance, nondominated_mask
 from planner.optimizers.driver import Evaluator
 from planner.optimizers.mopso import _update_pbest
 from planner.optimizers.nsga2 import _constrained_fronts, _survive
+from planner.reference_front import first_step_problem
+from planner.world import find_scenario
 
 VIOLATION = st.one_of(st.just(0.0), st.sampled_from([0.25, 0.5, 1.0, 3.0]),
                       st.floats(0.0, 2.0, allow_nan=False, allow_infinity=False))
@@ -197,3 +199,19 @@ def test_an_objective_with_no_violation_is_the_unconstrained_objective(name, var
             for f in (fun, lambda X: (fun(X), np.zeros(len(X))))]
     assert runs[0].X.tobytes() == runs[1].X.tobytes()
     assert runs[0].F.tobytes() == runs[1].F.tobytes()
+
+
+# ------------------------------------------------------------------------------------------
+# the waypoint problem
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_clean_first_step_of_scenario_5_is_feasible(name):
+    """Scenario 5's first step, the hardest: its feasible front is two points, and under the
+    penalty alone most archives ended just inside the margin (benchmarks/
+    first_step_feasibility.py).  Constraint domination makes every clean archive feasible."""
+    pb = first_step_problem(find_scenario("s5"))
+    for seed in range(3):
+        res = minimize(name, pb, pb.lower, pb.upper, pop_size=50, iterations=100,
+                       rng=np.random.default_rng(seed), variant="clean")
+        assert pb.evaluate(res.X).feasible.all()

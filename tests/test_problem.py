@@ -62,3 +62,17 @@ def test_constraint_normalisation_and_feasibility():
     assert np.all(ev.phi[ev.feasible] == ev.f[ev.feasible])
     assert np.all(ev.phi[~ev.feasible] > ev.f[~ev.feasible])
     assert problem(goal_leg=True).evaluate(U).g.shape == (200, 2 * sc.n_obstacles)
+
+
+@pytest.mark.parametrize("constraint", ["swept", "paper"])
+def test_the_optimizer_sees_phi_and_the_total_violation(constraint):
+    """``problem(U)`` is the objective protocol of planner.optimizers.minimize: (phi, cv), cv
+    the sum of the positive g, 0 exactly where the point is feasible (docs/optimizers.md 2.5)."""
+    pb = problem(constraint=constraint, goal_leg=True)
+    U = np.random.default_rng(2).random((300, 2))
+    ev = pb.evaluate(U)
+    phi, cv = pb(U)
+    np.testing.assert_array_equal(phi, ev.phi)
+    np.testing.assert_allclose(cv, [sum(max(0.0, g) for g in row) for row in ev.g], rtol=1e-15)
+    np.testing.assert_array_equal(cv == 0, ev.feasible)
+    assert ev.feasible.any() and not ev.feasible.all()
