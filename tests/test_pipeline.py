@@ -245,9 +245,11 @@ def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(serial_st
     seen: list[str] = []
     deadline = time.time() + 120
     first = out / "tables/missions/scenario=s1/algorithm=momvo"
+    scanned = 0.0
     while time.time() < deadline:
-        if not seen:  # scanning /proc is slow on a loaded machine: only until Ray shows up
+        if time.time() - scanned > 1.0:  # scanning /proc is slow on a loaded machine
             seen += _listeners(_descendants(proc.pid))
+            scanned = time.time()
         if first.exists() and any(first.glob("*.parquet")):
             break
         time.sleep(0.05)
