@@ -109,15 +109,20 @@ class Flight:
         return self.pos_km[self.t_s <= t + 1e-9]
 
 
-def clearance_km(flight: Flight, scenario: Mapping) -> np.ndarray:
-    """Distance from the drone to the nearest obstacle surface at every logged time (km)."""
+def obstacle_clearance_km(t_s: np.ndarray, pos_km: np.ndarray, scenario: Mapping) -> np.ndarray:
+    """(n, m): distance from the drone at each time to each obstacle's surface (km)."""
     c0 = np.asarray(scenario["center_km"], dtype=float)
     v = np.asarray(scenario["velocity_kmps"], dtype=float)
     a = np.asarray(scenario["accel_kmps2"], dtype=float)
-    t = flight.t_s[:, None, None]
+    t = np.asarray(t_s, dtype=float)[:, None, None]
     centers = c0[None] + v[None] * t + 0.5 * a[None] * t**2  # (n, m, 3)
-    gap = np.linalg.norm(flight.pos_km[:, None, :] - centers, axis=2)
-    return np.min(gap - np.asarray(scenario["radius_km"], dtype=float)[None], axis=1)
+    gap = np.linalg.norm(pos_km[:, None, :] - centers, axis=2)
+    return gap - np.asarray(scenario["radius_km"], dtype=float)[None]
+
+
+def clearance_km(flight: Flight, scenario: Mapping) -> np.ndarray:
+    """Distance from the drone to the nearest obstacle surface at every logged time (km)."""
+    return np.min(obstacle_clearance_km(flight.t_s, flight.pos_km, scenario), axis=1)
 
 
 _U, _V = np.meshgrid(np.linspace(0, 2 * np.pi, 18), np.linspace(0, np.pi, 10))

@@ -14,10 +14,14 @@ The pieces, one job each:
   inventory     what the store holds (read by the caller)
   clean_study   the ranking beside the clean study's
   errata        the paper's errata and the checks on its own tables
+  agreement     the cells of Tables 3-10 where we and the paper disagree
+  replay        every mission as the HTML report's viewer replays it
+  convergence   the convergence curves, when the store has them
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,10 +29,13 @@ import duckdb
 import pandas as pd
 
 from analysis import figures
+from analysis.agreement import Agreement, agreement
 from analysis.claims import paper_claims
+from analysis.convergence import Convergence, convergence
 from analysis.formatting import alg_order
 from analysis.inventory import Inventory
 from analysis.queries import QueryFailure, try_sql
+from analysis.replay import Replay, replay
 from analysis.significance import (
     CriterionTests,
     RankAnalysis,
@@ -44,6 +51,15 @@ QUERIES = ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "scores", "runs
            "front_runs", "mean_case", "z_fluctuation", "outcomes")
 
 
+@dataclass(frozen=True)
+class CdDiagram:
+    """A critical-difference diagram: mean ranks, the Nemenyi CD, the groups it joins."""
+
+    mean_ranks: dict[str, float]
+    cd: float
+    groups: list[tuple[int, int]]  # index spans of the ascending mean ranks (figures.cd_groups)
+
+
 @dataclass(frozen=True, eq=False)
 class Results:
     """Everything the report shows, computed from the store."""
@@ -57,11 +73,30 @@ class Results:
     figures: list[figures.FigureFile]
     no_scenarios: bool  # no manifest: Figs. 4-9 and the animation are left out
     outcomes: pd.DataFrame | None  # successes and collisions per scenario x algorithm
+    agreement: dict[str, Agreement]  # by table name
+    runs: pd.DataFrame | None  # the `runs` query: one row per mission (box plots)
+    front_runs: pd.DataFrame | None  # the `front_runs` query: first-step indicators per mission
+    cd: dict[str, CdDiagram]  # by criterion, those with a Friedman result
+    replay: Replay | None  # None when not asked for (report.md alone needs none)
+    convergence: Convergence | None  # None until a store has a `convergence` view
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
-            gif_frames: int) -> Results:
-    """Run the queries and every test on them, build the tables, findings and figures."""
+            gif_frames: int = 0, with_replay: bool = True,
+            phases: dict[str, float] | None = None) -> Results:
+    """Run the queries and every test on them, build the tables, findings and figures.
+
+    gif_frames = 0 draws no animation; with_replay reads every mission for the viewer;
+    `phases`, if given, receives the wall seconds of "statistics", "figures" and "replay".
+    """
+    clock = [time.perf_counter()]
+
+    def lap(name: str) -> None:
+        now = time.perf_counter()
+        if phases is not None:
+            phases[name] = now - clock[0]
+        clock[0] = now
+
     q, failures = try_sql(con, QUERIES)
     analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"], q["table4_hv"])}
     levels = run_levels(q["runs"], q["front_runs"])
@@ -70,14 +105,25 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     claims = paper_claims(q["table3_ms"], q["table4_hv"], q["table5_c"], q["table6_pl_et"],
                           q["z_fluctuation"], analyses, missions)
     scenarios = inv.scenarios()
-    figs = _figures(con, scenarios, q, analyses, figures_dir, gif_frames)
-    return Results(failures, analyses, all_criterion_tests(analyses, levels), tables, skipped,
-                   findings(q, analyses, levels, claims, inv.partial), figs, not scenarios,
-                   q["outcomes"])
+    cd = {key: CdDiagram(ra.mean_ranks(), ra.cd, figures.cd_groups(
+              sorted(ra.mean_ranks().values()), ra.cd))
+          for key in ("path_length", "elapsed_time", "flight_time", "hv", "ms")
+          if (ra := analyses[key]).result is not None}
+    tests = all_criterion_tests(analyses, levels)
+    found = findings(q, analyses, levels, claims, inv.partial)
+    agreed = {t.name: agreement(t) for t in tables}
+    lap("statistics")
+    figs = _figures(con, scenarios, q, cd, figures_dir, gif_frames)
+    lap("figures")
+    rp = replay(con, scenarios) if with_replay else None
+    curves = convergence(con)
+    lap("replay")
+    return Results(failures, analyses, tests, tables, skipped, found, figs, not scenarios,
+                   q["outcomes"], agreed, q["runs"], q["front_runs"], cd, rp, curves)
 
 
 def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
-             q: dict[str, pd.DataFrame | None], an: dict[str, RankAnalysis], out: Path,
+             q: dict[str, pd.DataFrame | None], cd: dict[str, CdDiagram], out: Path,
              gif_frames: int) -> list[figures.FigureFile]:
     """Figs. 3-10 and the animation from the query results and the rank analyses."""
     mc = q["mean_case"]
@@ -91,6 +137,6 @@ def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
             runs[col] = {s: {a: g.loc[g["algorithm"] == a, col].to_numpy(dtype=float)
                              for a in alg_order(g["algorithm"])}
                          for s, g in q["runs"].groupby("scenario")}
-    cd = {key: (an[key].mean_ranks(), an[key].cd) for key in ("path_length", "elapsed_time")
-          if an[key].result is not None}
-    return figures.build_figures(con, scenarios, mean_case, runs, cd, out, gif_frames)
+    drawn = {key: (d.mean_ranks, d.cd) for key, d in cd.items()
+             if key in ("path_length", "elapsed_time")}
+    return figures.build_figures(con, scenarios, mean_case, runs, drawn, out, gif_frames)

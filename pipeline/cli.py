@@ -193,10 +193,11 @@ def _index(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from pipeline.report import build_report
+    from pipeline.report import GIF_FRAMES, build_report
 
-    built = build_report(Path(args.dir))  # a missing or empty folder raises ConfigError
-    print(f"report: {built.path} ({built.status})")
+    # a missing or empty folder raises ConfigError
+    built = build_report(Path(args.dir), gif_frames=GIF_FRAMES if args.gif else 0)
+    print(f"report: {built.path} and {built.html.name} ({built.status})")
     return 0
 
 
@@ -253,8 +254,11 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("dir", nargs="?", default="results", help="folder of studies (default "
                    "results)")
     x.set_defaults(func=_index)
-    p = sub.add_parser("report", help="build DIR/report/ (report.md, tables, figures)")
+    p = sub.add_parser("report", help="build DIR/report/ (report.md, report.html, tables, "
+                       "figures)")
     p.add_argument("dir", help="study folder")
+    p.add_argument("--gif", action="store_true",
+                   help="also draw the animated GIF of a mission (most of the build time)")
     p.set_defaults(func=_report)
     from pipeline.scenarios_cli import register  # scenarios generate | show | list
 

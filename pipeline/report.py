@@ -1,11 +1,14 @@
-"""`python -m pipeline report DIR`: DIR/report/ with Tables 3-10, the statistics, the figures
-and report.md, built from the store alone.
+"""`python -m pipeline report DIR`: DIR/report/ with Tables 3-10, the statistics, the figures,
+report.md and report.html, built from the store alone.
 
 This module reads and writes; analysis computes and renders. It derives the `metrics` and
 `coverage` tables (pipeline.derived, which also rebuilds the catalog), reads what the store
-holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders with
-analysis.markdown and writes every table as CSV and Markdown under DIR/report/tables/. The
-report is written to a temporary folder and swapped in, so a failed build leaves the old one.
+holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders the one
+computed Results twice, with analysis.markdown (report.md) and analysis.html (report.html, one
+offline file with the mission viewer), and writes every table as CSV and Markdown under
+DIR/report/tables/. The animated GIF is drawn only when asked for (`--gif`): it is most of the
+build time and the HTML viewer replays every mission. The report is written to a temporary
+folder and swapped in, so a failed build leaves the old one.
 
 A missing folder, or one with neither a manifest nor a mission, is a ConfigError (the CLI's
 one line, exit 2). A partial store builds what it can: the missing missions are named and every
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +27,7 @@ from pathlib import Path
 import duckdb
 
 from analysis.clean_study import CleanComparison, compare
+from analysis.html import report_html
 from analysis.inventory import Inventory, status_line
 from analysis.markdown import report_md, table_md
 from analysis.queries import run_sql
@@ -76,18 +81,36 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
     return compare(here, mission_analyses(scores), store.read_manifest(clean) or {})
 
 
+GIF_FRAMES = 96  # frames of the animation `--gif` draws
+
+
 @dataclass(frozen=True)
 class Built:
     path: Path  # DIR/report/report.md
     status: str  # one line: complete, or how many missions are missing
+    phases: dict[str, float]  # wall seconds per phase of the build, in order (benchmarks)
+
+    @property
+    def html(self) -> Path:
+        return self.path.with_name("report.html")
 
 
-def build_report(root: Path, gif_frames: int = 96) -> Built:
-    """Build DIR/report/ (report.md, tables/, figures/) from the store.
+def build_report(root: Path, gif_frames: int = 0) -> Built:
+    """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
+    gif_frames > 0 also draws the animation with that many frames.
 
     Raises ConfigError for a missing folder or one that holds no study at all.
     """
     root = Path(root)
+    phases: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        phases[name] = now - clock
+        clock = now
+
     inv = read_inventory(root)
     final = root / REPORT
     tmp = root / f".{REPORT}.tmp"
@@ -96,12 +119,14 @@ def build_report(root: Path, gif_frames: int = 96) -> Built:
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
+    lap("derive")
     if inv.present:
         con = connect(root)
         try:
-            res = compute(con, inv, tmp / "figures", gif_frames)
+            res = compute(con, inv, tmp / "figures", gif_frames, phases=phases)
         finally:
             con.close()
+        clock = time.perf_counter()
         tables = tmp / "tables"
         for t in res.tables:
             tables.mkdir(exist_ok=True)
@@ -109,6 +134,9 @@ def build_report(root: Path, gif_frames: int = 96) -> Built:
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
     (tmp / "report.md").write_text(report_md(inv, res, clean), encoding="utf-8")
+    lap("markdown")
+    (tmp / "report.html").write_text(report_html(inv, res, clean), encoding="utf-8")
+    lap("html")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
-    return Built(final / "report.md", status_line(inv))
+    return Built(final / "report.md", status_line(inv), phases)

@@ -76,6 +76,22 @@ def outcome_lines(res: Results) -> list[str]:
             md_table(header, rows), ""]
 
 
+def method_lines() -> list[str]:
+    """How the numbers are made (section 8): fronts, normalisation, C, statistics, ET."""
+    return [
+        "- Fronts: the final archive at planning step 1, feasible members only, raw "
+        "(f1, f2), exact duplicates dropped, non-dominated only (docs/analysis.md).",
+        "- HV and IGD+ are normalised with the ideal and nadir of the scenario's pooled "
+        "reference front (every algorithm and run in the store), so they shift when "
+        "missions are added; MS (Table 3) is in raw units.",
+        "- C(A, B) pairs run i of A with run i of B; undefined (NULL) when B is empty.",
+        "- STD is the sample standard deviation. Ranks: 1 = best, ties averaged. The "
+        "Friedman blocks are the scenarios; the post hoc tests are Fisher's LSD on rank "
+        f"sums (the paper's), Nemenyi and Holm (Derrac z-test), all at alpha = {paper.ALPHA}.",
+        "- ET = mission_time_wall_s = simulated flight time + measured planning time; it "
+        "depends on the machine, the flight time does not."]
+
+
 def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str | None) -> str:
     """report.md; with no results (no complete mission) only the store's status."""
     name = (inv.manifest or {}).get("study", inv.root.name)
@@ -109,16 +125,5 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
             *[f"{i}. {e}" for i, e in enumerate(ERRATA, start=1)], "",
             "Computed from the paper's own tables (analysis/paper.py):", "",
             *[f"- {line}" for line in paper_checks()], ""]
-    out += ["## 8. Method", "",
-            "- Fronts: the final archive at planning step 1, feasible members only, raw "
-            "(f1, f2), exact duplicates dropped, non-dominated only (docs/analysis.md).",
-            "- HV and IGD+ are normalised with the ideal and nadir of the scenario's pooled "
-            "reference front (every algorithm and run in the store), so they shift when "
-            "missions are added; MS (Table 3) is in raw units.",
-            "- C(A, B) pairs run i of A with run i of B; undefined (NULL) when B is empty.",
-            "- STD is the sample standard deviation. Ranks: 1 = best, ties averaged. The "
-            "Friedman blocks are the scenarios; the post hoc tests are Fisher's LSD on rank "
-            f"sums (the paper's), Nemenyi and Holm (Derrac z-test), all at alpha = {paper.ALPHA}.",
-            "- ET = mission_time_wall_s = simulated flight time + measured planning time; it "
-            "depends on the machine, the flight time does not.", ""]
+    out += ["## 8. Method", "", *method_lines(), ""]
     return "\n".join(out) + "\n"

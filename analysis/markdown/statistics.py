@@ -37,10 +37,8 @@ def friedman_lines(ra: RankAnalysis, paper_ff: float | None = None,
     return lines
 
 
-def run_level_table(ct: CriterionTests) -> str:
-    """Per scenario H, p and the best algorithm's A12 against each other one."""
-    if not ct.scenarios:
-        return "No run-level test could be run."
+def run_level_rows(ct: CriterionTests) -> tuple[list[str], list[list[str]]]:
+    """Per scenario H, p and the best algorithm's A12 against each other one: header, rows."""
     header = ["scenario", "runs per algorithm", "Kruskal-Wallis H", "p",
               *[f"{paper.label(ct.best)} vs {paper.label(o)}: A12" for o in ct.others]]
     rows = []
@@ -50,7 +48,32 @@ def run_level_table(ct: CriterionTests) -> str:
                 f"{v.a12:.2f}{'*' if v.significant else ''} (p_Holm {v.p_holm:.3g})"
                 for v in sr.versus]
         rows.append(row)
-    return md_table(header, rows)
+    return header, rows
+
+
+def run_level_table(ct: CriterionTests) -> str:
+    if not ct.scenarios:
+        return "No run-level test could be run."
+    return md_table(*run_level_rows(ct))
+
+
+def holm_line(ct: CriterionTests) -> str | None:
+    """Holm against the control (Derrac z-test), or None without a Friedman result."""
+    if ct.holm is None:
+        return None
+    h, ra = ct.holm, ct.analysis
+    return (f"Holm against {paper.label(ct.control)} (Derrac z-test): "
+            + ", ".join(f"{paper.label(a)} p_Holm {h.p_holm[i]:.3g}"
+                        f"{' (significant)' if h.significant[i] else ''}"
+                        for i, a in enumerate(ra.algorithms) if a != ct.control) + ".")
+
+
+def run_level_caption(ct: CriterionTests) -> str:
+    best = paper.label(ct.best)
+    return (f"Run level, per scenario: Kruskal-Wallis, then Mann-Whitney of {best} against "
+            f"each other algorithm (Holm over all pairs of the scenario); A12 = P({best} > "
+            f"other), {'above' if ct.run_level.quantity.higher_better else 'below'} 0.5 "
+            "favours it; * significant.")
 
 
 def statistics_section(tests: Sequence[CriterionTests]) -> list[str]:
@@ -60,19 +83,10 @@ def statistics_section(tests: Sequence[CriterionTests]) -> list[str]:
         ra, rl = ct.analysis, ct.run_level
         out += [f"### {SECTION_TITLES[ct.key]}", "",
                 *[f"- {line}" for line in friedman_lines(ra, *paper_ff_lsd(ct.key))]]
-        if ct.holm is not None:
-            h = ct.holm
-            out.append(f"- Holm against {paper.label(ct.control)} (Derrac z-test): "
-                       + ", ".join(f"{paper.label(a)} p_Holm {h.p_holm[i]:.3g}"
-                                   f"{' (significant)' if h.significant[i] else ''}"
-                                   for i, a in enumerate(ra.algorithms) if a != ct.control)
-                       + ".")
-        best = paper.label(ct.best)
-        out += ["", f"Run level, per scenario: Kruskal-Wallis, then Mann-Whitney of "
-                f"{best} against each other algorithm (Holm over all "
-                f"pairs of the scenario); A12 = P({best} > other), "
-                f"{'above' if rl.quantity.higher_better else 'below'} 0.5 favours it; * "
-                "significant.", "", run_level_table(ct), ""]
+        holm = holm_line(ct)
+        if holm is not None:
+            out.append(f"- {holm}")
+        out += ["", run_level_caption(ct), "", run_level_table(ct), ""]
         for s, why in rl.skipped.items():
             out.append(f"- {s}: no run-level test ({why}).")
     return out

@@ -1,0 +1,142 @@
+"""report.html: the sections in order, then the template filled with the styles, the data
+and the scripts, every byte inside the file (no request leaves the page)."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from functools import cache
+from pathlib import Path
+
+from analysis import paper
+from analysis.clean_study import CleanComparison
+from analysis.errata import ERRATA, paper_checks
+from analysis.html import statistics, viewer
+from analysis.html.markup import blocks, esc, json_script, row, table, tag
+from analysis.html.tables import section as table_section
+from analysis.inventory import Inventory
+from analysis.markdown.cells import quote
+from analysis.markdown.findings import criterion_lines, front_lines, time_line
+from analysis.markdown.report import clean_lines, method_lines, notes
+from analysis.markdown.store import provenance_lines, status_lines
+from analysis.results import Results
+
+ASSETS = Path(__file__).resolve().parent / "assets"
+# The page's own scripts, in load order: helpers first, the start-up last.
+SCRIPTS = ("base.js", "tables.js", "stats.js", "viewer.js", "main.js")
+VERDICT_CLASS = {"holds": "holds", "partly": "partly", "does not hold": "fails"}
+
+
+@cache
+def plotly_bundle() -> str:
+    """plotly.js as shipped inside the pinned `plotly` package (nothing fetched at run time)."""
+    spec = importlib.util.find_spec("plotly")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("the plotly package is not installed (pyproject.toml lists it)")
+    path = Path(next(iter(spec.submodule_search_locations))) / "package_data" / "plotly.min.js"
+    return path.read_text(encoding="utf-8")
+
+
+def _asset(name: str) -> str:
+    return (ASSETS / name).read_text(encoding="utf-8")
+
+
+def _section(ident: str, title: str, body: str) -> str:
+    return tag("section", tag("h2", esc(title)) + body, id=ident)
+
+
+def _verdict(res: Results) -> str:
+    f = res.findings
+    lines = (["> Built from a partial store (section 2): the verdict below covers the missions "
+              "present only.", ""] if f.partial else [])
+    for c in f.criteria:
+        lines += criterion_lines(c) + [""]
+    if f.time is not None:
+        lines += [time_line(f.time), ""]
+    lines += ["**Front quality at the first step** (Tables 3-5):", "", *front_lines(f.fronts)]
+    claims = table(["claim", "verdict", "evidence"],
+                   (row([tag("td", esc(c.claim)),
+                         tag("td", esc(c.verdict), class_=VERDICT_CLASS.get(c.verdict, "na")),
+                         tag("td", esc(c.evidence))]) for c in f.claims), name="claims")
+    return blocks(lines) + tag("h3", "The paper's claims against our numbers") + claims
+
+
+def _tables(res: Results) -> str:
+    intro = ["Every column of `tables/<name>.csv`; the paper's value stands right after ours "
+             "(`paper_*`, shaded) and cells where the two disagree are marked. Click a heading "
+             "to sort; type in the box to filter the rows. Tables 3-5: the paper names no "
+             "scenario, so its values stand beside our scenario 1.", "", *quote(notes(res))]
+    return blocks(intro) + "".join(table_section(t, res.agreement[t.name]) for t in res.tables)
+
+
+def _statistics(res: Results) -> str:
+    return (statistics.tests_html(res.tests)
+            + tag("h3", "Runs per scenario (box plots)")
+            + tag("div", "", id="boxes", class_="plots")
+            + tag("h3", "Critical-difference diagrams (Nemenyi)")
+            + tag("div", "", id="cd", class_="plots")
+            + tag("h3", "Convergence curves")
+            + tag("div", blocks([
+                "No `convergence` view in this store: the curves (median and quartiles over "
+                "the runs per iteration) appear here once a study records them."]),
+                id="convergence", class_="plots"))
+
+
+def _viewer(res: Results) -> str:
+    rp = res.replay
+    if rp is None or not rp.scenarios:
+        return blocks(["The viewer needs the manifest's scenarios (start, goal, obstacles); "
+                       "this store has none."])
+    hz = f"{rp.hz:g} Hz"
+    return (_asset("viewer.html").replace("{{hz}}", esc(hz))
+            + tag("h3", "Every mission of the store (click a row to replay it)")
+            + viewer.missions_table(rp))
+
+
+def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | None) -> str:
+    name = (inv.manifest or {}).get("study", inv.root.name)
+    head = tag("header", tag("h1", f"Study report: {esc(name)}")
+               + blocks(quote(status_lines(inv))))
+    store = blocks([f"- {x}" for x in status_lines(inv)] + provenance_lines(inv))
+    if res is None:
+        return head + _section("store", "The store", blocks(
+            ["No complete mission in the store: no table or figure could be built."]) + store)
+    nav = ("verdict:What the study finds", "store:The store", "tables:Tables 3-10",
+           "statistics:Statistics", "missions:Mission viewer", "errata:Errata",
+           "method:Method")
+    links = "".join(tag("a", esc(t), href=f"#{i}") for i, t in (x.split(":") for x in nav))
+    parts = [head, tag("nav", links),
+             _section("verdict", "1. What the study finds", _verdict(res)),
+             _section("store", "2. The store", store),
+             _section("tables", "3. Tables 3-10 (ours beside the paper's)", _tables(res)),
+             _section("statistics", "4. Statistics", _statistics(res)),
+             _section("missions", "5. Mission viewer", _viewer(res))]
+    if clean is not None:
+        parts.append(_section("clean", "6. Paper protocol beside the clean study",
+                              blocks(clean_lines(clean))))
+    errata = tag("ol", "".join(tag("li", blocks([e])) for e in ERRATA))
+    parts.append(_section("errata", "7. The paper's errata (docs/design.md section 5)",
+                          errata + blocks(["Computed from the paper's own tables "
+                                           "(analysis/paper.py):", "",
+                                           *[f"- {x}" for x in paper_checks()]])))
+    parts.append(_section("method", "8. Method", blocks(method_lines())))
+    return "\n".join(parts)
+
+
+def _data(res: Results | None) -> dict:
+    if res is None:
+        return {}
+    out = {"stats": statistics.payload(res), "labels": paper.LABELS}
+    if res.replay is not None and res.replay.scenarios:
+        out["viewer"] = viewer.payload(res.replay)
+    return out
+
+
+def report_html(inv: Inventory, res: Results | None,
+                clean: CleanComparison | str | None) -> str:
+    """The whole page; the same store gives the same bytes (no clock, no random ids)."""
+    name = (inv.manifest or {}).get("study", inv.root.name)
+    parts = {"title": esc(f"Study report: {name}"), "css": _asset("report.css"),
+             "body": _body(inv, res, clean), "data": json_script(_data(res), "report-data"),
+             "plotly": plotly_bundle(), "js": "\n".join(_asset(s) for s in SCRIPTS)}
+    return re.sub(r"\{\{(\w+)\}\}", lambda m: parts[m.group(1)], _asset("page.html"))

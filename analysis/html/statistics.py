@@ -1,0 +1,93 @@
+"""The statistics: per criterion the tests (worded as in report.md), and the data of the box
+plots, the critical-difference diagrams and the convergence curves that assets/stats.js draws."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import pandas as pd
+
+from analysis import paper
+from analysis.convergence import Convergence
+from analysis.formatting import alg_order
+from analysis.html import encode
+from analysis.html.markup import blocks, esc, row, table, tag
+from analysis.markdown.statistics import (
+    SECTION_TITLES,
+    friedman_lines,
+    holm_line,
+    run_level_caption,
+    run_level_rows,
+)
+from analysis.results import CdDiagram, Results
+from analysis.significance import CriterionTests, paper_ff_lsd
+
+# Box plots: (query, column, label, lower is better).
+BOXES = (("runs", "path_length_km", "path length (km)", True),
+         ("runs", "flight_time_s", "flight time (s)", True),
+         ("runs", "mission_time_wall_s", "elapsed time ET (s)", True),
+         ("front_runs", "hv_ref_1_1", "first-step HV, reference (1.1, 1.1)", False),
+         ("front_runs", "ms_diagonal", "first-step MS (diagonal)", False))
+
+
+def criterion_html(ct: CriterionTests) -> str:
+    lines = [f"- {x}" for x in friedman_lines(ct.analysis, *paper_ff_lsd(ct.key))]
+    holm = holm_line(ct)
+    if holm is not None:
+        lines.append(f"- {holm}")
+    lines += [f"- {s}: no run-level test ({why})." for s, why in ct.run_level.skipped.items()]
+    body = blocks(lines)
+    if ct.scenarios:
+        header, rows = run_level_rows(ct)
+        body += table(header, (row(tag("td", esc(c)) for c in r) for r in rows),
+                      name=f"runlevel_{ct.key}", caption=run_level_caption(ct))
+    else:
+        body += tag("p", "No run-level test could be run.")
+    return tag("section", tag("h3", esc(SECTION_TITLES[ct.key])) + body, class_="criterion")
+
+
+def tests_html(tests: Sequence[CriterionTests]) -> str:
+    return "".join(criterion_html(ct) for ct in tests)
+
+
+def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
+    out = []
+    for query, col, label, lower in BOXES:
+        df = frames.get(query)
+        if df is None or df.empty or col not in df:
+            continue
+        series = []
+        for a in alg_order(df["algorithm"]):
+            sub = df[df["algorithm"] == a]
+            series.append({"algorithm": a, "label": paper.label(a),
+                           "scenario": sub["scenario"].tolist(),
+                           "run": sub["run"].astype(int).tolist(),
+                           "value": [encode.number(v) for v in sub[col]]})
+        out.append({"column": col, "label": label, "lowerBetter": lower, "series": series})
+    return out
+
+
+def _cd(key: str, d: CdDiagram) -> dict:
+    order = sorted(d.mean_ranks, key=lambda a: (d.mean_ranks[a], a))  # as cd_groups indexes
+    return {"key": key, "title": SECTION_TITLES[key], "cd": encode.number(d.cd),
+            "algorithms": [paper.label(a) for a in order],
+            "ranks": [encode.number(d.mean_ranks[a]) for a in order],
+            "groups": [list(g) for g in d.groups]}
+
+
+def _convergence(c: Convergence | None) -> dict | None:
+    if c is None:
+        return None
+    df = c.curves
+    return {"x": c.x, "curves": [
+        {"scenario": s, "algorithm": a, "label": paper.label(a), "indicator": ind,
+         "x": g["x"].tolist(), "median": [encode.number(v) for v in g["median"]],
+         "q25": [encode.number(v) for v in g["q25"]],
+         "q75": [encode.number(v) for v in g["q75"]]}
+        for (s, a, ind), g in df.groupby(["scenario", "algorithm", "indicator"], sort=True)]}
+
+
+def payload(res: Results) -> dict:
+    return {"boxes": _boxes({"runs": res.runs, "front_runs": res.front_runs}),
+            "cd": [_cd(k, d) for k, d in res.cd.items()],
+            "convergence": _convergence(res.convergence)}

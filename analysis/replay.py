@@ -1,0 +1,134 @@
+"""Every mission of the store as the mission viewer replays it: `replay(con, scenarios)`.
+
+Per mission: the planned polyline (start plus every step's waypoint, with its planned time),
+the flown trajectory resampled to REPLAY_HZ (the store logs 10 Hz; a page holding every mission
+of a 250-mission study must be smaller), the first-step archive with the member TOPSIS (or the
+fallback) chose, and each obstacle's closest approach measured on the full 10 Hz log, so the
+minimum the viewer marks is the log's, not the resampled curve's. Obstacles move as
+analysis.figures has them: c0 + v t + a t^2 / 2 on the mission's axis.
+
+Columns are read by name and the ones a store lacks are left out (newer stores add some, e.g.
+`missions.success`), so the viewer shows what there is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import duckdb
+import numpy as np
+import pandas as pd
+
+from analysis.derive import FIRST_STEP, MissionKey
+
+REPLAY_HZ = 1.0  # samples per second of the replayed trajectories
+# The mission row the viewer lists, in this order, those the store has.
+MISSION_COLUMNS = ("scenario", "algorithm", "run", "status", "success", "reached_goal",
+                   "path_length_km", "straight_line_km", "flight_time_s", "mission_time_wall_s",
+                   "planned_min_clearance_km", "flown_min_clearance_km", "collisions_flown",
+                   "infeasible_steps", "hold_total_s", "xtrack_max_m")
+STEP_COLUMNS = ("t_s", "x_km", "y_km", "z_km", "feasible", "passed_s", "hold_s", "fallback")
+FRONT_COLUMNS = ("f1", "f2", "feasible", "chosen")
+
+
+@dataclass(frozen=True, eq=False)
+class Track:
+    """A flown trajectory resampled at `hz` from t = 0, plus the final state as the last row."""
+
+    hz: float
+    pos_m: np.ndarray  # (n, 3) at t = i / hz for i < n - 1; the last row at `end_s`
+    end_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class MissionReplay:
+    steps: pd.DataFrame  # the planned waypoints after the start, by step (STEP_COLUMNS present)
+    track: Track | None  # None: no trajectory rows (e.g. a plan-only store)
+    front: pd.DataFrame  # the first-step archive (FRONT_COLUMNS), in member order
+    closest: np.ndarray  # (m, 2): per obstacle the smallest clearance (km) and its time (s)
+
+
+@dataclass(frozen=True, eq=False)
+class Replay:
+    hz: float
+    missions: pd.DataFrame  # one row per mission, MISSION_COLUMNS present in the store
+    scenarios: dict[str, dict]  # the manifest's resolved scenarios the missions fly
+    by_mission: dict[MissionKey, MissionReplay]
+
+
+def _columns(con: duckdb.DuckDBPyConnection, view: str) -> set[str]:
+    return {r[0] for r in con.execute(f"DESCRIBE {view}").fetchall()}
+
+
+def _select(con: duckdb.DuckDBPyConnection, view: str, wanted, where: str = "",
+            order: str = "") -> pd.DataFrame:
+    have = _columns(con, view)
+    cols = ["scenario", "algorithm", "run", *[c for c in wanted if c in have
+                                              and c not in ("scenario", "algorithm", "run")]]
+    sql = f"SELECT {', '.join(cols)} FROM {view} {where} ORDER BY scenario, algorithm, run"
+    return con.execute(sql + (f", {order}" if order else "")).df()
+
+
+def _groups(df: pd.DataFrame) -> dict[MissionKey, pd.DataFrame]:
+    return {(s, a, int(r)): g.drop(columns=["scenario", "algorithm", "run"]).reset_index(drop=True)
+            for (s, a, r), g in df.groupby(["scenario", "algorithm", "run"], sort=True)}
+
+
+def resample(t_s: np.ndarray, pos_m: np.ndarray, hz: float) -> Track:
+    """Positions at t = 0, 1/hz, ... up to the last log time, then the final state."""
+    end = float(t_s[-1])
+    grid = np.arange(0.0, end, 1.0 / hz)
+    pts = np.column_stack([np.interp(grid, t_s, pos_m[:, k]) for k in range(3)])
+    return Track(hz, np.vstack([pts, pos_m[-1:]]), end)
+
+
+def closest_approach(t_s: np.ndarray, pos_km: np.ndarray, scenario: Mapping) -> np.ndarray:
+    """(m, 2): each obstacle's smallest clearance (km) over the log and the time it occurs.
+
+    The radius is constant per obstacle, so the closest approach is the smallest squared
+    centre distance: one square root per obstacle instead of one per sample.
+    """
+    c0, v, a = (np.asarray(scenario[k], dtype=float)
+                for k in ("center_km", "velocity_kmps", "accel_kmps2"))
+    t = np.asarray(t_s, dtype=float)[:, None]
+    d2 = sum((pos_km[:, k:k + 1] - (c0[:, k] + v[:, k] * t + 0.5 * a[:, k] * t * t)) ** 2
+             for k in range(3))  # (n, m)
+    at = np.argmin(d2, axis=0)
+    m = np.arange(d2.shape[1])
+    gap = np.sqrt(d2[at, m]) - np.asarray(scenario["radius_km"], dtype=float)
+    return np.column_stack([gap, t_s[at]])
+
+
+def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
+           hz: float = REPLAY_HZ) -> Replay:
+    """Every mission of the store, ready for the viewer; `scenarios` from the manifest."""
+    missions = _select(con, "missions", MISSION_COLUMNS)
+    steps = _groups(_select(con, "steps", STEP_COLUMNS, order="step"))
+    fronts = _groups(_select(con, "fronts", FRONT_COLUMNS, f"WHERE step = {FIRST_STEP}",
+                             "member"))
+    # Numbers only, in mission order; the per-mission row counts cut them into missions.
+    counts = con.execute("SELECT scenario, algorithm, run, count(*) FROM trajectories "
+                         "GROUP BY ALL ORDER BY scenario, algorithm, run").fetchall()
+    traj = con.execute("SELECT t_s, x_m, y_m, z_m FROM trajectories "
+                       "ORDER BY scenario, algorithm, run, t_s").fetchnumpy()
+    ends = np.cumsum([c[3] for c in counts])
+    spans = {(s, a, int(r)): (int(e - n), int(e)) for (s, a, r, n), e in zip(counts, ends,
+                                                                          strict=True)}
+    xyz = np.column_stack([traj[k] for k in ("x_m", "y_m", "z_m")]).astype(float)
+    t_all = np.asarray(traj["t_s"], dtype=float)
+    out: dict[MissionKey, MissionReplay] = {}
+    empty_front = pd.DataFrame({c: [] for c in FRONT_COLUMNS})
+    for s, a, r in zip(missions["scenario"], missions["algorithm"], missions["run"],
+                       strict=True):
+        key = (s, a, int(r))
+        track, closest = None, np.empty((0, 2))
+        if key in spans:
+            lo, hi = spans[key]
+            track = resample(t_all[lo:hi], xyz[lo:hi], hz)
+            if s in scenarios:
+                closest = closest_approach(t_all[lo:hi], xyz[lo:hi] * 1e-3, scenarios[s])
+        out[key] = MissionReplay(steps.get(key, pd.DataFrame()), track,
+                                 fronts.get(key, empty_front), closest)
+    used = {s: dict(scenarios[s]) for s in sorted(set(missions["scenario"])) if s in scenarios}
+    return Replay(hz, missions, used, out)
