@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install test lint study smoke report sql bench verify clean index sweep
+.PHONY: install browser test lint study smoke report sql bench verify clean index sweep
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -28,7 +28,17 @@ install: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
-test: $(STAMP)
+# The browser test (tests/test_report_html.py) drives Debian's Chromium through Playwright's
+# Python package (a dev extra); Playwright never downloads a browser here. As root, install the
+# system package when it is missing; elsewhere the test skips and says why.
+browser:
+	@if [ ! -x /usr/bin/chromium ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing Debian's chromium for the browser test (apt-get)"; \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } \
+	    >/dev/null 2>&1 || echo "chromium could not be installed: the browser test will skip"; \
+	fi
+
+test: $(STAMP) browser
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 
@@ -48,7 +58,7 @@ smoke: $(STAMP)
 	$(PY) -m pipeline run configs/smoke.toml --out results/smoke
 
 report: $(STAMP)
-	$(PY) -m pipeline report $(STUDY)
+	$(PY) -m pipeline report $(STUDY) $(if $(GIF),--gif)
 
 index: $(STAMP)
 	$(PY) -m pipeline index results
@@ -66,6 +76,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_flight.py
 	$(PY) benchmarks/validate_zdt.py
 	$(PY) benchmarks/bench_study.py
+	$(PY) benchmarks/bench_report.py
 
 verify: $(STAMP)
 	$(PY) -m pipeline verify $(STUDY)

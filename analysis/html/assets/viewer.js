@@ -89,9 +89,8 @@
              legend: { x: 0, y: 1, bgcolor: "rgba(255,255,255,0.7)" },
              scene: { xaxis: axis(0, "x (km)"), yaxis: axis(1, "y (km)"), zaxis: axis(2, "z (km)"),
                       aspectmode: "manual",  // true proportions: spheres look like spheres
-                      aspectratio: { x: span[0] / top * 1.6, y: span[1] / top * 1.6,
-                                     z: span[2] / top * 1.6 },
-                      camera: { eye: { x: -0.9, y: -1.6, z: 1.0 } } } };
+                      aspectratio: { x: span[0] / top, y: span[1] / top, z: span[2] / top },
+                      camera: { eye: { x: -0.8, y: -1.5, z: 0.9 } } } };
   }
 
   function frontPlot(m, d) {
@@ -138,7 +137,8 @@
       traces.push({ mode: "markers", name: "minimum (10 Hz log)", x: [best.t], y: [best.g],
                     marker: { size: 11, color: "#d62728", symbol: "circle-open",
                               line: { width: 3 } } });
-      annotations.push({ x: best.t, y: best.g, ax: 40, ay: -40, font: { size: 12 },
+      annotations.push({ x: best.t, y: best.g, ax: 30, ay: -40, xanchor: "left",
+                         font: { size: 12 }, bgcolor: "rgba(255,255,255,0.8)",
         text: `min ${best.g.toFixed(3)} km at t = ${best.t.toFixed(1)} s (obstacle ${best.j + 1})` });
     }
     const top = Math.max(4, (best ? best.g : 0) + 1);
