@@ -8,8 +8,11 @@ the mission's time axis, the same axis as the `trajectories` table.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import io
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 
 import matplotlib
@@ -348,13 +351,74 @@ def plot_cd(mean_ranks: Mapping[str, float], cd: float, path: Path, title: str) 
     return _save(fig, path)
 
 
-# --------------------------------------------------------------------------- from the store
+# --------------------------------------------------------------------------- drawing
 
 
 @dataclass(frozen=True)
 class FigureFile:
     path: Path
     caption: str
+
+
+@dataclass(frozen=True, eq=False)
+class Job:
+    """One figure to draw: `plot(*args)` writes the file and returns its path. Plain data, so a
+    job can be drawn in another process."""
+
+    plot: Callable[..., Path]
+    args: tuple
+    caption: str
+
+    def draw(self) -> FigureFile:
+        return FigureFile(self.plot(*self.args), self.caption)
+
+
+def _draw(job: Job) -> FigureFile:
+    return job.draw()
+
+
+def _warm() -> None:
+    """Load what the first figure of a fresh process would: matplotlib, its fonts."""
+    fig = plt.figure(figsize=(1, 1))
+    fig.text(0.5, 0.5, "x")
+    fig.savefig(io.BytesIO(), format="png")
+    plt.close(fig)
+
+
+class Painter:
+    """Draws figure jobs: here, or with workers > 1 in that many fresh ("spawn") processes.
+
+    matplotlib draws on one core and the figures are independent, so the workers draw while
+    the caller goes on; they start (and import matplotlib) when the Painter is made, ahead of
+    the jobs. The files are the same either way.
+    """
+
+    def __init__(self, workers: int = 1) -> None:
+        self._pool = None
+        if workers > 1:
+            self._pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"))
+            for _ in range(workers):
+                self._pool.submit(_warm)
+
+    def start(self, jobs: Sequence[Job]) -> Callable[[], list[FigureFile]]:
+        """Start drawing; the returned function waits for the files, in the jobs' order."""
+        if self._pool is None:
+            return lambda: [j.draw() for j in jobs]
+        futures = [self._pool.submit(_draw, j) for j in jobs]
+        return lambda: [f.result() for f in futures]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+    def __enter__(self) -> Painter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------- from the store
 
 
 def _fetch(con, sql: str, params: Sequence = ()) -> dict[str, np.ndarray]:
@@ -449,11 +513,11 @@ def plot_convergence(trace: Mapping[str, Mapping[str, np.ndarray]], path: Path) 
     return _save(fig, path)
 
 
-def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
-                  runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
-                  cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
-                  gif_frames: int = 96) -> list[FigureFile]:
-    """Every figure of the report into `out`; returns the files with captions.
+def figure_jobs(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
+                runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
+                cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
+                gif_frames: int = 96) -> list[Job]:
+    """Every figure of the report into `out`, as jobs with their data read from the store.
 
     mean_case[(scenario, alg)] is the mean-case run; runs[quantity][scenario][alg] the run
     values for the box plots (quantity in {"path_length_km", "flight_time_s"});
@@ -461,13 +525,13 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
     """
     from analysis.metrics import reference_front
 
-    figs: list[FigureFile] = []
+    figs: list[Job] = []
     fronts = first_step_fronts(con)
     for s, by_alg in sorted(fronts.items()):
         in_order = {a: by_alg[a] for a in ordered(by_alg)}
         ref = reference_front(F for runs_ in in_order.values() for F in runs_.values()).points
-        figs.append(FigureFile(
-            plot_fronts(in_order, ref, s, out / f"fig3_fronts_{s}.png"),
+        figs.append(Job(
+            plot_fronts, (in_order, ref, s, out / f"fig3_fronts_{s}.png"),
             f"Fig. 3 analogue, scenario {s}: first-step Pareto fronts of every algorithm"))
     present = sorted({s for s, _ in mean_case})
     if present:
@@ -479,14 +543,14 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
         wps = read_waypoints(con, scenarios[s], alg, run)
         if flight.t_s.size:
             name = f"{label(alg)}, scenario {s}, mean-case run {run}"
-            figs.append(FigureFile(
-                plot_path_snapshots(flight, scenarios[s], out / f"fig4_path_{s}_{alg}.png",
-                                    name, wps),
+            figs.append(Job(
+                plot_path_snapshots, (flight, scenarios[s], out / f"fig4_path_{s}_{alg}.png",
+                                      name, wps),
                 f"Fig. 4 analogue: {name} at T/8 ... T (T = {flight.duration_s:.0f} s)"))
             if gif_frames:
-                figs.append(FigureFile(
-                    animate_mission(flight, scenarios[s], out / f"animation_{s}_{alg}.gif",
-                                    name, frames=gif_frames, waypoints_km=wps),
+                figs.append(Job(
+                    animate_mission, (flight, scenarios[s], out / f"animation_{s}_{alg}.gif",
+                                      name, gif_frames, 12, 64, wps),
                     f"Animation: {name}, obstacles moving"))
         for a in sorted(algs, key=lambda x: TRACKING_FIGURE.get(x, 99)):
             r = mean_case[(s, a)]
@@ -494,30 +558,38 @@ def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tupl
             if not flight.t_s.size:
                 continue
             n = TRACKING_FIGURE.get(a, 0)
-            figs.append(FigureFile(
-                plot_tracking(flight, out / f"fig{n}_tracking_{s}_{a}.png",
-                              f"Position tracking, {label(a)}, scenario {s}, mean-case run {r}"),
+            figs.append(Job(
+                plot_tracking, (flight, out / f"fig{n}_tracking_{s}_{a}.png",
+                                f"Position tracking, {label(a)}, scenario {s}, mean-case run {r}"),
                 f"Fig. {n} analogue: x / y / z tracking, {label(a)} (scenario {s}, run {r})"))
     quantities = {"path_length_km": "path length (km)", "flight_time_s": "flight time (s)"}
     for q, ylabel in quantities.items():
         if runs.get(q):
             bound = {sid: float(np.linalg.norm(np.subtract(sc["goal_km"], sc["start_km"])))
                      for sid, sc in scenarios.items()} if q == "path_length_km" else None
-            figs.append(FigureFile(
-                plot_boxes(runs[q], ylabel, out / f"box_{q}.png",
-                           f"{ylabel} per scenario and algorithm (points: runs)", bound),
+            figs.append(Job(
+                plot_boxes, (runs[q], ylabel, out / f"box_{q}.png",
+                             f"{ylabel} per scenario and algorithm (points: runs)", bound),
                 f"Box plots of {ylabel} per scenario and algorithm"))
     trace = convergence_traces(con)
     if trace:
-        figs.append(FigureFile(
-            plot_convergence(trace, out / "convergence_hv.png"),
+        figs.append(Job(
+            plot_convergence, (trace, out / "convergence_hv.png"),
             "Anytime convergence at the first step: HV of the archive against the scenario's "
             "reference front (median and quartiles over the runs)"))
     for criterion, (ranks, cd_value) in cd.items():
-        figs.append(FigureFile(
-            plot_cd(ranks, cd_value, out / f"cd_{criterion}.png",
-                    f"Critical difference (Nemenyi, alpha = {ALPHA}): "
-                    f"{criterion.replace('_', ' ')}"
-                    "; bars join algorithms not significantly different"),
+        figs.append(Job(
+            plot_cd, (ranks, cd_value, out / f"cd_{criterion}.png",
+                      f"Critical difference (Nemenyi, alpha = {ALPHA}): "
+                      f"{criterion.replace('_', ' ')}"
+                      "; bars join algorithms not significantly different"),
             f"Critical-difference diagram, {criterion.replace('_', ' ')}"))
     return figs
+
+
+def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
+                  runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
+                  cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
+                  gif_frames: int = 96) -> list[FigureFile]:
+    """Every figure of the report into `out`, drawn here; returns the files with captions."""
+    return Painter().start(figure_jobs(con, scenarios, mean_case, runs, cd, out, gif_frames))()

@@ -205,11 +205,16 @@ def _mean_min_distance(F: ArrayLike, Z: ArrayLike, *, plus: bool) -> float:
     if P.shape[0] == 0:
         return float("inf")  # nothing approximates Z
     _check_same_m(P, Q)
-    diff = P[None, :, :] - Q[:, None, :]  # (|Z|, |F|, m): a - z
-    if plus:
-        diff = np.clip(diff, 0.0, None)  # only the part where a is worse than z counts
-    dist = np.sqrt(np.sum(diff**2, axis=2))
-    return float(np.mean(np.min(dist, axis=1)))
+    # Squared distances summed objective by objective into one (|Z|, |F|) array, and a square
+    # root only of each z's minimum (sqrt is monotone): the same bits as the (|Z|, |F|, m)
+    # form, several times faster on pooled reference fronts of thousands of points.
+    d2 = np.zeros((Q.shape[0], P.shape[0]))
+    for k in range(P.shape[1]):
+        diff = P[None, :, k] - Q[:, None, k]  # a - z
+        if plus:
+            np.maximum(diff, 0.0, out=diff)  # only the part where a is worse than z counts
+        d2 += diff * diff
+    return float(np.mean(np.sqrt(np.min(d2, axis=1))))
 
 
 def igd(F: ArrayLike, Z: ArrayLike) -> float:

@@ -86,18 +86,22 @@ def resample(t_s: np.ndarray, pos_m: np.ndarray, hz: float) -> Track:
 def closest_approach(t_s: np.ndarray, pos_km: np.ndarray, scenario: Mapping) -> np.ndarray:
     """(m, 2): each obstacle's smallest clearance (km) over the log and the time it occurs.
 
-    The radius is constant per obstacle, so the closest approach is the smallest squared
-    centre distance: one square root per obstacle instead of one per sample.
+    The centres at every time are one matrix product per axis, [1, t, t^2 / 2] times
+    [c0, v, a]; the radius is constant per obstacle, so the closest approach is the smallest
+    squared centre distance, and one square root per obstacle is taken, not one per sample.
     """
     c0, v, a = (np.asarray(scenario[k], dtype=float)
                 for k in ("center_km", "velocity_kmps", "accel_kmps2"))
-    t = np.asarray(t_s, dtype=float)[:, None]
-    d2 = sum((pos_km[:, k:k + 1] - (c0[:, k] + v[:, k] * t + 0.5 * a[:, k] * t * t)) ** 2
-             for k in range(3))  # (n, m)
+    t = np.asarray(t_s, dtype=float)
+    powers = np.column_stack([np.ones_like(t), t, 0.5 * t * t])  # (n, 3)
+    d2 = np.zeros((t.size, c0.shape[0]))
+    for k in range(3):
+        diff = powers @ np.stack([c0[:, k], v[:, k], a[:, k]])  # (n, m) centres on axis k
+        np.subtract(pos_km[:, k:k + 1], diff, out=diff)
+        d2 += diff * diff
     at = np.argmin(d2, axis=0)
-    m = np.arange(d2.shape[1])
-    gap = np.sqrt(d2[at, m]) - np.asarray(scenario["radius_km"], dtype=float)
-    return np.column_stack([gap, t_s[at]])
+    gap = np.sqrt(d2[at, np.arange(d2.shape[1])]) - np.asarray(scenario["radius_km"], dtype=float)
+    return np.column_stack([gap, t[at]])
 
 
 def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
@@ -116,6 +120,7 @@ def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
     spans = {(s, a, int(r)): (int(e - n), int(e)) for (s, a, r, n), e in zip(counts, ends,
                                                                           strict=True)}
     xyz = np.column_stack([traj[k] for k in ("x_m", "y_m", "z_m")]).astype(float)
+    xyz_km = xyz * 1e-3
     t_all = np.asarray(traj["t_s"], dtype=float)
     out: dict[MissionKey, MissionReplay] = {}
     empty_front = pd.DataFrame({c: [] for c in FRONT_COLUMNS})
@@ -127,7 +132,7 @@ def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
             lo, hi = spans[key]
             track = resample(t_all[lo:hi], xyz[lo:hi], hz)
             if s in scenarios:
-                closest = closest_approach(t_all[lo:hi], xyz[lo:hi] * 1e-3, scenarios[s])
+                closest = closest_approach(t_all[lo:hi], xyz_km[lo:hi], scenarios[s])
         out[key] = MissionReplay(steps.get(key, pd.DataFrame()), track,
                                  fronts.get(key, empty_front), closest)
     used = {s: dict(scenarios[s]) for s in sorted(set(missions["scenario"])) if s in scenarios}

@@ -21,7 +21,6 @@ The pieces, one job each:
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,6 +43,7 @@ from analysis.significance import (
     mission_analyses,
     run_levels,
 )
+from analysis.stopwatch import Stopwatch
 from analysis.tables import Skipped, Table, build_tables
 from analysis.verdict import Findings, findings
 
@@ -83,20 +83,16 @@ class Results:
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
             gif_frames: int = 0, with_replay: bool = True,
-            phases: dict[str, float] | None = None) -> Results:
+            painter: figures.Painter | None = None, watch: Stopwatch | None = None) -> Results:
     """Run the queries and every test on them, build the tables, findings and figures.
 
     gif_frames = 0 draws no animation; with_replay reads every mission for the viewer;
-    `phases`, if given, receives the wall seconds of "statistics", "figures" and "replay".
+    `painter` draws the figures (by default here; with workers, while the replay is read);
+    `watch`, if given, books the phases "statistics", "replay" and "figures" (the wait for
+    the figures after the replay).
     """
-    clock = [time.perf_counter()]
-
-    def lap(name: str) -> None:
-        now = time.perf_counter()
-        if phases is not None:
-            phases[name] = now - clock[0]
-        clock[0] = now
-
+    watch = watch or Stopwatch()
+    watch.restart()
     q, failures = try_sql(con, QUERIES)
     analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"], q["table4_hv"])}
     levels = run_levels(q["runs"], q["front_runs"])
@@ -112,19 +108,23 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     tests = all_criterion_tests(analyses, levels)
     found = findings(q, analyses, levels, claims, inv.partial)
     agreed = {t.name: agreement(t) for t in tables}
-    lap("statistics")
-    figs = _figures(con, scenarios, q, cd, figures_dir, gif_frames)
-    lap("figures")
-    rp = replay(con, scenarios) if with_replay else None
-    curves = convergence(con)
-    lap("replay")
+    watch.lap("statistics")
+    drawn = (painter or figures.Painter()).start(
+        _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames))
+    try:
+        rp = replay(con, scenarios) if with_replay else None
+        curves = convergence(con)
+        watch.lap("replay")
+    finally:
+        figs = drawn()
+    watch.lap("figures")
     return Results(failures, analyses, tests, tables, skipped, found, figs, not scenarios,
                    q["outcomes"], agreed, q["runs"], q["front_runs"], cd, rp, curves)
 
 
-def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
-             q: dict[str, pd.DataFrame | None], cd: dict[str, CdDiagram], out: Path,
-             gif_frames: int) -> list[figures.FigureFile]:
+def _figure_jobs(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
+                 q: dict[str, pd.DataFrame | None], cd: dict[str, CdDiagram], out: Path,
+                 gif_frames: int) -> list[figures.Job]:
     """Figs. 3-10 and the animation from the query results and the rank analyses."""
     mc = q["mean_case"]
     mean_case = ({(s, a): int(r) for s, a, r in zip(mc["scenario"], mc["algorithm"], mc["run"],
@@ -139,4 +139,4 @@ def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
                          for s, g in q["runs"].groupby("scenario")}
     drawn = {key: (d.mean_ranks, d.cd) for key, d in cd.items()
              if key in ("path_length", "elapsed_time")}
-    return figures.build_figures(con, scenarios, mean_case, runs, drawn, out, gif_frames)
+    return figures.figure_jobs(con, scenarios, mean_case, runs, drawn, out, gif_frames)

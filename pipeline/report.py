@@ -18,8 +18,8 @@ table built from fewer runs than the config asks for says so ("n = 7 of 10 runs"
 from __future__ import annotations
 
 import json
+import os
 import shutil
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,12 +27,14 @@ from pathlib import Path
 import duckdb
 
 from analysis.clean_study import CleanComparison, compare
+from analysis.figures import Painter
 from analysis.html import report_html
 from analysis.inventory import Inventory, status_line
 from analysis.markdown import report_md, table_md
 from analysis.queries import run_sql
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, mission_analyses
+from analysis.stopwatch import Stopwatch
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.derived import derive
@@ -82,13 +84,16 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
 
 
 GIF_FRAMES = 96  # frames of the animation `--gif` draws
+# Processes that draw the PNG figures while this one derives, then reads the missions for the
+# viewer: matplotlib uses one core, and the figures are most of the build.
+FIGURE_WORKERS = min(2, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
 class Built:
     path: Path  # DIR/report/report.md
     status: str  # one line: complete, or how many missions are missing
-    phases: dict[str, float]  # wall seconds per phase of the build, in order (benchmarks)
+    watch: Stopwatch  # wall and CPU seconds per phase of the build (benchmarks)
 
     @property
     def html(self) -> Path:
@@ -102,16 +107,15 @@ def build_report(root: Path, gif_frames: int = 0) -> Built:
     Raises ConfigError for a missing folder or one that holds no study at all.
     """
     root = Path(root)
-    phases: dict[str, float] = {}
-    clock = time.perf_counter()
-
-    def lap(name: str) -> None:
-        nonlocal clock
-        now = time.perf_counter()
-        phases[name] = now - clock
-        clock = now
-
+    watch = Stopwatch()
     inv = read_inventory(root)
+    # the painter's processes start up while derive runs
+    with Painter(FIGURE_WORKERS if inv.present else 1) as painter:
+        return _build(root, inv, gif_frames, watch, painter)
+
+
+def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
+           painter: Painter) -> Built:
     final = root / REPORT
     tmp = root / f".{REPORT}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -119,14 +123,15 @@ def build_report(root: Path, gif_frames: int = 0) -> Built:
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
-    lap("derive")
+    watch.lap("derive")
     if inv.present:
         con = connect(root)
         try:
-            res = compute(con, inv, tmp / "figures", gif_frames, phases=phases)
+            res = compute(con, inv, tmp / "figures", gif_frames,
+                          painter=painter, watch=watch)
         finally:
             con.close()
-        clock = time.perf_counter()
+        watch.restart()
         tables = tmp / "tables"
         for t in res.tables:
             tables.mkdir(exist_ok=True)
@@ -134,9 +139,9 @@ def build_report(root: Path, gif_frames: int = 0) -> Built:
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
     (tmp / "report.md").write_text(report_md(inv, res, clean), encoding="utf-8")
-    lap("markdown")
+    watch.lap("markdown")
     (tmp / "report.html").write_text(report_html(inv, res, clean), encoding="utf-8")
-    lap("html")
+    watch.lap("html")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
-    return Built(final / "report.md", status_line(inv), phases)
+    return Built(final / "report.md", status_line(inv), watch)

@@ -33,14 +33,12 @@
   // One mission decoded for drawing; cached, since a reader goes back and forth.
   function decode(m) {
     const wp = m.wp ? QM.typed(m.wp, Float32Array) : new Float32Array(0);
-    const way = { t: [0], x: [], y: [], z: [] };
     const tr = m.track ? QM.track(m.track) : { n: 0, km: new Float64Array(0) };
     const t = Array.from({ length: tr.n }, (_, i) => (i < tr.n - 1 ? i / QM.viewer.hz
                                                                    : m.track.end));
     const col = (k) => Array.from({ length: tr.n }, (_, i) => tr.km[3 * i + k]);
     const front = m.front ? QM.typed(m.front, Float32Array) : new Float32Array(0);
-    for (let i = 0; i < wp.length / 4; i++) way.t.push(wp[4 * i]);
-    return { t, x: col(0), y: col(1), z: col(2), wp, way, front,
+    return { t, x: col(0), y: col(1), z: col(2), wp, front,
              flags: m.frontFlags || "", end: m.track ? m.track.end : 0 };
   }
 
@@ -69,9 +67,10 @@
         marker: { size: 3, color: feas.map((f) => (f ? "#555" : "#d62728")) } },
       { type: "scatter3d", mode: "lines", name: "flown (whole)", x: d.x, y: d.y, z: d.z,
         line: { color: "#1f77b4", width: 2 }, opacity: 0.35, hoverinfo: "skip" },
-      { type: "scatter3d", mode: "lines", name: "flown so far", x: [], y: [], z: [],
-        line: { color: "#1f77b4", width: 6 } },
-      { type: "scatter3d", mode: "markers", name: "drone", x: [], y: [], z: [],
+      { type: "scatter3d", mode: "lines", name: "flown so far", x: d.x.slice(0, 1),
+        y: d.y.slice(0, 1), z: d.z.slice(0, 1), line: { color: "#1f77b4", width: 6 } },
+      { type: "scatter3d", mode: "markers", name: "drone", x: d.x.slice(0, 1),
+        y: d.y.slice(0, 1), z: d.z.slice(0, 1),
         marker: { size: 5, color: "#0b3d91", symbol: "diamond" } },
       { type: "scatter3d", mode: "markers+text", name: "start, goal", showlegend: false,
         x: [start[0], goal[0]], y: [start[1], goal[1]], z: [start[2], goal[2]],
@@ -151,16 +150,20 @@
   }
 
   // Move every time-dependent part to time t: obstacles, flown-so-far, drone, cursor.
-  function setTime(t) {
+  // `drawn`: the 3-D view already shows time t (a mission just drawn at t = 0), so it is not
+  // redrawn; software WebGL (a headless browser) pays for every frame.
+  function setTime(t, drawn = false) {
     const m = V.mission, d = V.data, sc = QM.viewer.scenarios[m.s];
     V.t = Math.max(0, Math.min(t, d.end));
     let n = 0;
     while (n < d.t.length && d.t[n] <= V.t + 1e-9) n++;
-    const sp = spheres(sc, V.t);
     const last = Math.max(n - 1, 0);
-    Plotly.restyle(QM.$("v-scene"), { x: [sp.x, d.x.slice(0, n), [d.x[last]]],
-                                     y: [sp.y, d.y.slice(0, n), [d.y[last]]],
-                                     z: [sp.z, d.z.slice(0, n), [d.z[last]]] }, [0, 3, 4]);
+    if (!drawn) {
+      const sp = spheres(sc, V.t);
+      Plotly.restyle(QM.$("v-scene"), { x: [sp.x, d.x.slice(0, n), [d.x[last]]],
+                                       y: [sp.y, d.y.slice(0, n), [d.y[last]]],
+                                       z: [sp.z, d.z.slice(0, n), [d.z[last]]] }, [0, 3, 4]);
+    }
     Plotly.relayout(QM.$("v-clearance"), { "shapes[1].x0": V.t, "shapes[1].x1": V.t });
     QM.$("v-time").value = V.t;
     QM.$("v-clock").textContent = `t = ${V.t.toFixed(0)} s of ${d.end.toFixed(0)} s`;
@@ -219,7 +222,7 @@
     QM.$("v-scene").dataset.mission = key;
     return Promise.all([
       Plotly.react(QM.$("v-scene"), sceneTraces(sc, m, d), sceneLayout(sc, d, m.s), QM.config),
-      frontPlot(m, d), clearancePlot(sc, m, d)]).then(() => setTime(0));
+      frontPlot(m, d), clearancePlot(sc, m, d)]).then(() => setTime(0, true));
   }
 
   function pick() {  // the selectors changed: the first mission that matches them

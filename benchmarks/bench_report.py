@@ -1,0 +1,90 @@
+"""`report` on a finished study: build time split by phase, report.html's size, first render.
+
+    .venv/bin/python benchmarks/bench_report.py [STUDY]      (default results/paper)
+
+Targets (issue 16): the whole build <= 10 s with the HTML, report.html <= 8 MB, first render
+in headless Chromium <= 3 s (time from navigation to <html data-ready="true">, which the page
+sets once its tables, charts and the mission viewer are drawn). The study is copied to a
+temporary folder first, so its own report/ is left as it is. Wall and CPU seconds are both
+printed: on a shared machine the wall clock includes other processes' turns, the CPU time
+does not. Prints; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / "build" / "numba-cache"))
+
+from pipeline.report import build_report  # noqa: E402
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+TARGETS = {"build_s": 10.0, "html_mb": 8.0, "render_s": 3.0}
+
+
+def first_render(html: Path, repeats: int = 3) -> list[float] | str:
+    """Seconds from navigation to the page's ready marker, per fresh page; or why not."""
+    if not Path(CHROMIUM).exists():
+        return f"no {CHROMIUM}"
+    from playwright.sync_api import sync_playwright
+
+    out = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        for _ in range(repeats):
+            page = browser.new_page(viewport={"width": 1300, "height": 1000})
+            page.route("**/*", lambda r: r.continue_() if r.request.url.startswith("file:")
+                       else r.abort())
+            t = time.perf_counter()
+            page.goto(html.as_uri())
+            page.wait_for_selector('html[data-ready="true"]', timeout=120_000)
+            out.append(time.perf_counter() - t)
+            marks = page.evaluate("QM.marks || {}")
+            page.close()
+        browser.close()
+    print("  in-page marks (ms since navigation, last load): "
+          + ", ".join(f"{k} {v:.0f}" for k, v in marks.items()))
+    return out
+
+
+def main() -> None:
+    study = Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "results" / "paper")
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / study.name
+        shutil.copytree(study, copy, ignore=shutil.ignore_patterns("report"))
+        build_report(copy)  # warm: imports, numba cache, OS file cache
+        kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu, wall = time.process_time(), time.perf_counter()
+        built = build_report(copy)
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+        now = resource.getrusage(resource.RUSAGE_CHILDREN)
+        kids = now.ru_utime + now.ru_stime - kids.ru_utime - kids.ru_stime
+        size = built.html.stat().st_size / 1e6
+        print(f"report of {study} ({built.status}), load average "
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        print(f"  build: {wall:.2f} s wall (target <= {TARGETS['build_s']} s); CPU {cpu:.2f} s "
+              f"here and {kids:.2f} s in the figure processes")
+        for name, s in built.watch.wall.items():
+            print(f"    {name:<12} {s:6.2f} s wall {built.watch.cpu[name]:6.2f} s CPU")
+        print(f"  report.html: {size:.2f} MB (target <= {TARGETS['html_mb']} MB); "
+              f"report.md {built.path.stat().st_size / 1e3:.0f} kB")
+        render = first_render(built.html)
+        if isinstance(render, str):
+            print(f"  first render: not measured ({render})")
+        else:
+            print(f"  first render: {min(render):.2f} s best, {max(render):.2f} s worst of "
+                  f"{len(render)} (target <= {TARGETS['render_s']} s)")
+
+
+if __name__ == "__main__":
+    main()
