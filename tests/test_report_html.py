@@ -130,6 +130,7 @@ def page(browser, html):
     pg.on("pageerror", lambda e: log["errors"].append(str(e)))
     pg.goto(html.as_uri())
     pg.wait_for_selector("html[data-ready]", timeout=60_000)
+    pg.wait_for_selector("html[data-viewer], html[data-ready=error]", timeout=60_000)
     pg.log = log
     yield pg
     context.close()
@@ -142,7 +143,9 @@ def scene(pg, expr: str):
 
 
 def test_opens_ready_offline_without_errors(page):
-    assert page.evaluate("document.documentElement.dataset.ready") == "true"
+    marks = page.evaluate("[document.documentElement.dataset.ready, "
+                          "document.documentElement.dataset.viewer]")
+    assert marks == ["true", "ready"]
     assert page.log["requests"] == []
     assert page.log["errors"] == []
 

@@ -158,7 +158,7 @@
     let n = 0;
     while (n < d.t.length && d.t[n] <= V.t + 1e-9) n++;
     const last = Math.max(n - 1, 0);
-    if (!drawn) {
+    if (!drawn && V.gl) {
       const sp = spheres(sc, V.t);
       Plotly.restyle(QM.$("v-scene"), { x: [sp.x, d.x.slice(0, n), [d.x[last]]],
                                        y: [sp.y, d.y.slice(0, n), [d.y[last]]],
@@ -221,7 +221,8 @@
     if (rowEl) rowEl.classList.add("current");
     QM.$("v-scene").dataset.mission = key;
     return Promise.all([
-      Plotly.react(QM.$("v-scene"), sceneTraces(sc, m, d), sceneLayout(sc, d, m.s), QM.config),
+      V.gl ? Plotly.react(QM.$("v-scene"), sceneTraces(sc, m, d), sceneLayout(sc, d, m.s),
+                          QM.config) : null,
       frontPlot(m, d), clearancePlot(sc, m, d)]).then(() => setTime(0, true));
   }
 
@@ -256,6 +257,11 @@
 
   QM.startViewer = (data) => {
     QM.viewer = data;
+    V.gl = Boolean(document.createElement("canvas").getContext("webgl"));
+    if (!V.gl) {
+      QM.$("v-scene").textContent = "This browser offers no WebGL, so the 3-D view is off; " +
+        "the clearance against time and the first-step archive still follow the mission.";
+    }
     ["v-scenario", "v-algorithm", "v-run"].forEach((id) =>
       QM.$(id).addEventListener("change", pick));
     QM.$("v-time").addEventListener("input", (e) => { pause(); setTime(Number(e.target.value)); });
