@@ -57,7 +57,8 @@ def _verdict(res: Results) -> str:
     claims = table(["claim", "verdict", "evidence"],
                    (row([tag("td", esc(c.claim)),
                          tag("td", esc(c.verdict), class_=VERDICT_CLASS.get(c.verdict, "na")),
-                         tag("td", esc(c.evidence))]) for c in f.claims), name="claims")
+                         tag("td", esc(c.evidence))], id=f"claim-{i}")  # a family index links
+                    for i, c in enumerate(f.claims, start=1)), name="claims")
     return blocks(lines) + tag("h3", "The paper's claims against our numbers") + claims
 
 

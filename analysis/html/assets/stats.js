@@ -16,10 +16,11 @@
         text: s.run.map((r) => `run ${r}`), hovertemplate: "%{x} run %{text}: %{y}<extra>" +
           s.label + "</extra>" }));
       return Plotly.react(plot, traces, {
-        boxmode: "group", height: 420, margin: { t: 30, r: 10, b: 40, l: 70 },
+        boxmode: "group", height: 440, margin: { t: 50, r: 10, b: 45, l: 70 },
         yaxis: { title: { text: q.label + (q.lowerBetter ? " (lower is better)" :
                                            " (higher is better)") } },
-        xaxis: { title: { text: "scenario" } }, legend: { orientation: "h" } }, QM.config);
+        xaxis: { title: { text: "scenario" } },
+        legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom" } }, QM.config);
     };
     pick.addEventListener("change", draw);
     return draw();
@@ -30,16 +31,18 @@
   function cdDiagram(d) {
     const k = d.ranks.length, W = 720, left = 150, right = W - 150;
     const x = (r) => left + (right - left) * (r - 1) / Math.max(k - 1, 1);
-    const half = Math.ceil(k / 2), H = 110 + 24 * half;
+    const half = Math.ceil(k / 2), H = 76 + 24 * half;
     const parts = [`<line x1="${x(1)}" y1="40" x2="${x(k)}" y2="40" stroke="#000"/>`];
     for (let r = 1; r <= k; r++) {
       parts.push(`<line x1="${x(r)}" y1="34" x2="${x(r)}" y2="40" stroke="#000"/>`,
                  `<text x="${x(r)}" y="30" text-anchor="middle" font-size="12">${r}</text>`);
     }
     const cdEnd = Math.min(1 + d.cd, k);
-    parts.push(`<line x1="${x(1)}" y1="12" x2="${x(cdEnd)}" y2="12" stroke="#c62828" ` +
-               `stroke-width="3"/><text x="${x(cdEnd) + 6}" y="16" font-size="12" ` +
-               `fill="#c62828">CD = ${d.cd.toFixed(3)}${1 + d.cd > k ? " (wider than the range)" : ""}</text>`);
+    const wide = 1 + d.cd > k ? " (wider than the whole range)" : "";
+    parts.push(`<text x="${x(1)}" y="11" font-size="12" fill="#c62828">` +
+               `CD = ${d.cd.toFixed(3)}${wide}</text>`,
+               `<line x1="${x(1)}" y1="17" x2="${x(cdEnd)}" y2="17" stroke="#c62828" ` +
+               `stroke-width="3"/>`);
     d.algorithms.forEach((a, i) => {
       const onLeft = i < half, y = 70 + 24 * (onLeft ? i : k - 1 - i);
       const xt = onLeft ? left - 10 : right + 10;

@@ -89,7 +89,7 @@
              scene: { xaxis: axis(0, "x (km)"), yaxis: axis(1, "y (km)"), zaxis: axis(2, "z (km)"),
                       aspectmode: "manual",  // true proportions: spheres look like spheres
                       aspectratio: { x: span[0] / top, y: span[1] / top, z: span[2] / top },
-                      camera: { eye: { x: -0.8, y: -1.5, z: 0.9 } } } };
+                      camera: { eye: { x: -0.62, y: -1.2, z: 0.72 } } } };
   }
 
   function frontPlot(m, d) {
