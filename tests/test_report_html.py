@@ -56,10 +56,10 @@ def html(study) -> Path:
     return built.html
 
 
-def store_rows(study: Path, sql: str) -> int:
+def store_query(study: Path, sql: str) -> list[tuple]:
     con = connect(study)
     try:
-        return int(con.execute(sql).fetchone()[0])
+        return con.execute(sql).fetchall()
     finally:
         con.close()
 
@@ -156,7 +156,7 @@ def test_tables_have_the_stores_rows(page, html, study):
     for csv in csvs:
         rows = page.locator(f'table[data-name="{csv.stem}"] tbody tr').count()
         assert rows == len(pd.read_csv(csv)), csv.stem
-    missions = store_rows(study, "SELECT count(*) FROM missions")
+    missions = store_query(study, "SELECT count(*) FROM missions")[0][0]
     assert page.locator('table[data-name="missions"] tbody tr').count() == missions == 8
     assert page.evaluate("QM.viewer.missions.length") == missions
 
@@ -205,13 +205,9 @@ def test_time_slider_moves_the_obstacles(page):
 
 
 def test_trajectory_decodes_to_the_store(page, study):
-    con = connect(study)
-    try:
-        rows = con.execute("SELECT t_s, x_m, y_m, z_m FROM trajectories WHERE scenario = 's1' "
-                           "AND algorithm = 'momvo' AND run = 1 AND round(t_s, 6) IN (0, 1, 2, 10) "
-                           "ORDER BY t_s").fetchall()
-    finally:
-        con.close()
+    rows = store_query(study, "SELECT t_s, x_m, y_m, z_m FROM trajectories WHERE scenario = "
+                       "'s1' AND algorithm = 'momvo' AND run = 1 AND round(t_s, 6) IN "
+                       "(0, 1, 2, 10) ORDER BY t_s")
     decoded = page.evaluate("""(() => {
         const m = QM.viewer.missions.find((x) => x.s === 's1' && x.a === 'momvo' && x.r === 1);
         const d = QM.track(m.track);
