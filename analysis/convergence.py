@@ -18,7 +18,8 @@ from analysis.derive import FIRST_STEP
 
 VIEW = "convergence"
 X_COLUMNS = ("iteration", "generation", "n_evals")  # the first one present is the x axis
-KEYS = ("scenario", "algorithm", "run", "step", "member")
+# Not indicators: the keys, and sizes that are the same at every snapshot.
+KEYS = ("scenario", "algorithm", "run", "step", "member", "reference_size")
 
 
 @dataclass(frozen=True, eq=False)

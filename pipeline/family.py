@@ -1,9 +1,10 @@
-"""`python -m pipeline index DIR`: DIR/README.md, the index of the reading family.
+"""`python -m pipeline index DIR`: DIR/README.md, the index of the reading family, and
+DIR/index.html, its claims matrix linked into each study's report.html.
 
 Every subfolder of DIR that holds a study (a manifest and a catalog) is one study of the
 family; analysis.family summarises each from its catalog and puts them side by side, and
-analysis.markdown.family renders the index. Reads only the stores; writes only DIR/README.md
-(to a temporary file, then renamed).
+analysis.markdown.family and analysis.html.family render the index. Reads only the stores;
+writes only DIR/README.md and DIR/index.html (each to a temporary file, then renamed).
 """
 
 from __future__ import annotations
@@ -12,12 +13,14 @@ import os
 from pathlib import Path
 
 from analysis.family import FamilyIndex, family_index, summarize
+from analysis.html import family_html
 from analysis.markdown.family import family_md
 from pipeline import store
 from pipeline.catalog import CATALOG, connect
 from planner.world import ConfigError
 
 INDEX = "README.md"
+INDEX_HTML = "index.html"
 
 
 def studies(root: Path) -> list[Path]:
@@ -47,4 +50,8 @@ def build_index(root: Path) -> tuple[Path, FamilyIndex]:
     tmp = out.with_name(f".{INDEX}.tmp.{os.getpid()}")
     tmp.write_text(family_md(ix), encoding="utf-8")
     tmp.replace(out)
+    page = root / INDEX_HTML  # the claims matrix linked into each study's report.html
+    tmp = page.with_name(f".{INDEX_HTML}.tmp.{os.getpid()}")
+    tmp.write_text(family_html(ix), encoding="utf-8")
+    tmp.replace(page)
     return out, ix

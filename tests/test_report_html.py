@@ -10,6 +10,7 @@ tests skip and say why; the file-level checks (offline, deterministic) run anywa
 from __future__ import annotations
 
 import re
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +19,7 @@ import pytest
 from pipeline.catalog import connect
 from pipeline.cli import build_parser
 from pipeline.config import load_config
+from pipeline.family import build_index
 from pipeline.report import build_report
 from pipeline.runner import run_study
 
@@ -80,6 +82,18 @@ def test_same_store_same_bytes(study, html):
     first = html.read_bytes()
     again = build_report(study).html.read_bytes()
     assert first == again
+
+
+def test_family_index_links_into_the_reports(study, html, tmp_path):
+    family = tmp_path / "results"
+    for name in ("paper", "balanced"):
+        shutil.copytree(study, family / name, ignore=shutil.ignore_patterns("report"))
+    build_index(family)
+    index = (family / "index.html").read_text(encoding="utf-8")
+    links = re.findall(r'href="(paper|balanced)/report/report.html#(claim-[a-z0-9-]+)"', index)
+    ids = set(re.findall(r'<tr id="(claim-[a-z0-9-]+)"', html.read_text(encoding="utf-8")))
+    assert links and {anchor for _, anchor in links} <= ids
+    assert {study for study, _ in links} == {"paper", "balanced"}
 
 
 def test_gif_is_an_option():

@@ -83,12 +83,17 @@ def _pipe_table(lines: list[str]) -> str:
 
 
 def blocks(lines: Sequence[str]) -> str:
-    """Paragraphs, '- ' lists, '> ' notes, pipe tables and ``` fences as HTML."""
+    """Paragraphs, '#' headings, '- ' lists, '> ' notes, pipe tables, ``` fences as HTML."""
     out: list[str] = []
     i = 0
     while i < len(lines):
         line = lines[i]
         if not line.strip():
+            i += 1
+            continue
+        if line.startswith("#"):
+            level = min(len(line) - len(line.lstrip("#")), 6)
+            out.append(tag(f"h{level}", inline(line.lstrip("#").strip())))
             i += 1
             continue
         if line.startswith("```"):

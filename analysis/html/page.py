@@ -17,7 +17,7 @@ from analysis.html.tables import section as table_section
 from analysis.inventory import Inventory
 from analysis.markdown.cells import quote
 from analysis.markdown.findings import criterion_lines, front_lines, time_line
-from analysis.markdown.report import clean_lines, method_lines, notes
+from analysis.markdown.report import clean_lines, method_lines, notes, outcome_lines
 from analysis.markdown.store import provenance_lines, status_lines
 from analysis.results import Results
 
@@ -37,7 +37,12 @@ def plotly_bundle() -> str:
     return path.read_text(encoding="utf-8")
 
 
-def _asset(name: str) -> str:
+def claim_id(claim: str) -> str:
+    """The claim's row id, from its wording, so the family index links to it in every study."""
+    return "claim-" + re.sub(r"[^a-z0-9]+", "-", claim.lower()).strip("-")
+
+
+def asset(name: str) -> str:
     return (ASSETS / name).read_text(encoding="utf-8")
 
 
@@ -57,8 +62,8 @@ def _verdict(res: Results) -> str:
     claims = table(["claim", "verdict", "evidence"],
                    (row([tag("td", esc(c.claim)),
                          tag("td", esc(c.verdict), class_=VERDICT_CLASS.get(c.verdict, "na")),
-                         tag("td", esc(c.evidence))], id=f"claim-{i}")  # a family index links
-                    for i, c in enumerate(f.claims, start=1)), name="claims")
+                         tag("td", esc(c.evidence))], id=claim_id(c.claim))
+                    for c in f.claims), name="claims")
     return blocks(lines) + tag("h3", "The paper's claims against our numbers") + claims
 
 
@@ -89,7 +94,7 @@ def _viewer(res: Results) -> str:
         return blocks(["The viewer needs the manifest's scenarios (start, goal, obstacles); "
                        "this store has none."])
     hz = f"{rp.hz:g} Hz"
-    return (_asset("viewer.html").replace("{{hz}}", esc(hz))
+    return (asset("viewer.html").replace("{{hz}}", esc(hz))
             + tag("h3", "Every mission of the store (click a row to replay it)")
             + viewer.missions_table(rp))
 
@@ -108,7 +113,7 @@ def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | No
     links = "".join(tag("a", esc(t), href=f"#{i}") for i, t in (x.split(":") for x in nav))
     parts = [head, tag("nav", links),
              _section("verdict", "1. What the study finds", _verdict(res)),
-             _section("store", "2. The store", store),
+             _section("store", "2. The store", store + blocks(outcome_lines(res))),
              _section("tables", "3. Tables 3-10 (ours beside the paper's)", _tables(res)),
              _section("statistics", "4. Statistics", _statistics(res)),
              _section("missions", "5. Mission viewer", _viewer(res))]
@@ -137,7 +142,13 @@ def report_html(inv: Inventory, res: Results | None,
                 clean: CleanComparison | str | None) -> str:
     """The whole page; the same store gives the same bytes (no clock, no random ids)."""
     name = (inv.manifest or {}).get("study", inv.root.name)
-    parts = {"title": esc(f"Study report: {name}"), "css": _asset("report.css"),
-             "body": _body(inv, res, clean), "data": json_script(_data(res), "report-data"),
-             "plotly": plotly_bundle(), "js": "\n".join(_asset(s) for s in SCRIPTS)}
-    return re.sub(r"\{\{(\w+)\}\}", lambda m: parts[m.group(1)], _asset("page.html"))
+    return fill(f"Study report: {name}", _body(inv, res, clean), _data(res))
+
+
+def fill(title: str, body: str, data: dict, charts: bool = True) -> str:
+    """The template with the page's styles, data and scripts; plotly.js only for charts."""
+    parts = {"title": esc(title), "css": asset("report.css"), "body": body,
+             "data": json_script(data, "report-data"),
+             "plotly": plotly_bundle() if charts else "",
+             "js": "\n".join(asset(s) for s in SCRIPTS)}
+    return re.sub(r"\{\{(\w+)\}\}", lambda m: parts[m.group(1)], asset("page.html"))
