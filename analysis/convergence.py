@@ -4,7 +4,7 @@ No store writes the view yet (another issue adds it). What is read when it exist
 scenario, algorithm, run and iteration (an `iteration`, `generation` or `n_evals` column as the
 x axis; rows of the first planning step only when a `step` column is there, as Tables 3-5 look
 at the first step), and any further numeric columns as indicators (e.g. `hv`, `igd_plus`).
-Each indicator is summarised over the runs by its median and quartiles.
+Each indicator is summarised over the runs, snapshot by snapshot, by its median and quartiles.
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ KEYS = ("scenario", "algorithm", "run", "step", "member", "reference_size")
 @dataclass(frozen=True, eq=False)
 class Convergence:
     x: str  # the x axis column
-    # scenario, algorithm, x, indicator, median, q25, q75, runs; sorted by all but the values
+    # scenario, algorithm, snapshot, x (median over the runs), indicator, median, q25, q75,
+    # runs (that reached the snapshot); sorted by scenario, algorithm, indicator, snapshot
     curves: pd.DataFrame
 
 
@@ -50,10 +51,15 @@ def convergence(con: duckdb.DuckDBPyConnection) -> Convergence | None:
     if x is None or not ys or not {"scenario", "algorithm", "run"} <= set(cols):
         return None
     where = f"WHERE step = {FIRST_STEP}" if "step" in cols else ""
+    # The k-th snapshot of every run is one point: runs of an algorithm whose evaluations per
+    # iteration vary (MOPSO, NSGA-II) then line up, at the median of their x.
     xq = _ident(x)
-    parts = [f"SELECT scenario, algorithm, {xq} AS x, {_literal(y)} AS indicator, "
-             f"median({_ident(y)}) AS median, quantile_cont({_ident(y)}, 0.25) AS q25, "
-             f"quantile_cont({_ident(y)}, 0.75) AS q75, count(DISTINCT run) AS runs "
-             f"FROM {VIEW} {where} GROUP BY scenario, algorithm, {xq}" for y in ys]
-    sql = " UNION ALL ".join(parts) + " ORDER BY scenario, algorithm, indicator, x"
+    ranked = (f"SELECT *, row_number() OVER (PARTITION BY scenario, algorithm, run "
+              f"ORDER BY {xq}) AS snapshot FROM {VIEW} {where}")
+    parts = [f"SELECT scenario, algorithm, snapshot, median({xq}) AS x, {_literal(y)} AS "
+             f"indicator, median({_ident(y)}) AS median, quantile_cont({_ident(y)}, 0.25) AS "
+             f"q25, quantile_cont({_ident(y)}, 0.75) AS q75, count(*) AS runs "
+             f"FROM ranked GROUP BY scenario, algorithm, snapshot" for y in ys]
+    sql = (f"WITH ranked AS ({ranked}) " + " UNION ALL ".join(parts)
+           + " ORDER BY scenario, algorithm, indicator, snapshot")
     return Convergence(x, con.execute(sql).df())

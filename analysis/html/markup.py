@@ -84,6 +84,7 @@ def _pipe_table(lines: list[str]) -> str:
 
 def blocks(lines: Sequence[str]) -> str:
     """Paragraphs, '#' headings, '- ' lists, '> ' notes, pipe tables, ``` fences as HTML."""
+    lines = [x for line in lines for x in line.split("\n")]  # md_table gives one string
     out: list[str] = []
     i = 0
     while i < len(lines):

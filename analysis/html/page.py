@@ -84,7 +84,7 @@ def _statistics(res: Results) -> str:
             + tag("h3", "Convergence curves")
             + tag("div", blocks([
                 "No `convergence` view in this store: the curves (median and quartiles over "
-                "the runs per iteration) appear here once a study records them."]),
+                "the runs, snapshot by snapshot) appear here once a study records them."]),
                 id="convergence", class_="plots"))
 
 

@@ -78,13 +78,16 @@ def _cd(key: str, d: CdDiagram) -> dict:
 def _convergence(c: Convergence | None) -> dict | None:
     if c is None:
         return None
-    df = c.curves
-    return {"x": c.x, "curves": [
-        {"scenario": s, "algorithm": a, "label": paper.label(a), "indicator": ind,
-         "x": g["x"].tolist(), "median": [encode.number(v) for v in g["median"]],
-         "q25": [encode.number(v) for v in g["q25"]],
-         "q75": [encode.number(v) for v in g["q75"]]}
-        for (s, a, ind), g in df.groupby(["scenario", "algorithm", "indicator"], sort=True)]}
+    groups = c.curves.groupby(["scenario", "algorithm", "indicator"], sort=True)
+    rank = {a: i for i, a in enumerate(alg_order(set(c.curves["algorithm"])))}
+    keys = sorted((k for k, _ in groups), key=lambda k: (k[0], k[2], rank[k[1]]))
+    curves = []
+    for s, a, ind in keys:
+        g = groups.get_group((s, a, ind))
+        curves.append({"scenario": s, "algorithm": a, "label": paper.label(a),
+                       "indicator": ind, "x": [encode.number(v) for v in g["x"]],
+                       **{k: [encode.number(v) for v in g[k]] for k in ("median", "q25", "q75")}})
+    return {"x": c.x, "curves": curves}
 
 
 def payload(res: Results) -> dict:

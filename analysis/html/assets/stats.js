@@ -81,6 +81,7 @@
     scen.forEach((s) => ps.append(QM.el("option", { value: s }, s)));
     const pi = QM.el("select", { "aria-label": "indicator" });
     inds.forEach((s) => pi.append(QM.el("option", { value: s }, s)));
+    if (inds.includes("hv")) pi.value = "hv";  // the indicator Table 4 reports
     const plot = QM.el("div", { class: "plot" });
     root.append(QM.el("label", {}, "Scenario "), ps, QM.el("label", {}, " Indicator "), pi, plot);
     const draw = () => {
@@ -91,11 +92,13 @@
         traces.push({ x: c.x, y: c.q75, mode: "lines", line: { width: 0, color: col },
                       showlegend: false, hoverinfo: "skip" },
                     { x: c.x, y: c.q25, mode: "lines", line: { width: 0, color: col },
-                      fill: "tonexty", opacity: 0.2, showlegend: false, hoverinfo: "skip" },
+                      fill: "tonexty", fillcolor: col + "33", showlegend: false,
+                      hoverinfo: "skip" },
                     { x: c.x, y: c.median, mode: "lines", name: c.label, line: { color: col } });
       }
       return Plotly.react(plot, traces, { height: 380, margin: { t: 20, r: 10, b: 40, l: 60 },
-        xaxis: { title: { text: data.x } }, yaxis: { title: { text: pi.value + " (median)" } } },
+        xaxis: { title: { text: data.x + " (median over the runs at each snapshot)" } },
+        yaxis: { title: { text: pi.value + " (median and quartiles over the runs)" } } },
         QM.config);
     };
     ps.addEventListener("change", draw);
