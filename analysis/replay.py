@@ -27,8 +27,9 @@ REPLAY_HZ = 1.0  # samples per second of the replayed trajectories
 MISSION_COLUMNS = ("scenario", "algorithm", "run", "status", "success", "reached_goal",
                    "path_length_km", "straight_line_km", "flight_time_s", "mission_time_wall_s",
                    "planned_min_clearance_km", "flown_min_clearance_km", "collisions_flown",
-                   "infeasible_steps", "hold_total_s", "xtrack_max_m")
-STEP_COLUMNS = ("t_s", "x_km", "y_km", "z_km", "feasible", "passed_s", "hold_s", "fallback")
+                   "infeasible_steps", "fallback_steps", "hold_total_s", "schedule_lag_max_s",
+                   "xtrack_max_m")
+STEP_COLUMNS = ("t_s", "x_km", "y_km", "z_km", "feasible")
 FRONT_COLUMNS = ("f1", "f2", "feasible", "chosen")
 
 

@@ -77,16 +77,16 @@ class Results:
     runs: pd.DataFrame | None  # the `runs` query: one row per mission (box plots)
     front_runs: pd.DataFrame | None  # the `front_runs` query: first-step indicators per mission
     cd: dict[str, CdDiagram]  # by criterion, those with a Friedman result
-    replay: Replay | None  # None when not asked for (report.md alone needs none)
+    replay: Replay  # every mission, for the HTML report's viewer
     convergence: Convergence | None  # None until a store has a `convergence` view
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
-            gif_frames: int = 0, with_replay: bool = True,
-            painter: figures.Painter | None = None, watch: Stopwatch | None = None) -> Results:
+            gif_frames: int = 0, painter: figures.Painter | None = None,
+            watch: Stopwatch | None = None) -> Results:
     """Run the queries and every test on them, build the tables, findings and figures.
 
-    gif_frames = 0 draws no animation; with_replay reads every mission for the viewer;
+    gif_frames = 0 draws no animation;
     `painter` draws the figures (by default here; with workers, while the replay is read);
     `watch`, if given, books the phases "statistics", "replay" and "figures" (the wait for
     the figures after the replay).
@@ -112,7 +112,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     drawn = (painter or figures.Painter()).start(
         _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames))
     try:
-        rp = replay(con, scenarios) if with_replay else None
+        rp = replay(con, scenarios)
         curves = convergence(con)
         watch.lap("replay")
     finally:

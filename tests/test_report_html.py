@@ -9,13 +9,18 @@ tests skip and say why; the file-level checks (offline, deterministic) run anywa
 
 from __future__ import annotations
 
+import base64
+import json
 import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.agreement import differs
+from analysis.html.encode import RES_M, track
 from pipeline.catalog import connect
 from pipeline.cli import build_parser
 from pipeline.config import load_config
@@ -94,6 +99,37 @@ def test_family_index_links_into_the_reports(study, html, tmp_path):
     ids = set(re.findall(r'<tr id="(claim-[a-z0-9-]+)"', html.read_text(encoding="utf-8")))
     assert links and {anchor for _, anchor in links} <= ids
     assert {study for study, _ in links} == {"paper", "balanced"}
+
+
+def test_convergence_curves_reach_the_page(html):
+    text = html.read_text(encoding="utf-8")
+    data = json.loads(re.search(r'<script type="application/json" id="report-data">(.*?)'
+                                r"</script>", text, re.S).group(1))
+    curves = data["stats"]["convergence"]["curves"]
+    assert {c["indicator"] for c in curves} >= {"hv", "igd_plus"}
+    assert {(c["scenario"], c["algorithm"]) for c in curves} == {
+        (s, a) for s in ("s1", "s2") for a in ("momvo", "mssa")}
+    assert len(data["viewer"]["missions"]) == 8
+
+
+@pytest.mark.parametrize(("ours", "theirs", "exact", "verdict"), [
+    (1.05, 1.0, False, False), (1.2, 1.0, False, True), (None, 1.0, False, None),
+    (2.0, 2.0, True, False), (2.5, 2.0, True, True), (True, False, False, True),
+    (float("inf"), 1.0, False, True)])
+def test_agreement_rule(ours, theirs, exact, verdict):
+    assert differs(ours, theirs, exact) is verdict
+
+
+def test_track_encoding_is_exact_to_the_quantum():
+    rng = np.random.default_rng(3)
+    pos = np.cumsum(rng.normal(0, 8, size=(500, 3)), axis=0) + 5000
+    enc = track(pos)
+    assert enc["type"] == "i1"  # 1 Hz at drone speeds: one byte per number
+    d = np.frombuffer(base64.b64decode(enc["deltas"]), dtype="<i1").reshape(-1, 3)
+    back = (np.asarray(enc["first"]) + np.vstack([[0, 0, 0], np.cumsum(d, axis=0)])) * RES_M
+    assert np.abs(back - pos).max() <= RES_M / 2 + 1e-9
+    fast = track(np.array([[0.0, 0, 0], [500.0, 0, 0]]))  # a jump: a wider integer type
+    assert fast["type"] == "i2"
 
 
 def test_gif_is_an_option():

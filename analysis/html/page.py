@@ -90,7 +90,7 @@ def _statistics(res: Results) -> str:
 
 def _viewer(res: Results) -> str:
     rp = res.replay
-    if rp is None or not rp.scenarios:
+    if not rp.scenarios:
         return blocks(["The viewer needs the manifest's scenarios (start, goal, obstacles); "
                        "this store has none."])
     hz = f"{rp.hz:g} Hz"
@@ -133,7 +133,7 @@ def _data(res: Results | None) -> dict:
     if res is None:
         return {}
     out = {"stats": statistics.payload(res), "labels": paper.LABELS}
-    if res.replay is not None and res.replay.scenarios:
+    if res.replay.scenarios:
         out["viewer"] = viewer.payload(res.replay)
     return out
 

@@ -19,7 +19,8 @@ LABELS = {"path_length_km": "path (km)", "straight_line_km": "straight line (km)
           "planned_min_clearance_km": "planned min clearance (km)",
           "flown_min_clearance_km": "flown min clearance (km)",
           "collisions_flown": "spheres entered", "infeasible_steps": "infeasible steps",
-          "hold_total_s": "hold (s)", "xtrack_max_m": "max cross-track (m)",
+          "fallback_steps": "fallback steps", "hold_total_s": "hold (s)",
+          "schedule_lag_max_s": "max schedule lag (s)", "xtrack_max_m": "max cross-track (m)",
           "reached_goal": "reached goal"}
 
 
