@@ -13,6 +13,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 __all__ = [
@@ -205,16 +206,31 @@ def _mean_min_distance(F: ArrayLike, Z: ArrayLike, *, plus: bool) -> float:
     if P.shape[0] == 0:
         return float("inf")  # nothing approximates Z
     _check_same_m(P, Q)
-    # Squared distances summed objective by objective into one (|Z|, |F|) array, and a square
-    # root only of each z's minimum (sqrt is monotone): the same bits as the (|Z|, |F|, m)
-    # form, several times faster on pooled reference fronts of thousands of points.
-    d2 = np.zeros((Q.shape[0], P.shape[0]))
-    for k in range(P.shape[1]):
-        diff = P[None, :, k] - Q[:, None, k]  # a - z
-        if plus:
-            np.maximum(diff, 0.0, out=diff)  # only the part where a is worse than z counts
-        d2 += diff * diff
-    return float(np.mean(np.sqrt(np.min(d2, axis=1))))
+    return float(np.mean(_min_distances(np.ascontiguousarray(P), np.ascontiguousarray(Q), plus)))
+
+
+@njit(cache=True)
+def _min_distances(P: np.ndarray, Q: np.ndarray, plus: bool) -> np.ndarray:
+    """For each z in Q, min over a in P of ||a - z|| (with plus, of its part where a is worse).
+
+    A loop, not a (|Z|, |F|, m) array: the pooled reference fronts hold thousands of points, and
+    the report computes this for every mission. The squared distance is summed objective by
+    objective and the square root taken of each minimum only (sqrt is monotone), which gives
+    the same bits as numpy's sqrt(sum(d ** 2, axis=2)).min(axis=1) on finite input.
+    """
+    out = np.empty(Q.shape[0])
+    for i in range(Q.shape[0]):
+        best = np.inf
+        for j in range(P.shape[0]):
+            d2 = 0.0
+            for k in range(P.shape[1]):
+                diff = P[j, k] - Q[i, k]
+                if plus and diff < 0.0:
+                    diff = 0.0  # only the part where a is worse than z counts
+                d2 += diff * diff
+            best = min(best, d2)
+        out[i] = np.sqrt(best)
+    return out
 
 
 def igd(F: ArrayLike, Z: ArrayLike) -> float:

@@ -72,8 +72,12 @@ def _select(con: duckdb.DuckDBPyConnection, view: str, wanted, where: str = "",
 
 
 def _groups(df: pd.DataFrame) -> dict[MissionKey, pd.DataFrame]:
-    return {(s, a, int(r)): g.drop(columns=["scenario", "algorithm", "run"]).reset_index(drop=True)
-            for (s, a, r), g in df.groupby(["scenario", "algorithm", "run"], sort=True)}
+    """The rows of each mission (`df` sorted by mission), as slices: no group-by per mission."""
+    keys = list(zip(df["scenario"], df["algorithm"], df["run"], strict=True))
+    cuts = [i for i in range(1, len(keys)) if keys[i] != keys[i - 1]]
+    rows = df.drop(columns=["scenario", "algorithm", "run"])
+    return {(keys[a][0], keys[a][1], int(keys[a][2])): rows.iloc[a:b].reset_index(drop=True)
+            for a, b in zip([0, *cuts], [*cuts, len(keys)], strict=True) if b > a}
 
 
 def resample(t_s: np.ndarray, pos_m: np.ndarray, hz: float) -> Track:
