@@ -16,7 +16,7 @@ from analysis.html.markup import blocks, esc, json_script, row, table, tag
 from analysis.html.tables import section as table_section
 from analysis.inventory import Inventory
 from analysis.markdown.cells import quote
-from analysis.markdown.findings import criterion_lines, front_lines, time_line
+from analysis.markdown.findings import verdict_lines
 from analysis.markdown.report import clean_lines, method_lines, notes, outcome_lines
 from analysis.markdown.store import provenance_lines, status_lines
 from analysis.results import Results
@@ -52,19 +52,13 @@ def _section(ident: str, title: str, body: str) -> str:
 
 def _verdict(res: Results) -> str:
     f = res.findings
-    lines = (["> Built from a partial store (section 2): the verdict below covers the missions "
-              "present only.", ""] if f.partial else [])
-    for c in f.criteria:
-        lines += criterion_lines(c) + [""]
-    if f.time is not None:
-        lines += [time_line(f.time), ""]
-    lines += ["**Front quality at the first step** (Tables 3-5):", "", *front_lines(f.fronts)]
     claims = table(["claim", "verdict", "evidence"],
                    (row([tag("td", esc(c.claim)),
                          tag("td", esc(c.verdict), class_=VERDICT_CLASS.get(c.verdict, "na")),
                          tag("td", esc(c.evidence))], id=claim_id(c.claim))
                     for c in f.claims), name="claims")
-    return blocks(lines) + tag("h3", "The paper's claims against our numbers") + claims
+    return (blocks(verdict_lines(f)) + tag("h3", "The paper's claims against our numbers")
+            + claims)
 
 
 def _tables(res: Results) -> str:

@@ -122,8 +122,10 @@ def front_lines(f: FrontFindings) -> list[str]:
     return lines
 
 
-def findings_section(f: Findings) -> list[str]:
-    out = ["## 1. What the study finds", ""]
+def verdict_lines(f: Findings) -> list[str]:
+    """The verdict per criterion, what ET is made of, the front quality (Section 1 but the
+    claims)."""
+    out = []
     if f.partial:
         out += ["> Built from a partial store (section 2): the verdict below covers the "
                 "missions present only.", ""]
@@ -131,7 +133,12 @@ def findings_section(f: Findings) -> list[str]:
         out += criterion_lines(c) + [""]
     if f.time is not None:
         out += [time_line(f.time), ""]
-    out += ["**Front quality at the first step** (Tables 3-5):", "", *front_lines(f.fronts), ""]
+    return out + ["**Front quality at the first step** (Tables 3-5):", "",
+                  *front_lines(f.fronts), ""]
+
+
+def findings_section(f: Findings) -> list[str]:
+    out = ["## 1. What the study finds", "", *verdict_lines(f)]
     out += ["### The paper's claims against our numbers", "",
             md_table(["claim", "verdict", "evidence"],
                      [[c.claim, c.verdict, c.evidence] for c in f.claims]), ""]
