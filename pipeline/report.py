@@ -1,11 +1,14 @@
-"""`python -m pipeline report DIR`: DIR/report/ with Tables 3-10, the statistics, the figures
-and report.md, built from the store alone.
+"""`python -m pipeline report DIR`: DIR/report/ with Tables 3-10, the statistics, the figures,
+report.md and report.html, built from the store alone.
 
 This module reads and writes; analysis computes and renders. It derives the `metrics` and
 `coverage` tables (pipeline.derived, which also rebuilds the catalog), reads what the store
-holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders with
-analysis.markdown and writes every table as CSV and Markdown under DIR/report/tables/. The
-report is written to a temporary folder and swapped in, so a failed build leaves the old one.
+holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders the one
+computed Results twice, with analysis.markdown (report.md) and analysis.html (report.html, one
+offline file with the mission viewer), and writes every table as CSV and Markdown under
+DIR/report/tables/. The animated GIF is drawn only when asked for (`--gif`): it is most of the
+build time and the HTML viewer replays every mission. The report is written to a temporary
+folder and swapped in, so a failed build leaves the old one.
 
 A missing folder, or one with neither a manifest nor a mission, is a ConfigError (the CLI's
 one line, exit 2). A partial store builds what it can: the missing missions are named and every
@@ -15,6 +18,7 @@ table built from fewer runs than the config asks for says so ("n = 7 of 10 runs"
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -23,11 +27,14 @@ from pathlib import Path
 import duckdb
 
 from analysis.clean_study import CleanComparison, compare
+from analysis.figures import Painter
+from analysis.html import report_html
 from analysis.inventory import Inventory, status_line
 from analysis.markdown import report_md, table_md
 from analysis.queries import run_sql
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, mission_analyses
+from analysis.stopwatch import Stopwatch
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.derived import derive
@@ -76,19 +83,39 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
     return compare(here, mission_analyses(scores), store.read_manifest(clean) or {})
 
 
+GIF_FRAMES = 96  # frames of the animation `--gif` draws
+# Processes that draw the PNG figures while this one derives, then reads the missions for the
+# viewer: matplotlib uses one core, and the figures are most of the build.
+FIGURE_WORKERS = min(2, os.cpu_count() or 1)
+
+
 @dataclass(frozen=True)
 class Built:
     path: Path  # DIR/report/report.md
     status: str  # one line: complete, or how many missions are missing
+    watch: Stopwatch  # wall and CPU seconds per phase of the build (benchmarks)
+
+    @property
+    def html(self) -> Path:
+        return self.path.with_name("report.html")
 
 
-def build_report(root: Path, gif_frames: int = 96) -> Built:
-    """Build DIR/report/ (report.md, tables/, figures/) from the store.
+def build_report(root: Path, gif_frames: int = 0) -> Built:
+    """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
+    gif_frames > 0 also draws the animation with that many frames.
 
     Raises ConfigError for a missing folder or one that holds no study at all.
     """
     root = Path(root)
+    watch = Stopwatch()
     inv = read_inventory(root)
+    # the painter's processes start up while derive runs
+    with Painter(FIGURE_WORKERS if inv.present else 1) as painter:
+        return _build(root, inv, gif_frames, watch, painter)
+
+
+def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
+           painter: Painter) -> Built:
     final = root / REPORT
     tmp = root / f".{REPORT}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -96,12 +123,16 @@ def build_report(root: Path, gif_frames: int = 96) -> Built:
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
+    watch.lap("derive")
     if inv.present:
         con = connect(root)
+        con.execute("SET enable_progress_bar = false")  # the replay's long read drew one
         try:
-            res = compute(con, inv, tmp / "figures", gif_frames)
+            res = compute(con, inv, tmp / "figures", gif_frames,
+                          painter=painter, watch=watch)
         finally:
             con.close()
+        watch.restart()
         tables = tmp / "tables"
         for t in res.tables:
             tables.mkdir(exist_ok=True)
@@ -109,6 +140,9 @@ def build_report(root: Path, gif_frames: int = 96) -> Built:
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
     (tmp / "report.md").write_text(report_md(inv, res, clean), encoding="utf-8")
+    watch.lap("markdown")
+    (tmp / "report.html").write_text(report_html(inv, res, clean), encoding="utf-8")
+    watch.lap("html")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
-    return Built(final / "report.md", status_line(inv))
+    return Built(final / "report.md", status_line(inv), watch)
