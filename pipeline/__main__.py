@@ -12,10 +12,11 @@ _held: list[int] = []
 _previous = {s: signal.signal(s, lambda signum, frame: _held.append(signum))
              for s in (signal.SIGINT, signal.SIGTERM)}
 from pipeline.cli import _interrupted, main  # noqa: E402  (after the handlers, on purpose)
-from pipeline.signals import Interrupted  # noqa: E402
+from pipeline.signals import RECEIVED, Interrupted  # noqa: E402
 
 
 def _stop(signum, frame):
+    RECEIVED.append(signum)
     raise Interrupted(signum)
 
 

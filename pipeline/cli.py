@@ -366,3 +366,10 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{e.filename}: " if e.filename else ""
         print(f"error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
+    except Exception as e:
+        from pipeline.signals import interrupt_of
+
+        stopped = interrupt_of(e)  # a signal that landed inside DuckDB
+        if stopped is None:
+            raise
+        return _interrupted(stopped)

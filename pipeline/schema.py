@@ -254,7 +254,8 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
 # The float columns whose NaN has a meaning (said in their doc); in every other float column of a
 # run table a NaN or an infinity is a failed computation: pipeline.tasks fails the mission
 # rather than store it, and verify reports it.
-MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"})}
+MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"}),
+              "convergence": frozenset({"igd_plus"})}
 
 
 def nonfinite(name: str, table: pa.Table) -> list[str]:

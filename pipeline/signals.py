@@ -17,6 +17,20 @@ import threading
 from contextlib import contextmanager
 
 HANDLED = (signal.SIGINT, signal.SIGTERM)
+RECEIVED: list[int] = []  # every SIGINT / SIGTERM handled in this process, in order
+
+
+def interrupt_of(e: BaseException) -> Interrupted | None:
+    """``e`` as an interruption, or None: a signal that lands while DuckDB executes reaches us
+    as DuckDB's own InterruptException, not as the KeyboardInterrupt our handler raised."""
+    if isinstance(e, KeyboardInterrupt):
+        return e if isinstance(e, Interrupted) else Interrupted(signal.SIGINT)
+    import sys
+
+    duckdb = sys.modules.get("duckdb")
+    if duckdb is not None and isinstance(e, duckdb.InterruptException):
+        return Interrupted(RECEIVED[-1] if RECEIVED else signal.SIGINT)
+    return None
 
 
 class Interrupted(KeyboardInterrupt):
@@ -41,6 +55,7 @@ class Interruptible:
         return self.signum is not None
 
     def _handle(self, signum, frame) -> None:
+        RECEIVED.append(signum)
         first = self.signum is None
         self.signum = self.signum or signum
         if first and not self._closing:

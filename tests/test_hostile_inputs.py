@@ -118,10 +118,11 @@ def test_a_non_finite_objective_never_reaches_an_optimizer(monkeypatch):
     sc = find_scenario("s1")
     problem = WaypointProblem(sc, sc.start_km, np.array([1.0, 0.0, 0.0]),
                               x_next_km=float(sc.waypoint_x()[1]), t_s=0.0)
-    phi = problem(np.full((4, 2), 0.5))
-    assert np.isfinite(phi).all()
+    phi, violation = problem(np.full((4, 2), 0.5))
+    assert np.isfinite(phi).all() and np.isfinite(violation).all()
     monkeypatch.setattr(WaypointProblem, "evaluate", lambda self, U: type(
-        "E", (), {"phi": np.array([[1.0, np.nan], [1.0, 2.0]])})())
+        "E", (), {"phi": np.array([[1.0, np.nan], [1.0, 2.0]]),
+                  "violation": np.zeros(2)})())
     with pytest.raises(FloatingPointError, match="1 of 2 candidates have a NaN or infinite "
                                                  "objective or constraint at t = 0 s"):
         problem(np.zeros((2, 2)))
