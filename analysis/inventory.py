@@ -12,6 +12,7 @@ from itertools import product
 from pathlib import Path
 
 from analysis.derive import MissionKey
+from planner.plugin_ids import algorithm_id  # a plugin's spec -> its store id
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,8 @@ class Inventory:
         cfg = self.config
         if not cfg:
             return []
-        return list(product(sorted(cfg["scenarios"]), sorted(cfg["algorithms"]),
+        algorithms = sorted(map(algorithm_id, cfg["algorithms"]))
+        return list(product(sorted(cfg["scenarios"]), algorithms,
                             range(cfg["runs"])))
 
     @property

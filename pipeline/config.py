@@ -14,7 +14,8 @@ from typing import Any
 
 from configmodel import ConfigError, Validated, build, param, values
 from dynamics.flight import FlightOptions
-from planner.optimizers import REGISTRY, VARIANTS, parameters
+from planner.optimizers import REGISTRY, VARIANTS, parameters, plugins
+from planner.plugin_ids import algorithm_id
 from planner.world import SCENARIO_DIR, Scenario, find_scenario, read_toml, scenario_files
 
 
@@ -43,7 +44,8 @@ class StudyConfig(Validated):
     scenarios: tuple[str, ...] = param(doc="scenario ids (files scenarios/<id>.toml, "
                                        "scenarios/<suite>/<id>.toml; '<suite>/*' or "
                                        "'<suite>/<tier>' name a suite)", check=_ids)
-    algorithms: tuple[str, ...] = param(doc="algorithm ids", check=_ids)
+    algorithms: tuple[str, ...] = param(doc="algorithm ids, or plugins: 'package.module:function'"
+                                        " or an entry point of quadmvo.optimizers", check=_ids)
     runs: int = param(range=(1, 10_000), doc="runs per scenario and algorithm")
     pop_size: int = param(range=(2, 10_000), doc="population (or swarm, or pack) size N")
     iterations: int = param(range=(1, 100_000), doc="iterations T per waypoint solve")
@@ -57,7 +59,12 @@ class StudyConfig(Validated):
         return find_scenario(sid, self.world or None)
 
     def params(self, algorithm: str) -> dict:
-        return dict(self.algorithm.get(algorithm, {}))
+        """The ``[algorithm.<name>]`` table of a store id; a plugin's table may be keyed by
+        its spec as written in ``algorithms`` or by its id."""
+        for key, table in self.algorithm.items():
+            if algorithm_id(key) == algorithm:
+                return dict(table)
+        return {}
 
     def flight_options(self, scenario: Scenario) -> dict[str, Any]:
         """The options ``dynamics.fly`` takes for a mission of ``scenario``: the config's
@@ -72,16 +79,30 @@ class StudyConfig(Validated):
 
 def _check_algorithms(cfg: StudyConfig, where: str) -> None:
     for item in cfg.algorithms:
-        if item not in REGISTRY:
-            raise ConfigError(f"{where}: algorithms: unknown id {item!r} "
-                              f"(known: {', '.join(REGISTRY)})")
+        if problem := plugins.check_name(item, REGISTRY):  # a plugin's form only, no import
+            raise ConfigError(f"{where}: algorithms: {problem}")
+    ids = [algorithm_id(a) for a in cfg.algorithms]
     for aid, params in cfg.algorithm.items():
-        if aid not in REGISTRY:
+        if aid not in REGISTRY and algorithm_id(aid) not in ids:
             raise ConfigError(f"{where}: algorithm.{aid}: unknown algorithm "
-                              f"(known: {', '.join(REGISTRY)})")
+                              f"(known: {', '.join(REGISTRY)}, and the plugins of algorithms)")
         if not isinstance(params, dict):
             raise ConfigError(f"{where}: algorithm.{aid}: expected a table, got {params!r}")
-        parameters(aid, cfg.variant, params, where)  # names, types and domains, one line
+        if aid in REGISTRY:
+            parameters(aid, cfg.variant, params, where)  # names, types and domains, one line
+
+
+def check_plugins(cfg: StudyConfig, where: str) -> None:
+    """Import every plugin the config names and check its parameters against its signature
+    (``load_config``: a study about to run; a manifest is read without this)."""
+    for item in cfg.algorithms:
+        if item not in REGISTRY:
+            try:
+                parameters(item, cfg.variant, cfg.params(algorithm_id(item)), where)
+            except plugins.PluginError as e:
+                text = str(e)
+                raise ConfigError(text if text.startswith(where) else
+                                  f"{where}: algorithms: {text}") from None
 
 
 def expand_suites(items: Any, where: str) -> Any:
@@ -143,4 +164,6 @@ def load_config(path: str | Path) -> StudyConfig:
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder, not a config file")
-    return config_from_dict(read_toml(path, "config"), str(path))
+    cfg = config_from_dict(read_toml(path, "config"), str(path))
+    check_plugins(cfg, str(path))
+    return cfg

@@ -20,6 +20,7 @@ from pipeline import store
 from pipeline.catalog import build_catalog
 from pipeline.config import StudyConfig
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
+from planner.optimizers import REGISTRY, plugins
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -191,6 +192,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "complete": complete,
         "versions": versions(),
         "git_commit": _git_commit(),
+        "plugins": plugins.records(cfg.algorithms, REGISTRY),  # spec, source hash (provenance)
         "files": digests,
         "content_sha256": content,
     })

@@ -22,6 +22,7 @@ from pipeline import schema
 from pipeline.config import StudyConfig
 from pipeline.seeds import mission_entropy, step_rng
 from planner.mission import MissionPlan, plan_mission
+from planner.plugin_ids import algorithm_id  # a plugin's spec -> its path-safe store id
 from planner.problem import SpeedEnvelope
 from planner.reference_front import first_step_front
 
@@ -60,7 +61,7 @@ def mission_specs(cfg: StudyConfig,
     """
     scenarios = scenarios or {sid: cfg.scenario(sid) for sid in cfg.scenarios}
     return [MissionSpec(cfg, scenarios[s], a, r) for s in sorted(cfg.scenarios)
-            for a in sorted(cfg.algorithms) for r in range(cfg.runs)]
+            for a in sorted(map(algorithm_id, cfg.algorithms)) for r in range(cfg.runs)]
 
 
 def _maybe_die() -> None:

@@ -175,6 +175,22 @@ class Algorithm:
             raise ConfigError(message) from None
 
 
+def check_call(pop_size: int, iterations: int, rng: np.random.Generator, lower,
+               upper) -> tuple[np.ndarray, np.ndarray]:
+    """The checks of a call every optimizer shares (ours and plugins); returns the box as
+    C-contiguous float64."""
+    if pop_size < 2 or iterations < 1:
+        raise ValueError(f"pop_size must be >= 2 and iterations >= 1, got {pop_size}, "
+                         f"{iterations}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator (no global RNG)")
+    lower = np.ascontiguousarray(lower, dtype=np.float64)
+    upper = np.ascontiguousarray(upper, dtype=np.float64)
+    if lower.shape != upper.shape or lower.ndim != 1 or np.any(upper <= lower):
+        raise ValueError("lower and upper must be 1-D of equal length with upper > lower")
+    return lower, upper
+
+
 def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, iterations: int,
         rng: np.random.Generator, variant: str = "reference", x0=None,
         observe: Observer | None = None, **given) -> OptimizeResult:
@@ -185,15 +201,7 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     change what it is given, and the run is the same with or without it.
     """
     params = algorithm.parameters(variant, given)
-    if pop_size < 2 or iterations < 1:
-        raise ValueError(f"pop_size must be >= 2 and iterations >= 1, got {pop_size}, "
-                         f"{iterations}")
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError("rng must be a numpy.random.Generator (no global RNG)")
-    lower = np.ascontiguousarray(lower, dtype=np.float64)
-    upper = np.ascontiguousarray(upper, dtype=np.float64)
-    if lower.shape != upper.shape or lower.ndim != 1 or np.any(upper <= lower):
-        raise ValueError("lower and upper must be 1-D of equal length with upper > lower")
+    lower, upper = check_call(pop_size, iterations, rng, lower, upper)
     budget = algorithm.budget(params, pop_size, iterations)
     if variant == "clean" and budget != Budget(pop_size * iterations):  # e.g. no offspring
         spends = budget.needed if budget.exact else "a random number of"

@@ -1,0 +1,1 @@
+"""Examples that run against the project from a clone (``examples.plugins``: user optimizers)."""

@@ -1,0 +1,310 @@
+"""User optimizers: a ``"package.module:function"`` spec or an entry point of ``quadmvo.optimizers``
+resolved to a function, and its run under the counted evaluator (docs/plugins.md).
+
+A plugin has the contract of :func:`planner.optimizers.minimize`::
+
+    fn(fun, lower, upper, *, pop_size, iterations, rng, **params) -> result with X, F, n_evals
+
+``fun(X)`` maps an (n, d) array of points in the box to an (n, m) array of penalised objectives,
+or to ``(F, cv)`` when the function sets ``fn.wants_violation = True``.  The evaluator counts
+every row with the cap of our optimizers (:func:`planner.optimizers.driver.budget_cap`), and
+:func:`run` turns every breach of the contract (it raises, evaluates or returns the wrong shape,
+leaves the box, overspends, misreports its count) into one :class:`PluginError` line, which
+fails the mission and nothing else.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib
+import inspect
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+import numpy as np
+
+from planner.optimizers import driver
+from planner.plugin_ids import algorithm_id, is_spec, spec_of, spec_problem
+
+GROUP = "quadmvo.optimizers"
+VIOLATION_FLAG = "wants_violation"  # fn.wants_violation = True: fun answers (F, cv)
+CALL = ("fun", "lower", "upper", "*", "pop_size", "iterations", "rng")
+
+
+class PluginError(ValueError):
+    """A plugin that cannot be loaded, or whose run broke the contract: one line."""
+
+
+@dataclass(frozen=True)
+class Plugin:
+    """A resolved plugin: its store id, where it comes from and the function."""
+
+    id: str
+    spec: str  # "module:function"; for an entry point, the value it points to
+    fn: Callable = field(repr=False)
+    entry_point: str | None = None  # the entry-point name it was named by
+    distribution: str | None = None  # "name version" of the package declaring the entry point
+    source_sha256: str | None = None  # of the defining module's file (helpers not included)
+
+    @property
+    def wants_violation(self) -> bool:
+        return bool(getattr(self.fn, VIOLATION_FLAG, False))
+
+    @property
+    def label(self) -> str:
+        return f"plugin {self.entry_point or self.spec}"
+
+    def record(self) -> dict[str, Any]:
+        """What the manifest keeps of the plugin (provenance, not a check)."""
+        return {"spec": self.spec, "entry_point": self.entry_point,
+                "distribution": self.distribution, "source_sha256": self.source_sha256,
+                "wants_violation": self.wants_violation}
+
+
+@dataclass(frozen=True)
+class PluginParams:
+    """A plugin's parameters as ``planner.optimizers.parameters`` gives them: the table the
+    config gave, and what the function is (so a changed plugin is a changed protocol)."""
+
+    spec: str
+    source_sha256: str | None
+    given: dict
+
+
+def entry_points() -> dict[str, metadata.EntryPoint]:
+    """The installed entry points of the group, by name."""
+    return {ep.name: ep for ep in metadata.entry_points(group=GROUP)}
+
+
+def known_names() -> str:
+    names = sorted(entry_points())
+    return (f"installed plugins: {', '.join(names)}" if names else
+            f"no entry point of {GROUP} is installed")
+
+
+def is_plugin(name: str, builtin: Mapping[str, Any]) -> bool:
+    """Whether ``name`` names a plugin rather than a built-in (or nothing)."""
+    if name in builtin:
+        return False
+    return is_spec(name) or spec_of(name) is not None or name in entry_points()
+
+
+def check_name(name: str, builtin: Mapping[str, Any]) -> str | None:
+    """Why a config's algorithm name names neither a built-in nor a plugin, or None.
+
+    Imports nothing (a spec is checked for its form only), so that a manifest can be read
+    where the plugin is not installed; :func:`resolve` imports."""
+    if name in builtin:
+        return None
+    if not is_spec(name) and name not in entry_points():
+        return (f"unknown id {name!r} (known: {', '.join(builtin)}; {known_names()}; a plugin "
+                "is 'package.module:function')")
+    return spec_problem(name)
+
+
+def _source_sha256(fn: Callable) -> str | None:
+    try:
+        path = inspect.getsourcefile(inspect.unwrap(fn))
+    except TypeError:  # a builtin or a C extension
+        return None
+    if not path:
+        return None
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+def _import(spec: str, shown: str) -> Callable:
+    module_name, _, attr = spec.partition(":")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except Exception as e:  # ImportError, or the module's own code failing
+        raise PluginError(f"{shown}: cannot import {module_name!r} ({type(e).__name__}: "
+                          f"{one_line(e)})") from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise PluginError(f"{shown}: {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise PluginError(f"{shown}: {attr!r} is not callable")
+    try:
+        inspect.signature(obj).bind(None, None, None, pop_size=2, iterations=1, rng=None)
+    except TypeError:
+        raise PluginError(f"{shown}: {attr!r} does not take (fun, lower, upper, *, pop_size, "
+                          "iterations, rng, **params)") from None
+    except ValueError:  # no signature to read (some builtins): trust the call
+        pass
+    return obj
+
+
+@functools.cache
+def resolve(name: str) -> Plugin:
+    """The plugin a config name or a store id names; imported once per process."""
+    spec = spec_of(name) or (name if is_spec(name) else None)
+    if spec is not None:
+        problem = spec_problem(spec)
+        if problem:
+            raise PluginError(problem)
+        fn = _import(spec, f"plugin {spec}")
+        return Plugin(algorithm_id(spec), spec, fn, source_sha256=_source_sha256(fn))
+    ep = entry_points().get(name)
+    if ep is None:
+        raise PluginError(f"unknown algorithm {name!r} ({known_names()})")
+    if spec_problem(name) or spec_problem(ep.value):
+        raise PluginError(f"entry point {name!r} of {GROUP}: "
+                          f"{spec_problem(name) or spec_problem(ep.value)}")
+    fn = _import(ep.value, f"entry point {name!r} of {GROUP}")
+    dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist is not None else None
+    return Plugin(name, ep.value, fn, name, dist, _source_sha256(fn))
+
+
+def records(names, builtin: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Store id -> :meth:`Plugin.record` of every plugin among ``names`` (the manifest's
+    ``plugins``); one that does not load is recorded with its error instead of raising."""
+    out = {}
+    for name in names:
+        if name in builtin:
+            continue
+        try:
+            out[algorithm_id(name)] = resolve(name).record()
+        except PluginError as e:
+            out[algorithm_id(name)] = {"spec": name, "error": str(e)}
+    return out
+
+
+def parameters(name: str, given: Mapping[str, Any], where: str = "") -> PluginParams:
+    """The plugin's parameters, checked against its signature: an unknown name is one line,
+    ``"<where>: algorithm.<name>.<p>: unknown parameter (the plugin takes: ...)"``."""
+    plugin = resolve(name)
+    given = dict(given)
+    params = inspect.signature(plugin.fn).parameters
+    takes_any = any(p.kind is p.VAR_KEYWORD for p in params.values())
+    takes = [n for n, p in params.items() if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+             and n not in CALL]
+    for key in given:
+        if key in CALL or (not takes_any and key not in takes):
+            prefix = f"{where}: algorithm.{name}." if where else f"{plugin.label}: "
+            raise PluginError(f"{prefix}{key}: unknown parameter (the plugin takes: "
+                              f"{', '.join(takes) or 'none'})")
+    return PluginParams(plugin.spec, plugin.source_sha256, given)
+
+
+def one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+class _Guard:
+    """The objective a plugin sees: our counted :class:`~planner.optimizers.driver.Evaluator`
+    (same cap, same row count) behind checks of what the plugin asks it to evaluate.
+
+    The first breach is kept, so a plugin that catches the exception still fails its run.
+    """
+
+    def __init__(self, fun: driver.Objective, cap: int, lower: np.ndarray, upper: np.ndarray,
+                 violation: bool):
+        self.evaluate = driver.Evaluator(fun, cap, violation=violation)
+        self.lower, self.upper, self.violation = lower, upper, violation
+        self.failure: str | None = None
+        self.m: int | None = None  # objectives per point, once something was evaluated
+
+    def fail(self, message: str) -> None:
+        self.failure = self.failure or message
+        raise PluginError(message)
+
+    def __call__(self, X):
+        try:
+            X = np.asarray(X, dtype=np.float64)
+        except (TypeError, ValueError):
+            self.fail("asked to evaluate something that is not an array of numbers")
+        d = len(self.lower)
+        if X.ndim != 2 or X.shape[1] != d:
+            self.fail(f"asked to evaluate an array of shape {X.shape}; expected (n, {d})")
+        if not np.all(np.isfinite(X)):
+            self.fail("asked to evaluate a point that is not finite")
+        outside(self, X, "asked to evaluate")
+        try:
+            F, cv = self.evaluate(X)
+        except driver.BudgetExceeded as e:
+            self.fail(f"overspent: {e}")
+        self.m = F.shape[1]
+        return (F, cv) if self.violation else F
+
+
+def outside(guard: _Guard, X: np.ndarray, what: str) -> None:
+    """Fail when a row of X leaves the box [lower, upper] (exactly: clip to stay inside)."""
+    bad = np.flatnonzero(np.any((X < guard.lower) | (X > guard.upper), axis=1))
+    if bad.size:
+        guard.fail(f"{what} a point outside the box: row {bad[0]} = {X[bad[0]].tolist()} "
+                   f"(box {guard.lower.tolist()} .. {guard.upper.tolist()})")
+
+
+def _field(out: Any, name: str) -> Any:
+    if isinstance(out, Mapping):
+        return out.get(name)
+    return getattr(out, name, None)
+
+
+def _checked(guard: _Guard, out: Any) -> tuple[np.ndarray, np.ndarray, int]:
+    """The result's X, F and n_evals, or the first way it breaks the contract."""
+    if any(_field(out, k) is None for k in ("X", "F", "n_evals")):
+        guard.fail(f"returned {type(out).__name__}; expected an object or mapping with X, F "
+                   "and n_evals")
+    try:
+        X = np.asarray(_field(out, "X"), dtype=np.float64)
+        F = np.asarray(_field(out, "F"), dtype=np.float64)
+    except (TypeError, ValueError):
+        guard.fail("returned X or F that is not an array of numbers")
+    if guard.m is None:
+        guard.fail("returned without evaluating any point")
+    d = len(guard.lower)
+    if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] != d:
+        guard.fail(f"returned X of shape {X.shape}; expected (k, {d}) with k >= 1")
+    if F.shape != (len(X), guard.m):
+        guard.fail(f"returned F of shape {F.shape} for X of shape {X.shape}; expected "
+                   f"({len(X)}, {guard.m})")
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(F))):
+        guard.fail("returned X or F with values that are not finite")
+    outside(guard, X, "returned")
+    n = _field(out, "n_evals")
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) \
+            or int(n) != guard.evaluate.n_evals:
+        guard.fail(f"reports n_evals = {n!r}; the evaluator counted {guard.evaluate.n_evals}")
+    return np.ascontiguousarray(X), np.ascontiguousarray(F), int(n)
+
+
+def run(name: str, fun: driver.Objective, lower, upper, *, pop_size: int, iterations: int,
+        rng: np.random.Generator, variant: str = "reference", x0=None,
+        observe: driver.Observer | None = None, **given) -> driver.OptimizeResult:
+    """One run of the plugin ``name`` (a config name or a store id) on ``fun``.
+
+    The cap is ``budget_cap(variant, N, T)``: exactly N T evaluations at most in the clean
+    variant, the reference cap (1.2 N T) otherwise; spending less is allowed and counted.
+    ``observe`` sees the result once, at the end (a plugin has no steps to show).
+    """
+    plugin = resolve(name)
+    if variant not in driver.VARIANTS:
+        raise ValueError(f"unknown variant {variant!r} (known: {', '.join(driver.VARIANTS)})")
+    if x0 is not None:
+        raise ValueError(f"{plugin.label}: x0 is not part of the plugin contract")
+    lower, upper = driver.check_call(pop_size, iterations, rng, lower, upper)
+    guard = _Guard(fun, driver.budget_cap(variant, pop_size, iterations), lower, upper,
+                   plugin.wants_violation)
+    try:
+        # copies: a plugin that writes into its box must not move ours
+        out = plugin.fn(guard, lower.copy(), upper.copy(), pop_size=pop_size,
+                        iterations=iterations, rng=rng, **given)
+        X, F, n_evals = _checked(guard, out)
+    except PluginError as e:
+        raise PluginError(f"{plugin.label}: {guard.failure or e}") from None
+    except Exception as e:  # the plugin's own failure: one line, and the mission fails
+        if guard.failure:
+            raise PluginError(f"{plugin.label}: {guard.failure}") from None
+        raise PluginError(f"{plugin.label} raised {type(e).__name__}: {one_line(e)}") from e
+    if guard.failure:  # caught by the plugin, and it went on
+        raise PluginError(f"{plugin.label}: {guard.failure}")
+    if observe is not None:
+        observe(1, 1, n_evals, X, F)
+    return driver.OptimizeResult(X, F, n_evals, plugin.id, variant, dict(given))
