@@ -107,9 +107,10 @@ def _run(args: argparse.Namespace) -> int:
 def _sql(args: argparse.Namespace) -> int:
     import duckdb
 
+    from pipeline.archive import study_folder
     from pipeline.catalog import format_table, query
 
-    root = Path(args.dir)
+    root = study_folder(args.dir)
     if not (root / "study.duckdb").exists():
         raise ConfigError(f"{root}: no study here (no study.duckdb); run `python -m pipeline "
                           "run CONFIG --out DIR` first")
@@ -125,18 +126,36 @@ def _sql(args: argparse.Namespace) -> int:
 def _verify(args: argparse.Namespace) -> int:
     from pipeline.verify import verify
 
-    problems = verify(Path(args.dir))
+    path = Path(args.dir)
+    if path.is_file():
+        from pipeline.archive import verify_archive
+
+        problems, root, sha = verify_archive(path)
+        what = f"archive sha256 {sha}; members, "
+    else:
+        problems, root, what = verify(path), path, ""
     for line in problems:
         print(line)
     if problems:
-        print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run` "
-              "redoes the damaged missions", file=sys.stderr)
+        redo = ("pack it again from a sound study folder" if path.is_file() else
+                "`python -m pipeline run` redoes the damaged missions")
+        print(f"verify: {len(problems)} problem(s) in {args.dir}; {redo}", file=sys.stderr)
         return 1
     from pipeline.verify import outcomes
 
-    for line in outcomes(Path(args.dir)):
+    for line in outcomes(root):
         print(f"  {line}")
-    print(f"verify: {args.dir} is sound (files, digests, clearances, content_sha256)")
+    print(f"verify: {args.dir} is sound ({what}files, digests, clearances, content_sha256)")
+    return 0
+
+
+def _archive(args: argparse.Namespace) -> int:
+    from pipeline.archive import pack
+
+    packed = pack(Path(args.dir), Path(args.out) if args.out else None)
+    print(f"archive: {packed.path} ({packed.members} members, {packed.bytes / 1e6:.1f} MB, "
+          f"content_sha256 {packed.content_sha256[:16]}...)")
+    print(f"sha256 {packed.sha256}")
     return 0
 
 
@@ -151,7 +170,9 @@ def _schema(args: argparse.Namespace) -> int:
         views = {name: [(c.name, str(c.type), f"{c.doc} [{c.unit}]" if c.unit else c.doc)
                         for c in cols] for name, cols in schema.dictionary().items()}
     else:
-        root = Path(args.dir)
+        from pipeline.archive import study_folder
+
+        root = study_folder(args.dir)
         if not (root / "study.duckdb").exists():
             raise ConfigError(f"{root}: no study here (no study.duckdb)")
         con = connect(root)
@@ -195,8 +216,16 @@ def _index(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from pipeline.report import GIF_FRAMES, build_report
 
+    root = Path(args.dir)
+    if root.is_file():  # an archive: the report goes beside it, in a working copy
+        from pipeline.archive import SUFFIX, working_copy
+
+        out = Path(args.out) if args.out else root.with_name(root.name.removesuffix(SUFFIX))
+        root = working_copy(root, out)
+    elif args.out:
+        raise ConfigError("--out: only for an archive (a study folder's report goes in it)")
     # a missing or empty folder raises ConfigError
-    built = build_report(Path(args.dir), gif_frames=GIF_FRAMES if args.gif else 0)
+    built = build_report(root, gif_frames=GIF_FRAMES if args.gif else 0)
     print(f"report: {built.path} and {built.html.name} ({built.status})")
     return 0
 
@@ -223,17 +252,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--ray-address", help="an existing Ray cluster, e.g. 10.0.0.5:6379")
     r.set_defaults(func=_run)
     q = sub.add_parser("sql", help="run one read-only SQL query over a study's views")
-    q.add_argument("dir", help="study folder")
+    q.add_argument("dir", help="study folder or archive")
     q.add_argument("query", help='e.g. "SELECT algorithm, avg(path_length_km) FROM missions '
                    'GROUP BY ALL ORDER BY ALL"')
     q.add_argument("--max-rows", type=int, default=200)
     q.set_defaults(func=_sql)
     v = sub.add_parser("verify", help="re-check a finished study from its files")
-    v.add_argument("dir", help="study folder")
+    v.add_argument("dir", help="study folder or archive (also checks the archive's members)")
     v.set_defaults(func=_verify)
     d = sub.add_parser("schema", help="print the data dictionary: every view's columns, types, "
                        "units and meanings")
-    d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
+    d.add_argument("dir", nargs="?", help="study folder or archive (default: the declared "
+                   "tables)")
     d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
     d.set_defaults(func=_schema)
     from pipeline.sweep import BUDGETS, READINGS
@@ -256,10 +286,17 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(func=_index)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, report.html, tables, "
                        "figures)")
-    p.add_argument("dir", help="study folder")
+    p.add_argument("dir", help="study folder or archive")
     p.add_argument("--gif", action="store_true",
                    help="also draw the animated GIF of a mission (most of the build time)")
+    p.add_argument("--out", help="for an archive: the study folder the report is built in "
+                   "(default: the archive's path without .zip)")
     p.set_defaults(func=_report)
+    a = sub.add_parser("archive", help="pack a finished study into one file (DIR.zip) that "
+                       "sql, verify, report and compare read as they read the folder")
+    a.add_argument("dir", help="study folder")
+    a.add_argument("--out", help="archive file (default DIR.zip)")
+    a.set_defaults(func=_archive)
     from pipeline.scenarios_cli import register  # scenarios generate | show | list
 
     register(sub)

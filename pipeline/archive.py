@@ -1,0 +1,276 @@
+"""Study archives: one file holding a finished store, readable wherever a study folder is
+(docs/pipeline.md section 7).
+
+``pack(DIR)`` writes ``DIR.zip``: an uncompressed zip (the Parquet pages are compressed
+already) of ``manifest.json`` and every run-table file the manifest lists, preceded by
+``ARCHIVE.json``, the index: format, study name, ``content_sha256`` and the SHA-256 of every
+member's bytes.  Members are sorted and carry a fixed timestamp and mode, so the same store
+always packs to the same bytes and the archive's own SHA-256 can be published with a release.
+The catalog, the report, derived tables and failure records are left out: each is rebuilt
+from the run tables.
+
+``study_folder(PATH)`` is how every reading command opens its argument: a folder is itself;
+an archive is extracted once into the cache (``$QUADMVO_CACHE``, else
+``$XDG_CACHE_HOME/quadmvo``, else ``~/.cache/quadmvo``), under ``archives/<its SHA-256>/``,
+checked member by member against the index, made read-only, and given a catalog.  DuckDB then
+reads it as any study.  A changed archive is a different key, so a stale extraction is never
+read.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import stat
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline import store
+from pipeline.catalog import CATALOG, build_catalog
+from planner.world import ConfigError
+
+INDEX = "ARCHIVE.json"
+FORMAT = "quadmvo-study-archive/1"
+MANIFEST = "manifest.json"
+SUFFIX = ".zip"
+_EPOCH = (1980, 1, 1, 0, 0, 0)  # the earliest time a zip can hold: no clock in the bytes
+_CHUNK = 1 << 20
+
+
+def _sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class Packed:
+    path: Path
+    sha256: str  # of the archive file
+    content_sha256: str  # the study's, as the manifest states and the files give
+    members: int
+    bytes: int
+
+
+def _member(name: str) -> zipfile.ZipInfo:
+    info = zipfile.ZipInfo(name, date_time=_EPOCH)
+    info.compress_type = zipfile.ZIP_STORED
+    info.external_attr = (stat.S_IFREG | 0o644) << 16
+    info.create_system = 3  # unix, whatever system packs it
+    return info
+
+
+def pack(root: Path, out: Path | None = None) -> Packed:
+    """Pack the finished study at ``root`` into ``out`` (default ``root`` + ``.zip``).
+
+    Refused in one line (ConfigError) when the folder holds no manifest, the study is not
+    complete, a file the manifest lists is missing, or the files do not give the manifest's
+    ``content_sha256``.  Written to a temporary name and renamed: never half an archive.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(f"{root}: no such study folder")
+    manifest = store.read_manifest(root)
+    if manifest is None:
+        raise ConfigError(f"{root}: not a study folder (no readable manifest.json)")
+    if not manifest.get("complete"):
+        raise ConfigError(f"{root}: the study is not complete; run it to the end (`python -m "
+                          "pipeline run CONFIG --out DIR`) before archiving it")
+    listed = sorted(manifest.get("files", {}))
+    missing = [rel for rel in listed if not (root / rel).is_file()]
+    if missing:
+        raise ConfigError(f"{root}: {missing[0]} is listed in the manifest but missing "
+                          f"({len(missing)} missing); `python -m pipeline verify {root}`")
+    content = store.combine(store.content_digests(root))
+    if content != manifest.get("content_sha256") or set(listed) != {
+            p.relative_to(root).as_posix() for p in store.run_files(root)}:
+        raise ConfigError(f"{root}: the files do not match the manifest (content_sha256 "
+                          f"{content[:16]}..., manifest {str(manifest.get('content_sha256'))[:16]}"
+                          f"...); `python -m pipeline verify {root}` names what differs")
+    members = [MANIFEST, *listed]
+    digests = {name: file_sha256(root / name) for name in members}
+    index = {"format": FORMAT, "study": manifest.get("study"),
+             "content_sha256": content, "members": digests}
+    out = Path(out) if out is not None else root.with_name(root.name + SUFFIX)
+    if out.resolve().is_relative_to(root.resolve()):
+        raise ConfigError(f"{out}: the archive cannot be written inside the study it packs")
+    tmp = out.with_name(f".{out.name}{store.TMP_MARK}{os.getpid()}")
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as z:
+            z.writestr(_member(INDEX), json.dumps(index, indent=2, sort_keys=True) + "\n")
+            for name in members:
+                with open(root / name, "rb") as src, z.open(_member(name), "w") as dst:
+                    shutil.copyfileobj(src, dst, _CHUNK)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return Packed(out, file_sha256(out), content, len(members), out.stat().st_size)
+
+
+# ------------------------------------------------------------------------------ reading
+
+
+def is_archive(path: Path) -> bool:
+    """Whether ``path`` is a file (an archive is the only file a study argument can be)."""
+    return Path(path).is_file()
+
+
+def read_index(path: Path) -> dict:
+    """The archive's index, or a one-line ConfigError naming what is wrong with the file."""
+    path = Path(path)
+    if not zipfile.is_zipfile(path):
+        raise ConfigError(f"{path}: neither a study folder nor a study archive (not a zip)")
+    try:
+        with zipfile.ZipFile(path) as z:
+            index = json.loads(z.read(INDEX))
+    except KeyError:
+        raise ConfigError(f"{path}: a zip but not a study archive (no {INDEX})") from None
+    except (zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: damaged study archive ({type(e).__name__})") from None
+    if not isinstance(index, dict) or index.get("format") != FORMAT or \
+            not isinstance(index.get("members"), dict):
+        raise ConfigError(f"{path}: {INDEX} is not a {FORMAT} index")
+    return index
+
+
+def check_members(path: Path, index: dict | None = None) -> list[str]:
+    """Every way the archive's members differ from its index, one line each."""
+    path = Path(path)
+    index = index or read_index(path)
+    want = index["members"]
+    problems = []
+    with zipfile.ZipFile(path) as z:
+        names = [n for n in z.namelist() if n != INDEX]
+        for name in sorted(set(names) - set(want)):
+            problems.append(f"{path}: {name}: not in the index")
+        for name in sorted(want):
+            if name not in names:
+                problems.append(f"{path}: {name}: listed in the index but missing")
+                continue
+            h = hashlib.sha256()
+            try:
+                with z.open(name) as fh:
+                    while chunk := fh.read(_CHUNK):
+                        h.update(chunk)
+            except (zipfile.BadZipFile, OSError) as e:  # a CRC error reads as BadZipFile
+                problems.append(f"{path}: {name}: unreadable ({one_line(e)})")
+                continue
+            if h.hexdigest() != want[name]:
+                problems.append(f"{path}: {name}: bytes do not match the index (altered)")
+    return problems
+
+
+def one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())[:200]
+
+
+def cache_root() -> Path:
+    base = os.environ.get("QUADMVO_CACHE")
+    if base:
+        return Path(base)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "quadmvo"
+
+
+def _safe(name: str) -> bool:
+    """A member name that stays inside the extraction folder."""
+    p = Path(name)
+    return not p.is_absolute() and ".." not in p.parts and name == p.as_posix() and \
+        (name == MANIFEST or name.startswith("tables/"))
+
+
+def extract(path: Path) -> Path:
+    """The archive extracted and checked, in the cache; extracted once per archive content."""
+    path = Path(path)
+    index = read_index(path)
+    key = file_sha256(path)
+    final = cache_root() / "archives" / key
+    if (final / CATALOG).exists():  # renamed into place whole: complete
+        return final
+    bad = [n for n in index["members"] if not _safe(n)]
+    if bad:
+        raise ConfigError(f"{path}: member {bad[0]!r} would land outside the study folder")
+    problems = check_members(path, index)
+    if problems:
+        raise ConfigError(f"{problems[0]} ({len(problems)} problem(s); "
+                          f"`python -m pipeline verify {path}`)")
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.with_name(f".{key}{store.TMP_MARK}{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        with zipfile.ZipFile(path) as z:
+            for name in index["members"]:
+                target = tmp / name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with z.open(name) as src, open(target, "wb") as dst:
+                    shutil.copyfileobj(src, dst, _CHUNK)
+                target.chmod(0o444)  # the reference results are read, never rewritten
+        build_catalog(tmp)
+        (tmp / CATALOG).chmod(0o444)
+        try:
+            os.replace(tmp, final)
+        except OSError:  # another process extracted it first (the same bytes, by the key)
+            if not final.is_dir():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return final
+
+
+def study_folder(path: Path | str) -> Path:
+    """The folder to read for a study argument: a folder as given, an archive extracted."""
+    path = Path(path)
+    if path.is_file():
+        return extract(path)
+    return path
+
+
+def working_copy(path: Path, out: Path) -> Path:
+    """A writable study folder at ``out`` over an archive's extracted files (hard links where
+    the file system allows, else copies), for commands that write beside the store (report)."""
+    src = extract(path)
+    out = Path(out)
+    if out.exists() and store.read_manifest(out) != store.read_manifest(src):
+        raise ConfigError(f"{out}: exists and holds another study; pass --out DIR")
+    for name in read_index(path)["members"]:
+        target = out / name
+        if target.exists():
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            os.link(src / name, target)
+        except OSError:
+            shutil.copy2(src / name, target)
+    build_catalog(out)
+    return out
+
+
+def verify_archive(path: Path) -> tuple[list[str], Path | None, str]:
+    """Every problem of an archive (its members against the index, the index's content hash
+    against the manifest's, then :func:`pipeline.verify.verify` on the extraction), the
+    folder verified and the archive's SHA-256 (to compare with a published one)."""
+    from pipeline.verify import verify
+
+    path = Path(path)
+    index = read_index(path)
+    sha = file_sha256(path)
+    problems = check_members(path, index)
+    if problems:
+        return problems, None, sha
+    root = extract(path)
+    manifest = store.read_manifest(root) or {}
+    if index.get("content_sha256") != manifest.get("content_sha256"):
+        problems.append(f"{path}: the index's content_sha256 {index.get('content_sha256')} is "
+                        f"not the manifest's {manifest.get('content_sha256')}")
+    return problems + verify(root), root, sha
