@@ -34,6 +34,8 @@ __all__ = [
     "sd_bounds",
     "sd_possible",
     "vargha_delaney_a12",
+    "wilcoxon_holm",
+    "wilcoxon_p",
 ]
 
 
@@ -290,6 +292,14 @@ def nemenyi_p_values(X: ArrayLike) -> np.ndarray:
     return p
 
 
+def wilcoxon_p(d: ArrayLike) -> float:
+    """Two-sided Wilcoxon signed-rank p of the paired differences d; 1 when every difference
+    is zero (nothing to test). Zero differences are dropped (Wilcoxon's own rule, scipy's
+    default)."""
+    d = np.asarray(d, dtype=float)
+    return 1.0 if not np.any(d != 0) else float(stats.wilcoxon(d).pvalue)
+
+
 def wilcoxon_holm(X: ArrayLike, alpha: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
     """Wilcoxon signed-rank tests of every pair of treatments over the blocks of X (blocks x
     treatments), two-sided, Holm-adjusted over the k (k - 1) / 2 pairs.
@@ -302,10 +312,7 @@ def wilcoxon_holm(X: ArrayLike, alpha: float = 0.05) -> tuple[np.ndarray, np.nda
     k = A.shape[1]
     p = np.ones((k, k))
     pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
-    raw = []
-    for i, j in pairs:
-        d = A[:, i] - A[:, j]
-        raw.append(1.0 if not np.any(d != 0) else float(stats.wilcoxon(d).pvalue))
+    raw = [wilcoxon_p(A[:, i] - A[:, j]) for i, j in pairs]
     adj = holm(np.array(raw)) if raw else np.array([])
     p_holm = np.ones((k, k))
     for (i, j), r, h in zip(pairs, raw, adj, strict=True):

@@ -149,6 +149,15 @@ def _verify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from pipeline.compare import compare_stores
+
+    done = compare_stores(args.mine, args.reference, Path(args.out) if args.out else None)
+    print(f"compare: {done.path} and {done.html.name} ({', '.join(done.new)} beside "
+          f"{', '.join(done.reference)})")
+    return 0
+
+
 def _archive(args: argparse.Namespace) -> int:
     from pipeline.archive import pack
 
@@ -292,6 +301,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="for an archive: the study folder the report is built in "
                    "(default: the archive's path without .zip)")
     p.set_defaults(func=_report)
+    c = sub.add_parser("compare", help="new algorithms beside reference stores that ran the "
+                       "same protocol: OUT/compare.md and compare.html")
+    c.add_argument("mine", help="study folder or archive of the new algorithm(s)")
+    c.add_argument("reference", nargs="+", help="reference study folders or archives")
+    c.add_argument("--out", help="report folder (default MINE/compare, or beside an archive)")
+    c.set_defaults(func=_compare)
     a = sub.add_parser("archive", help="pack a finished study into one file (DIR.zip) that "
                        "sql, verify, report and compare read as they read the folder")
     a.add_argument("dir", help="study folder")

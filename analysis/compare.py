@@ -1,0 +1,241 @@
+"""New algorithms beside reference stores run under the same protocol (docs/analysis.md
+section 9): ``python -m pipeline compare MINE REFERENCE...``.
+
+Computed from the ``missions`` rows of every store, pooled (pipeline.compare checks first that
+the stores ran the same scenarios at the same budget, seed and settings).  The *new*
+algorithms are those of MINE; the *reference* algorithms those of the other stores.
+
+Per mission: success (reached the goal, no flown collision), path length over the straight
+line, flown minimum clearance, planning wall time.  Per scenario (or suite instance: the
+blocks) and algorithm, a criterion's block value is the mean over the runs; path length is
+averaged over the *successful* runs only, and a cell without any is ranked last on its block
+(the rule of the benchmark section, docs/suite.md section 9).
+
+Over the blocks: Friedman / Iman-Davenport over every algorithm, the Nemenyi critical
+difference and its diagram, and for each new algorithm against each reference algorithm a
+Wilcoxon signed-rank test, Holm-adjusted over the new x reference pairs of the criterion,
+with Vargha-Delaney's A12 over the block values.  "better" or "worse" only when the adjusted
+test rejects at alpha and A12 shows at least a small effect in the same direction as the
+count of blocks won; otherwise "no difference shown".
+
+Planning time is wall clock on the machine that ran each store: compare it across stores
+only when they ran on the same hardware (the report says which machine-independent criteria
+there are).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis import figures, paper
+from analysis import stats as st
+
+COLUMNS = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
+           "path_length_km", "straight_line_km", "flown_min_clearance_km", "planning_wall_s")
+# Vargha & Delaney (2000): |A12 - 0.5| below 0.06 negligible, 0.14 small, 0.21 medium
+A12_BOUNDS = ((0.06, "negligible"), (0.14, "small"), (0.21, "medium"))
+
+
+@dataclass(frozen=True)
+class Criterion:
+    key: str
+    label: str
+    higher_better: bool
+    unit: str
+
+
+CRITERIA = (
+    Criterion("success", "success rate", True, "share of runs"),
+    Criterion("path_ratio", "path length over the straight line", False, "ratio"),
+    Criterion("clearance", "flown minimum clearance", True, "km"),
+    Criterion("planning", "planning time", False, "s (wall clock)"),
+)
+
+
+def magnitude(a12: float) -> str:
+    d = abs(a12 - 0.5)
+    return next((name for bound, name in A12_BOUNDS if d < bound), "large")
+
+
+def block_values(missions: pd.DataFrame, algorithms: list[str]) -> dict[str, pd.DataFrame]:
+    """Per criterion, the blocks x algorithms table of per-block means (NaN: a path-ratio cell
+    without a successful run, or an algorithm without a mission on the block)."""
+    m = missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
+    g = m.groupby(["scenario", "algorithm"])
+    cells = pd.DataFrame({
+        "success": g["success"].mean().astype(float),
+        "path_ratio": m[m["success"]].groupby(["scenario", "algorithm"])["ratio"].mean(),
+        "clearance": g["flown_min_clearance_km"].mean(),
+        "planning": g["planning_wall_s"].mean(),
+    }).reindex(g.size().index)
+    blocks = sorted(m["scenario"].unique())
+    return {c.key: cells[c.key].unstack("algorithm").reindex(index=blocks, columns=algorithms)
+            for c in CRITERIA}
+
+
+def ranked_last(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """X (lower is better) with every NaN cell set to one value worse than every finite cell,
+    and how many cells that was: a path ratio without a success ranks last, tied."""
+    missing = np.isnan(X)
+    finite = X[~missing]
+    worst = 2.0 * finite.max() - finite.min() + 1.0 if finite.size else 1.0
+    return np.where(missing, worst, X), int(missing.sum())
+
+
+@dataclass(frozen=True)
+class Versus:
+    """A new algorithm against one reference algorithm on one criterion, over the blocks."""
+
+    new: str
+    reference: str
+    p: float  # Wilcoxon signed-rank, two-sided
+    p_holm: float  # Holm over the criterion's new x reference pairs
+    a12: float  # P(new better than reference) over the block values, ties 1/2
+    better: int  # blocks where new is better
+    worse: int
+    outcome: str  # better | worse | no difference shown
+    note: str
+
+    @property
+    def effect(self) -> str:
+        return magnitude(self.a12)
+
+
+@dataclass(frozen=True, eq=False)
+class CriterionComparison:
+    criterion: Criterion
+    table: pd.DataFrame  # the block values, every block
+    blocks: tuple[str, ...]  # those tested (every algorithm flew there)
+    dropped: tuple[str, ...]
+    ranked_last: int
+    friedman: st.FriedmanResult | None
+    mean_ranks: dict[str, float]
+    cd: float
+    versus: tuple[Versus, ...]
+    reason: str = ""
+
+
+def _outcome(p_holm: float, a12: float, better: int, worse: int,
+             alpha: float) -> tuple[str, str]:
+    effect = magnitude(a12)
+    if p_holm >= alpha:
+        return "no difference shown", ""
+    if effect == "negligible":
+        return "no difference shown", "the test rejects but the effect is negligible"
+    if (a12 > 0.5) != (better > worse):
+        return "no difference shown", "the test and the effect size disagree"
+    return ("better" if a12 > 0.5 else "worse"), ""
+
+
+def compare_criterion(c: Criterion, table: pd.DataFrame, new: list[str], reference: list[str],
+                      alpha: float = paper.ALPHA) -> CriterionComparison:
+    """Friedman, Nemenyi CD and the Holm-adjusted Wilcoxon tests of new against reference."""
+    algs = list(table.columns)
+    flown = table.notna() if c.key != "path_ratio" else None
+    keep = (flown.all(axis=1) if flown is not None else
+            pd.Series(True, index=table.index)).to_numpy()
+    sub = table.loc[keep]
+    dropped = tuple(table.index[~keep])
+    if len(sub) < 2 or len(algs) < 2:
+        return CriterionComparison(c, table, tuple(sub.index), dropped, 0, None, {},
+                                   float("nan"), (), f"too few to test: {len(sub)} blocks and "
+                                   f"{len(algs)} algorithms")
+    X = sub.to_numpy(dtype=float)
+    Y = -X if c.higher_better else X  # the tests rank lower as better
+    Y, n_last = ranked_last(Y) if c.key == "path_ratio" else (Y, 0)
+    fr = st.friedman(Y, alpha)
+    pairs = [(a, b) for a in new for b in reference]
+    raw = []
+    for a, b in pairs:
+        d = Y[:, algs.index(a)] - Y[:, algs.index(b)]
+        raw.append(st.wilcoxon_p(d))
+    adjusted = st.holm(np.array(raw)) if raw else np.array([])
+    versus = []
+    for (a, b), p, ph in zip(pairs, raw, adjusted, strict=True):
+        ya, yb = Y[:, algs.index(a)], Y[:, algs.index(b)]
+        a12 = st.vargha_delaney_a12(yb, ya)  # P(a lower than b): a better
+        better, worse = int(np.sum(ya < yb)), int(np.sum(ya > yb))
+        outcome, note = _outcome(float(ph), a12, better, worse, alpha)
+        versus.append(Versus(a, b, float(p), float(ph), a12, better, worse, outcome, note))
+    ranks = dict(zip(algs, map(float, fr.mean_ranks), strict=True))
+    return CriterionComparison(c, table, tuple(sub.index), dropped, n_last, fr, ranks,
+                               st.nemenyi_cd(len(algs), len(sub), alpha), tuple(versus))
+
+
+def summary(missions: pd.DataFrame, algorithms: list[str]) -> pd.DataFrame:
+    """Per algorithm over every block: missions, successes, collisions, the path ratio over
+    the successful missions, clearance, planning time."""
+    m = missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
+    rows = []
+    for a in algorithms:
+        g = m[m["algorithm"] == a]
+        ok = g[g["success"]]
+        rows.append({
+            "algorithm": a, "blocks": g["scenario"].nunique(), "missions": len(g),
+            "success_rate": float(g["success"].mean()) if len(g) else float("nan"),
+            "collisions": int((g["collisions_flown"] > 0).sum()),
+            "not_reached": int((~g["reached_goal"]).sum()),
+            "path_ratio_mean": float(ok["ratio"].mean()) if len(ok) else float("nan"),
+            "clearance_mean_km": float(g["flown_min_clearance_km"].mean()),
+            "clearance_min_km": float(g["flown_min_clearance_km"].min()),
+            "planning_mean_s": float(g["planning_wall_s"].mean()),
+        })
+    return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """Everything the comparison report shows."""
+
+    new: tuple[str, ...]  # MINE's algorithms
+    reference: tuple[str, ...]  # the reference stores' algorithms (paper order)
+    source: dict[str, str]  # algorithm -> the store it comes from
+    blocks: tuple[str, ...]  # scenario ids
+    runs: int
+    summary: pd.DataFrame
+    per_block: pd.DataFrame  # summary's columns per scenario (long)
+    criteria: dict[str, CriterionComparison]
+    figures: list[figures.FigureFile]
+    alpha: float
+
+
+def compute(missions: pd.DataFrame, new: list[str], reference: list[str],
+            source: dict[str, str], figures_dir: Path | None,
+            alpha: float = paper.ALPHA) -> Comparison:
+    """The comparison of ``new`` against ``reference`` from the pooled missions rows."""
+    m = missions.loc[:, list(COLUMNS)].copy()
+    m["success"] = m["success"].astype(bool)
+    m["reached_goal"] = m["reached_goal"].astype(bool)
+    reference = [a for a in paper.ordered(reference) if a not in new]
+    algorithms = [*new, *reference]
+    tables = block_values(m, algorithms)
+    criteria = {c.key: compare_criterion(c, tables[c.key], list(new), reference, alpha)
+                for c in CRITERIA}
+    per_block = pd.concat([summary(g, algorithms).assign(scenario=s)
+                           for s, g in m.groupby("scenario")], ignore_index=True)
+    figs = _cd_figures(criteria, figures_dir) if figures_dir is not None else []
+    runs = int(m.groupby(["scenario", "algorithm"]).size().max()) if len(m) else 0
+    return Comparison(tuple(new), tuple(reference), dict(source),
+                      tuple(sorted(m["scenario"].unique())), runs, summary(m, algorithms),
+                      per_block, criteria, figs, alpha)
+
+
+def _cd_figures(criteria: dict[str, CriterionComparison],
+                out: Path) -> list[figures.FigureFile]:
+    out.mkdir(parents=True, exist_ok=True)
+    figs = []
+    for key, t in criteria.items():
+        if t.friedman is None:
+            continue
+        path = figures.plot_cd(t.mean_ranks, t.cd, out / f"compare_cd_{key}.png",
+                               f"{t.criterion.label}: mean rank over {len(t.blocks)} blocks "
+                               "(Nemenyi CD)")
+        figs.append(figures.FigureFile(path, f"Critical-difference diagram, "
+                                       f"{t.criterion.label} ({len(t.blocks)} blocks, rank 1 "
+                                       "best; a bar joins algorithms the Nemenyi test does "
+                                       "not separate)"))
+    return figs
