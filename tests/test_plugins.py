@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 
 import numpy as np
 import pytest
@@ -208,3 +209,37 @@ def test_a_failing_plugin_fails_its_missions_and_the_study_goes_on(tmp_path):
     manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
     assert manifest["plugins"][algorithm_id(MU_LAMBDA)]["source_sha256"]
 
+
+
+# ------------------------------------------------------------------------------ pymoo adapter
+
+PYMOO = "examples.plugins.pymoo_adapter:optimize"
+
+
+@pytest.mark.parametrize("algorithm", ["nsga2", "smsemoa", "moead"])
+def test_the_pymoo_adapter_spends_exactly_n_t(algorithm):
+    pytest.importorskip("pymoo", reason="the optional extra 'peers' (pymoo) is not installed")
+    fun = Counting()
+    res = run(PYMOO, pop=10, iters=7, variant="clean", fun=fun, algorithm=algorithm)
+    assert res.n_evals == fun.rows == 70
+    np.testing.assert_array_equal(res.F, zdt1(res.X))
+    assert brute_nondominated(res.F).all()
+    again = run(PYMOO, pop=10, iters=7, variant="clean", algorithm=algorithm)
+    np.testing.assert_array_equal(res.X, again.X)
+
+
+def test_without_pymoo_the_adapter_is_one_line(monkeypatch):
+    for name in ["pymoo", *(m for m in sys.modules if m.startswith("pymoo."))]:
+        monkeypatch.setitem(sys.modules, name, None)  # an import of it raises ImportError
+    monkeypatch.delitem(sys.modules, "examples.plugins.pymoo_adapter", raising=False)
+    plugins.resolve.cache_clear()
+    try:
+        cfg = config_from_dict({"name": "t", "seed": 1, "scenarios": ["s1"],
+                                "algorithms": [PYMOO], "runs": 1, "pop_size": 4,
+                                "iterations": 2, "variant": "reference"}, "cfg.toml")
+        with pytest.raises(ConfigError) as e:
+            check_plugins(cfg, "cfg.toml")
+    finally:
+        plugins.resolve.cache_clear()
+    text = str(e.value)
+    assert "\n" not in text and "pymoo is not installed (the optional extra 'peers'" in text

@@ -114,10 +114,12 @@ def verdict_lines(cmp: Comparison) -> list[str]:
             parts = [f"better than {', '.join(won)}" if won else "",
                      f"worse than {', '.join(lost)}" if lost else ""]
             text = "; ".join(p for p in parts if p) or "no difference shown against any reference"
-            lines.append(f"- **{name(new)}**, {t.criterion.label}: {text} "
-                         f"(Holm-adjusted Wilcoxon over {len(t.blocks)} blocks, A12 at least "
-                         "small)")
-    return lines or ["- No test could be run (see section 4)."]
+            lines.append(f"- **{name(new)}**, {t.criterion.label}: {text}")
+    if not lines:
+        return ["- No test could be run (see section 4)."]
+    return lines + ["", f"Better or worse: the Holm-adjusted Wilcoxon test over the "
+                        f"{len(cmp.blocks)} blocks rejects at alpha = {cmp.alpha:g} and A12 "
+                        "shows at least a small effect the same way (section 4)."]
 
 
 def compare_sections(cmp: Comparison, sources: list[Source], protocol: dict,
