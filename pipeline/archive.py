@@ -1,5 +1,5 @@
 """Study archives: one file holding a finished store, readable wherever a study folder is
-(docs/pipeline.md section 7).
+(docs/plugins.md section 5).
 
 ``pack(DIR)`` writes ``DIR.zip``: an uncompressed zip (the Parquet pages are compressed
 already) of ``manifest.json`` and every run-table file the manifest lists, preceded by

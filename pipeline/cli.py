@@ -16,12 +16,18 @@ DEFAULT_CONFIG = "configs/paper.toml"
 def _mission(args: argparse.Namespace) -> int:
     from pipeline.config import load_config
     from pipeline.tasks import MissionSpec, plan_for
-    from planner.optimizers import REGISTRY
+    from planner.optimizers import REGISTRY, plugins
+    from planner.plugin_ids import algorithm_id
 
     cfg = load_config(args.config)
-    if args.algorithm not in REGISTRY:
-        raise ConfigError(f"algorithm: unknown id {args.algorithm!r} "
-                          f"(known: {', '.join(REGISTRY)})")
+    if problem := plugins.check_name(args.algorithm, REGISTRY):
+        raise ConfigError(f"algorithm: {problem}")
+    if args.algorithm not in REGISTRY:  # a plugin: load it now, one line if it cannot be
+        try:
+            plugins.resolve(args.algorithm)
+        except plugins.PluginError as e:
+            raise ConfigError(f"algorithm: {e}") from None
+    args.algorithm = algorithm_id(args.algorithm)
     if args.run < 0:
         raise ConfigError(f"--run: must be >= 0, got {args.run}")
     scenario = cfg.scenario(args.scenario)
@@ -244,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     m = sub.add_parser("mission", help="plan one mission and print a summary")
     m.add_argument("scenario", help="scenario id, e.g. s5")
-    m.add_argument("algorithm", help="momvo, mssa, mogwo, mopso or nsga2")
+    m.add_argument("algorithm", help="momvo, mssa, mogwo, mopso, nsga2, or a plugin "
+                   "('package.module:function' or an entry point of quadmvo.optimizers)")
     m.add_argument("--run", type=int, default=0, help="run number (seeds are keyed by it)")
     m.add_argument("--config", default=DEFAULT_CONFIG, help="study config for the protocol")
     m.add_argument("--paper-literal", action="store_true",

@@ -1,5 +1,5 @@
 """``python -m pipeline compare MINE REFERENCE...``: a study of new algorithms beside reference
-stores, without re-running the references (docs/pipeline.md section 8).
+stores, without re-running the references (docs/plugins.md section 4).
 
 This module reads and writes; analysis.compare computes. Each argument is a study folder or an
 archive (pipeline.archive). The stores must be complete and must have run the same protocol:

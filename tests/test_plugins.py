@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,6 +60,15 @@ def test_mu_lambda_keeps_the_contract(variant):
     assert brute_nondominated(res.F).all()
     again = run(MU_LAMBDA, pop=12, iters=8, variant=variant)
     np.testing.assert_array_equal(res.X, again.X)  # the rng given is the only randomness
+
+
+@given(st.integers(1, 40).flatmap(lambda n: st.lists(
+    st.lists(st.integers(0, 5).map(float), min_size=2, max_size=2), min_size=n, max_size=n)))
+def test_mu_lambda_nondominated_by_sort_equals_brute_force(rows):
+    from examples.plugins.mu_lambda import nondominated
+
+    F = np.array(rows)  # small integers: ties and exact duplicates are common
+    np.testing.assert_array_equal(nondominated(F), brute_nondominated(F))
 
 
 def test_mu_lambda_beats_its_own_first_generation():
@@ -243,3 +253,26 @@ def test_without_pymoo_the_adapter_is_one_line(monkeypatch):
         plugins.resolve.cache_clear()
     text = str(e.value)
     assert "\n" not in text and "pymoo is not installed (the optional extra 'peers'" in text
+
+
+# ------------------------------------------------------------------------------ example configs
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "plugins"
+CONFIGS = EXAMPLES.parents[1] / "configs"
+
+
+@pytest.mark.parametrize("example,reference", [
+    ("mu_lambda_smoke.toml", "smoke.toml"),
+    pytest.param("mu_lambda_benchmark.toml", "benchmark.toml", marks=pytest.mark.skipif(
+        not (CONFIGS / "benchmark.toml").exists(), reason="configs/benchmark.toml (issue 13) "
+        "is not on this branch")),
+])
+def test_the_example_configs_keep_the_reference_protocols(example, reference):
+    """What compare checks (pipeline.compare.PROTOCOL and the scenarios) is the reference's."""
+    from pipeline.compare import PROTOCOL
+    from pipeline.config import load_config
+
+    mine, ref = load_config(EXAMPLES / example), load_config(CONFIGS / reference)
+    for key in (*PROTOCOL, "scenarios", "world"):
+        assert getattr(mine, key) == getattr(ref, key), key
+    assert mine.algorithms == (MU_LAMBDA,)

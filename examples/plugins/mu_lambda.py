@@ -9,7 +9,7 @@ children.  A child is a parent (chosen uniformly) plus Gaussian noise of step ``
 the box width, shrinking geometrically to ``sigma * sigma_decay`` at the end, clipped into the
 box (the evaluator refuses any point outside it).  The next N parents are the best of parents
 and children by non-dominated rank, then by crowding distance.  The archive keeps every
-non-dominated point seen, thinned by crowding distance to ``archive_size``; it is the result.
+non-dominated point seen, cut to the ``archive_size`` least crowded; it is the result.
 """
 
 from types import SimpleNamespace
@@ -18,7 +18,18 @@ import numpy as np
 
 
 def nondominated(F):
-    """Mask of the rows of F (minimised) that no other row dominates."""
+    """Mask of the rows of F (minimised) that no other row dominates (exact duplicates do not
+    dominate each other)."""
+    if F.shape[1] == 2:  # by a sort: the waypoint problem has two objectives
+        order = np.lexsort((F[:, 1], F[:, 0]))
+        f1, f2 = F[order, 0], F[order, 1]
+        best_before = np.minimum.accumulate(np.r_[np.inf, f2])  # [k]: min f2 of the first k
+        group = np.searchsorted(f1, f1, side="left")  # first row with the same f1
+        # dominated: an earlier row has a smaller f2, or a smaller f1 and no larger f2
+        dominated = (best_before[:-1] < f2) | (best_before[group] <= f2)
+        mask = np.empty(len(F), dtype=bool)
+        mask[order] = ~dominated
+        return mask
     le = np.all(F[:, None, :] <= F[None, :, :], axis=2)
     lt = np.any(F[:, None, :] < F[None, :, :], axis=2)
     return ~np.any(le & lt, axis=0)
@@ -57,9 +68,9 @@ def update_archive(AX, AF, X, F, size):
     AX = AX[first]
     keep = nondominated(AF)
     AX, AF = AX[keep], AF[keep]
-    while len(AF) > size:  # drop the most crowded point, one at a time
-        worst = np.argmin(crowding(AF))
-        AX, AF = np.delete(AX, worst, axis=0), np.delete(AF, worst, axis=0)
+    if len(AF) > size:  # keep the least crowded (NSGA-II's truncation, in one pass)
+        keep = np.sort(np.argsort(-crowding(AF), kind="stable")[:size])
+        AX, AF = AX[keep], AF[keep]
     return AX, AF
 
 
