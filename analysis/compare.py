@@ -1,5 +1,5 @@
-"""New algorithms beside reference stores run under the same protocol (docs/analysis.md
-section 9): ``python -m pipeline compare MINE REFERENCE...``.
+"""New algorithms beside reference stores run under the same protocol (docs/plugins.md
+section 4): ``python -m pipeline compare MINE REFERENCE...``.
 
 Computed from the ``missions`` rows of every store, pooled (pipeline.compare checks first that
 the stores ran the same scenarios at the same budget, seed and settings).  The *new*
