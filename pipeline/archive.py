@@ -30,6 +30,7 @@ from pathlib import Path
 
 from pipeline import store
 from pipeline.catalog import CATALOG, build_catalog
+from planner.optimizers.plugins import one_line
 from planner.world import ConfigError
 
 INDEX = "ARCHIVE.json"
@@ -121,11 +122,6 @@ def pack(root: Path, out: Path | None = None) -> Packed:
 # ------------------------------------------------------------------------------ reading
 
 
-def is_archive(path: Path) -> bool:
-    """Whether ``path`` is a file (an archive is the only file a study argument can be)."""
-    return Path(path).is_file()
-
-
 def read_index(path: Path) -> dict:
     """The archive's index, or a one-line ConfigError naming what is wrong with the file."""
     path = Path(path)
@@ -169,10 +165,6 @@ def check_members(path: Path, index: dict | None = None) -> list[str]:
             if h.hexdigest() != want[name]:
                 problems.append(f"{path}: {name}: bytes do not match the index (altered)")
     return problems
-
-
-def one_line(e: BaseException) -> str:
-    return " ".join(str(e).split())[:200]
 
 
 def cache_root() -> Path:
