@@ -65,18 +65,24 @@ def _mission(args: argparse.Namespace) -> int:
     from pipeline import budget
     from pipeline.config import load_config
     from pipeline.tasks import MissionSpec, plan_for
-    from planner.optimizers import REGISTRY
+    from planner.optimizers import REGISTRY, plugins
+    from planner.plugin_ids import algorithm_id
 
     opts = _options(MissionOptions, args)
     cfg = load_config(args.config)
-    if args.algorithm not in REGISTRY:
-        raise ConfigError(f"algorithm: unknown id {args.algorithm!r} "
-                          f"(known: {', '.join(REGISTRY)})")
     from planner.world import check_id
 
     problem = check_id(args.scenario)  # an id, never a path to some other file
     if problem:
         raise ConfigError(f"scenario: {problem}")
+    if problem := plugins.check_name(args.algorithm, REGISTRY):
+        raise ConfigError(f"algorithm: {problem}")
+    if args.algorithm not in REGISTRY:  # a plugin: load it now, one line if it cannot be
+        try:
+            plugins.resolve(args.algorithm)
+        except plugins.PluginError as e:
+            raise ConfigError(f"algorithm: {e}") from None
+    args.algorithm = algorithm_id(args.algorithm)
     scenario = cfg.scenario(args.scenario)
     e, steps, gib = budget.mission_size(cfg, scenario, args.algorithm)
     too_big = budget.check(budget.Size(1, e, e, steps, gib))
@@ -164,11 +170,12 @@ def _run(args: argparse.Namespace) -> int:
 
 def _sql(args: argparse.Namespace) -> int:
     from pipeline import sqlguard
+    from pipeline.archive import study_folder
     from pipeline.catalog import connect, format_table
 
     opts = _options(SqlOptions, args)
     stmt = sqlguard.statement(args.query)  # refused before the study is even opened
-    root = Path(args.dir)
+    root = study_folder(args.dir)
     if not (root / "manifest.json").is_file():
         raise ConfigError(f"{root}: no study here (no manifest.json); run `python -m pipeline "
                           "run CONFIG --out DIR` first")
@@ -184,19 +191,46 @@ def _sql(args: argparse.Namespace) -> int:
 def _verify(args: argparse.Namespace) -> int:
     from pipeline.verify import verify
 
-    problems = verify(Path(args.dir))
+    path = Path(args.dir)
+    if path.is_file():
+        from pipeline.archive import verify_archive
+
+        problems, root, sha = verify_archive(path)
+        what = f"archive sha256 {sha}; members, "
+    else:
+        problems, root, what = verify(path), path, ""
     for line in problems:
         print(line)
     if problems:
-        print(f"verify: {len(problems)} problem(s) in {args.dir}; `python -m pipeline run "
-              f"CONFIG --out {args.dir}` redoes the damaged missions and records the "
-              "unrecorded ones", file=sys.stderr)
+        redo = ("pack it again from a sound study folder" if path.is_file() else
+                f"`python -m pipeline run CONFIG --out {args.dir}` redoes the damaged missions "
+                "and records the unrecorded ones")
+        print(f"verify: {len(problems)} problem(s) in {args.dir}; {redo}", file=sys.stderr)
         return 1
     from pipeline.verify import outcomes
 
-    for line in outcomes(Path(args.dir)):
+    for line in outcomes(root):
         print(f"  {line}")
-    print(f"verify: {args.dir} is sound (files, digests, clearances, content_sha256)")
+    print(f"verify: {args.dir} is sound ({what}files, digests, clearances, content_sha256)")
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from pipeline.compare import compare_stores
+
+    done = compare_stores(args.mine, args.reference, Path(args.out) if args.out else None)
+    print(f"compare: {done.path} and {done.html.name} ({', '.join(done.new)} beside "
+          f"{', '.join(done.reference)})")
+    return 0
+
+
+def _archive(args: argparse.Namespace) -> int:
+    from pipeline.archive import pack
+
+    packed = pack(Path(args.dir), Path(args.out) if args.out else None)
+    print(f"archive: {packed.path} ({packed.members} members, {packed.bytes / 1e6:.1f} MB, "
+          f"content_sha256 {packed.content_sha256[:16]}...)")
+    print(f"sha256 {packed.sha256}")
     return 0
 
 
@@ -211,7 +245,9 @@ def _schema(args: argparse.Namespace) -> int:
         views = {name: [(c.name, str(c.type), f"{c.doc} [{c.unit}]" if c.unit else c.doc)
                         for c in cols] for name, cols in schema.dictionary().items()}
     else:
-        root = Path(args.dir)
+        from pipeline.archive import study_folder
+
+        root = study_folder(args.dir)
         if not (root / "study.duckdb").exists():
             raise ConfigError(f"{root}: no study here (no study.duckdb)")
         con = connect(root)
@@ -259,8 +295,16 @@ def _index(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from pipeline.report import GIF_FRAMES, build_report
 
+    root = Path(args.dir)
+    if root.is_file():  # an archive: the report goes beside it, in a working copy
+        from pipeline.archive import SUFFIX, working_copy
+
+        out = Path(args.out) if args.out else root.with_name(root.name.removesuffix(SUFFIX))
+        root = working_copy(root, out)
+    elif args.out:
+        raise ConfigError("--out: only for an archive (a study folder's report goes in it)")
     # a missing or empty folder raises ConfigError
-    built = build_report(Path(args.dir), gif_frames=GIF_FRAMES if args.gif else 0)
+    built = build_report(root, gif_frames=GIF_FRAMES if args.gif else 0)
     print(f"report: {built.path} and {built.html.name} ({built.status})")
     return 0
 
@@ -270,7 +314,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     m = sub.add_parser("mission", help="plan one mission and print a summary")
     m.add_argument("scenario", help="scenario id, e.g. s5")
-    m.add_argument("algorithm", help="momvo, mssa, mogwo, mopso or nsga2")
+    m.add_argument("algorithm", help="momvo, mssa, mogwo, mopso, nsga2, or a plugin "
+                   "('package.module:function' or an entry point of quadmvo.optimizers)")
     m.add_argument("--run", type=int, default=0, help="run number (seeds are keyed by it)")
     m.add_argument("--config", default=DEFAULT_CONFIG, help="study config for the protocol")
     m.add_argument("--paper-literal", action="store_true",
@@ -294,18 +339,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run a study larger than the stated bounds (pipeline/budget.py)")
     r.set_defaults(func=_run)
     q = sub.add_parser("sql", help="run one read-only SQL query over a study's views")
-    q.add_argument("dir", help="study folder")
+    q.add_argument("dir", help="study folder or archive")
     q.add_argument("query", help='e.g. "SELECT algorithm, avg(path_length_km) FROM missions '
                    'GROUP BY ALL ORDER BY ALL"')
     q.add_argument("--max-rows", type=int, default=200, help="rows printed (default 200)")
     q.add_argument("--timeout", type=float, help="seconds before the query is interrupted")
     q.set_defaults(func=_sql)
     v = sub.add_parser("verify", help="re-check a finished study from its files")
-    v.add_argument("dir", help="study folder")
+    v.add_argument("dir", help="study folder or archive (also checks the archive's members)")
     v.set_defaults(func=_verify)
     d = sub.add_parser("schema", help="print the data dictionary: every view's columns, types, "
                        "units and meanings")
-    d.add_argument("dir", nargs="?", help="study folder (default: the declared tables)")
+    d.add_argument("dir", nargs="?", help="study folder or archive (default: the declared "
+                   "tables)")
     d.add_argument("--markdown", action="store_true", help="as Markdown (declared tables only)")
     d.set_defaults(func=_schema)
     # the sweep's defaults are read when it runs: importing pipeline.sweep costs seconds
@@ -328,10 +374,23 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(func=_index)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, report.html, tables, "
                        "figures)")
-    p.add_argument("dir", help="study folder")
+    p.add_argument("dir", help="study folder or archive")
     p.add_argument("--gif", action="store_true",
                    help="also draw the animated GIF of a mission (most of the build time)")
+    p.add_argument("--out", help="for an archive: the study folder the report is built in "
+                   "(default: the archive's path without .zip)")
     p.set_defaults(func=_report)
+    c = sub.add_parser("compare", help="new algorithms beside reference stores that ran the "
+                       "same protocol: OUT/compare.md and compare.html")
+    c.add_argument("mine", help="study folder or archive of the new algorithm(s)")
+    c.add_argument("reference", nargs="+", help="reference study folders or archives")
+    c.add_argument("--out", help="report folder (default MINE/compare, or beside an archive)")
+    c.set_defaults(func=_compare)
+    a = sub.add_parser("archive", help="pack a finished study into one file (DIR.zip) that "
+                       "sql, verify, report and compare read as they read the folder")
+    a.add_argument("dir", help="study folder")
+    a.add_argument("--out", help="archive file (default DIR.zip)")
+    a.set_defaults(func=_archive)
     from pipeline.scenarios_cli import register  # scenarios generate | show | list
 
     register(sub)

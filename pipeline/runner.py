@@ -39,6 +39,7 @@ from pipeline.lock import StudyLock
 from pipeline.signals import Interrupted, Interruptible, hard_deadline
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
 from pipeline.verify import check_mission, foreign
+from planner.optimizers import REGISTRY, plugins
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -288,6 +289,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "complete": complete,
         "versions": versions(),
         "git_commit": _git_commit(),
+        "plugins": plugins.records(cfg.algorithms, REGISTRY),  # spec, source hash (provenance)
         "files": dict(sorted(digests.items())),
         "content_sha256": content,
     })
