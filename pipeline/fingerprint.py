@@ -139,15 +139,19 @@ def code_summary(record: dict[str, Any]) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------- missions
 
 def protocol(cfg, algorithm: str) -> dict[str, Any]:
-    """The values of a study config that reach one mission of ``algorithm``, resolved (defaults
-    filled in), so a value written out and the same value left to its default agree."""
+    """The values of a study config that reach one mission of ``algorithm`` (as the config names
+    it: a built-in id or a plugin), resolved (defaults filled in), so a value written out and the
+    same value left to its default agree.  A plugin's parameters carry its source hash: an
+    edited plugin changes its missions' fingerprint as an edited scenario does."""
     from dynamics.flight import FlightOptions
     from planner.optimizers import parameters
+    from planner.plugin_ids import algorithm_id
 
+    given = cfg.params(algorithm_id(algorithm))
     return {
         "seed": cfg.seed, "pop_size": cfg.pop_size, "iterations": cfg.iterations,
         "variant": cfg.variant,
-        "params": values(parameters(algorithm, cfg.variant, cfg.params(algorithm))),
+        "params": values(parameters(algorithm, cfg.variant, given)),
         "flight": values(build(FlightOptions, cfg.flight, prefix="flight.")),
     }
 

@@ -128,7 +128,6 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
     watch.lap("derive")
     if inv.present:
         con = connect(root)
-        con.execute("SET enable_progress_bar = false")  # the replay's long read drew one
         try:
             res = compute(con, inv, tmp / "figures", gif_frames,
                           painter=painter, watch=watch)

@@ -40,6 +40,7 @@ from pipeline.signals import Interrupted, Interruptible, hard_deadline
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
 from pipeline.verify import check_mission, foreign
 from planner.optimizers import REGISTRY, plugins
+from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -300,7 +301,7 @@ def study_inputs(cfg: StudyConfig, specs: list[MissionSpec]) -> dict:
     """Each mission's inputs and fingerprint (pipeline.fingerprint), from the current config,
     scenarios and code."""
     code = fingerprint.code()
-    protocols = {a: fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
+    protocols = {algorithm_id(a): fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
     scenarios = {s.scenario.id: s.scenario.to_dict() for s in specs}
     stamps, parsed = {}, {}
     for spec in specs:

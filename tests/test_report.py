@@ -265,9 +265,13 @@ def test_unknown_algorithms_sort_last_by_id_and_the_report_still_builds(study, t
     """A baseline or plugin the paper does not know (here two renamed ones) follows its five."""
     odd = tmp_path / "odd"
     shutil.copytree(study, odd, ignore=shutil.ignore_patterns("report", "metrics", "coverage"))
+    manifest = json.loads((odd / "manifest.json").read_text())
     for old, new in (("mopso", "zz_plugin"), ("nsga2", "random")):
         for folder in (odd / "tables").glob(f"*/scenario=*/algorithm={old}"):
             folder.rename(folder.with_name(f"algorithm={new}"))
+        manifest["files"] = {k.replace(f"/algorithm={old}/", f"/algorithm={new}/"): v
+                             for k, v in manifest["files"].items()}
+    store.write_json(odd / "manifest.json", manifest)  # the views read the manifest's files
     text = build_report(odd, gif_frames=0).path.read_text()
     order = ["mssa", "momvo", "mogwo", "random", "zz_plugin"]
     tables = odd / "report" / "tables"
