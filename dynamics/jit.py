@@ -12,6 +12,7 @@ Makefile points it at ``build/numba-cache``), so no path is written here.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -42,3 +43,28 @@ def maybe_njit(fn: Callable | None = None, **options: Any) -> Callable:
         return _numba.njit(**{**_DEFAULTS, **options})(f)
 
     return wrap(fn) if fn is not None else wrap
+
+
+if JIT_ENABLED:
+    from llvmlite import ir as _ir
+    from numba import types as _types
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _read_cycle_counter(typingctx):
+        def codegen(context, builder, signature, args):
+            fn = _cgutils.get_or_insert_function(
+                builder.module, _ir.FunctionType(_ir.IntType(64), []), "llvm.readcyclecounter")
+            return builder.call(fn, [])
+
+        return _types.int64(), codegen
+
+    @_numba.njit(cache=True)
+    def cycle_counter():
+        """The CPU's cycle counter (x86 ``rdtsc``): a clock for the profiling builds that costs
+        a few ns, where a system clock call would cost more than the phases it times."""
+        return _read_cycle_counter()
+
+else:
+    cycle_counter = time.perf_counter_ns  # the plain-Python engine: nanoseconds will do

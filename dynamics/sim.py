@@ -28,7 +28,7 @@ from .control import (
     position_loop,
     thrust_vector,
 )
-from .jit import maybe_njit
+from .jit import cycle_counter, maybe_njit
 from .mixer import omega_from_forces
 from .model import N_STATE, rk4_step
 from .params import (
@@ -90,6 +90,10 @@ STATUS_NAMES = {STATUS_DONE: "done", STATUS_TIMEOUT: "timeout", STATUS_DIVERGED:
 # obstacle rows: centre (3), velocity (3), acceleration (3), radius, all in metres and seconds
 N_OBST_COLS = 10
 
+# phases of a step that the profiling build of the kernel times (profile_flight)
+PROFILE_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
+PR_DYNAMICS, PR_CONTROLLER, PR_REFERENCE, PR_METRICS, PR_LOGGING = range(5)
+
 
 def _source_fingerprint() -> int:
     """Hash of every dynamics source file.
@@ -119,10 +123,23 @@ def polyline_distance(wp, seglen, segdir, x, y, z):
     return math.sqrt(best)
 
 
-def _make_kernel(fingerprint: int):
+@maybe_njit(inline="always")
+def _lap(prof, phase, start):
+    """Profiling build: charge the cycles since ``start`` to ``phase``; returns the time."""
+    now = cycle_counter()
+    prof[0, phase] += now - start
+    prof[1, phase] += 1.0
+    return now
+
+
+def _make_kernel(fingerprint: int, profile: bool = False):
+    """The simulation kernel; ``profile=True`` builds the same source with the cycle counter
+    read between its phases, accumulated into ``prof`` (cycles, laps) by PROFILE_PHASES.  The
+    normal build has no counter: ``profile`` is a constant and its branches compile away."""
+
     @maybe_njit
     def kernel(wp, seglen, segdir, vseg, vvert, hold, arrive, obst, P, G, R, S, X, log, met,
-               clear, passed):
+               clear, passed, prof):
         """Fly until done, timeout or divergence; returns (log rows written, status).
 
         ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
@@ -187,6 +204,7 @@ def _make_kernel(fingerprint: int):
         k = 0
         if fingerprint < 0:  # never true: keeps the source hash in the cache key (see above)
             status = STATUS_DIVERGED
+        clock = cycle_counter() if profile else 0
         while status == STATUS_RUNNING:
             t = k * dt
             finite = True
@@ -198,6 +216,8 @@ def _make_kernel(fingerprint: int):
                 met[M_T] = t
                 break
             x, y, z = X[0], X[1], X[2]
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
             # ---- outer loop and reference (100 Hz) --------------------------------------
             if k % npos == 0:
                 if carrot:
@@ -209,6 +229,8 @@ def _make_kernel(fingerprint: int):
                                              y, z, dpos, ref, v_target)
                 else:
                     ref_done = waypoint_step_update(st, wp, hold, R, x, y, z, dpos, ref)
+                if profile:
+                    clock = _lap(prof, PR_REFERENCE, clock)
                 ax, ay, az, _clip = position_loop(X, ref, integ, G, P, vclip, ff_mode, freeze,
                                                   dpos)
                 fx, fy, fz, u1, freeze = thrust_vector(ax, ay, az, G, P)
@@ -216,6 +238,8 @@ def _make_kernel(fingerprint: int):
             # ---- inner loop and mixer (every step) ---------------------------------------
             u2, u3, u4 = attitude_loop(phi_d, theta_d, 0.0, X, aint, G, P, dt)
             sat = omega_from_forces(u1, u2, u3, u4, P, W)
+            if profile:
+                clock = _lap(prof, PR_CONTROLLER, clock)
             # ---- metrics at the state of time t ----------------------------------------
             ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
             met[M_SAMPLES] += 1.0
@@ -247,6 +271,8 @@ def _make_kernel(fingerprint: int):
                 dc = math.sqrt((x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2) - obst[j, 9]
                 if dc < clear[j]:
                     clear[j] = dc
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
             if sat:
                 sat_since_log = 1
@@ -254,6 +280,8 @@ def _make_kernel(fingerprint: int):
                 _log_row(log, row, t, X, ref, W, sat_since_log)
                 row += 1
                 sat_since_log = 0
+            if profile:
+                clock = _lap(prof, PR_LOGGING, clock)
             # ---- termination --------------------------------------------------------------
             speed = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             lag = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -282,10 +310,14 @@ def _make_kernel(fingerprint: int):
             met[M_INT_W2] += w2 * dt
             met[M_SAT_STEPS] += sat
             met[M_STEPS] += 1.0
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
             rk4_step(X, W, P, dt, work)
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
             k += 1
+            if profile:
+                clock = _lap(prof, PR_DYNAMICS, clock)
         return row, status
 
     return kernel
@@ -304,6 +336,39 @@ def _log_row(log, row, t, X, ref, W, sat):
 
 
 _kernel = _make_kernel(_source_fingerprint())
+_NO_PROFILE = np.zeros((2, len(PROFILE_PHASES)))  # the normal build never touches it
+_profiled_kernel = None  # the profiling build, made on first use
+
+
+def profile_flight(fly_once) -> np.ndarray:
+    """Cycles spent in each of PROFILE_PHASES while ``fly_once()`` flies, by the profiling
+    build of the kernel, less the counter's own cost per lap."""
+    global _kernel, _profiled_kernel
+    if _profiled_kernel is None:
+        _profiled_kernel = _make_kernel(_source_fingerprint(), profile=True)
+    profiled = _profiled_kernel
+    prof = np.zeros((2, len(PROFILE_PHASES)))
+    normal = _kernel
+    _kernel = lambda *args: profiled(*args[:-1], prof)  # noqa: E731
+    try:
+        fly_once()
+    finally:
+        _kernel = normal
+    return np.maximum(prof[0] - _lap_cost() * prof[1], 0.0)
+
+
+@maybe_njit
+def _empty_laps(n):
+    prof = np.zeros((2, 1))
+    clock = cycle_counter()
+    for _ in range(n):
+        clock = _lap(prof, 0, clock)
+    return prof[0, 0] / n
+
+
+def _lap_cost() -> float:
+    """Cycles a lap of the profiling build costs by itself (the median of a few trials)."""
+    return float(np.median([_empty_laps(100_000) for _ in range(5)]))
 
 
 def _obstacle_array(obstacles_m: np.ndarray | None) -> np.ndarray:
@@ -368,7 +433,7 @@ def simulate(
     passed = np.zeros(wp.shape[0])
     rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
-                           clear, passed)
+                           clear, passed, _NO_PROFILE)
     logd = {name: log[:rows, j].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)

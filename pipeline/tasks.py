@@ -123,13 +123,20 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     t0 = time.perf_counter()
     flight = fly_plan(spec.config, plan)
     flight_wall = time.perf_counter() - t0
+    return tables_for(spec.run, plan, flight, reference_front(spec.config, spec.scenario),
+                      flight_wall)
+
+
+def tables_for(run: int, plan: MissionPlan, flight: FlightResult, reference: np.ndarray,
+               flight_wall_s: float) -> dict[str, pa.Table]:
+    """The run tables of a planned and flown mission (``reference``: the scenario's
+    first-step front)."""
     return {
-        "steps": steps_table(spec.run, plan, flight.passed_s),
-        "fronts": fronts_table(spec.run, plan),
-        "convergence": convergence_table(spec.run, plan,
-                                         reference_front(spec.config, spec.scenario)),
-        "trajectories": trajectory_table(spec.run, flight.log),
-        "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
+        "steps": steps_table(run, plan, flight.passed_s),
+        "fronts": fronts_table(run, plan),
+        "convergence": convergence_table(run, plan, reference),
+        "trajectories": trajectory_table(run, flight.log),
+        "missions": missions_table(run, plan, flight.metrics, flight_wall_s),
     }
 
 

@@ -1,0 +1,323 @@
+"""Where a paper mission's time goes: planning (per optimizer phase), flight, tables, writing.
+
+    .venv/bin/python benchmarks/profile_mission.py [--runs 1] [--config configs/paper.toml]
+
+Runs ``--runs`` missions of every (scenario, algorithm) of the config in this process, warm
+(one untimed mission per algorithm first; the scenario's reference front is computed once per
+worker and shown apart), and prints medians per mission in CPU milliseconds (``process_time``).
+
+How each figure is measured:
+
+* **mission phases** (planning, flight, tables, digests, write): CPU time of each call of
+  ``run_mission``'s pieces, one mission at a time.  "write" is the driver's Parquet write of
+  the five tables (``store.write_mission`` into a temporary folder).
+* **optimizer phases**: every kernel an algorithm's step calls from Python is wrapped by a
+  timer (:data:`PHASES` maps each to a phase); a phase's time is exclusive of the phases it
+  calls, and bookkeeping is the rest of the solve: the driver, the Python and numpy code of the
+  step, the random draws.  A kernel that does two phases in one call is split in proportion to
+  its parts replayed on the recorded inputs (:data:`SPLITS`).  The wrappers cost about 0.3 us a
+  call; the shares are scaled to the solves' CPU time measured without them.
+* **flight phases**: the kernel's own cycle counters (``dynamics.sim.profile_kernel``, the same
+  source built with a read of the CPU's cycle counter around each phase; the normal build has
+  none), scaled to the kernel's CPU time measured without them; "wrapper" is ``fly`` outside
+  the kernel (checks, speed limits, log columns).
+
+CPU time is what the figures mean: on a shared machine wall time includes other processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import statistics
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (module, attribute) -> phase, for the kernels the algorithms' steps call from Python.  A
+# name the code does not have is skipped, so this list covers the code before and after
+# issue 15's restructuring.
+PHASES = {
+    ("planner.optimizers.driver", "Evaluator.__call__"): "evaluation",
+    ("planner.optimizers.archive.dominance", "merge"): "archive",
+    ("planner.optimizers.archive.niche", "delete_by_spins"): "archive",
+    ("planner.optimizers.archive.niche", "delete_by_keys"): "archive",
+    ("planner.optimizers.archive.grid", "merge"): "archive",
+    ("planner.optimizers.archive.grid", "shrink"): "archive",
+    ("planner.optimizers.mogwo", "update_archive"): "archive",
+    ("planner.optimizers.mopso", "update_repository"): "archive",
+    ("planner.optimizers.mopso", "_update_pbest"): "archive",
+    ("planner.optimizers.nsga2", "_next_population"): "archive",
+    ("planner.optimizers.archive.niche", "leader"): "selection + move",
+    ("planner.optimizers.momvo", "white_holes"): "selection + move",
+    ("planner.optimizers.mogwo", "_hunt"): "selection + move",
+    ("planner.optimizers.mopso", "_move"): "selection + move",
+    ("planner.optimizers.mopso", "_accept_mutants"): "selection + move",
+    ("planner.optimizers.nsga2", "_make_offspring"): "selection + move",
+    ("planner.optimizers.mssa", "_iteration"): "split",
+}
+OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
+FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
+
+
+def _split_mssa_iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode,
+                          refresh, canonical, n_lead):
+    """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
+    the food and the chain move."""
+    from planner.optimizers.archive import dominance, niche
+    from planner.optimizers.mssa import move_chain
+
+    t0 = time.perf_counter()
+    XA, FA = dominance.merge(XA, FA, X, F, dup_mode, dominance.KEEP_EVERY_COPY)
+    N, D = X.shape
+    if FA.shape[0] > capacity:
+        alive = niche.delete_by_spins(FA, FA.shape[0] - capacity, u[:N], divisor, refresh)
+        XA, FA = XA[alive], FA[alive]
+    t1 = time.perf_counter()
+    food = niche.leader(FA, divisor, refresh, u[N])
+    m = n_lead * D
+    move_chain(X, XA[food], c1, u[N + 1:N + 1 + m].reshape((n_lead, D)),
+               u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D)), lower, upper, n_lead, canonical)
+    t2 = time.perf_counter()
+    return {"archive": t1 - t0, "selection + move": t2 - t1}
+
+
+SPLITS = {("planner.optimizers.mssa", "_iteration"): _split_mssa_iteration}
+
+
+class PhaseTimer:
+    """Exclusive wall time per phase of wrapped calls (a call's time minus its wrapped
+    children's), and the arguments of the calls to be split."""
+
+    def __init__(self):
+        self.time = defaultdict(float)
+        self.stack = [0.0]
+        self.recorded = defaultdict(list)
+
+    def wrap(self, fn, phase, key):
+        timer = self
+
+        def timed(*args, **kwargs):
+            timer.stack.append(0.0)
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                elapsed = time.perf_counter() - t0
+                inner = timer.stack.pop()
+                timer.stack[-1] += elapsed
+                if phase == "split":
+                    timer.recorded[key].append((elapsed - inner, args))
+                else:
+                    timer.time[phase] += elapsed - inner
+
+        return timed
+
+    def resolve_splits(self):
+        """Split the recorded fused calls in proportion to their replayed parts."""
+        for key, calls in self.recorded.items():
+            for elapsed, args in calls:
+                parts = SPLITS[key](*args)
+                total = sum(parts.values()) or 1.0
+                for phase, t in parts.items():
+                    self.time[phase] += elapsed * t / total
+        self.recorded.clear()
+
+
+def _patch(timer: PhaseTimer) -> list:
+    undo = []
+    for (modname, attr), phase in PHASES.items():
+        mod = importlib.import_module(modname)
+        owner, name = mod, attr
+        if "." in attr:
+            cls, name = attr.split(".")
+            owner = getattr(mod, cls, None)
+        fn = getattr(owner, name, None) if owner is not None else None
+        if fn is None:
+            continue
+        setattr(owner, name, timer.wrap(fn, phase, (modname, attr)))
+        undo.append((owner, name, fn))
+    return undo
+
+
+def _unpatch(undo: list) -> None:
+    for owner, name, fn in reversed(undo):
+        setattr(owner, name, fn)
+
+
+def _cpu(fn, *args, **kwargs):
+    t0 = time.process_time()
+    out = fn(*args, **kwargs)
+    return out, time.process_time() - t0
+
+
+def _median(xs):
+    return statistics.median(xs) if xs else float("nan")
+
+
+def mission_phases(cfg, specs) -> tuple[dict[str, list[float]], list]:
+    """CPU seconds of each piece of ``run_mission`` (and the driver's write), per mission;
+    and the (spec, plan) of every mission."""
+    from pipeline import store
+    from pipeline.tasks import fly_plan, plan_for, reference_front, tables_for
+
+    phases = defaultdict(list)
+    plans = []
+    with tempfile.TemporaryDirectory(prefix="profile-mission-") as tmp:
+        for spec in specs:
+            plan, t_plan = _cpu(plan_for, spec)
+            flight, t_fly = _cpu(fly_plan, cfg, plan)
+            reference = reference_front(cfg, spec.scenario)
+            tables, t_tables = _cpu(tables_for, spec.run, plan, flight, reference, 0.0)
+            _, t_digest = _cpu(lambda ts=tables: [store.table_digest(t) for t in ts.values()])
+            _, t_write = _cpu(store.write_mission, Path(tmp), spec.key, tables)
+            for name, t in (("planning", t_plan), ("flight", t_fly), ("tables", t_tables),
+                            ("digests", t_digest), ("write (driver)", t_write)):
+                phases[name].append(t)
+            plans.append((spec, plan))
+    return phases, plans
+
+
+def optimizer_phases(specs) -> dict[str, tuple[float, dict[str, float]]]:
+    """Per algorithm: CPU seconds of its solves per mission (median; unwrapped), and the share of
+    each phase of OPT_PHASES in them (a second pass with the wrappers)."""
+    from pipeline.tasks import plan_for
+    from planner import mission as mission_mod
+
+    minimize = mission_mod.minimize
+    out = {}
+    for algorithm in dict.fromkeys(s.algorithm for s in specs):
+        group = [s for s in specs if s.algorithm == algorithm]
+        spent = {"cpu": 0.0, "wall": 0.0}
+        per_mission = []
+
+        def cpu_minimize(*a, _spent=spent, **kw):
+            result, t = _cpu(minimize, *a, **kw)
+            _spent["cpu"] += t
+            return result
+
+        def wall_minimize(*a, _spent=spent, **kw):
+            t0 = time.perf_counter()
+            try:
+                return minimize(*a, **kw)
+            finally:
+                _spent["wall"] += time.perf_counter() - t0
+
+        timer = PhaseTimer()
+        try:
+            mission_mod.minimize = cpu_minimize
+            for spec in group:
+                before = spent["cpu"]
+                plan_for(spec)
+                per_mission.append(spent["cpu"] - before)
+            undo = _patch(timer)
+            mission_mod.minimize = wall_minimize
+            try:
+                for spec in group:
+                    plan_for(spec)
+            finally:
+                _unpatch(undo)
+        finally:
+            mission_mod.minimize = minimize
+        timer.resolve_splits()
+        timer.time["bookkeeping"] = spent["wall"] - sum(timer.time.values())
+        out[algorithm] = (_median(per_mission),
+                          {p: timer.time[p] / spent["wall"] for p in OPT_PHASES})
+    return out
+
+
+def flight_phases(cfg, plans) -> tuple[list[float], np.ndarray]:
+    """The kernel's CPU seconds per flight, and the cycles of each of FLIGHT_PHASES summed
+    over the flights (the profiling build)."""
+    import dynamics.sim as sim
+    from pipeline.tasks import fly_plan
+
+    kernel = sim._kernel
+    spent = []
+
+    def timed_kernel(*a):
+        out, t = _cpu(kernel, *a)
+        spent.append(t)
+        return out
+
+    cycles = np.zeros(len(FLIGHT_PHASES))
+    for _, plan in plans:
+        sim._kernel = timed_kernel
+        try:
+            fly_plan(cfg, plan)
+        finally:
+            sim._kernel = kernel
+        cycles += sim.profile_flight(lambda plan=plan: fly_plan(cfg, plan))
+    return spent, cycles
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default=str(ROOT / "configs" / "paper.toml"))
+    ap.add_argument("--runs", type=int, default=1, help="runs per (scenario, algorithm)")
+    args = ap.parse_args()
+
+    from pipeline.config import load_config
+    from pipeline.tasks import fly_plan, mission_specs, plan_for, reference_front
+
+    cfg = load_config(args.config)
+    specs = [s for s in mission_specs(cfg) if s.run < args.runs]
+    load0 = os.getloadavg()[0]
+
+    # warm: compile or load every kernel; the reference fronts are computed once per worker
+    reference_ms = {}
+    for spec in specs:
+        if spec.scenario.id not in reference_ms:
+            reference_ms[spec.scenario.id] = 1e3 * _cpu(reference_front, cfg, spec.scenario)[1]
+    for algorithm in cfg.algorithms:
+        fly_plan(cfg, plan_for(next(s for s in specs if s.algorithm == algorithm)))
+
+    phases, plans = mission_phases(cfg, specs)
+    optimizers = optimizer_phases(specs)
+    kernel_cpu, cycles = flight_phases(cfg, plans)
+
+    def ms(x):
+        return f"{1e3 * x:9.2f}"
+
+    print(f"mission profile: {Path(args.config).name}, {len(specs)} missions ({args.runs} "
+          f"run(s) of each scenario x algorithm), warm, one process, CPU ms per mission "
+          f"(median); load average {load0:.1f} at the start, "
+          f"{os.getloadavg()[0]:.1f} at the end")
+    print(f"{'phase':<26}{'CPU ms':>9}")
+    for name, values in phases.items():
+        print(f"{name:<26}{ms(_median(values))}")
+    total = [sum(values[i] for values in phases.values()) for i in range(len(specs))]
+    print(f"{'mission (sum)':<26}{ms(_median(total))}")
+    print("reference front, once per worker and scenario (CPU ms): "
+          + ", ".join(f"{k} {v:.0f}" for k, v in reference_ms.items()))
+
+    print("\nplanning per algorithm, CPU ms per mission: the whole planning (median), its 19 "
+          "solves, and how the solves split")
+    print(f"{'algorithm':<10}{'planning':>9}{'solves':>9}"
+          + "".join(f"{p:>17}" for p in OPT_PHASES))
+    planning = defaultdict(list)
+    for (spec, _), t in zip(plans, phases["planning"], strict=True):
+        planning[spec.algorithm].append(t)
+    for algorithm, (solves, share) in optimizers.items():
+        cells = "".join(f"{ms(solves * share[p])} ({100 * share[p]:2.0f}%)" for p in OPT_PHASES)
+        print(f"{algorithm:<10}{ms(_median(planning[algorithm]))}{ms(solves)}{cells}")
+
+    share = cycles / cycles.sum()
+    kernel = _median(kernel_cpu)
+    print("\nflight, CPU ms per mission (median): the kernel's phases by its cycle counters, "
+          "scaled to the kernel's CPU time")
+    print(f"{'fly() outside the kernel':<26}{ms(_median(phases['flight']) - kernel)}")
+    print(f"{'kernel':<26}{ms(kernel)}")
+    for p, s in zip(FLIGHT_PHASES, share, strict=True):
+        print(f"{'  ' + p:<26}{ms(kernel * s)} ({100 * s:2.0f}%)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
