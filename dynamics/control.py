@@ -27,8 +27,8 @@ from .params import (
     G_KP_Z,
     G_RATE_LIMITED,
     G_RATE_MAX,
+    G_TAN_TILT_MAX,
     G_THRUST_FRAC,
-    G_TILT_MAX,
     Q_B,
     Q_G,
     Q_IX,
@@ -109,7 +109,7 @@ def thrust_vector(ax, ay, az, G, P):
         fz = u1_max
         limited = True
     fh = math.sqrt(fx * fx + fy * fy)
-    fh_max = fz * math.tan(G[G_TILT_MAX])
+    fh_max = fz * G[G_TAN_TILT_MAX]
     fh_max = min(fh_max, math.sqrt(max(u1_max * u1_max - fz * fz, 0.0)))
     if fh > fh_max:
         k = fh_max / fh

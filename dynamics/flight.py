@@ -27,6 +27,8 @@ class FlightOptions(Validated):
                                 "no rate clip")
     reference: str = like(RefConfig, "mode")
     dt_s: float = like(SimConfig, "dt_s")
+    integrator: str = like(SimConfig, "integrator")
+    pos_period_s: float = like(SimConfig, "pos_period_s")
     t_max_s: float | None = param(None, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
                                   doc="time-out; default 3 x nominal + 120 s + holds")
     hold_s: float | tuple[float, ...] = param(
@@ -71,7 +73,8 @@ class FlightOptions(Validated):
             need = quad.hover_omega_radps / math.sqrt(ref.feas_margin * gains.thrust_frac)
             raise ConfigError(f"omega_max_radps: {quad.omega_max_radps} is too low to fly "
                               f"(hover within the thrust margins needs more than {need:.1f})")
-        sim = SimConfig(dt_s=self.dt_s, log_hz=self.log_hz, t_max_s=t_max_s)
+        sim = SimConfig(dt_s=self.dt_s, log_hz=self.log_hz, t_max_s=t_max_s,
+                        integrator=self.integrator, pos_period_s=self.pos_period_s)
         return quad, gains, ref, sim
 
 

@@ -1,4 +1,4 @@
-"""Newton-Euler model of Eq. 25 with ZYX Euler kinematics, and a fixed-step RK4 step.
+"""Newton-Euler model of Eq. 25 with ZYX Euler kinematics, and the fixed-step integrators.
 
 State X = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r] in SI, earth frame z up (z'' contains
 -g), ZYX Euler angles, (p, q, r) body rates.  Rotor speeds W[0..3] are algebraic and held over a
@@ -35,15 +35,23 @@ from .params import (
 )
 
 N_STATE = 12
+RK4, RK2, EULER = range(3)  # the codes of params.INTEGRATORS
 
 
 @maybe_njit
 def deriv(X, W, P, out):
     """Eq. 25 (+ Eq. 26 for the inputs, + kinematics): writes dX/dt into ``out``."""
-    m, g = P[Q_M], P[Q_G]
-    ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]  # residual rotor speed omega_r
+    _deriv(X, u1, u2, u3, u4, wr, P, out)
+
+
+@maybe_njit
+def _deriv(X, u1, u2, u3, u4, wr, P, out):
+    """:func:`deriv` with the rotor forces and omega_r given: W is held over a step, so the
+    integrators compute them once per step rather than once per stage."""
+    m, g = P[Q_M], P[Q_G]
+    ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
     phi, theta, psi = X[6], X[7], X[8]
     p, q, r = X[9], X[10], X[11]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -79,16 +87,59 @@ def rk4_step(X, W, P, dt, work):
     """Advance X in place by one classic RK4 step of ``dt`` with W held; ``work`` is (5, 12)."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     n = X.shape[0]
-    deriv(X, W, P, k1)
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k1)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k1[i]
-    deriv(tmp, W, P, k2)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k2)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k2[i]
-    deriv(tmp, W, P, k3)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k3)
     for i in range(n):
         tmp[i] = X[i] + dt * k3[i]
-    deriv(tmp, W, P, k4)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k4)
     h6 = dt / 6.0
     for i in range(n):
         X[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@maybe_njit
+def rk2_step(X, W, P, dt, work):
+    """Advance X in place by one explicit midpoint step (second order, two stages)."""
+    k, tmp = work[0], work[4]
+    n = X.shape[0]
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    for i in range(n):
+        tmp[i] = X[i] + 0.5 * dt * k[i]
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k)
+    for i in range(n):
+        X[i] += dt * k[i]
+
+
+@maybe_njit
+def euler_step(X, W, P, dt, work):
+    """Advance X in place by one semi-implicit Euler step (first order, one stage): the
+    velocities and body rates first, then the positions and angles with the new ones."""
+    k = work[0]
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    for i in (3, 4, 5, 9, 10, 11):
+        X[i] += dt * k[i]
+    _deriv(X, u1, u2, u3, u4, wr, P, k)  # the kinematics of the new velocities and rates
+    for i in (0, 1, 2, 6, 7, 8):
+        X[i] += dt * k[i]
+
+
+@maybe_njit
+def integrate(scheme, X, W, P, dt, work):
+    """One step of the integrator ``scheme`` (RK4, RK2 or EULER)."""
+    if scheme == RK4:
+        rk4_step(X, W, P, dt, work)
+    elif scheme == RK2:
+        rk2_step(X, W, P, dt, work)
+    else:
+        euler_step(X, W, P, dt, work)

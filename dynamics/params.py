@@ -88,8 +88,8 @@ class QuadParams(Validated):
 # Gains layout
 (G_KP_XY, G_KI_XY, G_KD_XY, G_KP_Z, G_KI_Z, G_KD_Z, G_INT_CLAMP, G_VCLIP_CARROT, G_VCLIP_STEP,
  G_FZ_MIN, G_TILT_MAX, G_THRUST_FRAC, G_KP_ATT, G_KI_ATT, G_KD_ATT, G_KP_YAW, G_KI_YAW, G_KD_YAW,
- G_ATT_INT_CLAMP, G_RATE_MAX, G_FF, G_RATE_LIMITED) = range(22)  # fmt: skip
-G_SIZE = 22
+ G_ATT_INT_CLAMP, G_RATE_MAX, G_FF, G_RATE_LIMITED, G_TAN_TILT_MAX) = range(23)  # fmt: skip
+G_SIZE = 23
 
 
 def _gain(default: float, unit: str, doc: str) -> float:
@@ -163,6 +163,7 @@ class Gains(Validated):
         a[G_ATT_INT_CLAMP], a[G_RATE_MAX] = self.att_int_clamp, self.rate_max_radps
         a[G_FF] = 1.0 if self.feedforward else 0.0
         a[G_RATE_LIMITED] = 1.0 if self.rate_limited else 0.0
+        a[G_TAN_TILT_MAX] = math.tan(a[G_TILT_MAX])  # once here, not at every thrust update
         return a
 
 
@@ -240,8 +241,9 @@ class RefConfig(Validated):
 
 # ---------------------------------------------------------------------------------------------
 # SimConfig layout
-S_DT, S_POS_DECIM, S_LOG_DECIM, S_MAX_STEPS = range(4)
-S_SIZE = 4
+S_DT, S_POS_DECIM, S_LOG_DECIM, S_MAX_STEPS, S_INTEGRATOR = range(5)
+S_SIZE = 5
+INTEGRATORS = ("rk4", "rk2", "euler")  # the kernel's codes are the positions (model.py)
 T_MAX_CAP_S = 36000.0  # no flight is simulated for longer than ten hours
 
 
@@ -256,6 +258,9 @@ class SimConfig(Validated):
     log_hz: float = param(10.0, positive=True, range=(0.0, 1000.0), unit="Hz", doc="log rate")
     t_max_s: float = param(3600.0, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
                            doc="the flight times out after this")
+    integrator: str = param("rk4", choices=INTEGRATORS,
+                            doc="fixed-step scheme: classic RK4, explicit midpoint (rk2) or "
+                                "semi-implicit Euler")
 
     def check(self) -> str | None:
         steps = 1.0 / (self.log_hz * self.dt_s)
@@ -281,4 +286,5 @@ class SimConfig(Validated):
         a[S_POS_DECIM] = self.pos_decimation
         a[S_LOG_DECIM] = self.log_decimation
         a[S_MAX_STEPS] = self.max_steps
+        a[S_INTEGRATOR] = INTEGRATORS.index(self.integrator)
         return a

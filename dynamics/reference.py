@@ -35,9 +35,9 @@ from .params import (
     RefConfig,
 )
 
-# layout of the reference state vector carried by the kernel
-ST_IDX, ST_S, ST_VC, ST_HOLD, ST_DONE = range(5)
-ST_SIZE = 5
+# layout of the reference state vector carried by the kernel (ST_LEG: the schedule's leg)
+ST_IDX, ST_S, ST_VC, ST_HOLD, ST_DONE, ST_LEG = range(6)
+ST_SIZE = 6
 
 
 class Prepared(NamedTuple):
@@ -134,8 +134,9 @@ def vertex_speed_limits(
 
 
 @maybe_njit
-def schedule_speed(t, i, s, cum, seglen, vvert, arrive, depart, R, dt):
-    """The carrot speed that steers it to the planned position at ``t + dt`` (schedule mode).
+def schedule_speed(t, st, cum, seglen, vvert, arrive, depart, R, dt):
+    """The carrot speed that steers it to the planned position at ``t + dt`` (schedule mode);
+    the carrot is at arc length ``st[ST_S]`` of segment ``st[ST_IDX]``.
 
     The plan has the drone at ``cum[j]`` from ``arrive[j]`` to ``depart[j]`` and moving
     uniformly along segment j from ``depart[j]`` to ``arrive[j + 1]``, at constant speed: it
@@ -148,12 +149,17 @@ def schedule_speed(t, i, s, cum, seglen, vvert, arrive, depart, R, dt):
     carrot's own.
     """
     n = arrive.shape[0]
+    i = int(st[ST_IDX])
+    s = st[ST_S]
     tau = t + dt
     if tau >= arrive[n - 1]:
         return math.inf  # the schedule is over: finish as fast as the limits allow
     planned = cum[n - 1]
     v_plan = 0.0
-    for j in range(n - 1):
+    # the planned leg: the first j with tau before its end; tau only grows, so the search
+    # starts at the last call's leg
+    for j in range(int(st[ST_LEG]), n - 1):
+        st[ST_LEG] = j
         if tau < depart[j]:
             planned = cum[j]
             break

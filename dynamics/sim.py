@@ -30,7 +30,7 @@ from .control import (
 )
 from .jit import cycle_counter, maybe_njit
 from .mixer import omega_from_forces
-from .model import N_STATE, rk4_step
+from .model import N_STATE, integrate
 from .params import (
     G_FF,
     G_VCLIP_CARROT,
@@ -47,6 +47,7 @@ from .params import (
     R_DONE_VEL,
     R_MODE,
     S_DT,
+    S_INTEGRATOR,
     S_LOG_DECIM,
     S_MAX_STEPS,
     S_POS_DECIM,
@@ -58,7 +59,6 @@ from .params import (
 from .reference import (
     ST_HOLD,
     ST_IDX,
-    ST_S,
     ST_SIZE,
     carrot_update,
     prepare_waypoints,
@@ -109,17 +109,41 @@ def _source_fingerprint() -> int:
 
 
 @maybe_njit
-def polyline_distance(wp, seglen, segdir, x, y, z):
-    """Distance from (x, y, z) to the polyline (the cross-track error)."""
+def _segment_distance2(wp, segdir, seglen, i, x, y, z):
+    """Squared distance from (x, y, z) to segment i of the polyline."""
+    dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
+    s = dx * segdir[i, 0] + dy * segdir[i, 1] + dz * segdir[i, 2]
+    s = min(max(s, 0.0), seglen[i])
+    ex, ey, ez = dx - s * segdir[i, 0], dy - s * segdir[i, 1], dz - s * segdir[i, 2]
+    return ex * ex + ey * ey + ez * ez
+
+
+@maybe_njit
+def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z):
+    """Distance from (x, y, z) to the polyline (the cross-track error).
+
+    Segment ``first`` (the carrot's, usually the nearest) is measured first; another is
+    measured only if the ball around it (centre ``mid``, radius ``half``, half its length)
+    reaches closer than the best so far.  The factor 1 + 1e-9 covers the rounding of that
+    test, so a segment it skips is farther than the best in exact arithmetic and in floating
+    point: the minimum is the one of measuring every segment.
+    """
     best = math.inf
+    d2 = _segment_distance2(wp, segdir, seglen, first, x, y, z)
+    if d2 < best:
+        best = d2
+    reach = math.sqrt(best)
     for i in range(seglen.shape[0]):
-        dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
-        s = dx * segdir[i, 0] + dy * segdir[i, 1] + dz * segdir[i, 2]
-        s = min(max(s, 0.0), seglen[i])
-        ex, ey, ez = dx - s * segdir[i, 0], dy - s * segdir[i, 1], dz - s * segdir[i, 2]
-        d2 = ex * ex + ey * ey + ez * ez
+        if i == first:
+            continue
+        mx, my, mz = x - mid[i, 0], y - mid[i, 1], z - mid[i, 2]
+        r = reach + half[i]
+        if mx * mx + my * my + mz * mz > r * r * (1.0 + 1e-9):
+            continue
+        d2 = _segment_distance2(wp, segdir, seglen, i, x, y, z)
         if d2 < best:
             best = d2
+            reach = math.sqrt(best)
     return math.sqrt(best)
 
 
@@ -153,6 +177,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         npos = int(S[S_POS_DECIM])
         nlog = int(S[S_LOG_DECIM])
         kmax = int(S[S_MAX_STEPS])
+        scheme = int(S[S_INTEGRATOR])
         mode = int(R[R_MODE])
         scheduled = mode == MODE_SCHEDULE
         carrot = mode == MODE_CARROT or scheduled
@@ -177,8 +202,13 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             ref[j] = wp[0, j]
         depart = arrive + hold
         cum = np.zeros(n)
+        mid = np.empty((n - 1, 3))  # each segment's midpoint and half length (cross-track)
+        half = np.empty(n - 1)
         for j in range(n - 1):
             cum[j + 1] = cum[j] + seglen[j]
+            half[j] = 0.5 * seglen[j]
+            for c in range(3):
+                mid[j, c] = wp[j, c] + half[j] * segdir[j, c]
         # the schedule holds the carrot by time; the carrot mode by each hold's duration
         timer = np.zeros(n) if scheduled else hold
         if carrot:
@@ -223,8 +253,8 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 if carrot:
                     v_target = math.inf
                     if scheduled:
-                        v_target = schedule_speed(t, int(st[ST_IDX]), st[ST_S], cum, seglen,
-                                                  vvert, arrive, depart, R, dpos)
+                        v_target = schedule_speed(t, st, cum, seglen, vvert, arrive, depart,
+                                                  R, dpos)
                     ref_done = carrot_update(st, wp, seglen, segdir, vseg, vvert, timer, R, x,
                                              y, z, dpos, ref, v_target)
                 else:
@@ -249,7 +279,8 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
             met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
             met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
-            xt = polyline_distance(wp, seglen, segdir, x, y, z)
+            xt = polyline_distance(wp, seglen, segdir, mid, half, min(int(st[ST_IDX]), n - 2),
+                                   x, y, z)
             met[M_SSE_XT] += xt * xt
             met[M_MAX_XT] = max(met[M_MAX_XT], xt)
             met[M_MIN_Z] = min(met[M_MIN_Z], z)
@@ -263,14 +294,16 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 next_wp += 1
             ctilt = math.cos(X[6]) * math.cos(X[7])
             met[M_TILT] = max(met[M_TILT], math.acos(min(max(ctilt, -1.0), 1.0)))
+            # clearance: the closest squared centre distance so far (the root and the
+            # radius, both monotone, are applied once at the end: the same minimum)
+            h = 0.5 * t * t
             for j in range(n_obst):
-                h = 0.5 * t * t
                 cx = obst[j, 0] + obst[j, 3] * t + obst[j, 6] * h
                 cy = obst[j, 1] + obst[j, 4] * t + obst[j, 7] * h
                 cz = obst[j, 2] + obst[j, 5] * t + obst[j, 8] * h
-                dc = math.sqrt((x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2) - obst[j, 9]
-                if dc < clear[j]:
-                    clear[j] = dc
+                d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
+                if d2 < clear[j]:
+                    clear[j] = d2
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
@@ -312,12 +345,14 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             met[M_STEPS] += 1.0
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
-            rk4_step(X, W, P, dt, work)
+            integrate(scheme, X, W, P, dt, work)
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
             k += 1
             if profile:
                 clock = _lap(prof, PR_DYNAMICS, clock)
+        for j in range(n_obst):
+            clear[j] = math.sqrt(clear[j]) - obst[j, 9]
         return row, status
 
     return kernel
