@@ -1,5 +1,5 @@
 """Quadrotor flight of a planned path: the paper's Newton-Euler model (Eq. 25), mixer (Eq. 26)
-and cascade PID (Eqs. 27-31), a reference between waypoints, a fixed-step RK4 simulation
+and cascade PID (Eqs. 27-31), a reference between waypoints, a fixed-step simulation
 compiled by numba (or run as plain Python from the same source), and flight verification
 against moving spherical obstacles.
 

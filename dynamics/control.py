@@ -22,9 +22,11 @@ from .params import (
     G_KI_YAW,
     G_KI_Z,
     G_KP_ATT,
-    G_KP_XY,
+    G_KP_KD_ATT,
+    G_KP_KD_XY,
+    G_KP_KD_YAW,
+    G_KP_KD_Z,
     G_KP_YAW,
-    G_KP_Z,
     G_RATE_LIMITED,
     G_RATE_MAX,
     G_TAN_TILT_MAX,
@@ -34,9 +36,9 @@ from .params import (
     Q_IX,
     Q_IY,
     Q_IZ,
-    Q_K1,
-    Q_K2,
-    Q_K3,
+    Q_K1_M,
+    Q_K2_M,
+    Q_K3_M,
     Q_M,
     Q_WMAX,
 )
@@ -59,9 +61,9 @@ def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
     """
     ex, ey, ez = ref[0] - X[0], ref[1] - X[1], ref[2] - X[2]
     kdx, kdz = G[G_KD_XY], G[G_KD_Z]
-    vsx = ref[3] + G[G_KP_XY] / kdx * ex
-    vsy = ref[4] + G[G_KP_XY] / kdx * ey
-    vsz = ref[5] + G[G_KP_Z] / kdz * ez
+    vsx = ref[3] + G[G_KP_KD_XY] * ex  # Kp / Kd e
+    vsy = ref[4] + G[G_KP_KD_XY] * ey
+    vsz = ref[5] + G[G_KP_KD_Z] * ez
     vn = math.sqrt(vsx * vsx + vsy * vsy + vsz * vsz)
     clipped = vn > vmax
     if clipped:
@@ -77,15 +79,14 @@ def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
     ax = kdx * (vsx - X[3]) + G[G_KI_XY] * integ[0]
     ay = kdx * (vsy - X[4]) + G[G_KI_XY] * integ[1]
     az = kdz * (vsz - X[5]) + G[G_KI_Z] * integ[2]
-    m = P[Q_M]
     if ff_mode == FF_REFERENCE:
-        ax += ref[6] + P[Q_K1] / m * ref[3]
-        ay += ref[7] + P[Q_K2] / m * ref[4]
-        az += ref[8] + P[Q_K3] / m * ref[5]
+        ax += ref[6] + P[Q_K1_M] * ref[3]  # kappa / m v_ref
+        ay += ref[7] + P[Q_K2_M] * ref[4]
+        az += ref[8] + P[Q_K3_M] * ref[5]
     elif ff_mode == FF_SETPOINT:
-        ax += P[Q_K1] / m * vsx
-        ay += P[Q_K2] / m * vsy
-        az += P[Q_K3] / m * vsz
+        ax += P[Q_K1_M] * vsx
+        ay += P[Q_K2_M] * vsy
+        az += P[Q_K3_M] * vsz
     return ax, ay, az, clipped
 
 
@@ -163,12 +164,13 @@ def wrap_angle(a):
 
 
 @maybe_njit
-def _axis(e, rate, kp, ki, kd, integ, rate_max, limited):
-    """One attitude axis of Eq. 27 as an angular acceleration, D on the measured body rate."""
+def _axis(e, rate, kp, ki, kd, kp_kd, integ, rate_max, limited):
+    """One attitude axis of Eq. 27 as an angular acceleration, D on the measured body rate;
+    ``kp_kd`` is kp / kd."""
     if limited:
         # angle P -> rate setpoint clipped to +-rate_max -> rate P (PX4-style); equal to the
         # plain PD while the clip is inactive, but a 60-deg setpoint jump cannot spin it up
-        rsp = min(max(kp / kd * e, -rate_max), rate_max)
+        rsp = min(max(kp_kd * e, -rate_max), rate_max)
         return kd * (rsp - rate) + ki * integ
     return kp * e - kd * rate + ki * integ
 
@@ -187,8 +189,9 @@ def attitude_loop(phi_d, theta_d, psi_d, X, aint, G, P, dt):
         aint[2] = min(max(aint[2] + e_psi * dt, -c), c)
     lim = G[G_RATE_LIMITED] > 0.5
     rmax = G[G_RATE_MAX]
-    kp, ki, kd = G[G_KP_ATT], G[G_KI_ATT], G[G_KD_ATT]
-    alpha_p = _axis(e_phi, X[9], kp, ki, kd, aint[0], rmax, lim)
-    alpha_q = _axis(e_theta, X[10], kp, ki, kd, aint[1], rmax, lim)
-    alpha_r = _axis(e_psi, X[11], G[G_KP_YAW], G[G_KI_YAW], G[G_KD_YAW], aint[2], rmax, lim)
+    kp, ki, kd, kp_kd = G[G_KP_ATT], G[G_KI_ATT], G[G_KD_ATT], G[G_KP_KD_ATT]
+    alpha_p = _axis(e_phi, X[9], kp, ki, kd, kp_kd, aint[0], rmax, lim)
+    alpha_q = _axis(e_theta, X[10], kp, ki, kd, kp_kd, aint[1], rmax, lim)
+    alpha_r = _axis(e_psi, X[11], G[G_KP_YAW], G[G_KI_YAW], G[G_KD_YAW], G[G_KP_KD_YAW],
+                    aint[2], rmax, lim)
     return P[Q_IX] * alpha_p, P[Q_IY] * alpha_q, P[Q_IZ] * alpha_r

@@ -198,14 +198,15 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
     Options (keyword only, validated; a bad value raises ValueError naming it):
       cruise_speed_mps=20, tilt_max_deg=70 (< 90), omega_max_radps=600,
       paper_literal=False (True: pure cascade PID, no feed-forward, no rate clip),
-      reference="carrot" | "waypoint_step", dt_s=0.005, t_max_s=None (3 x nominal + 120 s +
+      reference="schedule" | "carrot" | "waypoint_step", dt_s=0.01, integrator="rk2" |
+      "rk4" | "euler", pos_period_s=0.01, t_max_s=None (3 x nominal + 120 s +
       holds), hold_s=0 (delay at each waypoint but the goal: scalar, n-1 or n values),
       kinematics="zyx" | "small_angle", log_hz=10, min_altitude_m=5,
       quad=QuadParams, gains=Gains (advanced: base configurations; named options override).
 
     ``obstacles``: dict with ``center_km`` (m, 3), ``velocity_kmps`` (m, 3), ``accel_kmps2``
     (m, 3) and ``radius_km`` (m,); centre at t s is c0 + v t + a t^2 / 2.  The clearance
-    (distance to the centre minus the radius, negative inside) is evaluated at every RK4 step:
+    (distance to the centre minus the radius, negative inside) is evaluated at every step:
     ``flown_min_clearance_km`` (minimum over obstacles and time) and ``collisions_flown`` (how
     many distinct spheres the drone entered).  Without obstacles they are NaN and 0.
 

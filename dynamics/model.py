@@ -24,9 +24,9 @@ from .params import (
     Q_IY,
     Q_IZ,
     Q_JR,
-    Q_K1,
-    Q_K2,
-    Q_K3,
+    Q_K1_M,
+    Q_K2_M,
+    Q_K3_M,
     Q_K4,
     Q_K5,
     Q_K6,
@@ -61,9 +61,19 @@ def _deriv(X, u1, u2, u3, u4, wr, P, out):
     out[1] = X[4]
     out[2] = X[5]
     # third column of R = Rz(psi) Ry(theta) Rx(phi) times the collective thrust
-    out[3] = (cf * cp * st + sf * sp) * u1 / m - P[Q_K1] / m * X[3]
-    out[4] = (cf * sp * st - sf * cp) * u1 / m - P[Q_K2] / m * X[4]
-    out[5] = cf * ct * u1 / m - g - P[Q_K3] / m * X[5]
+    out[3] = (cf * cp * st + sf * sp) * u1 / m - P[Q_K1_M] * X[3]  # K1_M: kappa_1 / m
+    out[4] = (cf * sp * st - sf * cp) * u1 / m - P[Q_K2_M] * X[4]
+    out[5] = cf * ct * u1 / m - g - P[Q_K3_M] * X[5]
+    _euler_rates(P, sf, cf, st, ct, p, q, r, out)
+    out[9] = ((iy - iz) * q * r - jr * wr * q - P[Q_K4] * p + u2) / ix
+    out[10] = ((iz - ix) * p * r + jr * wr * p - P[Q_K5] * q + u3) / iy
+    out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
+
+
+@maybe_njit
+def _euler_rates(P, sf, cf, st, ct, p, q, r, out):
+    """The Euler-angle rates ``out[6:9]`` of the body rates (p, q, r) at the roll and pitch
+    whose sines and cosines are given (``zyx``), or (p, q, r) themselves (``small_angle``)."""
     if P[Q_SMALL_ANGLE] > 0.5:
         out[6] = p
         out[7] = q
@@ -77,9 +87,6 @@ def _deriv(X, u1, u2, u3, u4, wr, P, out):
         out[6] = p + qr * st / ct
         out[7] = q * cf - r * sf
         out[8] = qr / ct
-    out[9] = ((iy - iz) * q * r - jr * wr * q - P[Q_K4] * p + u2) / ix
-    out[10] = ((iz - ix) * p * r + jr * wr * p - P[Q_K5] * q + u3) / iy
-    out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
 
 
 @maybe_njit
@@ -121,17 +128,21 @@ def rk2_step(X, W, P, dt, work):
 
 @maybe_njit
 def euler_step(X, W, P, dt, work):
-    """Advance X in place by one semi-implicit Euler step (first order, one stage): the
-    velocities and body rates first, then the positions and angles with the new ones."""
+    """Advance X in place by one semi-implicit (symplectic) Euler step, first order and one
+    evaluation of Eq. 25: the velocities and body rates first, then the positions and the
+    angles with the new ones."""
     k = work[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
     _deriv(X, u1, u2, u3, u4, wr, P, k)
     for i in (3, 4, 5, 9, 10, 11):
         X[i] += dt * k[i]
-    _deriv(X, u1, u2, u3, u4, wr, P, k)  # the kinematics of the new velocities and rates
-    for i in (0, 1, 2, 6, 7, 8):
-        X[i] += dt * k[i]
+    phi, theta = X[6], X[7]
+    _euler_rates(P, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), X[9],
+                 X[10], X[11], k)
+    for i in range(3):
+        X[i] += dt * X[3 + i]
+        X[6 + i] += dt * k[6 + i]
 
 
 @maybe_njit

@@ -20,8 +20,9 @@ from configmodel import Validated, param
 # ---------------------------------------------------------------------------------------------
 # QuadParams layout
 (Q_M, Q_G, Q_B, Q_D, Q_L, Q_JR, Q_IX, Q_IY, Q_IZ,
- Q_K1, Q_K2, Q_K3, Q_K4, Q_K5, Q_K6, Q_WMIN, Q_WMAX, Q_SMALL_ANGLE, Q_GYRO) = range(19)  # fmt: skip
-Q_SIZE = 19
+ Q_K1, Q_K2, Q_K3, Q_K4, Q_K5, Q_K6, Q_WMIN, Q_WMAX, Q_SMALL_ANGLE, Q_GYRO,
+ Q_K1_M, Q_K2_M, Q_K3_M) = range(22)  # fmt: skip
+Q_SIZE = 22
 
 KINEMATICS = ("zyx", "small_angle")
 
@@ -81,6 +82,8 @@ class QuadParams(Validated):
         a[Q_WMIN], a[Q_WMAX] = self.omega_min_radps, self.omega_max_radps
         a[Q_SMALL_ANGLE] = 1.0 if self.kinematics == "small_angle" else 0.0
         a[Q_GYRO] = 1.0 if self.gyro else 0.0
+        # quotients the kernel would otherwise divide at every step (the same rounding)
+        a[Q_K1_M:Q_K3_M + 1] = a[Q_K1:Q_K3 + 1] / a[Q_M]
         return a
 
 
@@ -88,8 +91,9 @@ class QuadParams(Validated):
 # Gains layout
 (G_KP_XY, G_KI_XY, G_KD_XY, G_KP_Z, G_KI_Z, G_KD_Z, G_INT_CLAMP, G_VCLIP_CARROT, G_VCLIP_STEP,
  G_FZ_MIN, G_TILT_MAX, G_THRUST_FRAC, G_KP_ATT, G_KI_ATT, G_KD_ATT, G_KP_YAW, G_KI_YAW, G_KD_YAW,
- G_ATT_INT_CLAMP, G_RATE_MAX, G_FF, G_RATE_LIMITED, G_TAN_TILT_MAX) = range(23)  # fmt: skip
-G_SIZE = 23
+ G_ATT_INT_CLAMP, G_RATE_MAX, G_FF, G_RATE_LIMITED,
+ G_TAN_TILT_MAX, G_KP_KD_XY, G_KP_KD_Z, G_KP_KD_ATT, G_KP_KD_YAW) = range(27)  # fmt: skip
+G_SIZE = 27
 
 
 def _gain(default: float, unit: str, doc: str) -> float:
@@ -163,7 +167,10 @@ class Gains(Validated):
         a[G_ATT_INT_CLAMP], a[G_RATE_MAX] = self.att_int_clamp, self.rate_max_radps
         a[G_FF] = 1.0 if self.feedforward else 0.0
         a[G_RATE_LIMITED] = 1.0 if self.rate_limited else 0.0
-        a[G_TAN_TILT_MAX] = math.tan(a[G_TILT_MAX])  # once here, not at every thrust update
+        # values the kernel would otherwise compute at every step (the same rounding)
+        a[G_TAN_TILT_MAX] = math.tan(a[G_TILT_MAX])
+        a[G_KP_KD_XY], a[G_KP_KD_Z] = self.kp_xy / self.kd_xy, self.kp_z / self.kd_z
+        a[G_KP_KD_ATT], a[G_KP_KD_YAW] = self.kp_att / self.kd_att, self.kp_yaw / self.kd_yaw
         return a
 
 
@@ -249,18 +256,21 @@ T_MAX_CAP_S = 36000.0  # no flight is simulated for longer than ten hours
 
 @dataclass(frozen=True)
 class SimConfig(Validated):
-    """Fixed-step RK4 at ``dt_s``; attitude loop and mixer every step, position loop and
-    reference every ``pos_period_s``, a log row every 1/``log_hz`` s (docs/dynamics.md 4.3)."""
+    """Fixed steps of ``dt_s`` by ``integrator``; attitude loop and mixer every step, position
+    loop and reference every ``pos_period_s``, a log row every 1/``log_hz`` s
+    (docs/dynamics.md 4.3)."""
 
-    dt_s: float = param(0.005, range=(1e-4, 0.05), unit="s", doc="RK4 step")
+    dt_s: float = param(0.01, range=(1e-4, 0.05), unit="s",
+                        doc="integration step, and the period of the attitude loop "
+                            "(docs/dynamics.md 3.5)")
     pos_period_s: float = param(0.01, range=(1e-4, 1.0), unit="s",
                                 doc="period of the position loop and the reference")
     log_hz: float = param(10.0, positive=True, range=(0.0, 1000.0), unit="Hz", doc="log rate")
     t_max_s: float = param(3600.0, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
                            doc="the flight times out after this")
-    integrator: str = param("rk4", choices=INTEGRATORS,
-                            doc="fixed-step scheme: classic RK4, explicit midpoint (rk2) or "
-                                "semi-implicit Euler")
+    integrator: str = param("rk2", choices=INTEGRATORS,
+                            doc="fixed-step scheme: explicit midpoint (rk2), classic RK4 or "
+                                "semi-implicit Euler (docs/dynamics.md 3.5)")
 
     def check(self) -> str | None:
         steps = 1.0 / (self.log_hz * self.dt_s)

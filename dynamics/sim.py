@@ -1,10 +1,12 @@
-"""The fixed-step simulation: one jitted loop over RK4 steps (docs/dynamics.md 4.3).
+"""The fixed-step simulation: one jitted loop over integration steps (docs/dynamics.md 4.3).
 
-Per step of ``dt`` (default 5 ms): every ``pos_decimation`` steps the reference and the position
-loop run (100 Hz), every step the attitude loop and the mixer (200 Hz), then the flight metrics
-are accumulated at the current state (tracking error, cross-track distance, clearance to every
-moving obstacle, energy, ...), a log row is written every ``log_decimation`` steps (10 Hz), the
-termination tests run, and RK4 advances the state with the rotor speeds held.
+Per step of ``dt`` (default 10 ms): every ``pos_decimation`` steps the reference and the
+position loop run (100 Hz), every step the attitude loop and the mixer (100 Hz at the default
+step), then the flight metrics are accumulated at the current state (tracking error and
+cross-track distance where the reference is set, clearance to every moving obstacle, energy,
+...), a log row is written every ``log_decimation`` steps (10 Hz), the termination tests run,
+and the integrator (default the explicit midpoint rule, ``SimConfig.integrator``) advances the
+state with the rotor speeds held.
 
 The kernel takes only float64 arrays and returns ints; ``simulate`` wraps it for Python.
 Distances are metres inside; obstacles come in metres too (``fly`` converts from km).
@@ -224,6 +226,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         met[M_MIN_Z] = math.inf
 
         u1 = m * g
+        ex = ey = ez = xt = 0.0  # the errors at the last reference update
         phi_d = 0.0
         theta_d = 0.0
         freeze = False
@@ -232,6 +235,8 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         status = STATUS_RUNNING
         row = 0
         k = 0
+        pos_wait = 0  # steps to the next reference and position update
+        log_wait = 0  # steps to the next log row
         if fingerprint < 0:  # never true: keeps the source hash in the cache key (see above)
             status = STATUS_DIVERGED
         clock = cycle_counter() if profile else 0
@@ -249,7 +254,9 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- outer loop and reference (100 Hz) --------------------------------------
-            if k % npos == 0:
+            pos_due = pos_wait == 0  # k % npos == 0, without an integer division per step
+            log_due = log_wait == 0  # k % nlog == 0
+            if pos_due:
                 if carrot:
                     v_target = math.inf
                     if scheduled:
@@ -271,18 +278,22 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             if profile:
                 clock = _lap(prof, PR_CONTROLLER, clock)
             # ---- metrics at the state of time t ----------------------------------------
-            ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
-            met[M_SAMPLES] += 1.0
-            met[M_SSE_X] += ex * ex
-            met[M_SSE_Y] += ey * ey
-            met[M_SSE_Z] += ez * ez
-            met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
-            met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
-            met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
-            xt = polyline_distance(wp, seglen, segdir, mid, half, min(int(st[ST_IDX]), n - 2),
-                                   x, y, z)
-            met[M_SSE_XT] += xt * xt
-            met[M_MAX_XT] = max(met[M_MAX_XT], xt)
+            if pos_due:
+                # the tracking and cross-track errors are sampled where the reference is set:
+                # between two updates the error would grow by the reference's age, a
+                # property of the step size rather than of the flight
+                ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
+                met[M_SAMPLES] += 1.0
+                met[M_SSE_X] += ex * ex
+                met[M_SSE_Y] += ey * ey
+                met[M_SSE_Z] += ez * ez
+                met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
+                met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
+                met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
+                xt = polyline_distance(wp, seglen, segdir, mid, half,
+                                       min(int(st[ST_IDX]), n - 2), x, y, z)
+                met[M_SSE_XT] += xt * xt
+                met[M_MAX_XT] = max(met[M_MAX_XT], xt)
             met[M_MIN_Z] = min(met[M_MIN_Z], z)
             while next_wp < n:
                 dx, dy, dz = x - wp[next_wp, 0], y - wp[next_wp, 1], z - wp[next_wp, 2]
@@ -309,7 +320,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             # ---- log (10 Hz) ------------------------------------------------------------
             if sat:
                 sat_since_log = 1
-            if k % nlog == 0:
+            if log_due:
                 _log_row(log, row, t, X, ref, W, sat_since_log)
                 row += 1
                 sat_since_log = 0
@@ -327,7 +338,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             elif k >= kmax:
                 status = STATUS_TIMEOUT
             if status != STATUS_RUNNING:
-                if k % nlog != 0:  # the final state is always the last row
+                if not log_due:  # the final state is always the last row
                     _log_row(log, row, t, X, ref, W, sat_since_log)
                     row += 1
                 met[M_T] = t
@@ -349,6 +360,8 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
             k += 1
+            pos_wait = npos - 1 if pos_due else pos_wait - 1
+            log_wait = nlog - 1 if log_due else log_wait - 1
             if profile:
                 clock = _lap(prof, PR_DYNAMICS, clock)
         for j in range(n_obst):
@@ -360,14 +373,15 @@ def _make_kernel(fingerprint: int, profile: bool = False):
 
 @maybe_njit
 def _log_row(log, row, t, X, ref, W, sat):
-    log[row, 0] = t
+    """Row ``row`` of the log, which is stored by column (N_LOG, capacity)."""
+    log[0, row] = t
     for j in range(12):
-        log[row, 1 + j] = X[j]
+        log[1 + j, row] = X[j]
     for j in range(3):
-        log[row, 13 + j] = ref[j]
+        log[13 + j, row] = ref[j]
     for j in range(4):
-        log[row, 16 + j] = W[j]
-    log[row, 20] = sat
+        log[16 + j, row] = W[j]
+    log[20, row] = sat
 
 
 _kernel = _make_kernel(_source_fingerprint())
@@ -462,14 +476,14 @@ def simulate(
     X = np.zeros(N_STATE)
     X[0:3] = wp[0]
     S = sim.as_array()
-    log = np.zeros((sim.max_steps // sim.log_decimation + 2, N_LOG))
+    log = _log_buffer(sim.max_steps // sim.log_decimation + 2)
     met = np.zeros(N_MET)
     clear = np.zeros(obst.shape[0])
     passed = np.zeros(wp.shape[0])
     rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
                            clear, passed, _NO_PROFILE)
-    logd = {name: log[:rows, j].copy() for j, name in enumerate(LOG_COLUMNS)}
+    logd = {name: log[j, :rows].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)
     late = np.where(passed == NOT_PASSED, np.maximum(metrics["flight_time_s"] - arrive, 0.0),
@@ -479,6 +493,19 @@ def simulate(
     metrics["schedule_lag_max_s"] = float(late[1:-1].max()) if late.size > 2 else 0.0
     metrics["goal_lag_s"] = float(late[-1])
     return logd, metrics, clear, passed
+
+
+_LOG_BUFFER = np.empty((N_LOG, 0))
+
+
+def _log_buffer(rows: int) -> np.ndarray:
+    """The log buffer for up to ``rows`` rows, by column: one per process, grown when a
+    flight needs more, so a mission does not pay for fresh pages each time.  ``simulate``
+    copies out the rows a flight wrote before it returns."""
+    global _LOG_BUFFER
+    if _LOG_BUFFER.shape[1] < rows:
+        _LOG_BUFFER = np.zeros((N_LOG, rows))
+    return _LOG_BUFFER
 
 
 def nominal_schedule(seglen: np.ndarray, holds: np.ndarray, cruise_mps: float) -> np.ndarray:

@@ -36,10 +36,11 @@ SHORT = np.array([[0.0, 0.0, 0.0], [0.12, 0.03, 0.03], [0.2, -0.05, 0.04], [0.3,
 # scenario-5-like planner output, shared with benchmarks/bench_flight.py
 GOLDEN = np.array(json.loads((Path(__file__).parent / "data" / "golden_path_km.json")
                              .read_text())["waypoints_km"])
-# measured with this code at dt = 5 ms (a change here is a change of behaviour: look before
-# updating); the spec's scenario-1-like path flew 54 s/km, this one 59.6 s/km
+# measured with this code at dt = 10 ms, midpoint rule (a change here is a change of behaviour:
+# look before updating; RK4 at 5 ms flew 1357.06 s and 31036.5 J); the spec's scenario-1-like
+# path flew 54 s/km, this one 59.6 s/km
 GOLDEN_TIME_S = 1357.06
-GOLDEN_ENERGY_J = 31036.5
+GOLDEN_ENERGY_J = 31037.2
 
 
 @pytest.fixture(scope="module")
@@ -289,8 +290,8 @@ def test_small_angle_kinematics_changes_little(short_flight):
         assert np.max(np.abs(r.log[k][:n] - short_flight.log[k][:n])) < 0.2
 
 
-def test_dt_10ms_agrees_with_5ms(short_flight):
-    r = fly(SHORT, dt_s=0.01)
+def test_default_step_agrees_with_rk4_at_5ms(short_flight):
+    r = fly(SHORT, dt_s=0.005, integrator="rk4")
     assert r.metrics["status"] == "done"
     assert r.metrics["flight_time_s"] == pytest.approx(short_flight.metrics["flight_time_s"],
                                                        abs=0.5)
@@ -324,8 +325,8 @@ def _dense_clearance(log: dict, obstacles: dict) -> np.ndarray:
 
 
 def test_flown_clearance_matches_dense_recheck_at_sim_rate():
-    r = fly(LINE, OBSTACLES, log_hz=200.0)  # a log row at every RK4 step
-    assert np.allclose(np.diff(r.log["t_s"])[:-1], 0.005)
+    r = fly(LINE, OBSTACLES, log_hz=100.0)  # a log row at every 10 ms step
+    assert np.allclose(np.diff(r.log["t_s"])[:-1], 0.01)
     dense = _dense_clearance(r.log, OBSTACLES)
     np.testing.assert_allclose(r.clearance_km, dense.min(axis=0), rtol=0, atol=1e-12)
     assert r.metrics["flown_min_clearance_km"] == pytest.approx(dense.min(), abs=1e-12)
@@ -337,11 +338,11 @@ def test_flown_clearance_matches_dense_recheck_at_sim_rate():
 def test_flown_clearance_is_at_sim_rate_not_log_rate():
     r = fly(LINE, OBSTACLES)
     dense = _dense_clearance(r.log, OBSTACLES).min(axis=0)
-    # the kernel sees every 5 ms state, the 10 Hz log only every 20th: never larger, and close
+    # the kernel sees every 10 ms state, the 10 Hz log only every 10th: never larger, and close
     assert np.all(r.clearance_km <= dense + 1e-12)
     vmax_rel = (25.0 + 50.0) / 1000.0  # drone plus fastest obstacle, km/s
     assert np.all(r.clearance_km >= dense - vmax_rel * 0.05)
-    fine = fly(LINE, OBSTACLES, log_hz=200.0)
+    fine = fly(LINE, OBSTACLES, log_hz=100.0)
     np.testing.assert_allclose(r.clearance_km, fine.clearance_km, rtol=0, atol=1e-12)
 
 
