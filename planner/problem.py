@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from planner.collision import closest_approach, paper_discriminant
-from planner.kernel import evaluate_waypoints
+from planner.kernel import evaluate_waypoints, objectives
 from planner.world import Scenario
 
 KM_PER_M = 1e-3
@@ -172,6 +172,13 @@ class WaypointProblem:
 
     def __call__(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The optimizer's view of ``U``: penalised objectives phi (n, 2) and total violation
-        (n,), the objective protocol of planner.optimizers.minimize."""
-        ev = self.evaluate(U)
-        return ev.phi, ev.violation
+        (n,), the objective protocol of planner.optimizers.minimize.  With the kernel, only
+        these two are computed (the same bits as :meth:`evaluate`'s ``phi`` and
+        ``violation``): an optimizer calls this a hundred times a solve."""
+        args = self._kernel_args
+        if args is None:
+            ev = self.evaluate_numpy(U)
+            return ev.phi, ev.violation
+        if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
+            U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
+        return objectives(U, *args)

@@ -76,3 +76,27 @@ def test_the_optimizer_sees_phi_and_the_total_violation(constraint):
     np.testing.assert_allclose(cv, [sum(max(0.0, g) for g in row) for row in ev.g], rtol=1e-15)
     np.testing.assert_array_equal(cv == 0, ev.feasible)
     assert ev.feasible.any() and not ev.feasible.all()
+
+
+@pytest.mark.parametrize("constraint", ["swept", "paper"])
+@pytest.mark.parametrize("goal_leg", [False, True])
+def test_the_optimizer_view_is_evaluate_to_the_bit(constraint, goal_leg):
+    """``problem(U)`` computes only phi and cv in the kernel; they are the bits of
+    :meth:`evaluate`'s phi and ``violation`` (numpy's max(0, g) and row sum)."""
+    pb = problem(constraint=constraint, t_s=40.0, goal_leg=goal_leg)
+    U = np.random.default_rng(3).uniform(-0.1, 1.1, (257, 2))
+    ev = pb.evaluate(U)
+    phi, cv = pb(U)
+    assert np.array_equal(phi, ev.phi) and np.array_equal(cv, ev.violation)
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 8, 9, 15, 16, 17, 127, 128, 129, 136, 255, 300, 1031])
+def test_row_sum_adds_as_numpy_does(n):
+    """The kernel's row sum against numpy's pairwise sum, to the last bit, across its block
+    sizes (8, 128) and the halving above 128, on values spread over 16 decades."""
+    from planner.kernel import _pairwise_sum
+
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal((3, n + 4)) * 10.0 ** rng.uniform(-8, 8, (3, n + 4))
+    for lo in (0, 3):
+        assert _pairwise_sum(a, 1, lo, n) == np.ascontiguousarray(a[:, lo:lo + n]).sum(axis=1)[1]
