@@ -57,6 +57,8 @@ PHASES = {
     ("planner.optimizers.nsga2", "_next_population"): "archive",
     ("planner.optimizers.archive.niche", "leader"): "selection + move",
     ("planner.optimizers.momvo", "white_holes"): "selection + move",
+    ("planner.optimizers.momvo", "_archive"): "archive",
+    ("planner.optimizers.momvo", "_move"): "selection + move",
     ("planner.optimizers.mogwo", "_hunt"): "selection + move",
     ("planner.optimizers.mopso", "_move"): "selection + move",
     ("planner.optimizers.mopso", "_accept_mutants"): "selection + move",
@@ -67,15 +69,15 @@ OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
 
 
-def _split_mssa_iteration(XA, FA, X, F, u, c1, lower, upper, capacity, divisor, dup_mode,
-                          refresh, canonical, n_lead):
+def _split_mssa_iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor,
+                          dup_mode, refresh, canonical, n_lead):
     """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
     the food and the chain move."""
     from planner.optimizers.archive import dominance, niche
     from planner.optimizers.mssa import move_chain
 
     t0 = time.perf_counter()
-    XA, FA = dominance.merge(XA, FA, X, F, dup_mode, dominance.KEEP_EVERY_COPY)
+    XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
     N, D = X.shape
     if FA.shape[0] > capacity:
         alive = niche.delete_by_spins(FA, FA.shape[0] - capacity, u[:N], divisor, refresh)

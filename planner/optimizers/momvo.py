@@ -15,6 +15,7 @@ elitism (section 2.5).  Both spend exactly ``N T`` evaluations.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,16 +56,25 @@ def tdr(t: int, T: int, p: float = 6.0) -> float:
     return 1.0 - t ** (1.0 / p) / T ** (1.0 / p)
 
 
-def normalized_inflation(I: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@njit(cache=True)
+def normalized_inflation(I):
     """Sorted inflation rates and NI as the reference computes them [quirk] (3.3, step 2).
 
     Each column is sorted on its own, and ``NI_k`` is the k-th smallest f1 divided by the norm
     of (k-th smallest f1, k-th smallest f2, ...): MATLAB's ``normr`` plus linear indexing.
     """
-    I_sorted = np.sort(I, axis=0)
-    norms = np.sqrt(np.einsum("ij,ij->i", I_sorted, I_sorted))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        NI = np.where(norms > 0, I_sorted[:, 0] / norms, 0.0)
+    n, m = I.shape
+    I_sorted = np.empty((n, m))
+    for k in range(m):
+        I_sorted[:, k] = np.sort(I[:, k])
+    NI = np.zeros(n)
+    for i in range(n):
+        sq = 0.0
+        for k in range(m):
+            sq += I_sorted[i, k] * I_sorted[i, k]
+        norm = math.sqrt(sq)
+        if norm > 0:
+            NI[i] = I_sorted[i, 0] / norm
     return I_sorted, NI
 
 
@@ -86,65 +96,114 @@ def white_holes(weights, u):
     return out.reshape(u.shape)
 
 
+@njit(cache=True, inline="always")
+def _before(a, ca, b, cb, by_violation):
+    """Row ``a`` comes before row ``b`` in the elitism's order: less violation (when
+    ``by_violation``), then smaller f1, NaN last (numpy's sort order)."""
+    if by_violation and ca != cb:
+        return ca < cb
+    return a < b or (math.isnan(b) and not math.isnan(a))
+
+
+@njit(cache=True)
+def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
+    """Section 3.3 steps 2-3 after the evaluation: the universes sorted by f1 (``S``), the
+    white-hole weights ``-I_1`` and NI of the sorted rates, the elite universe moved to row 0 of
+    ``U``, ``I`` and ``C`` (in place), and the archive merged with the universes.
+
+    Elitism: universe 1 becomes the minimum-f1 universe (the first of equals); under constraint
+    domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
+    moves with it (the reference's X/F mismatch is a [bug], fixed).
+    """
+    S = U[np.argsort(I[:, 0], kind="mergesort")]
+    I_sorted, NI = normalized_inflation(I)
+    elite = 0
+    for i in range(1, U.shape[0]):
+        if _before(I[i, 0], C[i], I[elite, 0], C[elite], by_violation):
+            elite = i
+    U[0] = U[elite]
+    I[0] = I[elite]
+    C[0] = C[elite]
+    XA, FA, CA = dominance.merge(XA, FA, CA, U, I, C, dup_mode, dominance.KEEP_EVERY_COPY)
+    return S, -I_sorted[:, 0], NI, XA, FA, CA
+
+
+@njit(cache=True)
+def _move(U, S, weights, NI, XA, FA, CA, u, u_delete, extra, capacity_rule, divisor, WEP, TDR,
+          lower, upper, canonical, minus_at_half):
+    """Section 3.3 steps 4-6: the deletions on overflow, the leader ``Best``, then the hole and
+    wormhole steps of universes 2..N, clamped to the box for the next evaluation.
+
+    ``u``: the leader's spin, then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin,
+    (N - 1, D) each.  ``u_delete``: one spin per removal (``capacity_rule`` 1, refreshed
+    counts) or log(u) per member (0, counts once).
+    """
+    if extra > 0:
+        if capacity_rule == 1:
+            alive = niche.delete_by_spins(FA, extra, u_delete, divisor, True)
+        else:
+            alive = niche.delete_by_keys(FA, extra, u_delete, divisor)
+        XA, FA, CA = XA[alive], FA[alive], CA[alive]
+    best = XA[niche.leader(FA, divisor, capacity_rule == 1, u[0])]
+    N, D = U.shape
+    r = u[1:].reshape((5, N - 1, D))
+    k = white_holes(weights, r[4])
+    Un = np.empty((N, D))
+    for j in range(D):
+        Un[0, j] = min(max(U[0, j], lower[j]), upper[j])
+    for i in range(1, N):
+        for j in range(D):
+            x = U[i, j]
+            if r[0, i - 1, j] < NI[i]:  # NI_i is the i-th *sorted* value [quirk]
+                x = S[k[i - 1, j], j]
+            if r[1, i - 1, j] < WEP:
+                span = upper[j] - lower[j]
+                base = span * r[3, i - 1, j] + lower[j] if canonical else span * r[3, i - 1, j]
+                r3 = r[2, i - 1, j]
+                if r3 < 0.5:
+                    x = best[j] + TDR * base
+                elif r3 > 0.5 or (minus_at_half and r3 == 0.5):  # the reference: r3 > 0.5
+                    x = best[j] - TDR * base
+            Un[i, j] = min(max(x, lower[j]), upper[j])
+    return Un, XA, FA, CA
+
+
 @dataclass(slots=True)
 class State:
-    U: np.ndarray  # the universes, about to be evaluated
+    U: np.ndarray  # the universes, in the box, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
     CA: np.ndarray  # its violations (0 without constraint domination)
 
 
 def start(run: Run, U: np.ndarray) -> State:
-    return State(U, np.empty((0, len(run.lower))), None, np.empty(0))
+    return State(np.clip(U, run.lower, run.upper), np.empty((0, len(run.lower))), None,
+                 np.empty(0))
 
 
 def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 3.3): evaluate, archive, leader, then move universes 2..N."""
+    """Iteration t (section 3.3): evaluate, archive, leader, then move universes 2..N.
+
+    Two kernels around the one batch of uniforms the iteration draws: the deletions' spins (or
+    one per member), the leader's spin and 5 (N - 1) D for the moves, in that order.
+    """
     p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
     N, D, T = run.pop_size, len(lower), run.iterations
-    U = np.clip(s.U, lower, upper)
-    I, C = run.evaluate(U)
+    I, C = run.evaluate(s.U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    WEP = wep(t, T, p.wep_min, p.wep_max)
-    TDR = tdr(t, T, p.p)
-    sigma = np.argsort(I[:, 0], kind="stable")
-    S = U[sigma]
-    I_sorted, NI = normalized_inflation(I)
-    # Elitism: universe 1 becomes the minimum-f1 universe and stays put this iteration; under
-    # constraint domination the least violating one, then the minimum f1 (section 2.5).
-    # Its inflation row moves with it (the reference's X/F mismatch is a [bug], fixed).
-    elite = np.lexsort((I[:, 0], C))[0] if p.constraint_domination else sigma[0]
-    U[0] = U[elite]
-    I[0] = I[elite]
-    C[0] = C[elite]
-    XA, FA, CA = dominance.merge(s.XA, FA, s.CA, U, I, C, DUPLICATES.index(p.duplicates),
-                                 dominance.KEEP_EVERY_COPY)
+    S, weights, NI, XA, FA, CA = _archive(s.U, I, C, s.XA, FA, s.CA,
+                                          DUPLICATES.index(p.duplicates), p.constraint_domination)
     extra = len(FA) - p.archive_size
-    if extra > 0:
-        if p.refresh_counts:  # one spin per removal
-            alive = niche.delete_by_spins(FA, extra, rng.random(extra), p.niche_divisor, True)
-        else:  # one key per member
-            with np.errstate(divide="ignore"):
-                log_u = np.log(rng.random(len(FA)))
-            alive = niche.delete_by_keys(FA, extra, log_u, p.niche_divisor)
-        XA, FA, CA = XA[alive], FA[alive], CA[alive]
-    best = XA[niche.leader(FA, p.niche_divisor, p.refresh_counts, rng.random())]
-    # Hole step then wormhole step, per component of universes 2..N (3.2, 3.3 step 6).
-    r = rng.random((5, N - 1, D))  # r1 (hole), r2, r3, r4 (wormhole), white-hole spin
-    k = white_holes(-I_sorted[:, 0], r[4])
-    moved = U[1:].copy()
-    hole = r[0] < NI[1:, None]  # NI_i is the i-th *sorted* value [quirk]
-    moved[hole] = S[k, np.broadcast_to(np.arange(D), k.shape)][hole]
-    span = upper - lower
-    base = span * r[3] + lower if p.step_form == "canonical" else span * r[3]
-    plus = best + TDR * base
-    minus = best - TDR * base
-    worm = r[1] < WEP
-    moved = np.where(worm & (r[2] < 0.5), plus, moved)
-    second = r[2] >= 0.5 if p.minus_at_half else r[2] > 0.5  # the reference tests r3 > 0.5
-    moved = np.where(worm & second, minus, moved)
-    U[1:] = moved
-    s.U, s.XA, s.FA, s.CA = U, XA, FA, CA
+    n_delete = 0 if extra <= 0 else extra if p.refresh_counts else len(FA)
+    u = rng.random(n_delete + 1 + 5 * (N - 1) * D)
+    u_delete = u[:n_delete]
+    if extra > 0 and not p.refresh_counts:
+        with np.errstate(divide="ignore"):
+            u_delete = np.log(u_delete)  # numpy's log: numba's may differ in the last bit
+    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, u[n_delete:], u_delete,
+                                  extra, int(p.refresh_counts), p.niche_divisor,
+                                  wep(t, T, p.wep_min, p.wep_max), tdr(t, T, p.p), lower, upper,
+                                  p.step_form == "canonical", p.minus_at_half)
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
