@@ -20,8 +20,13 @@ def _segment_min_dist2(r0x, r0y, r0z, wx, wy, wz):
     ww = wx * wx + wy * wy + wz * wz
     s = 0.0
     if ww > 0.0:
-        s = -(r0x * wx + r0y * wy + r0z * wz) / ww
-        s = min(max(s, 0.0), 1.0)
+        b = -(r0x * wx + r0y * wy + r0z * wz)
+        # the clamp decided before dividing (b / ww <= 0 iff b <= 0, >= 1 iff b >= ww): most
+        # obstacles lie behind or beyond the leg, and the division is the step's dearest part
+        if b >= ww:
+            s = 1.0
+        elif b > 0.0 or b != b:  # (NaN keeps the division and the clamp's answer)
+            s = min(max(b / ww, 0.0), 1.0)
     dx, dy, dz = r0x + wx * s, r0y + wy * s, r0z + wz * s
     return dx * dx + dy * dy + dz * dz
 
@@ -32,11 +37,12 @@ def _leg_constraints(p0, p1, t0, t1, c0, v, safe, frozen, g, row, col0, positive
     ``positive``, max(0, g_j): g_j is positive exactly when d_min^2 < safe_j^2, so only those
     obstacles need the division."""
     dt = t1 - t0
+    lx, ly, lz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
     for j in range(c0.shape[0]):
         cx = c0[j, 0] + v[j, 0] * t0
         cy = c0[j, 1] + v[j, 1] * t0
         cz = c0[j, 2] + v[j, 2] * t0
-        wx, wy, wz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+        wx, wy, wz = lx, ly, lz
         if not frozen:
             wx -= v[j, 0] * dt
             wy -= v[j, 1] * dt
