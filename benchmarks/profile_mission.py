@@ -54,6 +54,7 @@ PHASES = {
     ("planner.optimizers.mogwo", "update_archive"): "archive",
     ("planner.optimizers.mopso", "update_repository"): "archive",
     ("planner.optimizers.mopso", "_update_pbest"): "archive",
+    ("planner.optimizers.mopso", "_after_evaluation"): "archive",
     ("planner.optimizers.nsga2", "_next_population"): "archive",
     ("planner.optimizers.archive.niche", "leader"): "selection + move",
     ("planner.optimizers.momvo", "white_holes"): "selection + move",

@@ -229,14 +229,36 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarr
     reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
     survivors of a deletion keep its cells.
     """
-    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
-    XR, FR, CR, cells, edges = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, tol,
-                                          p.alpha, True)
+    merged = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, _tol(p), p.alpha, True)
+    return _trim(*merged, p, rng)
+
+
+def _tol(p: MopsoParams) -> float:
+    return KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+
+
+def _trim(XR, FR, CR, cells, edges, p: MopsoParams, rng: np.random.Generator) -> Repository:
+    """The merged repository with its overflow deleted (two spins per deletion)."""
     extra = len(FR) - p.repository_size
     if extra > 0:
         XR, FR, CR, cells, edges = grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP,
                                                p.gamma, rng.random(2 * extra), p.alpha, False)
     return Repository(XR, FR, CR, cells, edges)
+
+
+@njit(cache=True)
+def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, tol, alpha,
+                      accept):
+    """Steps 5-7 after the evaluation, in one kernel: with ``accept``, the mutants (rows N..
+    of ``FF``, ``CC``) against their particles; pbest; the repository merged and re-gridded
+    (:func:`update_repository` before its deletions).  ``coin``: the mutants' coins (N), then
+    pbest's (N).  Returns the swarm's objectives and violations, and the merged repository."""
+    N = X.shape[0]
+    F, C = FF[:N], CC[:N]
+    if accept:
+        _accept_mutants(X, F, C, fired, M, FF[N:], CC[N:], coin[:N])
+    _update_pbest(X, F, C, PB, PF, PC, coin[N:])
+    return grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
 
 
 @dataclass(slots=True)
@@ -272,14 +294,14 @@ def step(run: Run, s: State, t: int) -> None:
                         lower, upper, p.reflect_velocity, u)
     if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
         X[fired] = M
-        F, C = run.evaluate(X)
+        FF, CC = run.evaluate(X)
     else:  # evaluate the particles and their mutants in one call, counted per row
         FF, CC = run.evaluate(np.concatenate((X, M)))
-        F, FM, C, CM = FF[:N], FF[N:], CC[:N], CC[N:]
-        _accept_mutants(X, F, C, fired, M, FM, CM, u[c:c + N])
-    _update_pbest(X, F, C, s.PB, s.PF, s.PC, u[c + N:])
+    rep = s.rep
+    merged = _after_evaluation(X, FF, CC, fired, M, u[c:], s.PB, s.PF, s.PC, rep.X, rep.F,
+                               rep.cv, rep.grid, _tol(p), p.alpha, not p.mutate_in_place)
     s.X = X
-    s.rep = update_repository(s.rep, X, F, C, p, rng)
+    s.rep = _trim(*merged, p, rng)
     s.w *= p.wdamp
 
 
