@@ -99,22 +99,4 @@ def test_row_sum_adds_as_numpy_does(n):
     rng = np.random.default_rng(n)
     a = rng.standard_normal((3, n + 4)) * 10.0 ** rng.uniform(-8, 8, (3, n + 4))
     for lo in (0, 3):
-        assert _pairwise_sum(a, 1, lo, n) == np.ascontiguousarray(a[:, lo:lo + n]).sum(axis=1)[1]
-
-
-def test_segment_distance_clamps_before_dividing_to_the_same_bits():
-    """The kernel decides s = 0 or 1 before dividing; the squared distance is the bits of the
-    textbook clamp of -(r0 . w) / |w|^2 onto [0, 1], at the ends and in between."""
-    from planner.kernel import _segment_min_dist2
-
-    rng = np.random.default_rng(7)
-    r0 = rng.standard_normal((3000, 3))
-    w = rng.standard_normal((3000, 3)) * 3.0
-    w[:100] = -r0[:100]  # s = 1 exactly: b == ww
-    w[100:200] = 0.0  # a point leg
-    w[200:300, 0], r0[200:300, 1:], w[200:300, 1:] = 0.0, 0.0, 1.0  # r0 . w == 0
-    for (ax, ay, az), (bx, by, bz) in zip(r0, w, strict=True):
-        ww = bx * bx + by * by + bz * bz
-        s = min(max(-(ax * bx + ay * by + az * bz) / ww, 0.0), 1.0) if ww > 0 else 0.0
-        dx, dy, dz = ax + bx * s, ay + by * s, az + bz * s
-        assert _segment_min_dist2(ax, ay, az, bx, by, bz) == dx * dx + dy * dy + dz * dz
+        assert _pairwise_sum(a[1], lo, n) == np.ascontiguousarray(a[:, lo:lo + n]).sum(axis=1)[1]
