@@ -1,10 +1,12 @@
-"""The fixed-step simulation: one jitted loop over RK4 steps (docs/dynamics.md 4.3).
+"""The fixed-step simulation: one jitted loop over integration steps (docs/dynamics.md 4.3).
 
-Per step of ``dt`` (default 5 ms): every ``pos_decimation`` steps the reference and the position
-loop run (100 Hz), every step the attitude loop and the mixer (200 Hz), then the flight metrics
-are accumulated at the current state (tracking error, cross-track distance, clearance to every
-moving obstacle, energy, ...), a log row is written every ``log_decimation`` steps (10 Hz), the
-termination tests run, and RK4 advances the state with the rotor speeds held.
+Per step of ``dt`` (default 10 ms): every ``pos_decimation`` steps the reference and the
+position loop run (100 Hz), every step the attitude loop and the mixer (100 Hz at the default
+step), then the flight metrics are accumulated at the current state (tracking error and
+cross-track distance where the reference is set, clearance to every moving obstacle, energy,
+...), a log row is written every ``log_decimation`` steps (10 Hz), the termination tests run,
+and the integrator (default the explicit midpoint rule, ``SimConfig.integrator``) advances the
+state with the rotor speeds held.
 
 The kernel takes only float64 arrays and returns ints; ``simulate`` wraps it for Python.
 Distances are metres inside; obstacles come in metres too (``fly`` converts from km).
@@ -28,9 +30,9 @@ from .control import (
     position_loop,
     thrust_vector,
 )
-from .jit import maybe_njit
+from .jit import cycle_counter, maybe_njit
 from .mixer import omega_from_forces
-from .model import N_STATE, rk4_step
+from .model import N_STATE, integrate
 from .params import (
     G_FF,
     G_VCLIP_CARROT,
@@ -47,6 +49,7 @@ from .params import (
     R_DONE_VEL,
     R_MODE,
     S_DT,
+    S_INTEGRATOR,
     S_LOG_DECIM,
     S_MAX_STEPS,
     S_POS_DECIM,
@@ -58,7 +61,6 @@ from .params import (
 from .reference import (
     ST_HOLD,
     ST_IDX,
-    ST_S,
     ST_SIZE,
     carrot_update,
     prepare_waypoints,
@@ -90,6 +92,10 @@ STATUS_NAMES = {STATUS_DONE: "done", STATUS_TIMEOUT: "timeout", STATUS_DIVERGED:
 # obstacle rows: centre (3), velocity (3), acceleration (3), radius, all in metres and seconds
 N_OBST_COLS = 10
 
+# phases of a step that the profiling build of the kernel times (profile_flight)
+PROFILE_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
+PR_DYNAMICS, PR_CONTROLLER, PR_REFERENCE, PR_METRICS, PR_LOGGING = range(5)
+
 
 def _source_fingerprint() -> int:
     """Hash of every dynamics source file.
@@ -105,24 +111,61 @@ def _source_fingerprint() -> int:
 
 
 @maybe_njit
-def polyline_distance(wp, seglen, segdir, x, y, z):
-    """Distance from (x, y, z) to the polyline (the cross-track error)."""
+def _segment_distance2(wp, segdir, seglen, i, x, y, z):
+    """Squared distance from (x, y, z) to segment i of the polyline."""
+    dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
+    s = dx * segdir[i, 0] + dy * segdir[i, 1] + dz * segdir[i, 2]
+    s = min(max(s, 0.0), seglen[i])
+    ex, ey, ez = dx - s * segdir[i, 0], dy - s * segdir[i, 1], dz - s * segdir[i, 2]
+    return ex * ex + ey * ey + ez * ez
+
+
+@maybe_njit
+def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z):
+    """Distance from (x, y, z) to the polyline (the cross-track error).
+
+    Segment ``first`` (the carrot's, usually the nearest) is measured first; another is
+    measured only if the ball around it (centre ``mid``, radius ``half``, half its length)
+    reaches closer than the best so far.  The factor 1 + 1e-9 covers the rounding of that
+    test, so a segment it skips is farther than the best in exact arithmetic and in floating
+    point: the minimum is the one of measuring every segment.
+    """
     best = math.inf
+    d2 = _segment_distance2(wp, segdir, seglen, first, x, y, z)
+    if d2 < best:
+        best = d2
+    reach = math.sqrt(best)
     for i in range(seglen.shape[0]):
-        dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
-        s = dx * segdir[i, 0] + dy * segdir[i, 1] + dz * segdir[i, 2]
-        s = min(max(s, 0.0), seglen[i])
-        ex, ey, ez = dx - s * segdir[i, 0], dy - s * segdir[i, 1], dz - s * segdir[i, 2]
-        d2 = ex * ex + ey * ey + ez * ez
+        if i == first:
+            continue
+        mx, my, mz = x - mid[i, 0], y - mid[i, 1], z - mid[i, 2]
+        r = reach + half[i]
+        if mx * mx + my * my + mz * mz > r * r * (1.0 + 1e-9):
+            continue
+        d2 = _segment_distance2(wp, segdir, seglen, i, x, y, z)
         if d2 < best:
             best = d2
+            reach = math.sqrt(best)
     return math.sqrt(best)
 
 
-def _make_kernel(fingerprint: int):
+@maybe_njit(inline="always")
+def _lap(prof, phase, start):
+    """Profiling build: charge the cycles since ``start`` to ``phase``; returns the time."""
+    now = cycle_counter()
+    prof[0, phase] += now - start
+    prof[1, phase] += 1.0
+    return now
+
+
+def _make_kernel(fingerprint: int, profile: bool = False):
+    """The simulation kernel; ``profile=True`` builds the same source with the cycle counter
+    read between its phases, accumulated into ``prof`` (cycles, laps) by PROFILE_PHASES.  The
+    normal build has no counter: ``profile`` is a constant and its branches compile away."""
+
     @maybe_njit
     def kernel(wp, seglen, segdir, vseg, vvert, hold, arrive, obst, P, G, R, S, X, log, met,
-               clear, passed):
+               clear, passed, prof):
         """Fly until done, timeout or divergence; returns (log rows written, status).
 
         ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
@@ -136,6 +179,7 @@ def _make_kernel(fingerprint: int):
         npos = int(S[S_POS_DECIM])
         nlog = int(S[S_LOG_DECIM])
         kmax = int(S[S_MAX_STEPS])
+        scheme = int(S[S_INTEGRATOR])
         mode = int(R[R_MODE])
         scheduled = mode == MODE_SCHEDULE
         carrot = mode == MODE_CARROT or scheduled
@@ -160,8 +204,13 @@ def _make_kernel(fingerprint: int):
             ref[j] = wp[0, j]
         depart = arrive + hold
         cum = np.zeros(n)
+        mid = np.empty((n - 1, 3))  # each segment's midpoint and half length (cross-track)
+        half = np.empty(n - 1)
         for j in range(n - 1):
             cum[j + 1] = cum[j] + seglen[j]
+            half[j] = 0.5 * seglen[j]
+            for c in range(3):
+                mid[j, c] = wp[j, c] + half[j] * segdir[j, c]
         # the schedule holds the carrot by time; the carrot mode by each hold's duration
         timer = np.zeros(n) if scheduled else hold
         if carrot:
@@ -177,6 +226,7 @@ def _make_kernel(fingerprint: int):
         met[M_MIN_Z] = math.inf
 
         u1 = m * g
+        ex = ey = ez = xt = 0.0  # the errors at the last reference update
         phi_d = 0.0
         theta_d = 0.0
         freeze = False
@@ -185,8 +235,11 @@ def _make_kernel(fingerprint: int):
         status = STATUS_RUNNING
         row = 0
         k = 0
+        pos_wait = 0  # steps to the next reference and position update
+        log_wait = 0  # steps to the next log row
         if fingerprint < 0:  # never true: keeps the source hash in the cache key (see above)
             status = STATUS_DIVERGED
+        clock = cycle_counter() if profile else 0
         while status == STATUS_RUNNING:
             t = k * dt
             finite = True
@@ -198,17 +251,23 @@ def _make_kernel(fingerprint: int):
                 met[M_T] = t
                 break
             x, y, z = X[0], X[1], X[2]
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
             # ---- outer loop and reference (100 Hz) --------------------------------------
-            if k % npos == 0:
+            pos_due = pos_wait == 0  # k % npos == 0, without an integer division per step
+            log_due = log_wait == 0  # k % nlog == 0
+            if pos_due:
                 if carrot:
                     v_target = math.inf
                     if scheduled:
-                        v_target = schedule_speed(t, int(st[ST_IDX]), st[ST_S], cum, seglen,
-                                                  vvert, arrive, depart, R, dpos)
+                        v_target = schedule_speed(t, st, cum, seglen, vvert, arrive, depart,
+                                                  R, dpos)
                     ref_done = carrot_update(st, wp, seglen, segdir, vseg, vvert, timer, R, x,
                                              y, z, dpos, ref, v_target)
                 else:
                     ref_done = waypoint_step_update(st, wp, hold, R, x, y, z, dpos, ref)
+                if profile:
+                    clock = _lap(prof, PR_REFERENCE, clock)
                 ax, ay, az, _clip = position_loop(X, ref, integ, G, P, vclip, ff_mode, freeze,
                                                   dpos)
                 fx, fy, fz, u1, freeze = thrust_vector(ax, ay, az, G, P)
@@ -216,18 +275,25 @@ def _make_kernel(fingerprint: int):
             # ---- inner loop and mixer (every step) ---------------------------------------
             u2, u3, u4 = attitude_loop(phi_d, theta_d, 0.0, X, aint, G, P, dt)
             sat = omega_from_forces(u1, u2, u3, u4, P, W)
+            if profile:
+                clock = _lap(prof, PR_CONTROLLER, clock)
             # ---- metrics at the state of time t ----------------------------------------
-            ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
-            met[M_SAMPLES] += 1.0
-            met[M_SSE_X] += ex * ex
-            met[M_SSE_Y] += ey * ey
-            met[M_SSE_Z] += ez * ez
-            met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
-            met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
-            met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
-            xt = polyline_distance(wp, seglen, segdir, x, y, z)
-            met[M_SSE_XT] += xt * xt
-            met[M_MAX_XT] = max(met[M_MAX_XT], xt)
+            if pos_due:
+                # the tracking and cross-track errors are sampled where the reference is set:
+                # between two updates the error would grow by the reference's age, a
+                # property of the step size rather than of the flight
+                ex, ey, ez = x - ref[0], y - ref[1], z - ref[2]
+                met[M_SAMPLES] += 1.0
+                met[M_SSE_X] += ex * ex
+                met[M_SSE_Y] += ey * ey
+                met[M_SSE_Z] += ez * ez
+                met[M_MAX_X] = max(met[M_MAX_X], abs(ex))
+                met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
+                met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
+                xt = polyline_distance(wp, seglen, segdir, mid, half,
+                                       min(int(st[ST_IDX]), n - 2), x, y, z)
+                met[M_SSE_XT] += xt * xt
+                met[M_MAX_XT] = max(met[M_MAX_XT], xt)
             met[M_MIN_Z] = min(met[M_MIN_Z], z)
             while next_wp < n:
                 dx, dy, dz = x - wp[next_wp, 0], y - wp[next_wp, 1], z - wp[next_wp, 2]
@@ -239,21 +305,27 @@ def _make_kernel(fingerprint: int):
                 next_wp += 1
             ctilt = math.cos(X[6]) * math.cos(X[7])
             met[M_TILT] = max(met[M_TILT], math.acos(min(max(ctilt, -1.0), 1.0)))
+            # clearance: the closest squared centre distance so far (the root and the
+            # radius, both monotone, are applied once at the end: the same minimum)
+            h = 0.5 * t * t
             for j in range(n_obst):
-                h = 0.5 * t * t
                 cx = obst[j, 0] + obst[j, 3] * t + obst[j, 6] * h
                 cy = obst[j, 1] + obst[j, 4] * t + obst[j, 7] * h
                 cz = obst[j, 2] + obst[j, 5] * t + obst[j, 8] * h
-                dc = math.sqrt((x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2) - obst[j, 9]
-                if dc < clear[j]:
-                    clear[j] = dc
+                d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
+                if d2 < clear[j]:
+                    clear[j] = d2
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
             if sat:
                 sat_since_log = 1
-            if k % nlog == 0:
+            if log_due:
                 _log_row(log, row, t, X, ref, W, sat_since_log)
                 row += 1
                 sat_since_log = 0
+            if profile:
+                clock = _lap(prof, PR_LOGGING, clock)
             # ---- termination --------------------------------------------------------------
             speed = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             lag = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -266,7 +338,7 @@ def _make_kernel(fingerprint: int):
             elif k >= kmax:
                 status = STATUS_TIMEOUT
             if status != STATUS_RUNNING:
-                if k % nlog != 0:  # the final state is always the last row
+                if not log_due:  # the final state is always the last row
                     _log_row(log, row, t, X, ref, W, sat_since_log)
                     row += 1
                 met[M_T] = t
@@ -282,10 +354,18 @@ def _make_kernel(fingerprint: int):
             met[M_INT_W2] += w2 * dt
             met[M_SAT_STEPS] += sat
             met[M_STEPS] += 1.0
-            rk4_step(X, W, P, dt, work)
+            if profile:
+                clock = _lap(prof, PR_METRICS, clock)
+            integrate(scheme, X, W, P, dt, work)
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
             k += 1
+            pos_wait = npos - 1 if pos_due else pos_wait - 1
+            log_wait = nlog - 1 if log_due else log_wait - 1
+            if profile:
+                clock = _lap(prof, PR_DYNAMICS, clock)
+        for j in range(n_obst):
+            clear[j] = math.sqrt(clear[j]) - obst[j, 9]
         return row, status
 
     return kernel
@@ -293,17 +373,51 @@ def _make_kernel(fingerprint: int):
 
 @maybe_njit
 def _log_row(log, row, t, X, ref, W, sat):
-    log[row, 0] = t
+    """Row ``row`` of the log, which is stored by column (N_LOG, capacity)."""
+    log[0, row] = t
     for j in range(12):
-        log[row, 1 + j] = X[j]
+        log[1 + j, row] = X[j]
     for j in range(3):
-        log[row, 13 + j] = ref[j]
+        log[13 + j, row] = ref[j]
     for j in range(4):
-        log[row, 16 + j] = W[j]
-    log[row, 20] = sat
+        log[16 + j, row] = W[j]
+    log[20, row] = sat
 
 
 _kernel = _make_kernel(_source_fingerprint())
+_NO_PROFILE = np.zeros((2, len(PROFILE_PHASES)))  # the normal build never touches it
+_profiled_kernel = None  # the profiling build, made on first use
+
+
+def profile_flight(fly_once) -> np.ndarray:
+    """Cycles spent in each of PROFILE_PHASES while ``fly_once()`` flies, by the profiling
+    build of the kernel, less the counter's own cost per lap."""
+    global _kernel, _profiled_kernel
+    if _profiled_kernel is None:
+        _profiled_kernel = _make_kernel(_source_fingerprint(), profile=True)
+    profiled = _profiled_kernel
+    prof = np.zeros((2, len(PROFILE_PHASES)))
+    normal = _kernel
+    _kernel = lambda *args: profiled(*args[:-1], prof)  # noqa: E731
+    try:
+        fly_once()
+    finally:
+        _kernel = normal
+    return np.maximum(prof[0] - _lap_cost() * prof[1], 0.0)
+
+
+@maybe_njit
+def _empty_laps(n):
+    prof = np.zeros((2, 1))
+    clock = cycle_counter()
+    for _ in range(n):
+        clock = _lap(prof, 0, clock)
+    return prof[0, 0] / n
+
+
+def _lap_cost() -> float:
+    """Cycles a lap of the profiling build costs by itself (the median of a few trials)."""
+    return float(np.median([_empty_laps(100_000) for _ in range(5)]))
 
 
 def _obstacle_array(obstacles_m: np.ndarray | None) -> np.ndarray:
@@ -362,14 +476,14 @@ def simulate(
     X = np.zeros(N_STATE)
     X[0:3] = wp[0]
     S = sim.as_array()
-    log = np.zeros((sim.max_steps // sim.log_decimation + 2, N_LOG))
+    log = _log_buffer(sim.max_steps // sim.log_decimation + 2)
     met = np.zeros(N_MET)
     clear = np.zeros(obst.shape[0])
     passed = np.zeros(wp.shape[0])
     rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
-                           clear, passed)
-    logd = {name: log[:rows, j].copy() for j, name in enumerate(LOG_COLUMNS)}
+                           clear, passed, _NO_PROFILE)
+    logd = {name: log[j, :rows].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)
     late = np.where(passed == NOT_PASSED, np.maximum(metrics["flight_time_s"] - arrive, 0.0),
@@ -379,6 +493,19 @@ def simulate(
     metrics["schedule_lag_max_s"] = float(late[1:-1].max()) if late.size > 2 else 0.0
     metrics["goal_lag_s"] = float(late[-1])
     return logd, metrics, clear, passed
+
+
+_LOG_BUFFER = np.empty((N_LOG, 0))
+
+
+def _log_buffer(rows: int) -> np.ndarray:
+    """The log buffer for up to ``rows`` rows, by column: one per process, grown when a
+    flight needs more, so a mission does not pay for fresh pages each time.  ``simulate``
+    copies out the rows a flight wrote before it returns."""
+    global _LOG_BUFFER
+    if _LOG_BUFFER.shape[1] < rows:
+        _LOG_BUFFER = np.zeros((N_LOG, rows))
+    return _LOG_BUFFER
 
 
 def nominal_schedule(seglen: np.ndarray, holds: np.ndarray, cruise_mps: float) -> np.ndarray:

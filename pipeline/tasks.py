@@ -132,19 +132,26 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     t0 = time.perf_counter()
     flight = fly_plan(spec.config, plan)
     flight_wall = time.perf_counter() - t0
-    tables = {
-        "steps": steps_table(spec.run, plan, flight.passed_s),
-        "fronts": fronts_table(spec.run, plan),
-        "convergence": convergence_table(spec.run, plan,
-                                         reference_front(spec.config, spec.scenario)),
-        "trajectories": trajectory_table(spec.run, flight.log),
-        "missions": missions_table(spec.run, plan, flight.metrics, flight_wall),
-    }
+    tables = tables_for(spec.run, plan, flight, reference_front(spec.config, spec.scenario),
+                        flight_wall)
     bad = [f"{name}.{col}" for name, t in tables.items() for col in schema.nonfinite(name, t)]
     if bad:
         raise NonFiniteError(f"NaN or infinite values in {', '.join(bad[:4])}"
                              + (f" and {len(bad) - 4} more columns" if len(bad) > 4 else ""))
     return tables
+
+
+def tables_for(run: int, plan: MissionPlan, flight: FlightResult, reference: np.ndarray,
+               flight_wall_s: float) -> dict[str, pa.Table]:
+    """The run tables of a planned and flown mission (``reference``: the scenario's
+    first-step front)."""
+    return {
+        "steps": steps_table(run, plan, flight.passed_s),
+        "fronts": fronts_table(run, plan),
+        "convergence": convergence_table(run, plan, reference),
+        "trajectories": trajectory_table(run, flight.log),
+        "missions": missions_table(run, plan, flight.metrics, flight_wall_s),
+    }
 
 
 def steps_table(run: int, plan: MissionPlan, passed_s: np.ndarray) -> pa.Table:

@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from planner.collision import closest_approach, paper_discriminant
-from planner.kernel import evaluate_waypoints
+from planner.kernel import evaluate_waypoints, objectives
 from planner.world import Scenario
 
 KM_PER_M = 1e-3
@@ -172,13 +172,23 @@ class WaypointProblem:
 
     def __call__(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The optimizer's view of ``U``: penalised objectives phi (n, 2) and total violation
-        (n,), the objective protocol of planner.optimizers.minimize."""
-        ev = self.evaluate(U)
+        (n,), the objective protocol of planner.optimizers.minimize.  With the kernel, only
+        these two are computed (the same bits as :meth:`evaluate`'s ``phi`` and
+        ``violation``): an optimizer calls this a hundred times a solve."""
+        args = self._kernel_args
+        if args is None:
+            ev = self.evaluate_numpy(U)
+            phi, violation = ev.phi, ev.violation
+        else:
+            if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
+                U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
+            phi, violation = objectives(U, *args)
         # A NaN or infinite objective or constraint would reach the optimizers' compiled
         # kernels (grid indices, niche counts), which cannot handle it: fail the mission here.
-        if not (np.isfinite(ev.phi).all() and np.isfinite(ev.violation).all()):
-            bad = int(np.count_nonzero(~(np.isfinite(ev.phi).all(axis=-1)
-                                         & np.isfinite(ev.violation))))
-            raise FloatingPointError(f"{bad} of {len(ev.phi)} candidates have a NaN or infinite "
+        # A sum is non-finite when any term is, and costs less than an elementwise test.
+        if not np.isfinite(phi.sum() + violation.sum()):
+            bad = int(np.count_nonzero(~(np.isfinite(phi).all(axis=-1)
+                                         & np.isfinite(violation))))
+            raise FloatingPointError(f"{bad} of {len(phi)} candidates have a NaN or infinite "
                                      f"objective or constraint at t = {self.t_s:.6g} s")
-        return ev.phi, ev.violation
+        return phi, violation
