@@ -5,8 +5,9 @@ Evaluation counts are checked twice: the optimizer's own ``n_evals`` and the row
 actually received.  Section 8's budgets at 50 x 100: ``clean`` exactly N T = 5000; ``reference``
 as the reference codes spend it: MOMVO and MSSA 5000 (iteration 1 evaluates the initial
 population), MOGWO 5050 (N initial + N T), MOPSO 50 + 5000 + a random number of mutants (about
-475, capped at 6000), NSGA-II 50 + 56 T = 5650.  Algorithm-specific behaviour (schedules,
-quirks, kernels, quality on ZDT1) is tested in each algorithm's own file.
+475, capped at 6000), NSGA-II 50 + 56 T = 5650, the random search 5000 (T batches of N).
+Algorithm-specific behaviour (schedules, quirks, kernels, quality on ZDT1) is tested in each
+algorithm's own file.
 """
 
 from __future__ import annotations
@@ -26,9 +27,10 @@ from planner.zdt import zdt1
 
 ALGORITHMS = list(REGISTRY)
 EVERY = [(name, variant) for name in ALGORITHMS for variant in VARIANTS]
-REFERENCE_EVALS = {"momvo": 5000, "mssa": 5000, "mogwo": 5050, "nsga2": 5650}
+REFERENCE_EVALS = {"momvo": 5000, "mssa": 5000, "mogwo": 5050, "nsga2": 5650, "random": 5000}
 CAPACITY = {"momvo": "archive_size", "mssa": "archive_size", "mogwo": "archive_size",
             "mopso": "repository_size"}  # NSGA-II outputs at most N points (its F1)
+UNBOUNDED = {"random"}  # the non-dominated set of every point evaluated: up to N T points
 
 
 class Counting:
@@ -143,6 +145,8 @@ def promises_the_box(name: str, variant: str) -> bool:
 def check_archive(name, variant, res, fun, pop, cap=None):
     p = parameters(name, variant)
     capacity = cap if cap is not None else getattr(p, CAPACITY.get(name, ""), pop)
+    if name in UNBOUNDED:
+        capacity = res.n_evals
     assert 1 <= len(res.F) <= capacity
     assert res.X.shape[0] == len(res.F)
     assert O.nondominated_mask_general(res.F).all()  # no member dominated by another
@@ -314,6 +318,7 @@ def test_an_archive_emptied_by_the_bug_compatible_rule_is_an_error(name):
     ("mopso", {"c1": 1.0, "n_grid": 10, "repository_size": 12, "reflect_velocity": True,
                "dedupe_tol": 1e-9}),
     ("nsga2", {"p_crossover": 0.5, "clamp_mutants": True, "sigma": 0.2, "dedupe_tol": 1e-9}),
+    ("random", {"duplicates": "keep"}),
 ])
 def test_parameters_by_name(name, given):
     res = run(name, pop=20, iters=20, seed=0, **given)

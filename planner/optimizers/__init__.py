@@ -1,4 +1,5 @@
-"""The five optimizers behind one interface (docs/design.md section 3.3).
+"""The five optimizers and the random-search baseline behind one interface (docs/design.md
+3.3).
 
 ``minimize(name, fun, lower, upper, *, pop_size, iterations, rng, variant="reference", **params)``
 returns an :class:`~planner.optimizers.driver.OptimizeResult`.  Adding an optimizer is one module
@@ -12,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from planner.optimizers import driver, mogwo, momvo, mopso, mssa, nsga2
+from planner.optimizers import driver, mogwo, momvo, mopso, mssa, nsga2, random_search
 from planner.optimizers.driver import VARIANTS, Algorithm, Objective, Observer, OptimizeResult
 
 __all__ = ["REGISTRY", "VARIANTS", "OptimizeResult", "minimize", "parameters"]
 
 REGISTRY: dict[str, Algorithm] = {a.name: a for a in (
-    momvo.ALGORITHM, mssa.ALGORITHM, mogwo.ALGORITHM, mopso.ALGORITHM, nsga2.ALGORITHM)}
+    momvo.ALGORITHM, mssa.ALGORITHM, mogwo.ALGORITHM, mopso.ALGORITHM, nsga2.ALGORITHM,
+    random_search.ALGORITHM)}
 
 
 def _algorithm(name: str) -> Algorithm:
