@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install test lint study smoke report sql bench verify clean index sweep
+.PHONY: install test lint study smoke report sql bench verify clean index sweep benchmark
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -56,6 +56,12 @@ index: $(STAMP)
 # The budget sweep: paper and closest at 10x10 ... 100x200 (results/sweep/README.md).
 sweep: $(STAMP)
 	$(PY) -m pipeline sweep --out results/sweep
+
+# The benchmark over the dyn3d suite: 60 instances x 6 algorithms x 5 runs (docs/suite.md
+# section 9); complete missions are skipped, so a second run only rebuilds the report.
+benchmark: $(STAMP)
+	$(PY) -m pipeline run configs/benchmark.toml --out results/benchmark
+	$(PY) -m pipeline report results/benchmark
 
 sql: $(STAMP)
 	@test -n "$(Q)" || { echo 'usage: make sql Q="SELECT ..." [STUDY=results/paper]'; exit 2; }
