@@ -14,6 +14,7 @@ The pieces, one job each:
   inventory     what the store holds (read by the caller)
   clean_study   the ranking beside the clean study's
   errata        the paper's errata and the checks on its own tables
+  benchmark     the benchmark over instances, when the study is one
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from pathlib import Path
 import duckdb
 import pandas as pd
 
-from analysis import figures
+from analysis import benchmark, figures
 from analysis.claims import paper_claims
 from analysis.formatting import alg_order
 from analysis.inventory import Inventory
@@ -57,6 +58,8 @@ class Results:
     figures: list[figures.FigureFile]
     no_scenarios: bool  # no manifest: Figs. 4-9 and the animation are left out
     outcomes: pd.DataFrame | None  # successes and collisions per scenario x algorithm
+    # the benchmark over instances (analysis/benchmark.py); None unless the study is one
+    benchmark: benchmark.BenchmarkResults | None = None
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
@@ -73,7 +76,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     figs = _figures(con, scenarios, q, analyses, figures_dir, gif_frames)
     return Results(failures, analyses, all_criterion_tests(analyses, levels), tables, skipped,
                    findings(q, analyses, levels, claims, inv.partial), figs, not scenarios,
-                   q["outcomes"])
+                   q["outcomes"], benchmark.compute(missions, figures_dir))
 
 
 def _figures(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],

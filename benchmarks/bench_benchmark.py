@@ -1,22 +1,26 @@
 """CPU and wall time of the suite benchmark (configs/benchmark.toml): measured on a subset and
 extrapolated, or measured whole.
 
-    .venv/bin/python benchmarks/bench_benchmark.py                 # 1 + 1 instances per tier
-    .venv/bin/python benchmarks/bench_benchmark.py --per-tier 2    # 2 + 2 per tier
-    .venv/bin/python benchmarks/bench_benchmark.py --full --out results/benchmark
+    .venv/bin/python benchmarks/bench_benchmark.py                 # 2 + 2 instances per tier
+    .venv/bin/python benchmarks/bench_benchmark.py --per-tier 1    # 1 + 1 per tier
+    .venv/bin/python benchmarks/bench_benchmark.py --full          # into results/benchmark
 
 Target (issue 13): `make benchmark` (60 instances x 6 algorithms x 5 runs = 1800 missions) in
 <= 12 minutes on the 2-core machine.  The machine is shared, so wall time alone says little:
-the script prints the CPU time per mission and the unloaded wall time it implies.
+the script samples the CPU clocks of the driver and every process below it (Ray's workers)
+from /proc and prints the CPU time per mission and the unloaded wall time it implies (the CPU
+time over the two workers).
 
-Subset mode runs, in-process and serially (so the process's own CPU clock is the missions'
-cost, store writes included), k instances per tier whose spheres accelerate and k whose spheres
-do not: the two kinds cost very differently (the compiled constraint kernel covers only
-uniform motion, planner/problem.py), and the suite has 30 of each.  The estimate weighs each
-kind's CPU per mission by its share of the suite and divides by the two workers.
+Subset mode runs, as `make benchmark` does (Ray, 2 workers), a study of the benchmark's
+protocol on k instances per tier whose spheres accelerate and k whose spheres do not, evenly
+spaced through the tier's difficulty order, into its own store (results/benchmark-subset-k,
+resumed like `run`; `python -m pipeline report` it for the subset's report).  The two kinds
+cost very differently (the compiled constraint kernel covers only uniform motion,
+planner/problem.py), so the estimate splits the CPU time between them in proportion to their
+missions' measured planning and flight wall time and weighs each by its share of the suite.
 
-Full mode runs the study as `make benchmark` does (Ray, 2 workers, resuming into --out) and
-samples the CPU clocks of the driver and every process below it (Ray's workers) from /proc.
+Full mode runs the whole benchmark into --out (results/benchmark), the store `make benchmark`
+reports.
 """
 
 from __future__ import annotations
@@ -24,7 +28,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import replace
@@ -32,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.catalog import query
 from pipeline.config import load_config
 from pipeline.runner import LOCAL_RAY_ENV, run_study
 
@@ -109,38 +113,38 @@ def load_line() -> str:
     return f"load average {one:.1f} / {five:.1f} / {fifteen:.1f} on {os.cpu_count()} CPUs"
 
 
-def run_subset(cfg, per_tier: int, stream) -> None:
+def run_subset(cfg, per_tier: int, out: Path, stream) -> None:
     kinds = subset(cfg, per_tier)
-    n_full = len(cfg.scenarios) * len(cfg.algorithms) * cfg.runs
+    ids = sorted(kinds[True] + kinds[False])
+    sub = replace(cfg, scenarios=tuple(ids), name=f"{cfg.name}-subset-{per_tier}")
+    print(f"subset: {len(ids)} instances ({', '.join(ids)}), {len(kinds[True])} of them "
+          "accelerating")
+    wall, cpu, n = _measured(sub, out, stream)
+    if not n:
+        return
+    cols, rows = query(out, "SELECT scenario, sum(planning_wall_s + flight_wall_s) FROM "
+                       "missions GROUP BY scenario ORDER BY scenario")
+    busy = {kind: sum(w for s_, w in rows if s_ in kinds[kind]) for kind in (True, False)}
+    total = sum(busy.values())
+    n_per = len(cfg.algorithms) * cfg.runs
+    cost = {k: cpu * busy[k] / total / (len(kinds[k]) * n_per) for k in (True, False)}
     share = {k: sum(accelerates(cfg, s) == k for s in cfg.scenarios) / len(cfg.scenarios)
              for k in (True, False)}
-    cost = {}
-    print(load_line())
-    with tempfile.TemporaryDirectory(prefix="bench-benchmark-") as tmp:
-        for kind, ids in kinds.items():
-            sub = replace(cfg, scenarios=tuple(ids), name=f"{cfg.name}-sub")
-            n = len(ids) * len(cfg.algorithms) * cfg.runs
-            c0, w0 = time.process_time(), time.perf_counter()
-            summary = run_study(sub, Path(tmp) / str(kind), executor="serial", stream=stream)
-            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
-            if summary.failed:
-                sys.exit(f"{len(summary.failed)} missions failed: {summary.failed[0]}")
-            cost[kind] = cpu / n
-            what = "accelerating" if kind else "uniform motion"
-            print(f"{what:<15} {len(ids)} instances ({', '.join(ids)}): {n} missions, "
-                  f"CPU {cpu:.1f} s ({cost[kind]:.2f} s per mission), wall {wall:.1f} s "
-                  f"(serial)")
     per_mission = share[True] * cost[True] + share[False] * cost[False]
+    n_full = len(cfg.scenarios) * n_per
     estimate = n_full * per_mission / WORKERS
-    print(load_line())
-    print(f"the suite: {share[True]:.0%} of its instances accelerate; CPU per mission "
-          f"{per_mission:.2f} s on average; {n_full} missions = {n_full * per_mission:.0f} CPU s")
+    print(f"CPU per mission: {cost[True]:.2f} s accelerating, {cost[False]:.2f} s uniform "
+          f"motion (split by their missions' wall time); the suite has {share[True]:.0%} "
+          f"accelerating instances: {per_mission:.2f} s on average, {n_full} missions = "
+          f"{n_full * per_mission:.0f} CPU s")
     print(f"estimated `make benchmark` on {WORKERS} unloaded cores: {estimate:.0f} s "
-          f"({estimate / 60:.1f} min) plus Ray's start (about 10 s); target <= "
-          f"{TARGET_S / 60:.0f} min: {'met' if estimate <= TARGET_S else 'MISSED'}")
+          f"({estimate / 60:.1f} min) plus Ray's start; target <= {TARGET_S / 60:.0f} min: "
+          f"{'met' if estimate <= TARGET_S else 'MISSED'}; at this run's load "
+          f"{wall * n_full / n / 60:.0f} min")
 
 
-def run_full(cfg, out: Path, stream) -> None:
+def _measured(cfg, out: Path, stream) -> tuple[float, float, int]:
+    """Run ``cfg`` into ``out`` on Ray's 2 workers; (wall s, CPU s of the tree, missions run)."""
     print(load_line())
     t0 = time.perf_counter()
     with CpuSampler() as cpu:
@@ -152,26 +156,32 @@ def run_full(cfg, out: Path, stream) -> None:
     n = summary.done
     if not n:
         print(f"{out}: every mission was already complete; nothing measured")
-        return
-    per = cpu.total / n
-    n_full = summary.total
+        return wall, cpu.total, 0
     print(f"{n} missions run ({summary.skipped} skipped) in {wall:.0f} s wall "
-          f"({wall / 60:.1f} min); CPU {cpu.total:.0f} s, {per:.2f} s per mission "
+          f"({wall / 60:.1f} min); CPU {cpu.total:.0f} s, {cpu.total / n:.2f} s per mission "
           "(Ray's processes included)")
-    estimate = n_full * per / WORKERS
+    return wall, cpu.total, n
+
+
+def run_full(cfg, out: Path, stream) -> None:
+    wall, cpu, n = _measured(cfg, out, stream)
+    if not n:
+        return
+    n_full = len(cfg.scenarios) * len(cfg.algorithms) * cfg.runs
+    estimate = n_full * cpu / n / WORKERS
     print(f"unloaded estimate for all {n_full} missions on {WORKERS} cores: {estimate:.0f} s "
           f"({estimate / 60:.1f} min); target <= {TARGET_S / 60:.0f} min: "
-          f"{'met' if estimate <= TARGET_S else 'MISSED'}; measured wall "
-          f"{'met' if wall * n_full / n <= TARGET_S else 'MISSED'} at this load")
+          f"{'met' if estimate <= TARGET_S else 'MISSED'}; measured wall at this load: "
+          f"{wall * n_full / n / 60:.1f} min")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--per-tier", type=int, default=1,
+    ap.add_argument("--per-tier", type=int, default=2,
                     help="instances per tier and kind (accelerating or not) in subset mode")
-    ap.add_argument("--full", action="store_true", help="run the whole benchmark (Ray)")
-    ap.add_argument("--out", type=Path, default=ROOT / "results" / "benchmark",
-                    help="the store of --full (resumed like `run`)")
+    ap.add_argument("--full", action="store_true", help="run the whole benchmark")
+    ap.add_argument("--out", type=Path, help="the store (resumed like `run`); default "
+                    "results/benchmark, or results/benchmark-subset-K")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     args = ap.parse_args()
     for k, v in LOCAL_RAY_ENV.items():
@@ -179,9 +189,10 @@ def main() -> None:
     cfg = load_config(ROOT / "configs" / "benchmark.toml")
     stream = open(os.devnull, "w") if args.quiet else sys.stderr
     if args.full:
-        run_full(cfg, args.out, stream)
+        run_full(cfg, args.out or ROOT / "results" / "benchmark", stream)
     else:
-        run_subset(cfg, args.per_tier, stream)
+        out = args.out or ROOT / "results" / f"benchmark-subset-{args.per_tier}"
+        run_subset(cfg, args.per_tier, out, stream)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ from analysis.clean_study import CleanComparison
 from analysis.errata import ERRATA, paper_checks
 from analysis.formatting import names, p_fmt
 from analysis.inventory import Inventory
+from analysis.markdown.benchmark import benchmark_section, pointer
 from analysis.markdown.cells import md_table, quote
 from analysis.markdown.findings import findings_section
 from analysis.markdown.statistics import statistics_section
@@ -15,6 +16,7 @@ from analysis.markdown.tables import section
 from analysis.results import Results
 
 CLEAN = "../clean"
+BENCHMARK_SECTION = 9  # after the method: the paper's sections keep their numbers
 
 
 def notes(res: Results) -> list[str]:
@@ -86,6 +88,8 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
         out += ["No complete mission in the store: no table or figure could be built.", "",
                 "## Provenance", "", *provenance_lines(inv)]
         return "\n".join(out) + "\n"
+    if res.benchmark is not None:  # --- benchmark over instances (analysis/benchmark.py)
+        out += quote([pointer(res.benchmark, BENCHMARK_SECTION)]) + [""]
     out += findings_section(res.findings)
     out += ["## 2. The store", "", *[f"- {line}" for line in status_lines(inv)],
             *provenance_lines(inv), ""]
@@ -121,4 +125,6 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
             f"sums (the paper's), Nemenyi and Holm (Derrac z-test), all at alpha = {paper.ALPHA}.",
             "- ET = mission_time_wall_s = simulated flight time + measured planning time; it "
             "depends on the machine, the flight time does not.", ""]
+    if res.benchmark is not None:
+        out += benchmark_section(res.benchmark, BENCHMARK_SECTION)
     return "\n".join(out) + "\n"

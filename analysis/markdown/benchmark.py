@@ -1,0 +1,157 @@
+"""The report's section "Benchmark over instances" from analysis.benchmark's results."""
+
+from __future__ import annotations
+
+from analysis import paper
+from analysis.benchmark import OVERALL, BenchmarkResults, CriterionTests, Verdict, magnitude
+from analysis.formatting import fmt, names, p_fmt
+from analysis.markdown.cells import md_table
+
+TITLE = "Benchmark over instances"
+
+
+def pointer(b: BenchmarkResults, number: int) -> str:
+    """One line for the top of the report: where the benchmark section is."""
+    return (f"This study is a benchmark over {b.instances} instances"
+            f"{f' of the suite `{b.suite}`' if b.suite else ''}: section {number}.")
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %" if x == x else "–"
+
+
+def success_table(b: BenchmarkResults) -> str:
+    """Success rate per algorithm (rows) and tier (columns), the overall rate last."""
+    s = b.summary
+    cols = [*b.tiers, OVERALL]
+    rows = []
+    for a in b.algorithms:
+        row = [paper.label(a)]
+        for t in cols:
+            r = s[(s["tier"] == t) & (s["algorithm"] == a)]
+            row.append(f"{_pct(r['success_rate'].iloc[0])} ({r['successes'].iloc[0]}/"
+                       f"{r['missions'].iloc[0]})" if len(r) else "–")
+        rows.append(row)
+    return md_table(["algorithm", *cols], rows)
+
+
+def outcome_table(b: BenchmarkResults) -> str:
+    header = ["tier", "algorithm", "instances", "missions", "success", "flown collisions",
+              "goal not reached", "path / line, mean (median), successful missions",
+              "flown clearance km, mean / min", "planning s, mean"]
+    rows = [[r.tier, paper.label(r.algorithm), r.instances, r.missions, _pct(r.success_rate),
+             r.collisions, r.not_reached,
+             f"{fmt(r.path_ratio_mean)} ({fmt(r.path_ratio_median)}), n = {r.successes}",
+             f"{r.clearance_mean_km:.3f} / {r.clearance_min_km:.3f}", f"{r.planning_mean_s:.2f}"]
+            for r in b.summary.itertuples()]
+    return md_table(header, rows)
+
+
+def friedman_lines(t: CriterionTests) -> list[str]:
+    if t.friedman is None:
+        return [f"- No test: {t.reason}."]
+    r = t.friedman
+    df1, df2 = r.df
+    ranks = ", ".join(f"{paper.label(a)} {v:.2f}"
+                      for a, v in sorted(t.mean_ranks.items(), key=lambda kv: (kv[1], kv[0])))
+    lines = [f"- Friedman over N = {r.n_blocks} instances, k = {r.n_treatments} algorithms: "
+             f"chi2 = {r.chi2:.2f} ({p_fmt(r.p_value)}); Iman-Davenport F_F = "
+             f"{r.iman_davenport:.2f} on ({df1}, {df2}) df ({p_fmt(r.iman_davenport_p)}); "
+             f"Kendall W = {r.kendall_w:.3f}.",
+             f"- Mean ranks (1 = best): {ranks}; Nemenyi CD = {t.cd:.3f}."]
+    if t.ranked_last:
+        lines.append(f"- {t.ranked_last} instance x algorithm cells had no successful run and "
+                     "are ranked last on their instance.")
+    if t.dropped:
+        lines.append(f"- Left out (some algorithm flew no mission there): "
+                     f"{', '.join(t.dropped)}.")
+    return lines
+
+
+def pairs_table(t: CriterionTests) -> str:
+    header = ["pair (A vs B)", "Wilcoxon p", "p_Holm", "A12 = P(A better)", "effect",
+              "instances A better / worse / tied"]
+    n = len(t.instances)
+    rows = [[f"{paper.label(p.a)} vs {paper.label(p.b)}", f"{p.p:.3g}",
+             f"{p.p_holm:.3g}{' *' if p.p_holm < paper.ALPHA else ''}", f"{p.a12:.2f}",
+             magnitude(p.a12), f"{p.better} / {p.worse} / {n - p.better - p.worse}"]
+            for p in t.pairs]
+    return md_table(header, rows)
+
+
+def _cell(v: Verdict) -> str:
+    why = f"; {v.note}" if v.note else ""
+    return f"{v.outcome} (p_Holm {v.p_holm:.3g}, A12 {v.a12:.2f}, {v.effect}{why})"
+
+
+def verdict_lines(b: BenchmarkResults) -> list[str]:
+    if b.proposed is None or not b.verdicts:
+        return [f"No verdict: {paper.label(paper.PROPOSED)} is not in the study, or no "
+                "criterion could be tested."]
+    me = paper.label(b.proposed)
+    keys = [c for c in b.tests if any(v.criterion == c for v in b.verdicts)]
+    peers = [a for a in b.algorithms if a != b.proposed]
+    by = {(v.peer, v.criterion): v for v in b.verdicts}
+    rows = [[paper.label(p), *[_cell(by[(p, k)]) for k in keys]] for p in peers]
+    header = ["peer", *[b.tests[k].criterion.label for k in keys]]
+    where = f"the suite `{b.suite}`" if b.suite else "these instances"
+    out = [f"{me} against each peer on {where} ({len(b.tests[keys[0]].instances)} instances as "
+           f"blocks): **better** or **worse** when the Holm-adjusted Wilcoxon signed-rank test "
+           f"rejects at alpha = {b.alpha} and A12 shows at least a small effect (|A12 - 0.5| "
+           ">= 0.06) in the same direction; otherwise **no difference shown**, which is not "
+           "evidence that the two are equal.", "", md_table(header, rows), ""]
+    for k in keys:
+        groups = {o: [v.peer for v in b.verdicts if v.criterion == k and v.outcome == o]
+                  for o in ("better", "worse", "no difference shown")}
+        parts = []
+        if groups["better"]:
+            parts.append(f"better than {names(groups['better'])}")
+        if groups["worse"]:
+            parts.append(f"worse than {names(groups['worse'])}")
+        if groups["no difference shown"]:
+            parts.append(f"not distinguishable from {names(groups['no difference shown'])}")
+        out.append(f"- {b.tests[k].criterion.label.capitalize()}: on this suite {me} is "
+                   + "; ".join(parts) + ".")
+    out += ["", "These verdicts hold for this suite under the study's protocol (variant, "
+            "budget, TOPSIS normalisation, first heading, fallback: the manifest records "
+            "them); another suite or protocol is another experiment."]
+    return out
+
+
+def benchmark_section(b: BenchmarkResults, number: int) -> list[str]:
+    """The whole section, numbered ``number``."""
+    suite = f" of the suite `{b.suite}`" if b.suite else ""
+    missions = int(b.summary.loc[b.summary["tier"] == OVERALL, "missions"].sum())
+    out = [f"## {number}. {TITLE}", "",
+           f"{b.instances} instances{suite} (tiers: {', '.join(b.tiers)}), "
+           f"{len(b.algorithms)} algorithms ({names(b.algorithms)}), up to {b.runs} runs each: "
+           f"{missions} missions in the store. `analysis/benchmark.py`; docs/suite.md "
+           "section 9.", "",
+           "- **Success**: the mission reached the goal and the flown trajectory entered no "
+           "sphere (`missions.success`).",
+           "- **Path / line**: planned path length over the straight start-goal line, over the "
+           "successful missions only (their count is given); a collision or a mission that "
+           "stops short has no path to compare. In the tests an instance's value is the mean "
+           "over its successful runs, and an algorithm without any success on an instance is "
+           "ranked last there.",
+           "- **Flown clearance**: the smallest distance of the flown trajectory to a sphere's "
+           "surface (negative inside), every mission counted; higher is better.",
+           "- **Planning**: wall time of the waypoint solves; it depends on the machine and its "
+           "load, so it is described, not tested.", "",
+           f"### {number}.1 Success rate per tier", "", success_table(b), "",
+           f"### {number}.2 Outcomes per tier", "", outcome_table(b), "",
+           f"### {number}.3 Tests over the instances as blocks", "",
+           "Per instance and algorithm the value is the mean over the runs; the tests below "
+           "treat the instances as blocks. Wilcoxon signed-rank tests are two-sided (zero "
+           "differences dropped), Holm-adjusted over the pairs of the criterion (* p_Holm < "
+           f"{b.alpha}); A12 is Vargha-Delaney's over the instance values, P(A better than B) "
+           "with ties counted half (negligible below 0.06 from 0.5, small below 0.14, medium "
+           "below 0.21, else large).", ""]
+    for t in b.tests.values():
+        out += [f"#### {t.criterion.label.capitalize()}", "", *friedman_lines(t), ""]
+        if t.pairs:
+            out += [pairs_table(t), ""]
+    out += [f"### {number}.4 Verdict", "", *verdict_lines(b), ""]
+    for f in b.figures:
+        out += [f"**{f.caption}**", "", f"![{f.caption}](figures/{f.path.name})", ""]
+    return out
