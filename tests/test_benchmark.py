@@ -1,0 +1,256 @@
+"""The benchmark over instances (analysis/benchmark.py, docs/suite.md section 9): the block
+values and every test against scipy and brute force on synthetic missions, the verdict's rule,
+and a tiny suite study (3 instances x 2 algorithms x 2 runs at 10 x 5) as an ordinary store:
+report, sql, verify, resume, the same hash serial and on Ray."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
+
+from analysis import benchmark as B
+from pipeline.catalog import query
+from pipeline.config import load_config
+from pipeline.report import build_report
+from pipeline.runner import run_study
+from pipeline.verify import verify
+
+ROOT = Path(__file__).resolve().parent.parent
+SUITE_TINY = ROOT / "tests" / "data" / "suite_tiny.toml"
+ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled",
+       "RAY_USAGE_STATS_ENABLED": "0", "OMP_NUM_THREADS": "1"}
+ALGS = ["mssa", "momvo", "nsga2", "random"]  # the paper's order, then the baseline
+
+
+def synthetic(seed: int, n: int = 9, algs=ALGS, runs: int = 3, p_fail: float = 0.2,
+              shift: dict | None = None) -> pd.DataFrame:
+    """Missions of n instances in three tiers: random outcomes, paths and clearances;
+    ``shift[a]`` lengthens algorithm a's paths."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i in range(n):
+        sid = f"toy-{('easy', 'medium', 'hard')[i % 3]}-{i + 1:02d}"
+        line = 15.0 + 5.0 * rng.random()
+        for a in algs:
+            for r in range(runs):
+                reached = bool(rng.random() > p_fail / 2)
+                hit = int(rng.random() < p_fail / 2)
+                rows.append({"scenario": sid, "algorithm": a, "run": r,
+                             "reached_goal": reached, "collisions_flown": hit,
+                             "success": reached and not hit,
+                             "path_length_km": line * (1.05 + 0.3 * rng.random()
+                                                       + (shift or {}).get(a, 0.0)),
+                             "straight_line_km": line,
+                             # eighths: sums are exact, so every mean is the same float
+                             # however it is summed, and its ties are real ones
+                             "flown_min_clearance_km": rng.integers(-1, 5) / 8.0,
+                             "planning_wall_s": rng.random()})
+    return pd.DataFrame(rows)
+
+
+def brute_blocks(m: pd.DataFrame, key: str) -> pd.DataFrame:
+    """Per-instance means by explicit loops (the definition of docs/suite.md section 9)."""
+    out = {}
+    for (s, a), g in m.groupby(["scenario", "algorithm"]):
+        if key == "success":
+            v = sum(g["success"]) / len(g)
+        elif key == "clearance":
+            v = sum(g["flown_min_clearance_km"]) / len(g)
+        else:
+            ok = [p / line for p, line, y in zip(g["path_length_km"], g["straight_line_km"],
+                                                 g["success"], strict=True) if y]
+            v = sum(ok) / len(ok) if ok else np.nan
+        out.setdefault(s, {})[a] = v
+    return pd.DataFrame(out).T
+
+
+def holm_brute(p: list[float]) -> list[float]:
+    order = sorted(range(len(p)), key=lambda i: p[i])
+    adj, running = [0.0] * len(p), 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(p) - rank) * p[i]))
+        adj[i] = running
+    return adj
+
+
+# ------------------------------------------------------------------------------ which studies
+
+
+def test_a_benchmark_is_a_suite_or_at_least_ten_scenarios():
+    assert not B.applies(["s1", "s2", "s3", "s4", "s5"])
+    assert B.applies([f"x{i}" for i in range(10)]) and not B.applies([f"x{i}" for i in range(9)])
+    assert B.applies(["dyn3d-easy-01", "dyn3d-hard-07"])
+    assert not B.applies(["dyn3d-easy-01"]) and not B.applies(["dyn3d-easy-01", "s5"])
+    assert B.tiers(["d-hard-01", "d-easy-02", "s5", "d-medium-01"]) == ["easy", "medium",
+                                                                          "hard", "other"]
+    assert B.suite_of(["dyn3d-easy-01", "dyn3d-hard-07"]) == "dyn3d"
+    assert B.compute(synthetic(0, n=5).assign(scenario=lambda d: d["scenario"].str[4:]),
+                     None) is None  # "easy-01" ... : five ids of no suite
+
+
+# ------------------------------------------------------------------------------ the numbers
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 12), runs=st.integers(1, 4),
+       p_fail=st.sampled_from([0.0, 0.3, 0.9]))
+def test_block_values_and_tests_match_scipy_and_brute_force(seed, n, runs, p_fail):
+    m = synthetic(seed, n, runs=runs, p_fail=p_fail)
+    res = B.compute(m, None)
+    algs = list(res.algorithms)
+    assert algs == ALGS
+    for c in B.CRITERIA:
+        t = res.tests[c.key]
+        table = brute_blocks(m, c.key).reindex(index=list(t.instances), columns=algs)
+        X = table.to_numpy(dtype=float)
+        if c.key == "path_ratio":  # no success: worse than every success, tied among them
+            assert t.ranked_last == int(np.isnan(X).sum())
+            X = np.where(np.isnan(X), np.inf, X)
+        Y = -X if c.higher_better else X
+        ranks = stats.rankdata(Y, axis=1)
+        np.testing.assert_allclose(t.friedman.ranks, ranks)
+        tied = np.all(Y == Y[:, :1], axis=1).all()
+        if not tied:
+            chi2 = stats.friedmanchisquare(*np.where(np.isinf(Y), 1e9, Y).T).statistic
+            assert t.friedman.chi2 == pytest.approx(chi2, rel=1e-9)
+        raw = []
+        for (i, a), (j, b) in combinations(enumerate(algs), 2):
+            d = np.where(np.isinf(Y), 1e9, Y)[:, i] - np.where(np.isinf(Y), 1e9, Y)[:, j]
+            raw.append(1.0 if not np.any(d) else stats.wilcoxon(d).pvalue)
+            pt = t.pair(a, b)
+            assert pt.p == pytest.approx(raw[-1], rel=1e-9)
+            # A12 by counting: P(a's value better than b's) + ties / 2, over the instances
+            wins = sum((ya < yb) + 0.5 * (ya == yb) for ya in Y[:, i] for yb in Y[:, j])
+            assert pt.a12 == pytest.approx(wins / len(Y) ** 2)
+            assert (pt.better, pt.worse) == (int(np.sum(Y[:, i] < Y[:, j])),
+                                             int(np.sum(Y[:, i] > Y[:, j])))
+            assert t.pair(b, a).a12 == pytest.approx(1.0 - pt.a12)
+        np.testing.assert_allclose([p.p_holm for p in t.pairs], holm_brute(raw), rtol=1e-9)
+
+
+def test_the_per_tier_table_counts_and_averages_by_definition():
+    m = synthetic(3, n=9, runs=4, p_fail=0.5)
+    s = B.compute(m, None).summary
+    for (tier, a), r in s.set_index(["tier", "algorithm"]).iterrows():
+        g = m[m["algorithm"] == a]
+        if tier != B.OVERALL:
+            g = g[g["scenario"].str.contains(f"-{tier}-")]
+        ok = g[g["success"]]
+        assert r["missions"] == len(g) and r["successes"] == int(g["success"].sum())
+        assert r["collisions"] == int((g["collisions_flown"] > 0).sum())
+        assert r["not_reached"] == int((~g["reached_goal"]).sum())
+        assert r["path_ratio_mean"] == pytest.approx(
+            (ok["path_length_km"] / ok["straight_line_km"]).mean())
+        assert r["clearance_min_km"] == g["flown_min_clearance_km"].min()
+    assert list(s["tier"].unique()) == ["easy", "medium", "hard", B.OVERALL]
+
+
+def test_an_instance_some_algorithm_never_flew_is_left_out_of_the_blocks():
+    m = synthetic(4, n=10)
+    m = m[~((m["scenario"] == "toy-easy-01") & (m["algorithm"] == "nsga2"))]
+    t = B.compute(m, None).tests["path_ratio"]
+    assert t.dropped == ("toy-easy-01",) and len(t.instances) == 9
+
+
+# ------------------------------------------------------------------------------ the verdict
+
+
+def test_the_verdict_needs_the_test_and_the_effect():
+    # MOMVO's paths 20 % shorter on every one of 30 instances than MSSA's; NSGA-II's the same
+    # as MOMVO's up to noise; random's longer
+    m = synthetic(5, n=30, p_fail=0.0, shift={"mssa": 0.2, "random": 0.4})
+    res = B.compute(m, None)
+    v = {x.peer: x for x in res.verdicts if x.criterion == "path_ratio"}
+    assert v["mssa"].outcome == "better" and v["mssa"].effect == "large"
+    assert v["random"].outcome == "better"
+    assert v["nsga2"].outcome == "no difference shown"
+    # with no failure at all every success rate is 1: nothing to tell apart
+    assert {x.outcome for x in res.verdicts if x.criterion == "success"} == {
+        "no difference shown"}
+    worse = B.verdict(res.tests["path_ratio"], "mssa", "momvo")
+    assert worse.outcome == "worse" and worse.a12 == pytest.approx(1.0 - v["mssa"].a12)
+
+
+def test_a_significant_but_negligible_difference_is_no_difference_shown():
+    # b better than a on every instance by a hair, but by A12 over the instance values the
+    # two samples overlap almost entirely
+    base = np.linspace(1.1, 1.9, 40)
+    table = pd.DataFrame({"momvo": base + 1e-4, "mssa": base},
+                         index=[f"d-easy-{i:02d}" for i in range(40)])
+    flown = table.notna()
+    t = B.criterion_tests(B.CRITERIA[1], table, flown)
+    v = B.verdict(t, "momvo", "mssa")
+    assert t.pair("momvo", "mssa").p_holm < 0.05
+    assert v.outcome == "no difference shown" and v.effect == "negligible"
+    assert "negligible" in v.note
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_verdict_is_antisymmetric(seed):
+    res = B.compute(synthetic(seed, n=12, shift={"random": 0.1}), None)
+    mirror = {"better": "worse", "worse": "better", "no difference shown": "no difference shown"}
+    for t in res.tests.values():
+        for a, b in combinations(res.algorithms, 2):
+            assert B.verdict(t, a, b).outcome == mirror[B.verdict(t, b, a).outcome]
+
+
+# ------------------------------------------------------------------------------ a tiny study
+
+
+@pytest.fixture(scope="module")
+def suite_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("suite") / "suite_tiny"
+    summary = run_study(load_config(SUITE_TINY), out, executor="serial")
+    assert summary.done == 12 and not summary.failed
+    return out, summary.content_sha256
+
+
+def cli(*argv):
+    return subprocess.run([sys.executable, "-m", "pipeline", *map(str, argv)], cwd=ROOT,
+                          capture_output=True, text=True, env=ENV)
+
+
+def test_a_suite_study_is_an_ordinary_store(suite_study, tmp_path):
+    out, content = suite_study
+    assert verify(out) == []
+    cols, rows = query(out, "SELECT split_part(scenario, '-', 2) AS tier, algorithm, "
+                       "count(*) FROM missions GROUP BY ALL ORDER BY ALL")
+    assert [r[0] for r in rows] == ["easy", "easy", "hard", "hard", "medium", "medium"]
+    assert {r[2] for r in rows} == {2}
+    again = run_study(load_config(SUITE_TINY), out, executor="serial")
+    assert again.skipped == 12 and again.done == 0 and again.content_sha256 == content
+
+
+def test_its_report_has_the_benchmark_section(suite_study):
+    out, _ = suite_study
+    text = build_report(out, gif_frames=0).path.read_text()
+    assert "> This study is a benchmark over 3 instances of the suite `dyn3d`: section 9." in text
+    section = text[text.index("## 9. Benchmark over instances"):]
+    for head in ("### 9.1 Success rate per tier", "### 9.2 Outcomes per tier",
+                 "### 9.3 Tests over the instances as blocks", "### 9.4 Verdict"):
+        assert head in section
+    assert "| algorithm | easy | medium | hard | all |" in section
+    assert "| MOMVO vs random |" in section and "MOMVO against each peer" in section
+    figures = out / "report" / "figures"
+    for key in ("success", "path_ratio", "clearance"):
+        assert (figures / f"benchmark_cd_{key}.png").stat().st_size > 0
+
+
+def test_ray_gives_the_serial_hash(suite_study, tmp_path):
+    _, content = suite_study
+    r = cli("run", SUITE_TINY, "--out", tmp_path / "ray", "--workers", 2)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "ray" / "manifest.json").read_text())[
+        "content_sha256"] == content
