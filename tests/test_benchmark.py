@@ -254,3 +254,12 @@ def test_ray_gives_the_serial_hash(suite_study, tmp_path):
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "ray" / "manifest.json").read_text())[
         "content_sha256"] == content
+
+
+def test_the_benchmark_config_is_the_issue_s_protocol():
+    cfg = load_config(ROOT / "configs" / "benchmark.toml")
+    assert len(cfg.scenarios) == 60 and all(B.tier_of(s) for s in cfg.scenarios)
+    assert cfg.algorithms == ("momvo", "mssa", "mogwo", "mopso", "nsga2", "random")
+    assert (cfg.runs, cfg.pop_size, cfg.iterations, cfg.variant) == (5, 50, 100, "reference")
+    world = cfg.scenario(cfg.scenarios[0]).world
+    assert world.fallback == ("wait", "resolve") and world.topsis_normalization == "sum"
