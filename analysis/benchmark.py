@@ -43,6 +43,7 @@ MIN_BLOCKS = 10  # fewer scenarios than this and no suite: no benchmark section
 INSTANCE = re.compile(r"^(?P<suite>[A-Za-z0-9_]+)-(?P<tier>[A-Za-z0-9_]+)-(?P<nn>\d+)$")
 TIER_ORDER = ("easy", "medium", "hard")
 OVERALL = "all"
+FIGURE_PREFIX = "benchmark_cd_"
 # Vargha & Delaney (2000): |A12 - 0.5| below 0.06 negligible, 0.14 small, 0.21 medium
 A12_BOUNDS = ((0.06, "negligible"), (0.14, "small"), (0.21, "medium"))
 COLUMNS = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
@@ -273,10 +274,9 @@ class BenchmarkResults:
     alpha: float
 
 
-def compute(missions: pd.DataFrame, figures_dir: Path | None,
-            alpha: float = paper.ALPHA) -> BenchmarkResults | None:
+def compute(missions: pd.DataFrame, alpha: float = paper.ALPHA) -> BenchmarkResults | None:
     """The benchmark section's data from the missions table, or None when the study is no
-    benchmark (:func:`applies`).  CD diagrams go into ``figures_dir`` (None: none drawn)."""
+    benchmark (:func:`applies`).  The CD diagrams are drawn from :func:`figure_jobs`."""
     if missions is None or missions.empty or not applies(missions["scenario"]):
         return None
     m = missions.loc[:, list(COLUMNS)].copy()
@@ -291,24 +291,34 @@ def compute(missions: pd.DataFrame, figures_dir: Path | None,
     verdicts = tuple(verdict(tests[c.key], proposed, peer, alpha)
                      for c in CRITERIA if tests[c.key].friedman is not None and proposed
                      for peer in algs if peer != proposed)
-    figs = _cd_figures(tests, figures_dir) if figures_dir is not None else []
     return BenchmarkResults(suite_of(m["scenario"]), m["scenario"].nunique(),
                             tuple(tiers(m["scenario"])), algs,
                             int(m.groupby(["scenario", "algorithm"]).size().max()),
-                            tier_summary(m), tests, proposed, verdicts, figs, alpha)
+                            tier_summary(m), tests, proposed, verdicts, [], alpha)
 
 
-def _cd_figures(tests: dict[str, CriterionTests], out: Path) -> list[figures.FigureFile]:
-    out.mkdir(parents=True, exist_ok=True)
-    figs = []
-    for key, t in tests.items():
+def cd_groups(t: CriterionTests) -> list[tuple[int, int]]:
+    """The Nemenyi groups of a criterion's CD diagram (index spans of the ascending ranks)."""
+    return figures.cd_groups(sorted(t.mean_ranks.values()), t.cd)
+
+
+def figure_jobs(b: BenchmarkResults, out: Path) -> list[figures.Job]:
+    """The critical-difference diagram of every tested criterion, as jobs drawing into out
+    (files ``benchmark_cd_<criterion>.png``)."""
+    jobs = []
+    for key, t in b.tests.items():
         if t.friedman is None:
             continue
-        path = figures.plot_cd(t.mean_ranks, t.cd, out / f"benchmark_cd_{key}.png",
-                               f"{t.criterion.label}: mean rank over {len(t.instances)} "
-                               "instances (Nemenyi CD)")
-        figs.append(figures.FigureFile(path, f"Benchmark: critical-difference diagram, "
-                                       f"{t.criterion.label} ({len(t.instances)} instances, "
-                                       "rank 1 best; a bar joins algorithms the Nemenyi "
-                                       "test does not separate)"))
-    return figs
+        jobs.append(figures.Job(
+            figures.plot_cd, (t.mean_ranks, t.cd, out / f"{FIGURE_PREFIX}{key}.png",
+                              f"{t.criterion.label}: mean rank over {len(t.instances)} "
+                              "instances (Nemenyi CD)"),
+            f"Benchmark: critical-difference diagram, {t.criterion.label} "
+            f"({len(t.instances)} instances, rank 1 best; a bar joins algorithms the Nemenyi "
+            "test does not separate)"))
+    return jobs
+
+
+def is_figure(f: figures.FigureFile) -> bool:
+    """Whether a drawn figure is one of :func:`figure_jobs`'."""
+    return f.path.name.startswith(FIGURE_PREFIX)

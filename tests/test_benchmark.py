@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from itertools import combinations
@@ -95,8 +96,8 @@ def test_a_benchmark_is_a_suite_or_at_least_ten_scenarios():
     assert B.tiers(["d-hard-01", "d-easy-02", "s5", "d-medium-01"]) == ["easy", "medium",
                                                                           "hard", "other"]
     assert B.suite_of(["dyn3d-easy-01", "dyn3d-hard-07"]) == "dyn3d"
-    assert B.compute(synthetic(0, n=5).assign(scenario=lambda d: d["scenario"].str[4:]),
-                     None) is None  # "easy-01" ... : five ids of no suite
+    assert B.compute(synthetic(0, n=5).assign(
+        scenario=lambda d: d["scenario"].str[4:])) is None  # "easy-01" ... : five ids of no suite
 
 
 # ------------------------------------------------------------------------------ the numbers
@@ -107,7 +108,7 @@ def test_a_benchmark_is_a_suite_or_at_least_ten_scenarios():
        p_fail=st.sampled_from([0.0, 0.3, 0.9]))
 def test_block_values_and_tests_match_scipy_and_brute_force(seed, n, runs, p_fail):
     m = synthetic(seed, n, runs=runs, p_fail=p_fail)
-    res = B.compute(m, None)
+    res = B.compute(m)
     algs = list(res.algorithms)
     assert algs == ALGS
     for c in B.CRITERIA:
@@ -141,7 +142,7 @@ def test_block_values_and_tests_match_scipy_and_brute_force(seed, n, runs, p_fai
 
 def test_the_per_tier_table_counts_and_averages_by_definition():
     m = synthetic(3, n=9, runs=4, p_fail=0.5)
-    s = B.compute(m, None).summary
+    s = B.compute(m).summary
     for (tier, a), r in s.set_index(["tier", "algorithm"]).iterrows():
         g = m[m["algorithm"] == a]
         if tier != B.OVERALL:
@@ -159,7 +160,7 @@ def test_the_per_tier_table_counts_and_averages_by_definition():
 def test_an_instance_some_algorithm_never_flew_is_left_out_of_the_blocks():
     m = synthetic(4, n=10)
     m = m[~((m["scenario"] == "toy-easy-01") & (m["algorithm"] == "nsga2"))]
-    t = B.compute(m, None).tests["path_ratio"]
+    t = B.compute(m).tests["path_ratio"]
     assert t.dropped == ("toy-easy-01",) and len(t.instances) == 9
 
 
@@ -170,7 +171,7 @@ def test_the_verdict_needs_the_test_and_the_effect():
     # MOMVO's paths 20 % shorter on every one of 30 instances than MSSA's; NSGA-II's the same
     # as MOMVO's up to noise; random's longer
     m = synthetic(5, n=30, p_fail=0.0, shift={"mssa": 0.2, "random": 0.4})
-    res = B.compute(m, None)
+    res = B.compute(m)
     v = {x.peer: x for x in res.verdicts if x.criterion == "path_ratio"}
     assert v["mssa"].outcome == "better" and v["mssa"].effect == "large"
     assert v["random"].outcome == "better"
@@ -199,7 +200,7 @@ def test_a_significant_but_negligible_difference_is_no_difference_shown():
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_the_verdict_is_antisymmetric(seed):
-    res = B.compute(synthetic(seed, n=12, shift={"random": 0.1}), None)
+    res = B.compute(synthetic(seed, n=12, shift={"random": 0.1}))
     mirror = {"better": "worse", "worse": "better", "no difference shown": "no difference shown"}
     for t in res.tests.values():
         for a, b in combinations(res.algorithms, 2):
@@ -246,6 +247,22 @@ def test_its_report_has_the_benchmark_section(suite_study):
     figures = out / "report" / "figures"
     for key in ("success", "path_ratio", "clearance"):
         assert (figures / f"benchmark_cd_{key}.png").stat().st_size > 0
+    assert "benchmark_cd_" not in text[:text.index("## 9. Benchmark")]  # not in section 5
+    # report.html: the same section, its tables, and the CD diagrams' data for stats.js
+    page = (out / "report" / "report.html").read_text()
+    assert '<section id="benchmark"><h2>9. Benchmark over instances</h2>' in page
+    assert '<a href="#benchmark">' in page and 'id="benchmark-cd"' in page
+    assert "MOMVO against each peer" in page and "<th scope=\"col\">medium</th>" in page
+    data = json.loads(re.search(r'<script type="application/json" id="report-data">(.*?)'
+                                r"</script>", page, re.S)[1].replace("<\\/", "</"))
+    cds = {d["key"]: d for d in data["stats"]["benchmarkCd"]}
+    assert set(cds) == {"benchmark_success", "benchmark_path_ratio", "benchmark_clearance"}
+    for d in cds.values():  # the mean ranks the Markdown section states, best first
+        assert d["blocks"] == "3 instances" and d["ranks"] == sorted(d["ranks"])
+        line = next(x for x in section.split("\n")[section.split("\n").index(
+            f"#### {d['title'].capitalize()}"):] if x.startswith("- Mean ranks"))
+        for label, r in zip(d["algorithms"], d["ranks"], strict=True):
+            assert f"{label} {r:.2f}" in line
 
 
 def test_ray_gives_the_serial_hash(suite_study, tmp_path):

@@ -13,9 +13,8 @@ from oracles import archive_numpy as O
 from zdt_baseline import ZDT1_FRONT, random_search_igd_plus
 
 from analysis.metrics import igd_plus
-from planner.optimizers import minimize, parameters
-from planner.optimizers.driver import Run
-from planner.optimizers.random_search import ALGORITHM, archive_mask
+from planner.optimizers import minimize
+from planner.optimizers.random_search import archive_mask
 from planner.zdt import zdt1
 
 
@@ -110,20 +109,12 @@ def test_constraint_domination_matches_its_definition(seed, n, duplicates):
 
 
 def _direct(variant: str, fun, pop: int, iters: int, seed: int):
-    """The algorithm's own functions with an evaluator that answers (F, cv), the protocol of a
-    constraint-aware driver, and the batches it saw."""
-    seen = []
-
-    def evaluate(X):
-        seen.append(X.copy())
-        return fun(X)
-
-    rng = np.random.default_rng(seed)
-    run = Run(np.zeros(2), np.ones(2), pop, iters, parameters("random", variant), evaluate, rng)
-    state = ALGORITHM.start(run, rng.random((pop, 2)))
-    for t in range(1, iters + 1):
-        ALGORITHM.step(run, state, t)
-    return (*ALGORITHM.output(run, state), np.concatenate(seen))
+    """A run through the driver, whose evaluator passes the violation on under constraint
+    domination only, and the batches it evaluated."""
+    counting = Counting(fun)
+    r = minimize("random", counting, np.zeros(2), np.ones(2), pop_size=pop, iterations=iters,
+                 rng=np.random.default_rng(seed), variant=variant)
+    return r.X, r.F, np.concatenate(counting.batches)
 
 
 def banded(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

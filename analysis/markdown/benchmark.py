@@ -8,6 +8,7 @@ from analysis.formatting import fmt, names, p_fmt
 from analysis.markdown.cells import md_table
 
 TITLE = "Benchmark over instances"
+SECTION = 9  # after the method: the paper's sections keep their numbers
 
 
 def pointer(b: BenchmarkResults, number: int) -> str:
@@ -118,12 +119,12 @@ def verdict_lines(b: BenchmarkResults) -> list[str]:
     return out
 
 
-def benchmark_section(b: BenchmarkResults, number: int) -> list[str]:
-    """The whole section, numbered ``number``."""
+def benchmark_body(b: BenchmarkResults, number: int) -> list[str]:
+    """The section's text without its heading and figures (report.html draws the CD diagrams
+    itself), its subsections numbered ``number.1`` ...."""
     suite = f" of the suite `{b.suite}`" if b.suite else ""
     missions = int(b.summary.loc[b.summary["tier"] == OVERALL, "missions"].sum())
-    out = [f"## {number}. {TITLE}", "",
-           f"{b.instances} instances{suite} (tiers: {', '.join(b.tiers)}), "
+    out = [f"{b.instances} instances{suite} (tiers: {', '.join(b.tiers)}), "
            f"{len(b.algorithms)} algorithms ({names(b.algorithms)}), up to {b.runs} runs each: "
            f"{missions} missions in the store. `analysis/benchmark.py`; docs/suite.md "
            "section 9.", "",
@@ -151,7 +152,12 @@ def benchmark_section(b: BenchmarkResults, number: int) -> list[str]:
         out += [f"#### {t.criterion.label.capitalize()}", "", *friedman_lines(t), ""]
         if t.pairs:
             out += [pairs_table(t), ""]
-    out += [f"### {number}.4 Verdict", "", *verdict_lines(b), ""]
+    return out + [f"### {number}.4 Verdict", "", *verdict_lines(b), ""]
+
+
+def benchmark_section(b: BenchmarkResults, number: int = SECTION) -> list[str]:
+    """The whole section of report.md, numbered ``number``."""
+    out = [f"## {number}. {TITLE}", "", *benchmark_body(b, number)]
     for f in b.figures:
         out += [f"**{f.caption}**", "", f"![{f.caption}](figures/{f.path.name})", ""]
     return out

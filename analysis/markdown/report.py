@@ -7,6 +7,7 @@ from analysis.clean_study import CleanComparison
 from analysis.errata import ERRATA, paper_checks
 from analysis.formatting import names, p_fmt
 from analysis.inventory import Inventory
+from analysis.markdown.benchmark import SECTION as BENCHMARK_SECTION
 from analysis.markdown.benchmark import benchmark_section, pointer
 from analysis.markdown.cells import md_table, quote
 from analysis.markdown.findings import findings_section
@@ -16,7 +17,6 @@ from analysis.markdown.tables import section
 from analysis.results import Results
 
 CLEAN = "../clean"
-BENCHMARK_SECTION = 9  # after the method: the paper's sections keep their numbers
 
 
 def notes(res: Results) -> list[str]:
@@ -78,6 +78,22 @@ def outcome_lines(res: Results) -> list[str]:
             md_table(header, rows), ""]
 
 
+def method_lines() -> list[str]:
+    """How the numbers are made (section 8): fronts, normalisation, C, statistics, ET."""
+    return [
+        "- Fronts: the final archive at planning step 1, feasible members only, raw "
+        "(f1, f2), exact duplicates dropped, non-dominated only (docs/analysis.md).",
+        "- HV and IGD+ are normalised with the ideal and nadir of the scenario's pooled "
+        "reference front (every algorithm and run in the store), so they shift when "
+        "missions are added; MS (Table 3) is in raw units.",
+        "- C(A, B) pairs run i of A with run i of B; undefined (NULL) when B is empty.",
+        "- STD is the sample standard deviation. Ranks: 1 = best, ties averaged. The "
+        "Friedman blocks are the scenarios; the post hoc tests are Fisher's LSD on rank "
+        f"sums (the paper's), Nemenyi and Holm (Derrac z-test), all at alpha = {paper.ALPHA}.",
+        "- ET = mission_time_wall_s = simulated flight time + measured planning time; it "
+        "depends on the machine, the flight time does not."]
+
+
 def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str | None) -> str:
     """report.md; with no results (no complete mission) only the store's status."""
     name = (inv.manifest or {}).get("study", inv.root.name)
@@ -113,18 +129,7 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
             *[f"{i}. {e}" for i, e in enumerate(ERRATA, start=1)], "",
             "Computed from the paper's own tables (analysis/paper.py):", "",
             *[f"- {line}" for line in paper_checks()], ""]
-    out += ["## 8. Method", "",
-            "- Fronts: the final archive at planning step 1, feasible members only, raw "
-            "(f1, f2), exact duplicates dropped, non-dominated only (docs/analysis.md).",
-            "- HV and IGD+ are normalised with the ideal and nadir of the scenario's pooled "
-            "reference front (every algorithm and run in the store), so they shift when "
-            "missions are added; MS (Table 3) is in raw units.",
-            "- C(A, B) pairs run i of A with run i of B; undefined (NULL) when B is empty.",
-            "- STD is the sample standard deviation. Ranks: 1 = best, ties averaged. The "
-            "Friedman blocks are the scenarios; the post hoc tests are Fisher's LSD on rank "
-            f"sums (the paper's), Nemenyi and Holm (Derrac z-test), all at alpha = {paper.ALPHA}.",
-            "- ET = mission_time_wall_s = simulated flight time + measured planning time; it "
-            "depends on the machine, the flight time does not.", ""]
+    out += ["## 8. Method", "", *method_lines(), ""]
     if res.benchmark is not None:
         out += benchmark_section(res.benchmark, BENCHMARK_SECTION)
     return "\n".join(out) + "\n"
