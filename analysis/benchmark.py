@@ -35,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import rankdata
 
 from analysis import figures, paper
 from analysis import stats as st
+from analysis.benchmark_power import Power, power
 
 MIN_BLOCKS = 10  # fewer scenarios than this and no suite: no benchmark section
 INSTANCE = re.compile(r"^(?P<suite>[A-Za-z0-9_]+)-(?P<tier>[A-Za-z0-9_]+)-(?P<nn>\d+)$")
@@ -153,6 +155,17 @@ def ranked_last(table: pd.DataFrame) -> tuple[np.ndarray, int]:
     return np.where(missing, worst, X), int(missing.sum())
 
 
+def rank_biserial(d: np.ndarray) -> float:
+    """The matched-pairs rank-biserial correlation of differences d = a - b, lower is better
+    (Kerby 2014): (W- - W+) / (W- + W+) over the ranks of |d|, zero differences dropped as the
+    signed-rank test drops them; +1 when a is better on every instance, 0 with no difference."""
+    d = d[d != 0]
+    if d.size == 0:
+        return 0.0
+    r = rankdata(np.abs(d))
+    return float((r[d < 0].sum() - r[d > 0].sum()) / r.sum())
+
+
 @dataclass(frozen=True)
 class PairTest:
     a: str
@@ -162,6 +175,7 @@ class PairTest:
     a12: float  # Vargha-Delaney A12 of a over b on the instance values, as "a is better"
     better: int  # instances where a is better than b
     worse: int  # instances where a is worse
+    r_rb: float  # matched-pairs rank-biserial correlation, > 0 when a is better (paired effect)
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,7 +198,7 @@ class CriterionTests:
             if (p.a, p.b) == (a, b):
                 return p
             if (p.b, p.a) == (a, b):
-                return PairTest(a, b, p.p, p.p_holm, 1.0 - p.a12, p.worse, p.better)
+                return PairTest(a, b, p.p, p.p_holm, 1.0 - p.a12, p.worse, p.better, -p.r_rb)
         raise KeyError((a, b))
 
 
@@ -215,7 +229,7 @@ def criterion_tests(c: Criterion, table: pd.DataFrame, flown: pd.DataFrame,
             d = Y[:, i] - Y[:, j]
             pairs.append(PairTest(algs[i], algs[j], float(p[i, j]), float(p_holm[i, j]),
                                   st.vargha_delaney_a12(Y[:, j], Y[:, i]),
-                                  int(np.sum(d < 0)), int(np.sum(d > 0))))
+                                  int(np.sum(d < 0)), int(np.sum(d > 0)), rank_biserial(d)))
     ranks = dict(zip(algs, map(float, fr.mean_ranks), strict=True))
     return CriterionTests(c, tuple(sub.index), dropped, n_last, fr, ranks,
                           st.nemenyi_cd(len(algs), len(sub), alpha), tuple(pairs))
@@ -272,6 +286,7 @@ class BenchmarkResults:
     verdicts: tuple[Verdict, ...]
     figures: list[figures.FigureFile]
     alpha: float
+    power: Power | None  # the pairwise tests' power over the instances (analysis.benchmark_power)
 
 
 def compute(missions: pd.DataFrame, alpha: float = paper.ALPHA) -> BenchmarkResults | None:
@@ -291,10 +306,13 @@ def compute(missions: pd.DataFrame, alpha: float = paper.ALPHA) -> BenchmarkResu
     verdicts = tuple(verdict(tests[c.key], proposed, peer, alpha)
                      for c in CRITERIA if tests[c.key].friedman is not None and proposed
                      for peer in algs if peer != proposed)
+    n = max((len(t.instances) for t in tests.values() if t.friedman is not None), default=0)
+    pairs = len(algs) * (len(algs) - 1) // 2
     return BenchmarkResults(suite_of(m["scenario"]), m["scenario"].nunique(),
                             tuple(tiers(m["scenario"])), algs,
                             int(m.groupby(["scenario", "algorithm"]).size().max()),
-                            tier_summary(m), tests, proposed, verdicts, [], alpha)
+                            tier_summary(m), tests, proposed, verdicts, [], alpha,
+                            power(n, pairs, alpha) if n >= 2 else None)
 
 
 def cd_groups(t: CriterionTests) -> list[tuple[int, int]]:

@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from analysis import benchmark as B
+from analysis import benchmark_power as P
 from pipeline.catalog import query
 from pipeline.config import load_config
 from pipeline.report import build_report
@@ -103,8 +104,10 @@ def test_a_benchmark_is_a_suite_or_at_least_ten_scenarios():
 # ------------------------------------------------------------------------------ the numbers
 
 
+# n <= 9: scipy's signed-rank test with ties is an exact permutation test up to 13 instances,
+# 2^n sign patterns a pair, so larger n only costs time here
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 12), runs=st.integers(1, 4),
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 9), runs=st.integers(1, 4),
        p_fail=st.sampled_from([0.0, 0.3, 0.9]))
 def test_block_values_and_tests_match_scipy_and_brute_force(seed, n, runs, p_fail):
     m = synthetic(seed, n, runs=runs, p_fail=p_fail)
@@ -164,6 +167,47 @@ def test_an_instance_some_algorithm_never_flew_is_left_out_of_the_blocks():
     assert t.dropped == ("toy-easy-01",) and len(t.instances) == 9
 
 
+@settings(max_examples=40, deadline=None)
+@given(d=st.lists(st.sampled_from([-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 3.0]), min_size=1,
+                  max_size=15))
+def test_the_rank_biserial_correlation_is_its_definition(d):
+    """Kerby's r = share of favourable minus unfavourable rank mass, by explicit counting: the
+    rank of |d_i| among the non-zero |d| (ties averaged) as 1 + #smaller + #equal-others / 2."""
+    d = np.array(d)
+    nz = d[d != 0]
+    rank = [1 + sum(abs(y) < abs(x) for y in nz) + (sum(abs(y) == abs(x) for y in nz) - 1) / 2
+            for x in nz]
+    fav = sum(r for r, x in zip(rank, nz, strict=True) if x < 0)
+    unfav = sum(r for r, x in zip(rank, nz, strict=True) if x > 0)
+    expected = (fav - unfav) / (fav + unfav) if nz.size else 0.0
+    assert B.rank_biserial(d) == pytest.approx(expected, abs=1e-12)
+    assert B.rank_biserial(-d) == pytest.approx(-expected, abs=1e-12)
+
+
+def test_a_pair_and_its_mirror_have_opposite_paired_effects():
+    t = B.compute(synthetic(3, n=14, shift={"random": 0.2})).tests["path_ratio"]
+    ab, ba = t.pair("momvo", "random"), t.pair("random", "momvo")
+    assert ab.r_rb > 0.5 and ba.r_rb == -ab.r_rb
+
+
+def test_the_exact_signed_rank_floor_is_scipy_s():
+    for n in range(1, 9):
+        assert P.min_p(n) == pytest.approx(stats.wilcoxon(np.arange(1.0, n + 1),
+                                                          method="exact").pvalue)
+
+
+def test_the_power_simulation_is_calibrated_and_monotone():
+    # under the null (s = 1/2) the rejection rate is the level, within 3 binomial SDs
+    rate = P.rejection_rate(40, 0.5, 0.05, np.random.default_rng(1), replications=4000)
+    assert abs(rate - 0.05) < 3 * np.sqrt(0.05 * 0.95 / 4000)
+    w = P.power(60, 15, 0.05, replications=500)
+    strict = [e[2] for e in w.effects]
+    assert strict == sorted(strict) and all(e[2] <= e[3] for e in w.effects)
+    assert w == P.power(60, 15, 0.05, replications=500)  # seeded
+    # the paper's five blocks: the exact test's floor 0.0625 is above every level
+    assert all(e[2] == e[3] == 0.0 for e in P.power(5, 10, 0.05, replications=200).effects)
+
+
 # ------------------------------------------------------------------------------ the verdict
 
 
@@ -200,7 +244,7 @@ def test_a_significant_but_negligible_difference_is_no_difference_shown():
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_the_verdict_is_antisymmetric(seed):
-    res = B.compute(synthetic(seed, n=12, shift={"random": 0.1}))
+    res = B.compute(synthetic(seed, n=14, shift={"random": 0.1}))
     mirror = {"better": "worse", "worse": "better", "no difference shown": "no difference shown"}
     for t in res.tests.values():
         for a, b in combinations(res.algorithms, 2):

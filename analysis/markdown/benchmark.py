@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from analysis import paper
 from analysis.benchmark import OVERALL, BenchmarkResults, CriterionTests, Verdict, magnitude
+from analysis.benchmark_power import PAPER_BLOCKS, min_p
 from analysis.formatting import fmt, names, p_fmt
 from analysis.markdown.cells import md_table
 
@@ -71,11 +72,12 @@ def friedman_lines(t: CriterionTests) -> list[str]:
 
 def pairs_table(t: CriterionTests) -> str:
     header = ["pair (A vs B)", "Wilcoxon p", "p_Holm", "A12 = P(A better)", "effect",
-              "instances A better / worse / tied"]
+              "r_rb (paired)", "instances A better / worse / tied"]
     n = len(t.instances)
     rows = [[f"{paper.label(p.a)} vs {paper.label(p.b)}", f"{p.p:.3g}",
              f"{p.p_holm:.3g}{' *' if p.p_holm < paper.ALPHA else ''}", f"{p.a12:.2f}",
-             magnitude(p.a12), f"{p.better} / {p.worse} / {n - p.better - p.worse}"]
+             magnitude(p.a12), f"{p.r_rb:+.2f}",
+             f"{p.better} / {p.worse} / {n - p.better - p.worse}"]
             for p in t.pairs]
     return md_table(header, rows)
 
@@ -119,6 +121,34 @@ def verdict_lines(b: BenchmarkResults) -> list[str]:
     return out
 
 
+def power_lines(b: BenchmarkResults) -> list[str]:
+    """What the pairwise tests could detect over this many instances (analysis.benchmark_power)."""
+    w = b.power
+    if w is None:
+        return ["No power statement: no criterion could be tested."]
+    rows = [[name, f"{s:.2f}", f"{strict:.2f}", f"{lenient:.2f}"]
+            for name, s, strict, lenient in w.effects]
+    paper_floor = min_p(PAPER_BLOCKS)
+    return [f"The power of a two-sided Wilcoxon signed-rank test over N = {w.n} instances, "
+            f"estimated from {w.replications} seeded samples of normal paired differences that "
+            "favour one algorithm on a share s of the instances (s at the lower bound of "
+            f"Vargha and Delaney's small, medium and large effect), at alpha / m = {w.alpha} / "
+            f"{w.pairs} (Holm's first step over the m = {w.pairs} pairs: the worst case) and at "
+            f"alpha = {w.alpha} (its last step). `analysis/benchmark_power.py`.", "",
+            md_table(["effect", "s = P(A better on an instance)",
+                      f"power at alpha / {w.pairs}", "power at alpha"], rows), "",
+            f"- With N = {w.n} non-zero differences the exact test's smallest two-sided p is "
+            f"{w.floor:.3g}; at the paper's N = {PAPER_BLOCKS} scenarios it is {paper_floor:.4g}"
+            f", above alpha = {w.alpha}, so there no pair could be significant whatever the "
+            "data.",
+            "- A criterion with many tied instances (success, where most instances are solved "
+            "by every algorithm) has fewer non-zero differences than instances, and less power "
+            "than this table says.",
+            "- A \"no difference shown\" verdict on a pair is informative only as far as this "
+            "table reaches: a small effect is missed more often than not when its power is "
+            "below 0.5."]
+
+
 def benchmark_body(b: BenchmarkResults, number: int) -> list[str]:
     """The section's text without its heading and figures (report.html draws the CD diagrams
     itself), its subsections numbered ``number.1`` ...."""
@@ -147,12 +177,15 @@ def benchmark_body(b: BenchmarkResults, number: int) -> list[str]:
            "differences dropped), Holm-adjusted over the pairs of the criterion (* p_Holm < "
            f"{b.alpha}); A12 is Vargha-Delaney's over the instance values, P(A better than B) "
            "with ties counted half (negligible below 0.06 from 0.5, small below 0.14, medium "
-           "below 0.21, else large).", ""]
+           "below 0.21, else large); r_rb is the matched-pairs rank-biserial correlation of the "
+           "signed-rank test itself (+1: A better on every instance, 0: no difference), the "
+           "paired effect the unpaired A12 dilutes with the spread between instances.", ""]
     for t in b.tests.values():
         out += [f"#### {t.criterion.label.capitalize()}", "", *friedman_lines(t), ""]
         if t.pairs:
             out += [pairs_table(t), ""]
-    return out + [f"### {number}.4 Verdict", "", *verdict_lines(b), ""]
+    return out + [f"### {number}.4 Verdict", "", *verdict_lines(b), "",
+                  f"### {number}.5 Power of the pairwise tests", "", *power_lines(b), ""]
 
 
 def benchmark_section(b: BenchmarkResults, number: int = SECTION) -> list[str]:
