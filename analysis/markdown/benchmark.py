@@ -138,7 +138,11 @@ def power_lines(b: BenchmarkResults) -> list[str]:
             md_table(["effect", "s = P(A better on an instance)",
                       f"power at alpha / {w.pairs}", "power at alpha"], rows), "",
             f"- With N = {w.n} non-zero differences the exact test's smallest two-sided p is "
-            f"{w.floor:.3g}; at the paper's N = {PAPER_BLOCKS} scenarios it is {paper_floor:.4g}"
+            f"{w.floor:.3g}"
+            + (f", above alpha / {w.pairs} = {w.alpha / w.pairs:.3g}: Holm's first step cannot "
+               "reject here, so no pair can be significant" if w.floor >= w.alpha / w.pairs
+               else "")
+            + f"; at the paper's N = {PAPER_BLOCKS} scenarios it is {paper_floor:.4g}"
             f", above alpha = {w.alpha}, so there no pair could be significant whatever the "
             "data.",
             "- A criterion with many tied instances (success, where most instances are solved "
