@@ -15,6 +15,7 @@ from analysis.html import statistics, viewer
 from analysis.html.markup import blocks, esc, json_script, row, table, tag
 from analysis.html.tables import section as table_section
 from analysis.inventory import Inventory
+from analysis.markdown import benchmark as md_benchmark
 from analysis.markdown.cells import quote
 from analysis.markdown.findings import verdict_lines
 from analysis.markdown.report import clean_lines, method_lines, notes, outcome_lines
@@ -82,6 +83,14 @@ def _statistics(res: Results) -> str:
                 id="convergence", class_="plots"))
 
 
+def _benchmark(res: Results) -> str:
+    """The benchmark over instances: report.md's wording and tables, the CD diagrams drawn
+    by assets/stats.js from the `benchmarkCd` data."""
+    return (blocks(md_benchmark.benchmark_body(res.benchmark, md_benchmark.SECTION))
+            + tag("h3", "Critical-difference diagrams over the instances (Nemenyi)")
+            + tag("div", "", id="benchmark-cd", class_="plots"))
+
+
 def _viewer(res: Results) -> str:
     rp = res.replay
     if not rp.scenarios:
@@ -103,8 +112,10 @@ def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | No
             ["No complete mission in the store: no table or figure could be built."]) + store)
     nav = ("verdict:What the study finds", "store:The store", "tables:Tables 3-10",
            "statistics:Statistics", "missions:Mission viewer", "errata:Errata",
-           "method:Method")
+           "method:Method") + (("benchmark:Benchmark",) if res.benchmark is not None else ())
     links = "".join(tag("a", esc(t), href=f"#{i}") for i, t in (x.split(":") for x in nav))
+    if res.benchmark is not None:  # the pointer report.md puts above its findings
+        head += blocks(quote([md_benchmark.pointer(res.benchmark, md_benchmark.SECTION)]))
     parts = [head, tag("nav", links),
              _section("verdict", "1. What the study finds", _verdict(res)),
              _section("store", "2. The store", store + blocks(outcome_lines(res))),
@@ -120,6 +131,9 @@ def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | No
                                            "(analysis/paper.py):", "",
                                            *[f"- {x}" for x in paper_checks()]])))
     parts.append(_section("method", "8. Method", blocks(method_lines())))
+    if res.benchmark is not None:
+        parts.append(_section("benchmark", f"{md_benchmark.SECTION}. {md_benchmark.TITLE}",
+                              _benchmark(res)))
     return "\n".join(parts)
 
 

@@ -7,7 +7,8 @@ from collections.abc import Sequence
 
 import pandas as pd
 
-from analysis import paper
+from analysis import benchmark, paper
+from analysis.benchmark import BenchmarkResults
 from analysis.convergence import Convergence
 from analysis.formatting import alg_order
 from analysis.html import encode
@@ -67,9 +68,9 @@ def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
     return out
 
 
-def _cd(key: str, d: CdDiagram) -> dict:
+def _cd(key: str, d: CdDiagram, title: str | None = None) -> dict:
     order = sorted(d.mean_ranks, key=lambda a: (d.mean_ranks[a], a))  # as cd_groups indexes
-    return {"key": key, "title": SECTION_TITLES[key], "cd": encode.number(d.cd),
+    return {"key": key, "title": title or SECTION_TITLES[key], "cd": encode.number(d.cd),
             "algorithms": [paper.label(a) for a in order],
             "ranks": [encode.number(d.mean_ranks[a]) for a in order],
             "groups": [list(g) for g in d.groups]}
@@ -90,7 +91,21 @@ def _convergence(c: Convergence | None) -> dict | None:
     return {"x": c.x, "curves": curves}
 
 
+def _benchmark_cd(b: BenchmarkResults | None) -> list[dict]:
+    """The benchmark's CD diagrams (instances as blocks) in the shape of :func:`_cd`'s."""
+    if b is None:
+        return []
+    out = []
+    for key, t in b.tests.items():
+        if t.friedman is None:
+            continue
+        d = _cd(key, CdDiagram(t.mean_ranks, t.cd, benchmark.cd_groups(t)), t.criterion.label)
+        out.append({**d, "key": f"benchmark_{key}", "blocks": f"{len(t.instances)} instances"})
+    return out
+
+
 def payload(res: Results) -> dict:
     return {"boxes": _boxes({"runs": res.runs, "front_runs": res.front_runs}),
             "cd": [_cd(k, d) for k, d in res.cd.items()],
+            "benchmarkCd": _benchmark_cd(res.benchmark),
             "convergence": _convergence(res.convergence)}

@@ -7,6 +7,8 @@ from analysis.clean_study import CleanComparison
 from analysis.errata import ERRATA, paper_checks
 from analysis.formatting import names, p_fmt
 from analysis.inventory import Inventory
+from analysis.markdown.benchmark import SECTION as BENCHMARK_SECTION
+from analysis.markdown.benchmark import benchmark_section, pointer
 from analysis.markdown.cells import md_table, quote
 from analysis.markdown.findings import findings_section
 from analysis.markdown.statistics import statistics_section
@@ -102,6 +104,8 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
         out += ["No complete mission in the store: no table or figure could be built.", "",
                 "## Provenance", "", *provenance_lines(inv)]
         return "\n".join(out) + "\n"
+    if res.benchmark is not None:  # --- benchmark over instances (analysis/benchmark.py)
+        out += quote([pointer(res.benchmark, BENCHMARK_SECTION)]) + [""]
     out += findings_section(res.findings)
     out += ["## 2. The store", "", *[f"- {line}" for line in status_lines(inv)],
             *provenance_lines(inv), ""]
@@ -126,4 +130,6 @@ def report_md(inv: Inventory, res: Results | None, clean: CleanComparison | str 
             "Computed from the paper's own tables (analysis/paper.py):", "",
             *[f"- {line}" for line in paper_checks()], ""]
     out += ["## 8. Method", "", *method_lines(), ""]
+    if res.benchmark is not None:
+        out += benchmark_section(res.benchmark, BENCHMARK_SECTION)
     return "\n".join(out) + "\n"
