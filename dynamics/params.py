@@ -231,12 +231,18 @@ class RefConfig(Validated):
     schedule_tau_s: float = param(2.0, range=(0.1, 100.0), unit="s",
                                   doc="schedule: a carrot behind (ahead of) the planned "
                                       "position closes the gap with this time constant")
+    schedule_accel_mps2: float = param(
+        4.5, positive=True, range=(0.0, 100.0), unit="m/s^2",
+        doc="schedule: the carrot's acceleration and braking (accel_mps2 is the speed-keeping "
+            "carrot's); at 3 m/s^2 the braking into a sharp turn after a short leg put the "
+            "drone up to 2.9 s behind the plan, at 4.5 m/s^2 under 1 s")
 
     def as_array(self) -> np.ndarray:
         a = np.empty(R_SIZE)
         a[R_MODE] = {"carrot": MODE_CARROT, "waypoint_step": MODE_STEP,
                      "schedule": MODE_SCHEDULE}[self.mode]
-        a[R_CRUISE], a[R_ACCEL] = self.cruise_mps, self.accel_mps2
+        a[R_CRUISE] = self.cruise_mps
+        a[R_ACCEL] = self.schedule_accel_mps2 if self.mode == "schedule" else self.accel_mps2
         a[R_CORNER_DV] = self.corner_dv_mps
         a[R_FEAS_MARGIN], a[R_TZ_MIN], a[R_LEASH] = self.feas_margin, self.tz_min_frac, self.leash_m
         a[R_ACCEPT], a[R_DONE_POS], a[R_DONE_VEL] = (
