@@ -85,6 +85,10 @@ def catalog_files(root: Path) -> dict[str, list[str]]:
     for rel in sorted(files) if isinstance(files, dict) else []:
         if isinstance(rel, str) and store.is_run_file(rel) and (root / rel).is_file():
             out.setdefault(rel.split("/")[1], []).append(rel)
+    for rel in out.get("missions", []):  # a recorded mission's provenance, when it has one
+        prov = rel.replace("tables/missions/", f"tables/{store.PROVENANCE}/", 1)
+        if (root / prov).is_file():
+            out.setdefault(store.PROVENANCE, []).append(prov)
     for name in schema.DERIVED_TABLES:
         folder = root / "tables" / name
         for path in sorted(folder.rglob("part.parquet")) if folder.is_dir() else []:

@@ -151,7 +151,8 @@ def _run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     out = Path(args.out) if args.out else Path("results") / cfg.name
     summary = run_study(cfg, out, executor=args.executor, workers=opts.workers,
-                        ray_address=args.ray_address, redo=args.redo, force=args.force)
+                        ray_address=args.ray_address, redo=args.redo, force=args.force,
+                        shared_store=args.shared_store)
     for label, error in summary.failed:
         print(f"FAILED {label}: {error}", file=sys.stderr)
     print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
@@ -287,6 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--executor", choices=["ray", "serial"], default="ray")
     r.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
     r.add_argument("--ray-address", help="an existing Ray cluster, e.g. 10.0.0.5:6379")
+    r.add_argument("--shared-store", action="store_true",
+                   help="every node of --ray-address sees --out at the same path (NFS, a "
+                        "parallel filesystem): workers write their own missions' files")
     r.add_argument("--redo", action="store_true",
                    help="recompute the missions DIR holds from other inputs (config, "
                         "scenarios or code); without it such a DIR is refused")

@@ -1,7 +1,10 @@
 """Run a study: check what the store holds, fan the rest out (Ray or serial), write as they land.
 
-Workers compute and return tables; only this driver writes, under the study's lock
-(pipeline.lock).  Before the first mission runs the driver
+Workers compute a mission and write its files themselves when every node sees the store
+(always on one machine; ``--shared-store`` on a cluster), returning digests and small rows;
+otherwise they return the tables and this driver writes them, a batch at a time with one
+filesystem sync.  Either way they write under this driver's lock (pipeline.lock), and at most
+a few tasks per CPU are in flight (pipeline.fanout).  Before the first mission runs the driver
 
 1. refuses a study larger than its stated bounds (pipeline.budget) unless ``force``;
 2. takes the lock, reaps the Ray processes a killed previous run left behind (pipeline.rayproc),
@@ -32,13 +35,14 @@ from importlib import metadata
 from pathlib import Path
 
 from configmodel import first_line
-from pipeline import budget, fingerprint, rayproc, store
+from pipeline import budget, fanout, fingerprint, rayproc, store, worker
 from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
 from pipeline.lock import StudyLock
 from pipeline.signals import Interrupted, Interruptible, hard_deadline
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
 from pipeline.verify import check_mission, foreign
+from pipeline.worker import Landed, Order
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -51,6 +55,7 @@ LOCAL_RAY_ENV = {
 VERSIONED = ("numpy", "scipy", "pyarrow", "duckdb", "numba", "ray", "pandas", "matplotlib")
 RAY_CONNECT_TIMEOUT_S = 10.0  # TCP connect to --ray-address
 RAY_INIT_TIMEOUT_S = {"remote": 60.0, "local": 180.0}  # ray.init, then the study gives up
+TASK_RETRIES = 3  # Ray runs a mission again when its worker or node dies, up to this often
 
 
 @dataclass
@@ -105,14 +110,6 @@ def _failure_path(root: Path, spec: MissionSpec) -> Path:
     return root / "failed" / f"{s}__{a}__run={r:03d}.json"
 
 
-def mission_with_digests(spec: MissionSpec) -> tuple[dict, dict[str, str], str]:
-    """``run_mission`` plus each table's content digest and the source hash of the code that
-    computed it, all taken where the mission ran (a worker of another tree is caught)."""
-    tables = run_mission(spec)
-    return (tables, {name: store.table_digest(t) for name, t in tables.items()},
-            fingerprint.code()["source"])
-
-
 @dataclass
 class _Study:
     """What the driver writes with: the folder, the missions' stamps and the digests so far."""
@@ -122,44 +119,68 @@ class _Study:
     source: str  # the driver's source hash
     digests: dict[str, str] = field(default_factory=dict)
 
-    def record(self, spec: MissionSpec, result=None, error: str | None = None) -> str | None:
-        """Write a finished mission (or its failure record); returns the failure, if any."""
-        fail = _failure_path(self.root, spec)
-        if error is None:
-            tables, table_digests, source = result
-            if source != self.source:
-                error = (f"its worker runs other code (source {source[:12]}) than the driver "
-                         f"({self.source[:12]}); install the same tree on every node")
-        if error is None:
-            fp, inputs = self.stamps[spec.label]
-            store.write_mission(self.root, spec.key, tables, fp, inputs)
+    def __post_init__(self):
+        self.where = str(self.root.resolve())  # as a worker, in whatever folder, names it
+
+    def order(self, spec: MissionSpec, executor: str, workers_write: bool) -> Order:
+        fp, inputs = self.stamps[spec.label]
+        return Order(spec, fp, inputs, self.source, self.where if workers_write else None,
+                     executor, time.time())
+
+    def land(self, batch: list[tuple[MissionSpec, Landed | None, str | None]]) -> list:
+        """Book a batch of finished missions: write what the driver must write (the tables of
+        a worker that could not, failure records) with one filesystem sync for the batch, then
+        take their digests.  Returns the failures as (label, error)."""
+        failed, landed = [], []
+        with store.Group(self.root) as group:
+            for spec, result, error in batch:
+                if error is not None:
+                    fail = _failure_path(self.root, spec)
+                    fail.parent.mkdir(parents=True, exist_ok=True)
+                    store.write_json(fail, {"mission": spec.label, "error": error})
+                    failed.append((spec.label, error))
+                    continue
+                if result.tables is not None:
+                    self._write(spec, result, group)
+                landed.append((spec, result))
+        for spec, result in landed:
             rel = store.relative_paths(self.root, spec.key)
-            self.digests.update({rel[t]: d for t, d in table_digests.items()})
-            fail.unlink(missing_ok=True)
-            return None
-        fail.parent.mkdir(parents=True, exist_ok=True)
-        store.write_json(fail, {"mission": spec.label, "error": error})
-        return error
+            self.digests.update({rel[t]: d for t, d in result.digests.items()})
+            _failure_path(self.root, spec).unlink(missing_ok=True)
+        return failed
+
+    def _write(self, spec: MissionSpec, result: Landed, group: store.Group) -> None:
+        t0 = time.time()
+        fp, inputs = self.stamps[spec.label]
+        store.write_mission(self.root, spec.key, result.tables, fp, inputs, result.digests,
+                            group)
+        end = time.time()
+        prov = {**result.provenance, "end_wall_s": end, "write_wall_s": end - t0}
+        store.write_provenance(self.root, spec.key, worker.provenance_table(prov), group)
 
 
 def _error_line(e: BaseException) -> str:
     return f"{type(e).__name__}: {first_line(e)}" if str(e).strip() else type(e).__name__
 
 
+def _task_error(e: BaseException) -> str:
+    """The mission's own error inside Ray's wrapper; a worker of other code says just that."""
+    cause = getattr(e, "cause", None) or e
+    return first_line(cause) if isinstance(cause, worker.OtherCode) else _error_line(cause)
+
+
 def _run_serial(todo: list[MissionSpec], study: _Study, progress: Progress,
                 sig: Interruptible) -> list:
     failed = []
     for spec in todo:
-        try:
-            result = mission_with_digests(spec)
+        try:  # run_mission through this module, so a test can stand a failing one in
+            result = worker.execute(study.order(spec, "serial", False), run_mission)
         except Exception as e:  # a failed mission must not stop the study
             if sig.requested:  # an interrupt that landed in a compiled kernel, re-raised as
                 raise Interrupted(sig.signum) from e  # something else: stop the study
-            failed.append((spec.label, study.record(spec, error=_error_line(e))))
+            failed += study.land([(spec, None, _task_error(e))])
         else:
-            error = study.record(spec, result)
-            if error:
-                failed.append((spec.label, error))
+            failed += study.land([(spec, result, None)])
         progress.step(spec.label)
     return failed
 
@@ -205,7 +226,10 @@ def _ray_init(address: str | None, workers: int):
 
 
 def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers: int,
-             address: str | None, sig: Interruptible, lock: StudyLock) -> list:
+             address: str | None, sig: Interruptible, lock: StudyLock,
+             shared_store: bool = False) -> list:
+    """Fan the missions out with a bounded number in flight (pipeline.fanout); workers write
+    their own files on one machine or with ``shared_store``, else the driver writes them."""
     if address is None:
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
@@ -213,27 +237,23 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
     sig.install()  # ray.init put its own SIGTERM handler in place of ours
     guardian = None
     failed = []
+    workers_write = address is None or shared_store
+    executor = "ray-worker-writes" if workers_write else "ray-driver-writes"
     try:
         if address is None:  # the local instance's processes must not outlive this driver
             procs = rayproc.descendants(os.getpid())
             lock.note(ray=procs)
             guardian = rayproc.Guardian(procs)
         progress.start()
-        remote = ray.remote(max_retries=3, num_cpus=1)(mission_with_digests)
-        pending = {remote.remote(spec): spec for spec in todo}
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1, timeout=60)
-            for ref in ready:
-                spec = pending.pop(ref)
-                try:
-                    result = ray.get(ref)
-                except Exception as e:  # RayTaskError wraps the mission's own exception
-                    cause = getattr(e, "cause", None) or e
-                    failed.append((spec.label, study.record(spec, error=_error_line(cause))))
-                else:
-                    error = study.record(spec, result)
-                    if error:
-                        failed.append((spec.label, error))
+        # a task whose worker or node dies is run again (the files it may have left are
+        # rewritten whole: every file is renamed into place complete)
+        remote = ray.remote(max_retries=TASK_RETRIES, num_cpus=1)(worker.execute)
+        limit = fanout.in_flight_limit(ray)
+        orders = ((spec, (study.order(spec, executor, workers_write),)) for spec in todo)
+        for batch in fanout.stream(ray, remote, orders, limit):
+            failed += study.land([(spec, value, None if error is None else _task_error(error))
+                                  for spec, value, error in batch])
+            for spec, _, _ in batch:
                 progress.step(spec.label)
     finally:
         with sig.closing():
@@ -339,11 +359,13 @@ def _prepare(root: Path) -> None:
 
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
               ray_address: str | None = None, stream=sys.stderr, redo: bool = False,
-              force: bool = False) -> RunSummary:
+              force: bool = False, shared_store: bool = False) -> RunSummary:
     """Run every mission of ``cfg`` that is not complete in ``out``; return a summary.
 
     ``redo`` recomputes missions whose files were computed from other inputs (otherwise such a
-    store is refused); ``force`` runs a study larger than pipeline.budget's bounds.
+    store is refused); ``force`` runs a study larger than pipeline.budget's bounds;
+    ``shared_store`` says every node of ``ray_address`` sees ``out`` at the same path, so the
+    workers write their missions' files themselves.
     """
     t0 = time.perf_counter()
     root = Path(out)
@@ -412,7 +434,7 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
         for spec in [s for s in todo if blocked[s.label]]:
             error = f"{blocked[spec.label]}: a folder where the mission's file belongs; move it"
-            failed.append((spec.label, study.record(spec, error=error)))
+            failed += study.land([(spec, None, error)])
         todo = [s for s in todo if not blocked[s.label]]
         progress = Progress(len(todo), stream)
         with Interruptible() as sig:
@@ -420,7 +442,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                 if todo and executor == "serial":
                     failed += _run_serial(todo, study, progress, sig)
                 elif todo:
-                    failed += _run_ray(todo, study, progress, workers, ray_address, sig, lock)
+                    failed += _run_ray(todo, study, progress, workers, ray_address, sig, lock,
+                                       shared_store)
             except BaseException as e:
                 with sig.closing():  # an interrupted or failed study still says what it holds
                     try:

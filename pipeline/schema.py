@@ -208,6 +208,27 @@ COVERAGE = (
 )
 DERIVED_TABLES: dict[str, tuple[Column, ...]] = {"metrics": METRICS, "coverage": COVERAGE}
 
+# Where and when each mission ran (pipeline.worker): one file per mission beside its run tables,
+# written after them, never hashed (every time column is wall clock).  The epoch times of
+# different nodes compare as well as the nodes' clocks agree.
+PROVENANCE = (
+    RUN,
+    _c("executor", STR, "", "serial, ray-worker-writes (a worker wrote the mission's files) or "
+       "ray-driver-writes (the driver did, --ray-address without --shared-store)"),
+    _c("node", STR, "", "the Ray node id the mission ran on (the host name when serial)"),
+    _c("host", STR, "", "the host name of the process that ran the mission"),
+    _c("worker_pid", I32, "", "the process id of the worker that ran the mission"),
+    _c("attempt", I32, "", "Ray's attempt number: 0 for the first try, 1 after one retry "
+       "(a worker or node that died)"),
+    _c("queued_wall_s", F64, "s", "when the driver submitted the mission (Unix epoch)"),
+    _c("start_wall_s", F64, "s", "when the worker started it (Unix epoch)"),
+    _c("end_wall_s", F64, "s", "when its run-table files were on disk (Unix epoch)"),
+    _c("plan_wall_s", F64, "s", "planning, seconds"),
+    _c("fly_wall_s", F64, "s", "flight and the tables built from it, seconds"),
+    _c("write_wall_s", F64, "s", "writing the run-table files, seconds"),
+)
+RECORD_TABLES: dict[str, tuple[Column, ...]] = {"provenance": PROVENANCE}
+
 # The one view the catalog makes from code rather than files (analysis/paper.py).
 ALGORITHMS = (
     _c("algorithm", STR, "", "algorithm id, as in every table's algorithm column"),
@@ -228,12 +249,15 @@ TABLE_DOCS = {
                "the mission's outcome; written by report",
     "coverage": "one row per mission and rival algorithm: the C-metric of the first-step "
                 "fronts (Table 5); written by report",
+    "provenance": "one row per mission: the node, worker, attempt and wall-clock phases it "
+                  "ran with (never hashed; a rerun of the mission rewrites it)",
 }
 
 
 def arrow_schema(name: str) -> pa.Schema:
-    """The Arrow schema of run table ``name`` (no metadata: the hash covers values only)."""
-    return pa.schema([(c.name, c.type) for c in RUN_TABLES[name]])
+    """The Arrow schema of run (or record) table ``name`` (no metadata: the hash covers values
+    only)."""
+    return pa.schema([(c.name, c.type) for c in {**RUN_TABLES, **RECORD_TABLES}[name]])
 
 
 def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
@@ -242,7 +266,7 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
     Columns the declaration lacks, or declared columns not given, are a programming error: a
     new column must be declared (with its unit and meaning) before it can be stored.
     """
-    declared = RUN_TABLES[name]
+    declared = {**RUN_TABLES, **RECORD_TABLES}[name]
     names = [c.name for c in declared]
     if set(columns) != set(names):
         extra = sorted(set(columns) - set(names))
@@ -254,7 +278,8 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
 # The float columns whose NaN has a meaning (said in their doc); in every other float column of a
 # run table a NaN or an infinity is a failed computation: pipeline.tasks fails the mission
 # rather than store it, and verify reports it.
-MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"})}
+MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"}),
+              "convergence": frozenset({"igd_plus"})}  # IGD+ while nothing is feasible
 
 
 def nonfinite(name: str, table: pa.Table) -> list[str]:
@@ -275,7 +300,7 @@ def nonfinite(name: str, table: pa.Table) -> list[str]:
 
 def dictionary() -> dict[str, tuple[Column, ...]]:
     """Every view's columns, partition columns first (what a SQL user sees in a view)."""
-    tables = {**RUN_TABLES, **DERIVED_TABLES}
+    tables = {**RUN_TABLES, **RECORD_TABLES, **DERIVED_TABLES}
     return {**{name: PARTITIONS + cols for name, cols in tables.items()},
             "algorithms": ALGORITHMS}
 

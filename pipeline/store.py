@@ -1,8 +1,11 @@
 """The Parquet result store (docs/design.md section 3.2).
 
-``DIR/tables/<table>/scenario=<id>/algorithm=<id>/run=<NNN>.parquet``, written by the driver
-only, under the study's lock (pipeline.lock): a temp file ``<name>.tmp.<pid>``, fsync, then
-``os.replace``; each file carries its mission's stamp (fingerprint, inputs, own digest).
+``DIR/tables/<table>/scenario=<id>/algorithm=<id>/run=<NNN>.parquet``, written under the study's
+lock (pipeline.lock) by the driver or, when every node sees the store, by the worker that ran the
+mission (pipeline.worker): a temp file ``<name>.tmp.<pid>``, fsync, then ``os.replace``; each file
+carries its mission's stamp (fingerprint, inputs, own digest).  A :class:`Group` writes many
+files with one filesystem sync instead of one fsync each.  ``tables/provenance/`` holds where
+and when each mission ran, beside the run tables and never hashed.
 ``content_sha256`` covers every column that does not end in ``_wall_s`` of the four run tables,
 file by file in sorted path order, so it does not depend on executor, worker count or
 completion order, nor on the stamps.
@@ -31,12 +34,17 @@ _TMP = re.compile(r"\.tmp\.(\d+)(\.wal)?$")  # <name>.tmp.<pid>, and DuckDB's <n
 _ID = r"[A-Za-z0-9_-]+"  # scenario and algorithm ids are path-safe (planner.world, config)
 _RUN_FILE = re.compile(rf"scenario=({_ID})/algorithm=({_ID})/run=(\d{{3,}})\.parquet$")
 MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
-# Dictionary pages do not pay for float columns: plain pages are 3x faster and a third smaller.
-WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
-                  "write_statistics": True}
+# Encodings by column type (benchmarks/bench_store.py measures the alternatives): floats as
+# byte-stream-split (the exponent bytes of neighbouring samples line up, and zstd squeezes them),
+# integers delta-encoded (run, step, member and counters change little row to row), strings as
+# dictionaries (status, fallback: a handful of values).  Values are unchanged bit for bit.
+WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "write_statistics": True,
+                  "data_page_version": "2.0"}
+ENCODING_BY_TYPE = {"float": "BYTE_STREAM_SPLIT", "int": "DELTA_BINARY_PACKED"}
 # Parquet key-value metadata each run-table file carries (pipeline.fingerprint); the content
 # digest never sees it (table_digest drops schema metadata).
 FINGERPRINT_KEY, INPUTS_KEY, DIGEST_KEY = "quadmvo.fingerprint", "quadmvo.inputs", "quadmvo.digest"
+PROVENANCE = "provenance"  # the record table (pipeline.schema.RECORD_TABLES), never hashed
 
 
 @dataclass(frozen=True)
@@ -90,19 +98,46 @@ def mission_path(root: Path, table: str, scenario: str, algorithm: str, run: int
             / f"run={run:03d}.parquet")
 
 
-def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = None) -> None:
+def column_encodings(schema: pa.Schema) -> dict[str, str]:
+    """Column -> Parquet encoding (:data:`ENCODING_BY_TYPE`); unlisted columns (strings,
+    booleans) get pyarrow's default: a dictionary, or run-length bits."""
+    out = {}
+    for f in schema:
+        kind = ("float" if pa.types.is_floating(f.type) else
+                "int" if pa.types.is_integer(f.type) else None)
+        if kind:
+            out[f.name] = ENCODING_BY_TYPE[kind]
+    return out
+
+
+def write_parquet(table: pa.Table, fh, options: dict | None = None) -> None:
+    """``table`` as Parquet to an open file, with the store's encodings (or ``options``)."""
+    if options is None:
+        encodings = column_encodings(table.schema)
+        options = {**WRITER_OPTIONS, "column_encoding": encodings,
+                   "use_dictionary": [n for n in table.column_names if n not in encodings]}
+    pq.write_table(table, fh, **options)
+
+
+def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = None,
+                group: Group | None = None) -> None:
     """Write ``table`` to ``path`` atomically, with fixed options and no metadata but
-    ``metadata`` (no pandas key); a failed write (a full disk) leaves no temp file behind."""
+    ``metadata`` (no pandas key); a failed write (a full disk) leaves no temp file behind.
+    With ``group`` the file is renamed into place when the group commits."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic(path) as fh:
-        pq.write_table(table.replace_schema_metadata(metadata), fh, **WRITER_OPTIONS)
+    with (group.atomic(path) if group is not None else atomic(path)) as fh:
+        write_parquet(table.replace_schema_metadata(metadata), fh)
+
+
+def _named(e: OSError, path: Path) -> OSError:
+    """``e`` with the file it concerns (neither pyarrow's nor a plain write's error names it)."""
+    return e if e.filename else OSError(e.errno, e.strerror or str(e), str(path))
 
 
 @contextmanager
 def atomic(path: Path):
     """Write ``path`` through this process's temp file: fsync, then rename over it.  A failure
-    (a full disk) leaves no temp file, and its error names the file (neither pyarrow's nor a
-    plain write's does)."""
+    (a full disk) leaves no temp file, and its error names the file."""
     tmp = tmp_path(path)
     try:
         with open_new(tmp) as fh:
@@ -112,24 +147,100 @@ def atomic(path: Path):
         os.replace(tmp, path)
     except BaseException as e:
         tmp.unlink(missing_ok=True)
-        if isinstance(e, OSError) and not e.filename:
-            raise OSError(e.errno, e.strerror or str(e), str(tmp)) from None
+        if isinstance(e, OSError):
+            raise _named(e, tmp) from None
         raise
 
 
+def _syncfs(folder: Path) -> None:
+    """Flush the filesystem holding ``folder`` (Linux ``syncfs``; elsewhere ``sync``)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            if libc.syncfs(fd) == 0:
+                return
+        finally:
+            os.close(fd)
+    except (OSError, AttributeError):
+        pass
+    os.sync()
+
+
+class Group:
+    """Files written now and made durable together: their temp files are written without an
+    fsync each, then :meth:`commit` syncs the filesystem once and renames every file into place
+    in the order written (a mission's ``missions`` file last, as :func:`write_mission` writes
+    it).  A group that is not committed leaves no temp file behind."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+        self.pending: list[tuple[Path, Path]] = []  # (temp, final)
+
+    @contextmanager
+    def atomic(self, path: Path):
+        tmp = tmp_path(path)
+        try:
+            with open_new(tmp) as fh:
+                yield fh
+        except BaseException as e:
+            tmp.unlink(missing_ok=True)
+            if isinstance(e, OSError):
+                raise _named(e, tmp) from None
+            raise
+        self.pending.append((tmp, path))
+
+    def commit(self) -> None:
+        if self.pending:
+            _syncfs(self.root)
+        for tmp, path in self.pending:
+            os.replace(tmp, path)
+        self.pending = []
+
+    def abort(self) -> None:
+        for tmp, _ in self.pending:
+            tmp.unlink(missing_ok=True)
+        self.pending = []
+
+    def __enter__(self) -> Group:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.abort()
+
+
 def write_mission(root: Path, key: MissionKey, tables: dict[str, pa.Table],
-                  fingerprint: str, inputs: str) -> None:
+                  fingerprint: str, inputs: str, digests: dict[str, str] | None = None,
+                  group: Group | None = None) -> dict[str, str]:
     """Write one mission's tables, each stamped with the mission's fingerprint and inputs and
-    its own digest; ``missions`` goes last and marks the mission complete."""
+    its own digest (given in ``digests``, or computed); ``missions`` goes last and marks the
+    mission complete.  Returns the digests."""
+    digests = digests or {name: table_digest(tables[name]) for name in RUN_TABLES}
     for name in RUN_TABLES:
-        meta = {FINGERPRINT_KEY: fingerprint, INPUTS_KEY: inputs,
-                DIGEST_KEY: table_digest(tables[name])}
-        write_table(tables[name], mission_path(root, name, *key), meta)
+        meta = {FINGERPRINT_KEY: fingerprint, INPUTS_KEY: inputs, DIGEST_KEY: digests[name]}
+        write_table(tables[name], mission_path(root, name, *key), meta, group)
+    return digests
+
+
+def write_provenance(root: Path, key: MissionKey, table: pa.Table,
+                     group: Group | None = None) -> None:
+    """The mission's provenance row (pipeline.schema.PROVENANCE), after its run tables."""
+    write_table(table, mission_path(root, PROVENANCE, *key), None, group)
 
 
 def relative_paths(root: Path, key: tuple[str, str, int]) -> dict[str, str]:
     """Table name -> the file's path relative to the study folder (the manifest's keys)."""
     return {t: mission_path(root, t, *key).relative_to(root).as_posix() for t in RUN_TABLES}
+
+
+def provenance_path(root: Path, key: MissionKey) -> str:
+    """The mission's provenance file, relative to the study folder."""
+    return mission_path(root, PROVENANCE, *key).relative_to(root).as_posix()
 
 
 def is_complete(root: Path, key: MissionKey) -> bool:
@@ -139,7 +250,7 @@ def is_complete(root: Path, key: MissionKey) -> bool:
 def blocked_path(root: Path, key: MissionKey) -> Path | None:
     """A folder (or other non-file) where one of the mission's files belongs, if any: the
     mission cannot be written until someone moves it away."""
-    for t in RUN_TABLES:
+    for t in (*RUN_TABLES, PROVENANCE):
         p = mission_path(root, t, *key)
         if p.exists() and not p.is_file():
             return p
@@ -148,7 +259,7 @@ def blocked_path(root: Path, key: MissionKey) -> Path | None:
 
 def remove_mission(root: Path, key: MissionKey) -> None:
     """Delete the mission's files (only files: a folder in the way is reported, not removed)."""
-    for t in RUN_TABLES:
+    for t in (*RUN_TABLES, PROVENANCE):
         p = mission_path(root, t, *key)
         if p.is_file() or p.is_symlink():
             p.unlink(missing_ok=True)
@@ -185,7 +296,7 @@ def check_layout(root: Path, keys: list[MissionKey]) -> None:
     root = Path(root)
     folders = {root / "tables", root / "failed"}
     for s, a, _ in keys:
-        for t in RUN_TABLES:
+        for t in (*RUN_TABLES, PROVENANCE):
             leaf = mission_path(root, t, s, a, 0).parent
             folders |= {leaf, leaf.parent, leaf.parent.parent}
     for p in sorted(folders):
@@ -204,6 +315,12 @@ def run_files(root: Path) -> list[Path]:
              if p.is_file() and _RUN_FILE.fullmatch(p.relative_to(root / "tables" / t)
                                                     .as_posix())]
     return sorted(files, key=lambda p: p.relative_to(root).as_posix())
+
+
+def is_provenance_file(rel: str) -> bool:
+    """``rel`` names a provenance file of the layout (its columns are checked by the reader)."""
+    rest = rel.removeprefix(f"tables/{PROVENANCE}/")
+    return rest != rel and bool(_RUN_FILE.fullmatch(rest))
 
 
 def is_run_file(rel: str) -> bool:

@@ -30,7 +30,7 @@ def test_docs_carry_the_declared_dictionary():
 
 
 def test_every_stored_file_has_exactly_the_declared_schema(study):
-    for name in schema.RUN_TABLES:
+    for name in (*schema.RUN_TABLES, *schema.RECORD_TABLES):
         path = store.mission_path(study, name, "s1", "momvo", 0)
         assert pq.read_schema(path).remove_metadata() == schema.arrow_schema(name), name
 
@@ -44,7 +44,7 @@ def test_the_catalog_comments_every_column(study):
         con.close()
     seen = {(t, c) for t, c, _ in rows}
     views = {t for t, _ in seen}  # no report has run: no derived tables yet
-    assert views == {*schema.RUN_TABLES, "algorithms"}
+    assert views == {*schema.RUN_TABLES, *schema.RECORD_TABLES, "algorithms"}
     declared = {(t, c.name) for t, cols in schema.dictionary().items() for c in cols
                 if t in views}
     assert seen == declared

@@ -1,0 +1,100 @@
+"""One mission where it runs: compute it, time its phases, and write it when the store is shared.
+
+The driver sends an :class:`Order` (the mission, its stamp, the driver's source hash and, when
+every node sees the store, the store's folder) and gets back a :class:`Landed`: the tables'
+digests, the one-row ``missions`` table and the provenance row, plus the tables themselves only
+when the driver writes them (a cluster without shared storage).  A worker of other code than the
+driver's refuses before it writes anything.  The worker writes under the driver's lock: the
+driver holds it for the whole study and is the only one that hands out missions.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from pipeline import fingerprint, schema, store
+from pipeline.tasks import MissionSpec, run_mission
+
+
+class OtherCode(RuntimeError):
+    """The worker's source tree is not the driver's."""
+
+
+@dataclass(frozen=True)
+class Order:
+    """What the driver sends with a mission."""
+
+    spec: MissionSpec
+    fingerprint: str  # the mission's (pipeline.fingerprint)
+    inputs: str  # its inputs as canonical JSON text
+    source: str  # the driver's source hash
+    root: str | None  # the store, when the worker writes the files; None: the driver does
+    executor: str  # the provenance table's executor column
+    queued_wall_s: float  # when the driver submitted it (epoch)
+
+
+@dataclass(frozen=True)
+class Landed:
+    """What comes back: digests and small rows, the tables only when the driver writes them."""
+
+    digests: dict[str, str]
+    missions: pa.Table
+    provenance: dict  # PROVENANCE column -> value; the driver completes write/end if it writes
+    tables: dict[str, pa.Table] | None
+
+
+def _where() -> tuple[str, int]:
+    """The Ray node id and attempt number of the running task (hostname and 0 outside Ray)."""
+    ray = sys.modules.get("ray")
+    if ray is None or not ray.is_initialized():
+        return socket.gethostname(), 0
+    ctx = ray.get_runtime_context()
+    try:
+        attempt = int(ray._private.worker.global_worker.core_worker
+                      .get_current_task_attempt_number())
+    except Exception:  # a Ray without it: the column says 'first try'
+        attempt = 0
+    return ctx.get_node_id() or socket.gethostname(), attempt
+
+
+def execute(order: Order, run: Callable[[MissionSpec], dict] = run_mission) -> Landed:
+    """Run one mission and, when ``order.root`` is set, write its files (atomically, fsync)."""
+    start = time.time()
+    source = fingerprint.code()["source"]
+    if source != order.source:
+        raise OtherCode(f"its worker runs other code (source {source[:12]}) than the driver "
+                        f"({order.source[:12]}); install the same tree on every node")
+    tables = run(order.spec)
+    computed = time.time()
+    digests = {name: store.table_digest(t) for name, t in tables.items()}
+    node, attempt = _where()
+    plan_s = float(tables["missions"]["planning_wall_s"][0].as_py())
+    prov = {"run": order.spec.run, "executor": order.executor, "node": node,
+            "host": socket.gethostname(), "worker_pid": os.getpid(), "attempt": attempt,
+            "queued_wall_s": order.queued_wall_s, "start_wall_s": start,
+            "end_wall_s": computed, "plan_wall_s": plan_s,
+            "fly_wall_s": max(computed - start - plan_s, 0.0), "write_wall_s": 0.0}
+    if order.root is None:
+        return Landed(digests, tables["missions"], prov, tables)
+    root = Path(order.root)
+    store.write_mission(root, order.spec.key, tables, order.fingerprint, order.inputs, digests)
+    end = time.time()
+    prov = {**prov, "end_wall_s": end, "write_wall_s": end - computed}
+    store.write_provenance(root, order.spec.key, provenance_table(prov))
+    return Landed(digests, tables["missions"], prov, None)
+
+
+def provenance_table(row: dict) -> pa.Table:
+    """The one-row provenance table (pipeline.schema.PROVENANCE) of a provenance dict."""
+    return schema.table(store.PROVENANCE, {
+        k: (np.array([v], dtype=np.int32) if k in ("run", "worker_pid", "attempt") else [v])
+        for k, v in row.items()})
