@@ -21,6 +21,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
+	$(PY) -m pipeline.warm   # compile the numba kernels once, into NUMBA_CACHE_DIR
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -35,7 +35,7 @@ from importlib import metadata
 from pathlib import Path
 
 from configmodel import first_line
-from pipeline import budget, fanout, fingerprint, rayproc, store, worker
+from pipeline import budget, fanout, fingerprint, rayproc, store, warm, worker
 from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
 from pipeline.lock import StudyLock
@@ -233,6 +233,10 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
     if address is None:
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
+    seconds = warm.warm(todo[0].config)  # once here, not once in every worker at the same time
+    if seconds:
+        print(f"compiled the numba kernels in {seconds:.1f} s; workers load them from the "
+              "cache", file=progress.stream)
     ray = _ray_init(address, workers)
     sig.install()  # ray.init put its own SIGTERM handler in place of ours
     guardian = None

@@ -1,0 +1,73 @@
+"""Store size and write time per Parquet encoding, over a study's own run tables.
+
+Every run-table file of a study is decoded once and written again (to memory) under each
+candidate option set; the bytes and the write time are summed per table, and each rewritten
+file is read back and its content digest compared with the original's, so an encoding that
+changed a value would be reported as a failure.  The store's choice is ``store`` (what
+``pipeline.store.write_parquet`` writes).
+
+    python benchmarks/bench_store.py results/paper
+"""
+
+from __future__ import annotations
+
+import io
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from pipeline import store
+from pipeline.tasks import RUN_TABLES
+
+PLAIN = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
+         "write_statistics": True}  # the store's options before the encodings were chosen
+
+
+def candidates(table) -> dict[str, dict | None]:
+    enc = store.column_encodings(table.schema)
+    floats = {k: v for k, v in enc.items() if v == "BYTE_STREAM_SPLIT"}
+    rest = [n for n in table.column_names if n not in enc]
+    return {
+        "snappy, dictionary (pyarrow default)": {},
+        "zstd 3, plain (before)": PLAIN,
+        "zstd 3, byte-stream-split floats": {**PLAIN, "use_dictionary": rest,
+                                             "column_encoding": floats},
+        "store: zstd 3, bss floats, delta ints, v2 pages": None,
+        "zstd 9, bss floats, delta ints, v2 pages": {
+            **store.WRITER_OPTIONS, "compression_level": 9, "column_encoding": enc,
+            "use_dictionary": rest},
+    }
+
+
+def main(root: Path) -> int:
+    files = store.run_files(root)
+    tables = [(p.parts[-4], pq.read_table(p).replace_schema_metadata(None)) for p in files]
+    names = list(candidates(tables[0][1]))
+    size = {n: dict.fromkeys(RUN_TABLES, 0) for n in names}
+    spent = {n: 0.0 for n in names}
+    bad = {n: 0 for n in names}
+    for kind, table in tables:
+        digest = store.table_digest(table)
+        for name, options in candidates(table).items():
+            buf = io.BytesIO()
+            t0 = time.perf_counter()
+            store.write_parquet(table, buf, options)
+            spent[name] += time.perf_counter() - t0
+            size[name][kind] += buf.tell()
+            buf.seek(0)
+            bad[name] += store.table_digest(pq.read_table(buf)) != digest
+    print(f"{len(files)} run-table files of {root}; MB per table, write time (seconds, "
+          "summed), files whose values changed")
+    print(f"| encoding | {' | '.join(RUN_TABLES)} | total MB | write s | changed |")
+    print("|---" * (len(RUN_TABLES) + 4) + "|")
+    for name in names:
+        mb = [size[name][t] / 1e6 for t in RUN_TABLES]
+        print(f"| {name} | {' | '.join(f'{m:.1f}' for m in mb)} | {sum(mb):.1f} | "
+              f"{spent[name]:.2f} | {bad[name]} |")
+    return 1 if any(bad.values()) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(Path(sys.argv[1] if len(sys.argv) > 1 else "results/paper")))

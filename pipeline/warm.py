@@ -1,0 +1,104 @@
+"""Compile the numba kernels once, before the fan-out, so every worker loads them from the cache.
+
+Without this every Ray worker of a fresh clone compiles every kernel itself, at the same time
+(the first paper study took twice as long as the second).  :func:`warm` flies one tiny mission
+per algorithm (the study's world and flight options, a population of 4 and 2 iterations), which
+compiles exactly the kernels and type signatures a real mission uses, one process per algorithm
+on as many cores as there are.  numba keeps them in ``NUMBA_CACHE_DIR`` (the Makefile points it
+at ``build/numba-cache``); a stamp there (the source hash and numba's version) makes a second
+call for the same kind of study free.  ``make install`` runs ``python -m pipeline.warm``, so
+every node it installs has the cache.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from multiprocessing import get_context
+from pathlib import Path
+
+from pipeline import fingerprint, store
+from pipeline.config import StudyConfig, load_config
+from pipeline.tasks import MissionSpec, run_mission
+
+STAMP = "quadmvo-warm.json"
+DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "smoke.toml"
+
+
+def _stamp_path() -> Path | None:
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    return Path(folder) / STAMP if folder else None
+
+
+def _stamp() -> dict:
+    import numba
+
+    return {"source": fingerprint.code()["source"], "numba": numba.__version__,
+            "python": sys.version.split()[0]}
+
+
+def _what(cfg: StudyConfig) -> str:
+    """What decides which kernels a study compiles: its algorithms, variant and flight."""
+    return json.dumps([sorted(cfg.algorithms), cfg.variant, cfg.flight], sort_keys=True)
+
+
+def _read() -> dict:
+    path = _stamp_path()
+    try:
+        data = json.loads(path.read_text()) if path is not None else {}
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def is_warm(cfg: StudyConfig) -> bool:
+    """The cache holds this tree's kernels for this kind of study (the stamp says so)."""
+    data = _read()
+    return data.get("code") == _stamp() and _what(cfg) in data.get("studies", [])
+
+
+def _fly_tiny(cfg: StudyConfig, algorithm: str) -> str:
+    tiny = replace(cfg, pop_size=4, iterations=2, runs=1)
+    scenario = cfg.scenario(sorted(cfg.scenarios)[0])
+    try:
+        run_mission(MissionSpec(tiny, scenario, algorithm, 0))
+    except Exception as e:  # a tiny budget may fail a mission: its kernels are compiled anyway
+        return f"{algorithm}: {type(e).__name__}"
+    return algorithm
+
+
+def warm(cfg: StudyConfig | None = None, processes: int | None = None) -> float:
+    """Compile (or load) every kernel the study's missions use; returns the seconds it took,
+    0 when the cache was already warm."""
+    cfg = cfg or load_config(DEFAULT_CONFIG)
+    if is_warm(cfg):
+        return 0.0
+    t0 = time.perf_counter()
+    algorithms = sorted(cfg.algorithms)
+    n = max(1, min(processes or os.cpu_count() or 1, len(algorithms)))
+    if n == 1:
+        for a in algorithms:
+            _fly_tiny(cfg, a)
+    else:  # spawn: a fresh interpreter, not a fork of a driver that holds threads and locks
+        with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
+            list(pool.map(_fly_tiny, [cfg] * len(algorithms), algorithms))
+    path = _stamp_path()
+    if path is not None:
+        data = _read()
+        studies = data.get("studies", []) if data.get("code") == _stamp() else []
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with store.atomic(path) as fh:  # two drivers warming at once each write it whole
+            fh.write(json.dumps({"code": _stamp(), "studies": sorted({*studies, _what(cfg)})},
+                                sort_keys=True).encode() + b"\n")
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":
+    seconds = warm(load_config(sys.argv[1]) if len(sys.argv) > 1 else None)
+    print(f"numba kernels {'compiled and cached' if seconds else 'already cached'}"
+          + (f" in {seconds:.1f} s" if seconds else "")
+          + f" ({os.environ.get('NUMBA_CACHE_DIR') or 'next to the sources'})")
