@@ -175,6 +175,7 @@ def connect(root: Path) -> duckdb.DuckDBPyConnection:
         # One thread sums floats in one order, so averages come out the same to the last bit on
         # every run; the store is small enough that a second thread buys nothing.
         con.execute("SET threads = 1")
+        con.execute("SET enable_progress_bar = false")  # a long read (the replay) drew one
         _views(con, "memory", catalog_files(root), base=root.as_posix() + "/")
         tables = literal((root / "tables").as_posix() + "/")
         for setting in (f"SET allowed_directories = [{tables}]",

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import duckdb
 
+from analysis import execution
 from analysis.clean_study import CleanComparison, compare
 from analysis.figures import Painter
 from analysis.html import report_html
@@ -102,6 +103,23 @@ class Built:
 
 
 @locked("report")  # one writer per study (pipeline.lock)
+def _execution(root: Path, tmp: Path) -> str:
+    """The execution section (analysis.execution): timeline figure and utilisation, from the
+    provenance table; empty for a store without one."""
+    if not store.complete_missions(root):
+        return ""
+    con = connect(root)
+    try:
+        p = execution.read(con)
+    finally:
+        con.close()
+    if p is None:
+        return ""
+    ex = execution.summarize(p)
+    figure = execution.plot_timeline(p, ex, tmp / "figures" / "execution_timeline.png")
+    return "\n" + "\n".join(execution.execution_md(ex, figure.name))
+
+
 def build_report(root: Path, gif_frames: int = 0) -> Built:
     """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
     gif_frames > 0 also draws the animation with that many frames.
@@ -128,7 +146,6 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
     watch.lap("derive")
     if inv.present:
         con = connect(root)
-        con.execute("SET enable_progress_bar = false")  # the replay's long read drew one
         try:
             res = compute(con, inv, tmp / "figures", gif_frames,
                           painter=painter, watch=watch)
@@ -141,7 +158,8 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
             t.data.to_csv(tables / f"{t.name}.csv", index=False)
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
-    (tmp / "report.md").write_text(report_md(inv, res, clean), encoding="utf-8")
+    (tmp / "report.md").write_text(report_md(inv, res, clean) + _execution(root, tmp),
+                                   encoding="utf-8")
     watch.lap("markdown")
     (tmp / "report.html").write_text(report_html(inv, res, clean), encoding="utf-8")
     watch.lap("html")

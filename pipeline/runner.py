@@ -30,6 +30,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -115,15 +116,21 @@ class _Study:
     """What the driver writes with: the folder, the missions' stamps and the digests so far."""
 
     root: Path
-    stamps: dict[str, tuple[str, str]]  # mission label -> (fingerprint, inputs as JSON text)
+    stamps: dict[str, str]  # mission label -> fingerprint
+    inputs_of: Callable[[MissionSpec], dict]  # a mission's inputs (pipeline.fingerprint)
     source: str  # the driver's source hash
     digests: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self):
         self.where = str(self.root.resolve())  # as a worker, in whatever folder, names it
 
+    def stamp(self, spec: MissionSpec) -> tuple[str, str]:
+        """The mission's fingerprint and its inputs as JSON text (made when needed, not kept:
+        a study of 10^5 missions would hold 10^5 texts)."""
+        return self.stamps[spec.label], fingerprint.canonical(self.inputs_of(spec))
+
     def order(self, spec: MissionSpec, executor: str, workers_write: bool) -> Order:
-        fp, inputs = self.stamps[spec.label]
+        fp, inputs = self.stamp(spec)
         return Order(spec, fp, inputs, self.source, self.where if workers_write else None,
                      executor, time.time())
 
@@ -151,7 +158,7 @@ class _Study:
 
     def _write(self, spec: MissionSpec, result: Landed, group: store.Group) -> None:
         t0 = time.time()
-        fp, inputs = self.stamps[spec.label]
+        fp, inputs = self.stamp(spec)
         store.write_mission(self.root, spec.key, result.tables, fp, inputs, result.digests,
                             group)
         end = time.time()
@@ -307,7 +314,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "scenarios": {sid: sc.to_dict() for sid, sc in sorted(scenarios.items())},
         "protocols": inputs["protocols"],
         "code": inputs["code"],
-        "fingerprints": {label: fp for label, (fp, _) in sorted(inputs["stamps"].items())},
+        "fingerprints": dict(sorted(inputs["stamps"].items())),
         "missions": len(specs),
         "complete": complete,
         "versions": versions(),
@@ -324,20 +331,19 @@ def study_inputs(cfg: StudyConfig, specs: list[MissionSpec]) -> dict:
     code = fingerprint.code()
     protocols = {a: fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
     scenarios = {s.scenario.id: s.scenario.to_dict() for s in specs}
-    stamps, parsed = {}, {}
-    for spec in specs:
-        inputs = fingerprint.mission_inputs(spec.key, protocols[spec.algorithm],
-                                            scenarios[spec.scenario.id], code)
-        text = fingerprint.canonical(inputs)
-        stamps[spec.label] = (fingerprint.digest(inputs), text)
-        parsed[spec.label] = inputs
-    return {"code": code, "protocols": protocols, "stamps": stamps, "parsed": parsed}
+
+    def inputs_of(spec: MissionSpec) -> dict:
+        return fingerprint.mission_inputs(spec.key, protocols[spec.algorithm],
+                                          scenarios[spec.scenario.id], code)
+
+    stamps = {spec.label: fingerprint.digest(inputs_of(spec)) for spec in specs}
+    return {"code": code, "protocols": protocols, "stamps": stamps, "inputs_of": inputs_of}
 
 
 def _refusal(root: Path, stale: list[tuple[MissionSpec, dict | None]], inputs: dict,
              manifest: dict) -> str:
     """The one line that refuses a rerun over missions computed from other inputs."""
-    per = [fingerprint.changes(old, inputs["parsed"][spec.label]) for spec, old in stale]
+    per = [fingerprint.changes(old, inputs["inputs_of"](spec)) for spec, old in stale]
     files = fingerprint.code_changes(manifest.get("code"), inputs["code"])
     what = fingerprint.summarize(per)
     if files and "code.source" in what:
@@ -401,7 +407,7 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         for spec in specs:
             if not store.is_complete(root, spec.key):
                 continue
-            expected = inputs["stamps"][spec.label][0]
+            expected = inputs["stamps"][spec.label]
             chk = check_mission(root, spec.key, spec.scenario, expected,
                                 recorded.get(spec.label), known)
             if chk.status == "sound":
@@ -432,7 +438,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
               + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
         for line in notes:
             print(line, file=stream)
-        study = _Study(root, inputs["stamps"], inputs["code"]["source"], digests)
+        study = _Study(root, inputs["stamps"], inputs["inputs_of"], inputs["code"]["source"],
+                       digests)
         write_manifest(cfg, root, specs, study.digests, inputs)  # the record before any work
         failed = []
         blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
