@@ -295,7 +295,8 @@ def versions() -> dict[str, str]:
 
 
 def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
-                   digests: dict[str, str], inputs: dict | None = None) -> str:
+                   digests: dict[str, str], inputs: dict | None = None,
+                   execution: dict | None = None) -> str:
     """Write ``manifest.json`` from every kept run file's digest; returns ``content_sha256``.
 
     ``inputs`` (from :func:`study_inputs`) adds what the missions are bound to: the protocol
@@ -321,6 +322,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "git_commit": _git_commit(),
         "files": dict(sorted(digests.items())),
         "content_sha256": content,
+        **({"execution": execution} if execution else {}),
     })
     return content
 
@@ -470,7 +472,11 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                                           failed, time.perf_counter() - t0, content, notes=notes)
                 raise stop from (None if stop is e else e)
             with sig.closing():
-                content = write_manifest(cfg, root, specs, study.digests, inputs)
+                content = write_manifest(cfg, root, specs, study.digests, inputs, {
+                    "executor": executor, "workers": workers, "ray_address": ray_address,
+                    "shared_store": shared_store, "missions_run": len(todo),
+                    "wall_s": time.perf_counter() - t0,  # this run's, not the study's
+                    "missions_wall_s": progress.t_last - progress.t0})
                 build_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
