@@ -136,10 +136,15 @@ class _Study:
 
     def land(self, batch: list[tuple[MissionSpec, Landed | None, str | None]]) -> list:
         """Book a batch of finished missions: write what the driver must write (the tables of
-        a worker that could not, failure records) with one filesystem sync for the batch, then
-        take their digests.  Returns the failures as (label, error)."""
+        a worker that could not, failure records) with one filesystem sync for the batch, and
+        take their digests.  Returns the failures as (label, error).
+
+        The digests are taken before the batch's files are renamed into place, so a manifest
+        written at an interrupt lists every mission already visible; a file the interrupt
+        kept from its place is dropped from them again."""
         failed, landed = [], []
-        with store.Group(self.root) as group:
+        group = store.Group(self.root)
+        try:
             for spec, result, error in batch:
                 if error is not None:
                     fail = _failure_path(self.root, spec)
@@ -150,9 +155,23 @@ class _Study:
                 if result.tables is not None:
                     self._write(spec, result, group)
                 landed.append((spec, result))
+        except BaseException:
+            group.abort()
+            raise
+        added = {}
         for spec, result in landed:
             rel = store.relative_paths(self.root, spec.key)
-            self.digests.update({rel[t]: d for t, d in result.digests.items()})
+            added.update({rel[t]: d for t, d in result.digests.items()})
+        self.digests.update(added)
+        try:
+            group.commit()
+        except BaseException:
+            group.abort()
+            for rel in added:
+                if not (self.root / rel).is_file():
+                    self.digests.pop(rel, None)
+            raise
+        for spec, _ in landed:
             _failure_path(self.root, spec).unlink(missing_ok=True)
         return failed
 
