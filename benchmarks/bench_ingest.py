@@ -62,10 +62,16 @@ def _with_run(table: pa.Table, run: int) -> pa.Table:
     return table.set_column(i, "run", pa.array(np.full(len(table), run, np.int32)))
 
 
-def replay(order: worker.Order, tables: dict) -> worker.Landed:
-    """worker.execute with the sample standing in for the mission."""
-    return worker.execute(order, lambda spec: {k: _with_run(t, spec.run)
-                                               for k, t in tables.items()})
+def replay(orders: list[worker.Order], tables: dict) -> list:
+    """worker.execute_many with the sample standing in for each mission."""
+    out = []
+    for order in orders:
+        try:
+            out.append(worker.execute(order, lambda spec: {k: _with_run(t, spec.run)
+                                                           for k, t in tables.items()}))
+        except Exception as e:
+            out.append(e)
+    return out
 
 
 def land_each(study: _Study, batch: list) -> list:
@@ -81,6 +87,16 @@ def land_each(study: _Study, batch: list) -> list:
         rel = store.relative_paths(study.root, spec.key)
         study.digests.update({rel[t]: d for t, d in result.digests.items()})
     return failed
+
+
+class lambda_remote:  # noqa: N801 - stands where a Ray remote function stands
+    """``remote`` with the sample's reference as its second argument."""
+
+    def __init__(self, remote, ref):
+        self.fn, self.ref = remote, ref
+
+    def remote(self, orders):
+        return self.fn.remote(orders, self.ref)
 
 
 def cpu_s() -> float:
@@ -108,12 +124,15 @@ def one(mode: str, n: int, folder: Path) -> dict:
         workers_write = mode == "shared"
         land = land_each if mode == "driver-fsync" else study.land
         t1, c1 = time.perf_counter(), cpu_s()
-        orders = ((s, (study.order(s, "bench", workers_write), ref)) for s in specs)
+        orders = ((s, study.order(s, "bench", workers_write)) for s in specs)
         failed = []
-        for batch in fanout.stream(ray, remote, orders, fanout.in_flight_limit(ray)):
+        for batch in fanout.stream(ray, lambda_remote(remote, ref), orders,
+                                   fanout.in_flight_limit(ray), worker.duration):
             failed += land(study, [(s, v, None if e is None else repr(e)) for s, v, e in batch]) \
                 if land is land_each else land([(s, v, None if e is None else repr(e))
                                                 for s, v, e in batch])
+        if failed:
+            print("first failure:", failed[0], file=sys.stderr)
         fan_s, fan_cpu = time.perf_counter() - t1, cpu_s() - c1
         ray.shutdown()
         write_manifest(cfg, root, specs, study.digests, inputs)

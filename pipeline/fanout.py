@@ -5,17 +5,21 @@ once, and waiting on the whole pending list for one result at a time costs O(N) 
 Here at most :func:`in_flight_limit` tasks are pending (a small multiple of the cluster's CPUs,
 so a worker that finishes finds its next task already queued), each wait scans only those, and
 it hands back every task that has finished, so the driver's memory and its cost per mission do
-not grow with the study.
+not grow with the study.  Missions much shorter than Ray's cost per task are grouped, a few per
+task, once the first ones have shown how long they take.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+import itertools
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 IN_FLIGHT_PER_CPU = 2  # queued behind each running task: enough that no CPU waits for the driver
 MIN_IN_FLIGHT = 2
 WAIT_S = 30.0  # one wait's timeout; the loop waits again (and signals get their chance)
+TARGET_TASK_S = 0.25  # short missions are grouped into tasks of about this long
+MAX_CHUNK = 64
 
 
 def in_flight_limit(ray, per_cpu: int = IN_FLIGHT_PER_CPU) -> int:
@@ -24,22 +28,36 @@ def in_flight_limit(ray, per_cpu: int = IN_FLIGHT_PER_CPU) -> int:
     return max(MIN_IN_FLIGHT, int(per_cpu * cpus))
 
 
-def stream(ray, remote, items: Iterable[tuple[Any, tuple]], limit: int,
+def chunk_size(mean_s: float | None, target_s: float = TARGET_TASK_S) -> int:
+    """Missions per task: one while their duration is unknown or long, enough to make a task
+    last about ``target_s`` when they are short (Ray's own cost per task, about a millisecond
+    of the driver's time, then no longer bounds the missions per second one driver can take)."""
+    if not mean_s or mean_s >= target_s:
+        return 1
+    return max(1, min(MAX_CHUNK, int(target_s / mean_s)))
+
+
+def stream(ray, remote, items: Iterable[tuple[Any, Any]], limit: int,
+           duration: Callable[[Any], float] | None = None,
            wait_s: float = WAIT_S) -> Iterator[list[tuple[Any, Any, BaseException | None]]]:
-    """Run ``remote.remote(*args)`` for each ``(item, args)`` with at most ``limit`` in flight;
-    yield batches of ``(item, value, error)`` as they finish (``error`` what ``ray.get`` raised,
-    e.g. a RayTaskError wrapping the task's exception), in completion order."""
-    pending: dict = {}  # ObjectRef -> item
+    """Run ``items`` (``(item, args)`` pairs) as tasks ``remote.remote([args, ...])``, a chunk of
+    them per task (:func:`chunk_size`, from the mean of ``duration(value)`` so far; always one
+    without ``duration``), with at most ``limit`` tasks in flight.  The task returns one value
+    per args, an exception standing for a failed one.  Yields batches of ``(item, value,
+    error)`` as tasks finish, in completion order; ``error`` is the item's exception, or what
+    ``ray.get`` raised for its whole task (e.g. its worker died more often than retried)."""
+    pending: dict = {}  # ObjectRef -> the items of its task
     todo = iter(items)
     more = True
+    seen, spent = 0, 0.0  # values seen and their summed durations
     while True:
+        k = chunk_size(spent / seen if seen else None) if duration else 1
         while more and len(pending) < limit:
-            try:
-                item, args = next(todo)
-            except StopIteration:
+            chunk = list(itertools.islice(todo, k))
+            if not chunk:
                 more = False
                 break
-            pending[remote.remote(*args)] = item
+            pending[remote.remote([args for _, args in chunk])] = [item for item, _ in chunk]
         if not pending:
             return
         ready, rest = ray.wait(list(pending), num_returns=1, timeout=wait_s)
@@ -50,9 +68,17 @@ def stream(ray, remote, items: Iterable[tuple[Any, tuple]], limit: int,
             ready += extra
         batch = []
         for ref in ready:
-            item = pending.pop(ref)
+            chunk = pending.pop(ref)
             try:
-                batch.append((item, ray.get(ref), None))
-            except Exception as e:  # the task failed (after its retries): the study goes on
-                batch.append((item, None, e))
+                values = ray.get(ref)
+            except Exception as e:  # the whole task failed (after its retries)
+                batch += [(item, None, e) for item in chunk]
+                continue
+            for item, value in zip(chunk, values, strict=True):
+                if isinstance(value, BaseException):
+                    batch.append((item, None, value))
+                else:
+                    batch.append((item, value, None))
+                    if duration:
+                        seen, spent = seen + 1, spent + duration(value)
         yield batch

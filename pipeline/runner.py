@@ -277,10 +277,10 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
         progress.start()
         # a task whose worker or node dies is run again (the files it may have left are
         # rewritten whole: every file is renamed into place complete)
-        remote = ray.remote(max_retries=TASK_RETRIES, num_cpus=1)(worker.execute)
+        remote = ray.remote(max_retries=TASK_RETRIES, num_cpus=1)(worker.execute_many)
         limit = fanout.in_flight_limit(ray)
-        orders = ((spec, (study.order(spec, executor, workers_write),)) for spec in todo)
-        for batch in fanout.stream(ray, remote, orders, limit):
+        orders = ((spec, study.order(spec, executor, workers_write)) for spec in todo)
+        for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
             failed += study.land([(spec, value, None if error is None else _task_error(error))
                                   for spec, value, error in batch])
             for spec, _, _ in batch:

@@ -47,7 +47,7 @@ class Landed:
     """What comes back: digests and small rows, the tables only when the driver writes them."""
 
     digests: dict[str, str]
-    missions: pa.Table
+    missions: dict  # the one-row missions table as plain values (cheap to send back)
     provenance: dict  # PROVENANCE column -> value; the driver completes write/end if it writes
     tables: dict[str, pa.Table] | None
 
@@ -84,13 +84,30 @@ def execute(order: Order, run: Callable[[MissionSpec], dict] = run_mission) -> L
             "end_wall_s": computed, "plan_wall_s": plan_s,
             "fly_wall_s": max(computed - start - plan_s, 0.0), "write_wall_s": 0.0}
     if order.root is None:
-        return Landed(digests, tables["missions"], prov, tables)
+        return Landed(digests, tables["missions"].to_pylist()[0], prov, tables)
     root = Path(order.root)
     store.write_mission(root, order.spec.key, tables, order.fingerprint, order.inputs, digests)
     end = time.time()
     prov = {**prov, "end_wall_s": end, "write_wall_s": end - computed}
     store.write_provenance(root, order.spec.key, provenance_table(prov))
-    return Landed(digests, tables["missions"], prov, None)
+    return Landed(digests, tables["missions"].to_pylist()[0], prov, None)
+
+
+def execute_many(orders: list[Order]) -> list[Landed | Exception]:
+    """:func:`execute` for each order of one Ray task; a mission that raises gives its
+    exception in its place, and the others go on."""
+    out: list[Landed | Exception] = []
+    for order in orders:
+        try:
+            out.append(execute(order))
+        except Exception as e:
+            out.append(e)
+    return out
+
+
+def duration(landed: Landed) -> float:
+    """Seconds the mission took on its worker (start to files written)."""
+    return landed.provenance["end_wall_s"] - landed.provenance["start_wall_s"]
 
 
 def provenance_table(row: dict) -> pa.Table:
