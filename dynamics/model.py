@@ -1,4 +1,4 @@
-"""Newton-Euler model of Eq. 25 with ZYX Euler kinematics, and a fixed-step RK4 step.
+"""Newton-Euler model of Eq. 25 with ZYX Euler kinematics, and the fixed-step integrators.
 
 State X = [x, y, z, vx, vy, vz, phi, theta, psi, p, q, r] in SI, earth frame z up (z'' contains
 -g), ZYX Euler angles, (p, q, r) body rates.  Rotor speeds W[0..3] are algebraic and held over a
@@ -24,9 +24,9 @@ from .params import (
     Q_IY,
     Q_IZ,
     Q_JR,
-    Q_K1,
-    Q_K2,
-    Q_K3,
+    Q_K1_M,
+    Q_K2_M,
+    Q_K3_M,
     Q_K4,
     Q_K5,
     Q_K6,
@@ -35,15 +35,23 @@ from .params import (
 )
 
 N_STATE = 12
+RK4, RK2, EULER = range(3)  # the codes of params.INTEGRATORS
 
 
 @maybe_njit
 def deriv(X, W, P, out):
     """Eq. 25 (+ Eq. 26 for the inputs, + kinematics): writes dX/dt into ``out``."""
-    m, g = P[Q_M], P[Q_G]
-    ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]  # residual rotor speed omega_r
+    _deriv(X, u1, u2, u3, u4, wr, P, out)
+
+
+@maybe_njit
+def _deriv(X, u1, u2, u3, u4, wr, P, out):
+    """:func:`deriv` with the rotor forces and omega_r given: W is held over a step, so the
+    integrators compute them once per step rather than once per stage."""
+    m, g = P[Q_M], P[Q_G]
+    ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
     phi, theta, psi = X[6], X[7], X[8]
     p, q, r = X[9], X[10], X[11]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -53,9 +61,19 @@ def deriv(X, W, P, out):
     out[1] = X[4]
     out[2] = X[5]
     # third column of R = Rz(psi) Ry(theta) Rx(phi) times the collective thrust
-    out[3] = (cf * cp * st + sf * sp) * u1 / m - P[Q_K1] / m * X[3]
-    out[4] = (cf * sp * st - sf * cp) * u1 / m - P[Q_K2] / m * X[4]
-    out[5] = cf * ct * u1 / m - g - P[Q_K3] / m * X[5]
+    out[3] = (cf * cp * st + sf * sp) * u1 / m - P[Q_K1_M] * X[3]  # K1_M: kappa_1 / m
+    out[4] = (cf * sp * st - sf * cp) * u1 / m - P[Q_K2_M] * X[4]
+    out[5] = cf * ct * u1 / m - g - P[Q_K3_M] * X[5]
+    _euler_rates(P, sf, cf, st, ct, p, q, r, out)
+    out[9] = ((iy - iz) * q * r - jr * wr * q - P[Q_K4] * p + u2) / ix
+    out[10] = ((iz - ix) * p * r + jr * wr * p - P[Q_K5] * q + u3) / iy
+    out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
+
+
+@maybe_njit
+def _euler_rates(P, sf, cf, st, ct, p, q, r, out):
+    """The Euler-angle rates ``out[6:9]`` of the body rates (p, q, r) at the roll and pitch
+    whose sines and cosines are given (``zyx``), or (p, q, r) themselves (``small_angle``)."""
     if P[Q_SMALL_ANGLE] > 0.5:
         out[6] = p
         out[7] = q
@@ -69,9 +87,6 @@ def deriv(X, W, P, out):
         out[6] = p + qr * st / ct
         out[7] = q * cf - r * sf
         out[8] = qr / ct
-    out[9] = ((iy - iz) * q * r - jr * wr * q - P[Q_K4] * p + u2) / ix
-    out[10] = ((iz - ix) * p * r + jr * wr * p - P[Q_K5] * q + u3) / iy
-    out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
 
 
 @maybe_njit
@@ -79,16 +94,63 @@ def rk4_step(X, W, P, dt, work):
     """Advance X in place by one classic RK4 step of ``dt`` with W held; ``work`` is (5, 12)."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     n = X.shape[0]
-    deriv(X, W, P, k1)
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k1)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k1[i]
-    deriv(tmp, W, P, k2)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k2)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k2[i]
-    deriv(tmp, W, P, k3)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k3)
     for i in range(n):
         tmp[i] = X[i] + dt * k3[i]
-    deriv(tmp, W, P, k4)
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k4)
     h6 = dt / 6.0
     for i in range(n):
         X[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@maybe_njit
+def rk2_step(X, W, P, dt, work):
+    """Advance X in place by one explicit midpoint step (second order, two stages)."""
+    k, tmp = work[0], work[4]
+    n = X.shape[0]
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    for i in range(n):
+        tmp[i] = X[i] + 0.5 * dt * k[i]
+    _deriv(tmp, u1, u2, u3, u4, wr, P, k)
+    for i in range(n):
+        X[i] += dt * k[i]
+
+
+@maybe_njit
+def euler_step(X, W, P, dt, work):
+    """Advance X in place by one semi-implicit (symplectic) Euler step, first order and one
+    evaluation of Eq. 25: the velocities and body rates first, then the positions and the
+    angles with the new ones."""
+    k = work[0]
+    u1, u2, u3, u4 = forces_from_omega(W, P)
+    wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
+    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    for i in (3, 4, 5, 9, 10, 11):
+        X[i] += dt * k[i]
+    phi, theta = X[6], X[7]
+    _euler_rates(P, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), X[9],
+                 X[10], X[11], k)
+    for i in range(3):
+        X[i] += dt * X[3 + i]
+        X[6 + i] += dt * k[6 + i]
+
+
+@maybe_njit
+def integrate(scheme, X, W, P, dt, work):
+    """One step of the integrator ``scheme`` (RK4, RK2 or EULER)."""
+    if scheme == RK4:
+        rk4_step(X, W, P, dt, work)
+    elif scheme == RK2:
+        rk2_step(X, W, P, dt, work)
+    else:
+        euler_step(X, W, P, dt, work)

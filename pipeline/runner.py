@@ -44,6 +44,8 @@ from pipeline.signals import Interrupted, Interruptible, hard_deadline
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
 from pipeline.verify import check_mission, foreign
 from pipeline.worker import Landed, Order
+from planner.optimizers import REGISTRY, plugins
+from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
 
 LOCAL_RAY_ENV = {
@@ -339,6 +341,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "complete": complete,
         "versions": versions(),
         "git_commit": _git_commit(),
+        "plugins": plugins.records(cfg.algorithms, REGISTRY),  # spec, source hash (provenance)
         "files": dict(sorted(digests.items())),
         "content_sha256": content,
         **({"execution": execution} if execution else {}),
@@ -350,7 +353,7 @@ def study_inputs(cfg: StudyConfig, specs: list[MissionSpec]) -> dict:
     """Each mission's inputs and fingerprint (pipeline.fingerprint), from the current config,
     scenarios and code."""
     code = fingerprint.code()
-    protocols = {a: fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
+    protocols = {algorithm_id(a): fingerprint.protocol(cfg, a) for a in sorted(cfg.algorithms)}
     scenarios = {s.scenario.id: s.scenario.to_dict() for s in specs}
 
     def inputs_of(spec: MissionSpec) -> dict:

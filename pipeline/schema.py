@@ -279,7 +279,7 @@ def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
 # run table a NaN or an infinity is a failed computation: pipeline.tasks fails the mission
 # rather than store it, and verify reports it.
 MAY_BE_NAN = {"steps": frozenset({"closeness", "passed_s"}),
-              "convergence": frozenset({"igd_plus"})}  # IGD+ while nothing is feasible
+              "convergence": frozenset({"igd_plus"})}
 
 
 def nonfinite(name: str, table: pa.Table) -> list[str]:
