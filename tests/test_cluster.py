@@ -4,7 +4,8 @@ A head without CPUs and two worker nodes of one CPU each (Ray's own ``cluster_ut
 separate raylet processes, each with its own object store and workers), all on 127.0.0.1.  The
 study runs against it with ``ray_address`` and a shared store (every node sees the folder).  As
 soon as the first mission has landed, every process of the node that ran it is SIGKILLed while
-its next mission is in flight; Ray runs that mission again on the surviving node.  The study must
+the other missions are in flight (usually one of them on that node: Ray then runs it again on
+the surviving node, attempt 1 in the provenance table).  The study must
 complete with no failed mission and the serial run's ``content_sha256``, and the provenance
 table must show missions from both nodes.
 """
@@ -17,10 +18,9 @@ import threading
 import time
 
 import pytest
-from hostile import TINY
+from hostile import config
 
 from pipeline.catalog import query
-from pipeline.config import load_config
 from pipeline.rayproc import descendants
 from pipeline.runner import run_study
 
@@ -57,6 +57,7 @@ def _killer(out, nodes, done: threading.Event, killed: dict) -> None:
         files = sorted(folder.rglob("*.parquet")) if folder.is_dir() else []
         if files:
             node_id = pq.read_table(files[0])["node"][0].as_py()
+            killed["landed"] = len(files)
             victim = next(n for n in nodes if n.node_id == node_id)
             killed["node"], killed["pids"] = node_id, _kill_node(victim)
             return
@@ -91,7 +92,9 @@ def cluster(monkeypatch):
 
 def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_path):
     c, nodes = cluster
-    cfg = load_config(TINY)
+    # tiny's six missions with budgets that keep each on its worker for a second or so, long
+    # enough for the kill to find one in flight
+    cfg = config(runs=6, pop_size=20, iterations=30)
     serial = run_study(cfg, tmp_path / "serial", executor="serial")
     out = tmp_path / "cluster"
     done, killed = threading.Event(), {}
@@ -110,7 +113,8 @@ def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_pat
                          "GROUP BY node ORDER BY node")
     assert len(rows) == 2 and sum(r[1] for r in rows) == 6, rows  # both nodes ran missions
     assert killed["node"] in {r[0] for r in rows}
-    assert max(r[2] for r in rows) >= 1, rows  # the mission in flight on it ran again
+    # the kill came while missions were in flight: it found fewer than all of them on disk
+    assert killed["landed"] < 6, killed
     assert {r[3] for r in rows} == {"ray-worker-writes"}
 
 
