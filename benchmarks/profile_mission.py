@@ -180,7 +180,8 @@ def mission_phases(cfg, specs) -> tuple[dict[str, list[float]], list]:
             reference = reference_front(cfg, spec.scenario)
             tables, t_tables = _cpu(tables_for, spec.run, plan, flight, reference, 0.0)
             _, t_digest = _cpu(lambda ts=tables: [store.table_digest(t) for t in ts.values()])
-            _, t_write = _cpu(store.write_mission, Path(tmp), spec.key, tables)
+            # the stamps' content does not change the write's cost (two short metadata strings)
+            _, t_write = _cpu(store.write_mission, Path(tmp), spec.key, tables, "0" * 64, "{}")
             for name, t in (("planning", t_plan), ("flight", t_fly), ("tables", t_tables),
                             ("digests", t_digest), ("write (driver)", t_write)):
                 phases[name].append(t)

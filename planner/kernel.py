@@ -1,10 +1,12 @@
-"""Compiled evaluation of the per-waypoint problem for obstacles without acceleration.
+"""Compiled evaluation of the per-waypoint problem (swept and segment modes).
 
 The same quantities as :meth:`planner.problem.WaypointProblem.evaluate` (Eq. 1, the turning
 angle, the swept or segment constraint, Eq. 15), compiled so a population of 50 against 15
 spheres costs microseconds instead of the ~200 µs of the numpy path; the constraints run
-obstacle by obstacle over the whole population, in vector instructions.  ``tests/test_problem.py``
-checks it against the numpy path, which in turn is checked against brute-force sampling.
+obstacle by obstacle over the whole population, in vector instructions, and an accelerating
+obstacle's swept distance comes from the quartic of :mod:`planner.swept_kernel`.
+``tests/test_problem.py`` checks it against the numpy path, which in turn is checked against
+brute-force sampling.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from planner.swept_kernel import min_dist2_accelerating
 
 
 # error_model="numpy": a float division by zero gives inf or NaN instead of raising, so the
@@ -28,15 +32,19 @@ def _segment_min_dist2(r0x, r0y, r0z, wx, wy, wz):
 
 
 @njit(cache=True, error_model="numpy")
-def _leg_constraints(A, B, T0, T1, c0, v, safe, frozen, positive, gT, col0):
+def _leg_constraints(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0):
     """``gT[col0 + j, i] = (safe_j^2 - d_min^2) / safe_j^2`` for the leg ``A[:, i] -> B[:, i]``
     flown over ``[T0[i], T1[i]]`` against obstacle j; with ``positive``, ``max(0, g_j)``: g_j
     is positive exactly when ``d_min^2 < safe_j^2``, so only those need the division.
 
     Obstacle by obstacle, the legs in the inner loop: one stride-1 pass per obstacle that the
-    compiler turns into vector instructions.
+    compiler turns into vector instructions.  An obstacle that accelerates goes through
+    :func:`_accelerating_leg` instead.
     """
     for j in range(c0.shape[0]):
+        if a[j, 0] != 0.0 or a[j, 1] != 0.0 or a[j, 2] != 0.0:
+            _accelerating_leg(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0, j)
+            continue
         s2 = safe[j] * safe[j]
         for i in range(T0.shape[0]):
             t0 = T0[i]
@@ -54,6 +62,53 @@ def _leg_constraints(A, B, T0, T1, c0, v, safe, frozen, positive, gT, col0):
                 gT[col0 + j, i] = 0.0
             else:
                 gT[col0 + j, i] = (s2 - d2) / s2
+
+
+# A pair is cleared without the quartic when the linear part's minimum, less the most the
+# curvature can bring it closer, is this far (relative) outside the safe radius: far above the
+# rounding of either computation, so the quartic's own answer would have cleared it too.
+CLEAR_MARGIN = 1e-9
+
+
+@njit(cache=True, error_model="numpy")
+def _accelerating_leg(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0, j):
+    """:func:`_leg_constraints` for obstacle j, which accelerates: the swept distance over the
+    quartic of :func:`planner.swept_kernel.min_dist2_accelerating` (the segment mode freezes
+    the obstacle where it is at t_i, as the numpy path does).
+
+    With ``positive`` the quartic is skipped where it cannot matter: ``|r0 + w s + q s^2| >=
+    |r0 + w s| - |q|`` on ``[0, 1]``, so a leg whose straight-line bound clears ``safe_j`` by
+    :data:`CLEAR_MARGIN` has g_j <= 0 whatever the curvature.
+    """
+    s2 = safe[j] * safe[j]
+    clear = safe[j] * (1.0 + CLEAR_MARGIN)
+    for i in range(T0.shape[0]):
+        t0 = T0[i]
+        dt = T1[i] - t0
+        cx = c0[j, 0] + v[j, 0] * t0 + 0.5 * a[j, 0] * (t0 * t0)
+        cy = c0[j, 1] + v[j, 1] * t0 + 0.5 * a[j, 1] * (t0 * t0)
+        cz = c0[j, 2] + v[j, 2] * t0 + 0.5 * a[j, 2] * (t0 * t0)
+        r0x, r0y, r0z = A[0, i] - cx, A[1, i] - cy, A[2, i] - cz
+        wx, wy, wz = B[0, i] - A[0, i], B[1, i] - A[1, i], B[2, i] - A[2, i]
+        if frozen:
+            d2 = _segment_min_dist2(r0x, r0y, r0z, wx, wy, wz)
+        else:
+            # relative motion r(s) = r0 + w s + q s^2 over the leg, s = (t - t_i) / dt
+            wx -= (v[j, 0] + a[j, 0] * t0) * dt
+            wy -= (v[j, 1] + a[j, 1] * t0) * dt
+            wz -= (v[j, 2] + a[j, 2] * t0) * dt
+            dt2 = dt * dt
+            qx, qy, qz = -0.5 * a[j, 0] * dt2, -0.5 * a[j, 1] * dt2, -0.5 * a[j, 2] * dt2
+            if positive:
+                bound = math.sqrt(_segment_min_dist2(r0x, r0y, r0z, wx, wy, wz))
+                if bound - math.sqrt(qx * qx + qy * qy + qz * qz) > clear:
+                    gT[col0 + j, i] = 0.0
+                    continue
+            d2 = min_dist2_accelerating(r0x, r0y, r0z, wx, wy, wz, qx, qy, qz)
+        if positive and d2 >= s2:
+            gT[col0 + j, i] = 0.0
+        else:
+            gT[col0 + j, i] = (s2 - d2) / s2
 
 
 @njit(cache=True, error_model="numpy")
@@ -160,8 +215,8 @@ def _pairwise_sum(a, lo, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe, env_sine, env_speed,
-              mu, frozen, check_goal_leg, full):
+def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, env_sine,
+              env_speed, mu, frozen, check_goal_leg, full):
     """The per-waypoint problem for every row of ``U``: (P, t_next, f, g, phi, cv).
 
     ``full``: every array filled (cv left empty; :class:`planner.problem.Evaluation` derives
@@ -200,12 +255,12 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe, env_s
         if check_goal_leg:
             t_goal[i] = t_next[i] + leg2 / _leg_speed(gz, leg2, env_sine, env_speed)
     gT = np.empty((cols, n))
-    _leg_constraints(start, P, t0, t_next, c0, v, safe, frozen, not full, gT, 0)
+    _leg_constraints(start, P, t0, t_next, c0, v, a, safe, frozen, not full, gT, 0)
     if check_goal_leg:
         G = np.empty((3, n))
         for i in range(n):
             G[0, i], G[1, i], G[2, i] = goal[0], goal[1], goal[2]
-        _leg_constraints(P, G, t_next, t_goal, c0, v, safe, frozen, not full, gT, m)
+        _leg_constraints(P, G, t_next, t_goal, c0, v, a, safe, frozen, not full, gT, m)
     pen = np.zeros(n)
     for j in range(cols):  # obstacle by obstacle: each candidate's sum in the order of j
         for i in range(n):
@@ -224,22 +279,22 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe, env_s
 
 
 @njit(cache=True)
-def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe,
+def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe,
                        env_sine, env_speed, mu, frozen, check_goal_leg):
     """Return (points (n,3), t_next (n,), f (n,2), g (n,c), phi (n,2)) for unit-box ``U``;
     leg speeds (km/s) come from the envelope ``env_speed`` over climb sines ``env_sine``."""
     P, t_next, f, g, phi, _ = _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v,
-                                        safe, env_sine, env_speed, mu, frozen, check_goal_leg,
+                                        a, safe, env_sine, env_speed, mu, frozen, check_goal_leg,
                                         True)
     return P, t_next, f, g, phi
 
 
 @njit(cache=True)
-def objectives(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, safe, env_sine,
+def objectives(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, env_sine,
                env_speed, mu, frozen, check_goal_leg):
     """What an optimizer sees of unit-box ``U``: phi (n, 2) and the total violation (n,), the
     same bits as :func:`evaluate_waypoints`' phi and ``np.maximum(g, 0).sum(axis=1)``."""
     _, _, _, _, phi, cv = _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v,
-                                    safe, env_sine, env_speed, mu, frozen, check_goal_leg,
+                                    a, safe, env_sine, env_speed, mu, frozen, check_goal_leg,
                                     False)
     return phi, cv

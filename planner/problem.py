@@ -126,8 +126,8 @@ class WaypointProblem:
     def evaluate(self, U: np.ndarray) -> Evaluation:
         """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``.
 
-        Uses the compiled kernel when it applies (swept or segment mode, no acceleration), else
-        the numpy path; the two agree to rounding (tests/test_problem.py).
+        Uses the compiled kernel when it applies (swept or segment mode), else the numpy path
+        (the printed constraint); the two agree to rounding (tests/test_problem.py).
         """
         args = self._kernel_args
         if args is None:
@@ -138,12 +138,13 @@ class WaypointProblem:
     @cached_property
     def _kernel_args(self) -> tuple | None:
         sc, w = self.scenario, self.scenario.world
-        if w.constraint == "paper" or np.any(sc.accel_kmps2):
+        if w.constraint == "paper":
             return None
         lo, hi = sc.box_km()
         return (lo, hi, float(self.x_next_km), np.asarray(self.current_km, dtype=np.float64),
                 np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
-                sc.center_km, sc.velocity_kmps, sc.radius_km + w.margin_km,
+                sc.center_km, sc.velocity_kmps, np.asarray(sc.accel_kmps2, dtype=np.float64),
+                sc.radius_km + w.margin_km,
                 self.speeds.sine, self.speeds.speed_mps * KM_PER_M, w.penalty_mu,
                 w.constraint == "segment", self.check_goal_leg)
 

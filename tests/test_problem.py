@@ -1,23 +1,40 @@
 """The per-waypoint problem: Eq. 1, the turning angle, g, Eq. 15, and kernel == numpy path."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from planner.problem import WaypointProblem
 from planner.world import find_scenario
 
+# s5 moves uniformly; dyn3d-medium-02 has accelerating spheres (gently: a few metres of
+# curvature a leg); "s5-accel" is s5 with strong accelerations on all but its first sphere
+# (hundreds of metres a leg, quartics with two minima), for the kernel's quartic path
+SCENARIOS = ["s5", "dyn3d-medium-02", "s5-accel"]
+
+
+def scenario(sid, **world):
+    if sid != "s5-accel":
+        return find_scenario(sid, world)
+    sc = find_scenario("s5", world)
+    a = np.random.default_rng(11).uniform(-2e-4, 2e-4, sc.center_km.shape)  # km/s^2
+    a[0] = 0.0
+    return replace(sc, accel_kmps2=a)
+
 
 def problem(sid="s5", constraint="swept", t_s=0.0, goal_leg=False, **world):
-    sc = find_scenario(sid, {"constraint": constraint, **world})
+    sc = scenario(sid, constraint=constraint, **world)
     x = sc.waypoint_x()
     return WaypointProblem(sc, np.array(sc.start_km), sc.initial_heading(),
                            float(x[1]), t_s, check_goal_leg=goal_leg)
 
 
+@pytest.mark.parametrize("sid", SCENARIOS)
 @pytest.mark.parametrize("constraint", ["swept", "segment", "paper"])
 @pytest.mark.parametrize("goal_leg", [False, True])
-def test_kernel_matches_numpy_path(constraint, goal_leg):
-    pb = problem(constraint=constraint, t_s=123.0, goal_leg=goal_leg)
+def test_kernel_matches_numpy_path(sid, constraint, goal_leg):
+    pb = problem(sid, constraint=constraint, t_s=123.0, goal_leg=goal_leg)
     U = np.random.default_rng(0).uniform(-0.2, 1.2, (64, 2))  # some outside the box
     a, b = pb.evaluate(U), pb.evaluate_numpy(U)
     lo, hi = pb.scenario.box_km()
@@ -78,12 +95,14 @@ def test_the_optimizer_sees_phi_and_the_total_violation(constraint):
     assert ev.feasible.any() and not ev.feasible.all()
 
 
-@pytest.mark.parametrize("constraint", ["swept", "paper"])
+@pytest.mark.parametrize("sid", SCENARIOS)
+@pytest.mark.parametrize("constraint", ["swept", "segment", "paper"])
 @pytest.mark.parametrize("goal_leg", [False, True])
-def test_the_optimizer_view_is_evaluate_to_the_bit(constraint, goal_leg):
-    """``problem(U)`` computes only phi and cv in the kernel; they are the bits of
-    :meth:`evaluate`'s phi and ``violation`` (numpy's max(0, g) and row sum)."""
-    pb = problem(constraint=constraint, t_s=40.0, goal_leg=goal_leg)
+def test_the_optimizer_view_is_evaluate_to_the_bit(sid, constraint, goal_leg):
+    """``problem(U)`` computes only phi and cv in the kernel (and skips an accelerating
+    sphere's quartic where a bound clears it); they are the bits of :meth:`evaluate`'s phi and
+    ``violation`` (numpy's max(0, g) and row sum)."""
+    pb = problem(sid, constraint=constraint, t_s=40.0, goal_leg=goal_leg)
     U = np.random.default_rng(3).uniform(-0.1, 1.1, (257, 2))
     ev = pb.evaluate(U)
     phi, cv = pb(U)
