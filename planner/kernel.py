@@ -292,9 +292,14 @@ def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a,
 @njit(cache=True)
 def objectives(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, env_sine,
                env_speed, mu, frozen, check_goal_leg):
-    """What an optimizer sees of unit-box ``U``: phi (n, 2) and the total violation (n,), the
-    same bits as :func:`evaluate_waypoints`' phi and ``np.maximum(g, 0).sum(axis=1)``."""
+    """What an optimizer sees of unit-box ``U``: phi (n, 2), the total violation (n,), the
+    same bits as :func:`evaluate_waypoints`' phi and ``np.maximum(g, 0).sum(axis=1)``, and
+    whether every one of them is finite (checked here, where it costs a pass over values in
+    cache rather than numpy calls)."""
     _, _, _, _, phi, cv = _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v,
                                     a, safe, env_sine, env_speed, mu, frozen, check_goal_leg,
                                     False)
-    return phi, cv
+    total = 0.0  # a sum is finite exactly when every term is
+    for i in range(cv.shape[0]):
+        total += phi[i, 0] + phi[i, 1] + cv[i]
+    return phi, cv, math.isfinite(total)

@@ -180,14 +180,15 @@ class WaypointProblem:
         if args is None:
             ev = self.evaluate_numpy(U)
             phi, violation = ev.phi, ev.violation
+            # A sum is non-finite when any term is, and costs less than an elementwise test.
+            finite = np.isfinite(phi.sum() + violation.sum())
         else:
             if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
                 U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
-            phi, violation = objectives(U, *args)
+            phi, violation, finite = objectives(U, *args)
         # A NaN or infinite objective or constraint would reach the optimizers' compiled
         # kernels (grid indices, niche counts), which cannot handle it: fail the mission here.
-        # A sum is non-finite when any term is, and costs less than an elementwise test.
-        if not np.isfinite(phi.sum() + violation.sum()):
+        if not finite:
             bad = int(np.count_nonzero(~(np.isfinite(phi).all(axis=-1)
                                          & np.isfinite(violation))))
             raise FloatingPointError(f"{bad} of {len(phi)} candidates have a NaN or infinite "

@@ -120,10 +120,17 @@ def test_a_non_finite_objective_never_reaches_an_optimizer(monkeypatch):
                               x_next_km=float(sc.waypoint_x()[1]), t_s=0.0)
     phi, violation = problem(np.full((4, 2), 0.5))
     assert np.isfinite(phi).all() and np.isfinite(violation).all()
+    # the kernel's own finiteness flag: a NaN position makes every candidate's legs NaN
+    broken = WaypointProblem(sc, np.array([np.nan, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
+                             x_next_km=float(sc.waypoint_x()[1]), t_s=0.0)
+    assert broken._kernel_args is not None
+    with pytest.raises(FloatingPointError, match="2 of 2 candidates have a NaN or infinite "
+                                                 "objective or constraint at t = 0 s"):
+        broken(np.zeros((2, 2)))
     import planner.problem
 
     monkeypatch.setattr(planner.problem, "objectives", lambda U, *args: (
-        np.array([[1.0, np.nan], [1.0, 2.0]]), np.zeros(2)))
+        np.array([[1.0, np.nan], [1.0, 2.0]]), np.zeros(2), False))
     with pytest.raises(FloatingPointError, match="1 of 2 candidates have a NaN or infinite "
                                                  "objective or constraint at t = 0 s"):
         problem(np.zeros((2, 2)))
