@@ -41,11 +41,14 @@ def first_step_front(scenario: Scenario, envelope: SpeedEnvelope | None = None,
     lo, hi = np.zeros(2), np.ones(2)
     fronts = []
     for _ in range(2):
-        ev = problem.evaluate(_grid(lo, hi, resolution))
-        feasible = ev.feasible
+        grid = _grid(lo, hi, resolution)
+        # the optimizer's view: feasible exactly where the total violation is 0, and there
+        # phi is f (no penalty); it spares the exact g of every infeasible point
+        phi, cv = problem(grid)
+        feasible = cv == 0.0
         if not feasible.any():
             break
-        U, F = problem.to_unit(ev.points_km[feasible]), ev.f[feasible]
+        U, F = problem.to_unit(problem.to_physical(grid[feasible])), phi[feasible]
         keep = nondominated_mask(F, "first")
         fronts.append(F[keep])
         cell = (hi - lo) / (resolution - 1)
