@@ -39,10 +39,12 @@ def _leg_constraints(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0):
 
     Obstacle by obstacle, the legs in the inner loop: one stride-1 pass per obstacle that the
     compiler turns into vector instructions.  An obstacle that accelerates goes through
-    :func:`_accelerating_leg` instead.
+    :func:`_accelerating_leg` instead; ``a`` is None when none does, and numba then compiles
+    this function without that branch (it prunes a test of an argument typed None), which
+    keeps the uniform loop's vector code as fast as without acceleration support.
     """
     for j in range(c0.shape[0]):
-        if a[j, 0] != 0.0 or a[j, 1] != 0.0 or a[j, 2] != 0.0:
+        if a is not None and (a[j, 0] != 0.0 or a[j, 1] != 0.0 or a[j, 2] != 0.0):
             _accelerating_leg(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0, j)
             continue
         s2 = safe[j] * safe[j]

@@ -141,10 +141,12 @@ class WaypointProblem:
         if w.constraint == "paper":
             return None
         lo, hi = sc.box_km()
+        # None when no sphere accelerates: the kernel's build without the quartic, whose
+        # uniform loop stays as fast as before (planner.kernel._leg_constraints)
+        accel = np.asarray(sc.accel_kmps2, dtype=np.float64) if np.any(sc.accel_kmps2) else None
         return (lo, hi, float(self.x_next_km), np.asarray(self.current_km, dtype=np.float64),
                 np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
-                sc.center_km, sc.velocity_kmps, np.asarray(sc.accel_kmps2, dtype=np.float64),
-                sc.radius_km + w.margin_km,
+                sc.center_km, sc.velocity_kmps, accel, sc.radius_km + w.margin_km,
                 self.speeds.sine, self.speeds.speed_mps * KM_PER_M, w.penalty_mu,
                 w.constraint == "segment", self.check_goal_leg)
 
