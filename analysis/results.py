@@ -17,17 +17,18 @@ The pieces, one job each:
   agreement     the cells of Tables 3-10 where we and the paper disagree
   replay        every mission as the HTML report's viewer replays it
   convergence   the convergence curves, when the store has them
+  benchmark     the benchmark over instances, when the study is one
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import duckdb
 import pandas as pd
 
-from analysis import figures
+from analysis import benchmark, figures
 from analysis.agreement import Agreement, agreement
 from analysis.claims import paper_claims
 from analysis.convergence import Convergence, convergence
@@ -79,6 +80,8 @@ class Results:
     cd: dict[str, CdDiagram]  # by criterion, those with a Friedman result
     replay: Replay  # every mission, for the HTML report's viewer
     convergence: Convergence | None  # None until a store has a `convergence` view
+    # the benchmark over instances (analysis/benchmark.py); None unless the study is one
+    benchmark: benchmark.BenchmarkResults | None = None
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
@@ -108,9 +111,11 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     tests = all_criterion_tests(analyses, levels)
     found = findings(q, analyses, levels, claims, inv.partial)
     agreed = {t.name: agreement(t) for t in tables}
+    bench = benchmark.compute(missions)
     watch.lap("statistics")
     drawn = (painter or figures.Painter()).start(
-        _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames))
+        _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames)
+        + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []))
     try:
         rp = replay(con, scenarios)
         curves = convergence(con)
@@ -118,8 +123,11 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     finally:
         figs = drawn()
     watch.lap("figures")
+    if bench is not None:
+        bench = replace(bench, figures=[f for f in figs if benchmark.is_figure(f)])
+        figs = [f for f in figs if not benchmark.is_figure(f)]
     return Results(failures, analyses, tests, tables, skipped, found, figs, not scenarios,
-                   q["outcomes"], agreed, q["runs"], q["front_runs"], cd, rp, curves)
+                   q["outcomes"], agreed, q["runs"], q["front_runs"], cd, rp, curves, bench)
 
 
 def _figure_jobs(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],

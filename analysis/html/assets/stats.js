@@ -65,7 +65,8 @@
     for (const d of list) {
       const fig = QM.el("figure", { class: "cd" });
       fig.innerHTML = cdDiagram(d);
-      fig.append(QM.el("figcaption", {}, `${d.title}: mean ranks over the scenarios ` +
+      fig.append(QM.el("figcaption", {}, `${d.title}: mean ranks over the ` +
+        `${d.blocks || "scenarios"} ` +
         "(1 = best); a bar joins algorithms the Nemenyi test does not separate."));
       root.append(fig);
     }
@@ -108,5 +109,6 @@
 
   QM.drawStats = (stats) => Promise.all([
     boxes(QM.$("boxes"), stats.boxes), cds(QM.$("cd"), stats.cd),
+    QM.$("benchmark-cd") && cds(QM.$("benchmark-cd"), stats.benchmarkCd || []),
     convergence(QM.$("convergence"), stats.convergence)]);
 })();
