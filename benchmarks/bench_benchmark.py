@@ -15,8 +15,8 @@ Subset mode runs, as `make benchmark` does (Ray, 2 workers), a study of the benc
 protocol on k instances per tier whose spheres accelerate and k whose spheres do not, evenly
 spaced through the tier's difficulty order, into its own store (results/benchmark-subset-k,
 resumed like `run`; `python -m pipeline report` it for the subset's report).  The two kinds
-cost very differently (the compiled constraint kernel covers only uniform motion,
-planner/problem.py), so the estimate splits the CPU time between them in proportion to their
+can cost differently (they did by a factor of 20 while the compiled constraint kernel covered
+uniform motion only), so the estimate splits the CPU time between them in proportion to their
 missions' measured planning and flight wall time and weighs each by its share of the suite.
 
 Full mode runs the whole benchmark into --out (results/benchmark), the store `make benchmark`
