@@ -126,8 +126,8 @@ class WaypointProblem:
     def evaluate(self, U: np.ndarray) -> Evaluation:
         """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``.
 
-        Uses the compiled kernel when it applies (swept or segment mode, no acceleration), else
-        the numpy path; the two agree to rounding (tests/test_problem.py).
+        Uses the compiled kernel when it applies (swept or segment mode), else the numpy path
+        (the printed constraint); the two agree to rounding (tests/test_problem.py).
         """
         args = self._kernel_args
         if args is None:
@@ -138,12 +138,15 @@ class WaypointProblem:
     @cached_property
     def _kernel_args(self) -> tuple | None:
         sc, w = self.scenario, self.scenario.world
-        if w.constraint == "paper" or np.any(sc.accel_kmps2):
+        if w.constraint == "paper":
             return None
         lo, hi = sc.box_km()
+        # None when no sphere accelerates: the kernel's build without the quartic, whose
+        # uniform loop stays as fast as before (planner.kernel._leg_constraints)
+        accel = np.asarray(sc.accel_kmps2, dtype=np.float64) if np.any(sc.accel_kmps2) else None
         return (lo, hi, float(self.x_next_km), np.asarray(self.current_km, dtype=np.float64),
                 np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
-                sc.center_km, sc.velocity_kmps, sc.radius_km + w.margin_km,
+                sc.center_km, sc.velocity_kmps, accel, sc.radius_km + w.margin_km,
                 self.speeds.sine, self.speeds.speed_mps * KM_PER_M, w.penalty_mu,
                 w.constraint == "segment", self.check_goal_leg)
 
@@ -179,14 +182,15 @@ class WaypointProblem:
         if args is None:
             ev = self.evaluate_numpy(U)
             phi, violation = ev.phi, ev.violation
+            # A sum is non-finite when any term is, and costs less than an elementwise test.
+            finite = np.isfinite(phi.sum() + violation.sum())
         else:
             if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
                 U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
-            phi, violation = objectives(U, *args)
+            phi, violation, finite = objectives(U, *args)
         # A NaN or infinite objective or constraint would reach the optimizers' compiled
         # kernels (grid indices, niche counts), which cannot handle it: fail the mission here.
-        # A sum is non-finite when any term is, and costs less than an elementwise test.
-        if not np.isfinite(phi.sum() + violation.sum()):
+        if not finite:
             bad = int(np.count_nonzero(~(np.isfinite(phi).all(axis=-1)
                                          & np.isfinite(violation))))
             raise FloatingPointError(f"{bad} of {len(phi)} candidates have a NaN or infinite "
