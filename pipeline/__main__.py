@@ -11,8 +11,11 @@ import signal
 _held: list[int] = []
 _previous = {s: signal.signal(s, lambda signum, frame: _held.append(signum))
              for s in (signal.SIGINT, signal.SIGTERM)}
+import pipeline.signals  # noqa: E402
 from pipeline.cli import _interrupted, main  # noqa: E402  (after the handlers, on purpose)
 from pipeline.signals import RECEIVED, Interrupted  # noqa: E402
+
+pipeline.signals.HARD_EXIT = True  # the command line may end itself at a hard deadline
 
 
 def _stop(signum, frame):

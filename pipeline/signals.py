@@ -17,7 +17,10 @@ import threading
 from contextlib import contextmanager
 
 HANDLED = (signal.SIGINT, signal.SIGTERM)
-RECEIVED: list[int] = []  # every SIGINT / SIGTERM handled in this process, in order
+RECEIVED: list[int] = []
+# Whether hard_deadline may end the process (os._exit): only the command line sets it
+# (pipeline/__main__.py); run_study called from Python waits instead of killing its caller.
+HARD_EXIT = False  # every SIGINT / SIGTERM handled in this process, in order
 
 
 def interrupt_of(e: BaseException) -> Interrupted | None:
@@ -102,8 +105,8 @@ def hard_deadline(seconds: float, what: str, message: str):
     import sys
     import time
 
-    if threading.current_thread() is not threading.main_thread():
-        yield
+    if not HARD_EXIT or threading.current_thread() is not threading.main_thread():
+        yield  # a library caller (a test, a notebook) is never ended by os._exit
         return
     r, w = socket.socketpair()
     r.setblocking(False)

@@ -111,7 +111,8 @@ def test_an_unreachable_ray_address_fails_fast_with_one_line(tmp_path):
 def test_a_call_blocked_in_c_has_a_hard_deadline_and_hears_sigterm():
     """ray.init waiting on something that is not a Ray cluster blocks in C code, where no
     Python signal handler runs: the deadline ends it with one line, SIGTERM too."""
-    code = ("import ctypes, signal\nfrom pipeline.signals import hard_deadline\n"
+    code = ("import ctypes, signal\nimport pipeline.signals\nfrom pipeline.signals import "
+            "hard_deadline\npipeline.signals.HARD_EXIT = True  # as python -m pipeline sets\n"
             "signal.signal(signal.SIGTERM, lambda *a: None)  # as python -m pipeline has\n"
             "print('ready', flush=True)\n"
             "with hard_deadline({t}, 'waiting in C', 'nothing answered within {t} s'):\n"
