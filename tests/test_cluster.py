@@ -90,6 +90,9 @@ def cluster(monkeypatch):
                 pass
 
 
+STUDY_LIMIT_S = 600  # about 30 s on a quiet 2-core machine
+
+
 def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_path):
     c, nodes = cluster
     # tiny's six missions with budgets that keep each on its worker for a second or so, long
@@ -100,9 +103,16 @@ def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_pat
     done, killed = threading.Event(), {}
     thread = threading.Thread(target=_killer, args=(out, nodes, done, killed), daemon=True)
     thread.start()
+    def too_long(signum, frame):  # a study that hangs fails the test instead of the suite
+        raise TimeoutError(f"the cluster study took over {STUDY_LIMIT_S} s")
+
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(STUDY_LIMIT_S)
     try:
         summary = run_study(cfg, out, ray_address=c.address, shared_store=True)
     finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
         done.set()
         thread.join(10)
     assert killed, "no node was killed: the study ended before its first mission was seen"
