@@ -33,11 +33,10 @@ import pandas as pd
 
 from analysis import figures, paper
 from analysis import stats as st
+from analysis.benchmark import magnitude  # Vargha & Delaney's A12 bands, one definition
 
 COLUMNS = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
            "path_length_km", "straight_line_km", "flown_min_clearance_km", "planning_wall_s")
-# Vargha & Delaney (2000): |A12 - 0.5| below 0.06 negligible, 0.14 small, 0.21 medium
-A12_BOUNDS = ((0.06, "negligible"), (0.14, "small"), (0.21, "medium"))
 
 
 @dataclass(frozen=True)
@@ -54,11 +53,6 @@ CRITERIA = (
     Criterion("clearance", "flown minimum clearance", True, "km"),
     Criterion("planning", "planning time", False, "s (wall clock)"),
 )
-
-
-def magnitude(a12: float) -> str:
-    d = abs(a12 - 0.5)
-    return next((name for bound, name in A12_BOUNDS if d < bound), "large")
 
 
 def block_values(missions: pd.DataFrame, algorithms: list[str]) -> dict[str, pd.DataFrame]:
