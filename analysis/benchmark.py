@@ -57,13 +57,16 @@ class Criterion:
     key: str
     label: str
     higher_better: bool
+    unit: str = ""
 
 
 CRITERIA = (
-    Criterion("success", "success rate", True),
-    Criterion("path_ratio", "path length over the straight line", False),
-    Criterion("clearance", "flown minimum clearance", True),
+    Criterion("success", "success rate", True, "share of runs"),
+    Criterion("path_ratio", "path length over the straight line", False, "ratio"),
+    Criterion("clearance", "flown minimum clearance", True, "km"),
 )
+# wall clock on the machine that ran the store: a criterion only where every store shares it
+PLANNING = Criterion("planning", "planning time", False, "s (wall clock)")
 
 
 def tier_of(scenario: str) -> str | None:
@@ -100,59 +103,85 @@ def magnitude(a12: float) -> str:
 # ------------------------------------------------------------------------------ per tier
 
 
+def outcome_row(g: pd.DataFrame) -> dict:
+    """One group of missions (with a ``ratio`` column) summed up: missions, successes,
+    collisions, the path ratio over the successful missions, clearance, planning time."""
+    ok = g[g["success"]]
+    return {
+        "instances": g["scenario"].nunique(), "missions": len(g),
+        "successes": int(g["success"].sum()),
+        "success_rate": float(g["success"].mean()) if len(g) else float("nan"),
+        "collisions": int((g["collisions_flown"] > 0).sum()),
+        "not_reached": int((~g["reached_goal"]).sum()),
+        "path_ratio_mean": float(ok["ratio"].mean()) if len(ok) else float("nan"),
+        "path_ratio_median": float(ok["ratio"].median()) if len(ok) else float("nan"),
+        "clearance_mean_km": float(g["flown_min_clearance_km"].mean()),
+        "clearance_min_km": float(g["flown_min_clearance_km"].min()),
+        "planning_mean_s": float(g["planning_wall_s"].mean()),
+    }
+
+
+def with_ratio(missions: pd.DataFrame) -> pd.DataFrame:
+    return missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
+
+
 def tier_summary(missions: pd.DataFrame) -> pd.DataFrame:
-    """Per tier (and over all instances) and algorithm: missions, successes, collisions, the
-    path ratio over the successful missions, clearance, planning time."""
-    m = missions.assign(tier=[tier_of(s) or "other" for s in missions["scenario"]],
-                        ratio=missions["path_length_km"] / missions["straight_line_km"])
+    """Per tier (and over all instances) and algorithm: :func:`outcome_row`."""
+    m = with_ratio(missions).assign(tier=[tier_of(s) or "other" for s in missions["scenario"]])
     rows = []
     for tier in [*tiers(m["scenario"]), OVERALL]:
         sub = m if tier == OVERALL else m[m["tier"] == tier]
         for a in paper.ordered(sub["algorithm"]):
-            g = sub[sub["algorithm"] == a]
-            ok = g[g["success"]]
-            rows.append({
-                "tier": tier, "algorithm": a, "instances": g["scenario"].nunique(),
-                "missions": len(g), "successes": int(g["success"].sum()),
-                "success_rate": float(g["success"].mean()),
-                "collisions": int((g["collisions_flown"] > 0).sum()),
-                "not_reached": int((~g["reached_goal"]).sum()),
-                "path_ratio_mean": float(ok["ratio"].mean()) if len(ok) else float("nan"),
-                "path_ratio_median": float(ok["ratio"].median()) if len(ok) else float("nan"),
-                "clearance_mean_km": float(g["flown_min_clearance_km"].mean()),
-                "clearance_min_km": float(g["flown_min_clearance_km"].min()),
-                "planning_mean_s": float(g["planning_wall_s"].mean()),
-            })
+            rows.append({"tier": tier, "algorithm": a,
+                         **outcome_row(sub[sub["algorithm"] == a])})
     return pd.DataFrame(rows)
 
 
 # ------------------------------------------------------------------------------ blocks
 
 
-def block_values(missions: pd.DataFrame) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
+def block_values(missions: pd.DataFrame, criteria=CRITERIA,
+                 algorithms: list[str] | None = None
+                 ) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
     """Per criterion, the instances x algorithms table of per-instance means (NaN for a
-    path-ratio cell without a successful run), and which cells hold any mission at all."""
-    m = missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
+    path-ratio cell without a successful run), and which cells hold any mission at all.
+    Columns in ``algorithms`` order (default: the paper's)."""
+    m = with_ratio(missions)
     g = m.groupby(["scenario", "algorithm"])
-    cells = pd.DataFrame({
-        "success": g["success"].mean().astype(float),
-        "path_ratio": m[m["success"]].groupby(["scenario", "algorithm"])["ratio"].mean(),
-        "clearance": g["flown_min_clearance_km"].mean(),
-    }).reindex(g.size().index)
-    algs = paper.ordered(m["algorithm"])
+    means = {
+        "success": lambda: g["success"].mean().astype(float),
+        "path_ratio": lambda: m[m["success"]].groupby(["scenario", "algorithm"])["ratio"].mean(),
+        "clearance": lambda: g["flown_min_clearance_km"].mean(),
+        "planning": lambda: g["planning_wall_s"].mean(),
+    }
+    cells = pd.DataFrame({c.key: means[c.key]() for c in criteria}).reindex(g.size().index)
+    algs = list(algorithms) if algorithms is not None else paper.ordered(m["algorithm"])
     flown = g.size().unstack("algorithm").reindex(columns=algs).notna()
     return ({c.key: cells[c.key].unstack("algorithm").reindex(index=flown.index, columns=algs)
-             for c in CRITERIA}, flown)
+             for c in criteria}, flown)
 
 
-def ranked_last(table: pd.DataFrame) -> tuple[np.ndarray, int]:
-    """The path-ratio table with every cell lacking a success set to one value worse than
-    every finite cell (lower is better), and how many cells that was."""
-    X = table.to_numpy(dtype=float)
+def ranked_last(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """A path-ratio table (lower is better) with every cell lacking a success set to one value
+    worse than every finite cell, and how many cells that was."""
+    X = np.asarray(X, dtype=float)
     missing = np.isnan(X)
     finite = X[~missing]
     worst = 2.0 * finite.max() - finite.min() + 1.0 if finite.size else 1.0
     return np.where(missing, worst, X), int(missing.sum())
+
+
+def tested_blocks(c: Criterion, table: pd.DataFrame, flown: pd.DataFrame
+                ) -> tuple[pd.DataFrame, tuple[str, ...], np.ndarray, int]:
+    """The blocks a criterion is tested on (every algorithm flew there, and for a criterion
+    other than path ratio every value is known), the blocks left out, the values as "lower is
+    better" with cells lacking a success ranked last (:func:`ranked_last`), and how many."""
+    keep = flown.all(axis=1).to_numpy().copy()
+    if c.key != "path_ratio":  # a value the store lacks (NULL clearance) drops its instance
+        keep &= table.notna().all(axis=1).to_numpy()
+    sub = table.loc[keep]
+    X, n_last = ranked_last(sub) if c.key == "path_ratio" else (sub.to_numpy(dtype=float), 0)
+    return sub, tuple(table.index[~keep]), (-X if c.higher_better else X), n_last
 
 
 def rank_biserial(d: np.ndarray) -> float:
@@ -210,17 +239,11 @@ def criterion_tests(c: Criterion, table: pd.DataFrame, flown: pd.DataFrame,
     lack some); a path-ratio cell without a successful run is ranked last (:func:`ranked_last`).
     """
     algs = list(table.columns)
-    keep = flown.all(axis=1).to_numpy().copy()
-    if c.key != "path_ratio":  # a value the store lacks (NULL clearance) drops its instance
-        keep &= table.notna().all(axis=1).to_numpy()
-    sub = table.loc[keep]
-    dropped = tuple(table.index[~keep])
+    sub, dropped, Y, n_last = tested_blocks(c, table, flown)
     if len(sub) < 2 or len(algs) < 2:
         return CriterionTests(c, tuple(sub.index), dropped, 0, None, {}, float("nan"), (),
                               reason=f"too few to test: {len(sub)} instances and {len(algs)} "
                               "algorithms")
-    X, n_last = ranked_last(sub) if c.key == "path_ratio" else (sub.to_numpy(dtype=float), 0)
-    Y = -X if c.higher_better else X  # the tests rank lower as better
     fr = st.friedman(Y, alpha)
     p, p_holm = st.wilcoxon_holm(Y, alpha)
     pairs = []
@@ -251,21 +274,26 @@ class Verdict:
     note: str  # why it is "no difference shown" when the test rejects
 
 
+def outcome(p_holm: float, a12: float, better: int, worse: int,
+            alpha: float = paper.ALPHA) -> tuple[str, str]:
+    """"better" / "worse" only when the Holm-adjusted test rejects at alpha and A12 (the chance
+    that A is better) shows at least a small effect in the direction of the blocks won; else
+    "no difference shown", with the reason when the test rejected."""
+    if p_holm >= alpha:
+        return "no difference shown", ""
+    if magnitude(a12) == "negligible":
+        return "no difference shown", "the test rejects but the effect is negligible"
+    if (a12 > 0.5) != (better > worse):
+        return "no difference shown", "the test and the effect size disagree"
+    return ("better" if a12 > 0.5 else "worse"), ""
+
+
 def verdict(t: CriterionTests, proposed: str, peer: str, alpha: float = paper.ALPHA) -> Verdict:
     """Better or worse only when the Holm-adjusted Wilcoxon rejects and A12 agrees with at
     least a small effect; otherwise no difference shown (which is not a proof of equality)."""
     pt = t.pair(proposed, peer)
-    effect = magnitude(pt.a12)
-    note = ""
-    if pt.p_holm >= alpha:
-        outcome = "no difference shown"
-    elif effect == "negligible":
-        outcome, note = "no difference shown", "the test rejects but the effect is negligible"
-    elif (pt.a12 > 0.5) == (pt.better > pt.worse):
-        outcome = "better" if pt.a12 > 0.5 else "worse"
-    else:
-        outcome, note = "no difference shown", "the test and the effect size disagree"
-    return Verdict(peer, t.criterion.key, outcome, pt.p_holm, pt.a12, effect, note)
+    result, note = outcome(pt.p_holm, pt.a12, pt.better, pt.worse, alpha)
+    return Verdict(peer, t.criterion.key, result, pt.p_holm, pt.a12, magnitude(pt.a12), note)
 
 
 # ------------------------------------------------------------------------------ all of it

@@ -33,51 +33,20 @@ import pandas as pd
 
 from analysis import figures, paper
 from analysis import stats as st
-from analysis.benchmark import magnitude  # Vargha & Delaney's A12 bands, one definition
-
-COLUMNS = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
-           "path_length_km", "straight_line_km", "flown_min_clearance_km", "planning_wall_s")
-
-
-@dataclass(frozen=True)
-class Criterion:
-    key: str
-    label: str
-    higher_better: bool
-    unit: str
-
-
-CRITERIA = (
-    Criterion("success", "success rate", True, "share of runs"),
-    Criterion("path_ratio", "path length over the straight line", False, "ratio"),
-    Criterion("clearance", "flown minimum clearance", True, "km"),
-    Criterion("planning", "planning time", False, "s (wall clock)"),
+from analysis.benchmark import (  # one definition of the criteria, cells and verdict rule
+    COLUMNS,
+    CRITERIA,
+    PLANNING,
+    Criterion,
+    block_values,
+    magnitude,
+    outcome,
+    outcome_row,
+    tested_blocks,
+    with_ratio,
 )
 
-
-def block_values(missions: pd.DataFrame, algorithms: list[str]) -> dict[str, pd.DataFrame]:
-    """Per criterion, the blocks x algorithms table of per-block means (NaN: a path-ratio cell
-    without a successful run, or an algorithm without a mission on the block)."""
-    m = missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
-    g = m.groupby(["scenario", "algorithm"])
-    cells = pd.DataFrame({
-        "success": g["success"].mean().astype(float),
-        "path_ratio": m[m["success"]].groupby(["scenario", "algorithm"])["ratio"].mean(),
-        "clearance": g["flown_min_clearance_km"].mean(),
-        "planning": g["planning_wall_s"].mean(),
-    }).reindex(g.size().index)
-    blocks = sorted(m["scenario"].unique())
-    return {c.key: cells[c.key].unstack("algorithm").reindex(index=blocks, columns=algorithms)
-            for c in CRITERIA}
-
-
-def ranked_last(X: np.ndarray) -> tuple[np.ndarray, int]:
-    """X (lower is better) with every NaN cell set to one value worse than every finite cell,
-    and how many cells that was: a path ratio without a success ranks last, tied."""
-    missing = np.isnan(X)
-    finite = X[~missing]
-    worst = 2.0 * finite.max() - finite.min() + 1.0 if finite.size else 1.0
-    return np.where(missing, worst, X), int(missing.sum())
+CRITERIA = (*CRITERIA, PLANNING)
 
 
 @dataclass(frozen=True)
@@ -113,34 +82,19 @@ class CriterionComparison:
     reason: str = ""
 
 
-def _outcome(p_holm: float, a12: float, better: int, worse: int,
-             alpha: float) -> tuple[str, str]:
-    effect = magnitude(a12)
-    if p_holm >= alpha:
-        return "no difference shown", ""
-    if effect == "negligible":
-        return "no difference shown", "the test rejects but the effect is negligible"
-    if (a12 > 0.5) != (better > worse):
-        return "no difference shown", "the test and the effect size disagree"
-    return ("better" if a12 > 0.5 else "worse"), ""
-
-
 def compare_criterion(c: Criterion, table: pd.DataFrame, new: list[str], reference: list[str],
-                      alpha: float = paper.ALPHA) -> CriterionComparison:
-    """Friedman, Nemenyi CD and the Holm-adjusted Wilcoxon tests of new against reference."""
+                      alpha: float = paper.ALPHA, flown: pd.DataFrame | None = None
+                      ) -> CriterionComparison:
+    """Friedman, Nemenyi CD and the Holm-adjusted Wilcoxon tests of new against reference;
+    ``flown`` (default: every cell) says which block x algorithm cells hold a mission."""
     algs = list(table.columns)
-    flown = table.notna() if c.key != "path_ratio" else None
-    keep = (flown.all(axis=1) if flown is not None else
-            pd.Series(True, index=table.index)).to_numpy()
-    sub = table.loc[keep]
-    dropped = tuple(table.index[~keep])
+    if flown is None:
+        flown = pd.DataFrame(True, index=table.index, columns=table.columns)
+    sub, dropped, Y, n_last = tested_blocks(c, table, flown)
     if len(sub) < 2 or len(algs) < 2:
         return CriterionComparison(c, table, tuple(sub.index), dropped, 0, None, {},
                                    float("nan"), (), f"too few to test: {len(sub)} blocks and "
                                    f"{len(algs)} algorithms")
-    X = sub.to_numpy(dtype=float)
-    Y = -X if c.higher_better else X  # the tests rank lower as better
-    Y, n_last = ranked_last(Y) if c.key == "path_ratio" else (Y, 0)
     fr = st.friedman(Y, alpha)
     pairs = [(a, b) for a in new for b in reference]
     raw = []
@@ -153,32 +107,18 @@ def compare_criterion(c: Criterion, table: pd.DataFrame, new: list[str], referen
         ya, yb = Y[:, algs.index(a)], Y[:, algs.index(b)]
         a12 = st.vargha_delaney_a12(yb, ya)  # P(a lower than b): a better
         better, worse = int(np.sum(ya < yb)), int(np.sum(ya > yb))
-        outcome, note = _outcome(float(ph), a12, better, worse, alpha)
-        versus.append(Versus(a, b, float(p), float(ph), a12, better, worse, outcome, note))
+        result, note = outcome(float(ph), a12, better, worse, alpha)
+        versus.append(Versus(a, b, float(p), float(ph), a12, better, worse, result, note))
     ranks = dict(zip(algs, map(float, fr.mean_ranks), strict=True))
     return CriterionComparison(c, table, tuple(sub.index), dropped, n_last, fr, ranks,
                                st.nemenyi_cd(len(algs), len(sub), alpha), tuple(versus))
 
 
 def summary(missions: pd.DataFrame, algorithms: list[str]) -> pd.DataFrame:
-    """Per algorithm over every block: missions, successes, collisions, the path ratio over
-    the successful missions, clearance, planning time."""
-    m = missions.assign(ratio=missions["path_length_km"] / missions["straight_line_km"])
-    rows = []
-    for a in algorithms:
-        g = m[m["algorithm"] == a]
-        ok = g[g["success"]]
-        rows.append({
-            "algorithm": a, "blocks": g["scenario"].nunique(), "missions": len(g),
-            "success_rate": float(g["success"].mean()) if len(g) else float("nan"),
-            "collisions": int((g["collisions_flown"] > 0).sum()),
-            "not_reached": int((~g["reached_goal"]).sum()),
-            "path_ratio_mean": float(ok["ratio"].mean()) if len(ok) else float("nan"),
-            "clearance_mean_km": float(g["flown_min_clearance_km"].mean()),
-            "clearance_min_km": float(g["flown_min_clearance_km"].min()),
-            "planning_mean_s": float(g["planning_wall_s"].mean()),
-        })
-    return pd.DataFrame(rows)
+    """Per algorithm over every block: analysis.benchmark.outcome_row."""
+    m = with_ratio(missions)
+    return pd.DataFrame([{"algorithm": a, **outcome_row(m[m["algorithm"] == a])}
+                         for a in algorithms])
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,8 +146,8 @@ def compute(missions: pd.DataFrame, new: list[str], reference: list[str],
     m["reached_goal"] = m["reached_goal"].astype(bool)
     reference = [a for a in paper.ordered(reference) if a not in new]
     algorithms = [*new, *reference]
-    tables = block_values(m, algorithms)
-    criteria = {c.key: compare_criterion(c, tables[c.key], list(new), reference, alpha)
+    tables, flown = block_values(m, CRITERIA, algorithms)
+    criteria = {c.key: compare_criterion(c, tables[c.key], list(new), reference, alpha, flown)
                 for c in CRITERIA}
     per_block = pd.concat([summary(g, algorithms).assign(scenario=s)
                            for s, g in m.groupby("scenario")], ignore_index=True)

@@ -61,13 +61,18 @@ def friedman_lines(t: CriterionTests) -> list[str]:
              f"{r.iman_davenport:.2f} on ({df1}, {df2}) df ({p_fmt(r.iman_davenport_p)}); "
              f"Kendall W = {r.kendall_w:.3f}.",
              f"- Mean ranks (1 = best): {ranks}; Nemenyi CD = {t.cd:.3f}."]
-    if t.ranked_last:
-        lines.append(f"- {t.ranked_last} instance x algorithm cells had no successful run and "
-                     "are ranked last on their instance.")
-    if t.dropped:
-        lines.append(f"- Left out (some algorithm flew no mission there): "
-                     f"{', '.join(t.dropped)}.")
-    return lines
+    return lines + [f"- {line}" for line in block_notes(t.ranked_last, t.dropped, "instance")]
+
+
+def block_notes(ranked_last: int, dropped: tuple[str, ...], block: str) -> list[str]:
+    """What the tests did with cells lacking a success and with blocks left out."""
+    notes = []
+    if ranked_last:
+        notes.append(f"{ranked_last} {block} x algorithm cell(s) had no successful run and "
+                     f"are ranked last on their {block}.")
+    if dropped:
+        notes.append(f"Left out (some algorithm has no value there): {', '.join(dropped)}.")
+    return notes
 
 
 def pairs_table(t: CriterionTests) -> str:

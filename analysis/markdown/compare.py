@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from analysis import paper
 from analysis.compare import Comparison, CriterionComparison
 from analysis.formatting import fmt, p_fmt
+from analysis.markdown.benchmark import block_notes
 from analysis.markdown.cells import md_table, quote
 
 
@@ -84,12 +85,7 @@ def criterion_lines(t: CriterionComparison, alpha: float) -> list[str]:
                  f"{p_fmt(fr.p_value)}; Iman-Davenport F = {fmt(fr.iman_davenport)}, "
                  f"{p_fmt(fr.iman_davenport_p)}; "
                  f"Nemenyi CD = {fmt(t.cd)} (alpha = {alpha:g}).")
-    if t.ranked_last:
-        lines.append(f"{t.ranked_last} cell(s) without a successful run ranked last on their "
-                     "block.")
-    if t.dropped:
-        lines.append(f"Blocks left out (an algorithm has no value there): "
-                     f"{', '.join(t.dropped)}.")
+    lines += block_notes(t.ranked_last, t.dropped, "block")
     lines += ["", md_table(["algorithm", "mean rank"],
                            [[name(a), fmt(r)] for a, r in sorted(t.mean_ranks.items(),
                                                                   key=lambda x: x[1])]), ""]
