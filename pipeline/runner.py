@@ -231,7 +231,16 @@ def check_ray_address(address: str) -> None:
                           f"{RAY_CONNECT_TIMEOUT_S:g} s ({reason})") from None
 
 
+LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+
 def _ray_init(address: str | None, workers: int):
+    host = (address or "").removeprefix("ray://").rpartition(":")[0]
+    if host in LOOPBACK:
+        # Ray replaces a loopback address by the machine's own IP unless this is set before it
+        # is imported, and a cluster started on 127.0.0.1 listens on loopback only: ray.init
+        # would wait for a GCS at an address nothing serves.
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     import ray
 
     where = "remote" if address else "local"

@@ -93,8 +93,6 @@ def cluster(monkeypatch):
 STUDY_LIMIT_S = 600  # about 30 s on a quiet 2-core machine
 
 
-@pytest.mark.skip(reason="hangs in ray.init(address=...) since the last merges (open in issue "
-                         "14); it passed on its own branch")
 def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_path):
     c, nodes = cluster
     # tiny's six missions with budgets that keep each on its worker for a second or so, long
