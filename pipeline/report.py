@@ -102,24 +102,24 @@ class Built:
         return self.path.with_name("report.html")
 
 
-@locked("report")  # one writer per study (pipeline.lock)
-def _execution(root: Path, tmp: Path) -> str:
-    """The execution section (analysis.execution): timeline figure and utilisation, from the
-    provenance table; empty for a store without one."""
+def _execution(root: Path, tmp: Path) -> tuple[list[str], Path] | None:
+    """The execution section (analysis.execution): its Markdown lines and the timeline figure,
+    from the provenance table; None for a store without one."""
     if not store.complete_missions(root):
-        return ""
+        return None
     con = connect(root)
     try:
         p = execution.read(con)
     finally:
         con.close()
     if p is None:
-        return ""
+        return None
     ex = execution.summarize(p)
     figure = execution.plot_timeline(p, ex, tmp / "figures" / "execution_timeline.png")
-    return "\n" + "\n".join(execution.execution_md(ex, figure.name))
+    return execution.execution_md(ex, figure.name), figure
 
 
+@locked("report")  # one writer per study (pipeline.lock)
 def build_report(root: Path, gif_frames: int = 0) -> Built:
     """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
     gif_frames > 0 also draws the animation with that many frames.
@@ -158,10 +158,11 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
             t.data.to_csv(tables / f"{t.name}.csv", index=False)
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
-    (tmp / "report.md").write_text(report_md(inv, res, clean) + _execution(root, tmp),
-                                   encoding="utf-8")
+    ran = _execution(root, tmp)
+    (tmp / "report.md").write_text(report_md(inv, res, clean)
+                                   + ("\n" + "\n".join(ran[0]) if ran else ""), encoding="utf-8")
     watch.lap("markdown")
-    (tmp / "report.html").write_text(report_html(inv, res, clean), encoding="utf-8")
+    (tmp / "report.html").write_text(report_html(inv, res, clean, ran), encoding="utf-8")
     watch.lap("html")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)

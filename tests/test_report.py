@@ -27,7 +27,7 @@ from analysis.queries import SQL_DIR, run_sql
 from analysis.tables import scenario_ranks
 from analysis.verdict import widest_paper_gap
 from pipeline import store
-from pipeline.catalog import connect
+from pipeline.catalog import connect, query
 from pipeline.config import load_config
 from pipeline.report import build_report, read_inventory
 from pipeline.runner import run_study
@@ -172,6 +172,20 @@ def test_report_builds_tables_figures_and_the_verdict(built, study):
                 assert im.n_frames == FRAMES
     # The errata are listed, and the paper's own statistics recomputed.
     assert text.count("\n10. ") == 1 and "F_F = 27.2500 (printed 27.25)" in text
+
+
+def test_both_reports_show_how_the_store_ran_from_its_provenance(built, study):
+    """The execution section's mission count and workers are the provenance table's, in
+    report.md and in report.html, whose timeline is a PNG inside the page."""
+    _, rows = query(study, "SELECT count(*), count(DISTINCT worker_pid) FROM provenance")
+    missions, workers = rows[0]
+    text = built.read_text()
+    page = built.with_name("report.html").read_text()
+    said = f"{missions} missions on {workers} worker processes"
+    assert "## Execution" in text and said in text
+    assert 'id="execution"' in page and said in page
+    section = page[page.index('id="execution"'):]
+    assert 'src="data:image/png;base64,' in section and "figures/" not in section
 
 
 def test_paper_values_sit_beside_ours(built):

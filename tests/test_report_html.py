@@ -76,7 +76,8 @@ def store_query(study: Path, sql: str) -> list[tuple]:
 
 def test_page_is_self_contained(html):
     text = html.read_text(encoding="utf-8")
-    assert not re.search(r"<(script|img|iframe)[^>]*\ssrc=", text)
+    # nothing fetched: an image is a data URI (the execution timeline), never a file or URL
+    assert not re.search(r"<(script|img|iframe)[^>]*\ssrc=(?!\"data:image/png;base64,)", text)
     assert not re.search(r"<link[^>]*\shref=", text)
     assert "default-src 'none'" in text  # the page's CSP refuses every request
     assert "plotly.js v" in text  # the bundle is inside, not fetched

@@ -3,18 +3,10 @@ critical-difference diagrams inside the file (one offline page, no charts librar
 
 from __future__ import annotations
 
-import base64
-
 from analysis.compare import Comparison
-from analysis.html.markup import blocks, esc, tag
+from analysis.html.markup import blocks, esc, figure, tag
 from analysis.html.page import fill
 from analysis.markdown.compare import Source, compare_sections, name
-
-
-def _figure(path, caption: str) -> str:
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return tag("figure", f'<img alt="{esc(caption)}" src="data:image/png;base64,{data}">'
-               + tag("figcaption", esc(caption)))
 
 
 def compare_html(cmp: Comparison, sources: list[Source], protocol: dict) -> str:
@@ -27,5 +19,5 @@ def compare_html(cmp: Comparison, sources: list[Source], protocol: dict) -> str:
     body += [tag("section", tag("h2", esc(h)) + blocks(lines), id=i) for i, h, lines in sections]
     if cmp.figures:
         body.append(tag("section", tag("h2", "5. Critical-difference diagrams")
-                        + "".join(_figure(f.path, f.caption) for f in cmp.figures), id="cd"))
+                        + "".join(figure(f.path, f.caption) for f in cmp.figures), id="cd"))
     return fill(title, "\n".join(body), {}, charts=False)

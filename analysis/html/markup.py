@@ -7,11 +7,13 @@ analysis.claims) with at most **bold**, `code` and Markdown pipe tables in them;
 
 from __future__ import annotations
 
+import base64
 import html
 import json
 import math
 import re
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 from analysis.formatting import fmt
 
@@ -39,6 +41,13 @@ def tag(name: str, body: str = "", **attrs) -> str:
     a = "".join(f' {k.rstrip("_").replace("_", "-")}="{esc(v)}"' for k, v in attrs.items()
                 if v is not None)
     return f"<{name}{a}>{body}</{name}>"
+
+
+def figure(path: Path, caption: str) -> str:
+    """A PNG inside the page (a data URI: the page stays one offline file), with its caption."""
+    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    return tag("figure", f'<img alt="{esc(caption)}" src="data:image/png;base64,{data}">'
+               + tag("figcaption", esc(caption)))
 
 
 def sort_value(v) -> str | None:

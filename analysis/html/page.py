@@ -12,7 +12,7 @@ from analysis import paper
 from analysis.clean_study import CleanComparison
 from analysis.errata import ERRATA, paper_checks
 from analysis.html import statistics, viewer
-from analysis.html.markup import blocks, esc, json_script, row, table, tag
+from analysis.html.markup import blocks, esc, figure, json_script, row, table, tag
 from analysis.html.tables import section as table_section
 from analysis.inventory import Inventory
 from analysis.markdown import benchmark as md_benchmark
@@ -102,7 +102,17 @@ def _viewer(res: Results) -> str:
             + viewer.missions_table(rp))
 
 
-def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | None) -> str:
+def _execution(ran: tuple[list[str], Path] | None) -> str:
+    """How the store was run (analysis.execution's lines, the timeline inside the page)."""
+    lines, timeline = ran
+    words = [x for x in lines[1:] if not x.startswith(("![", "**Execution timeline"))]
+    return _section("execution", "Execution", blocks(words) + figure(
+        timeline, "Execution timeline: each bar one mission on the worker that ran it "
+        "(wall clock, never hashed)"))
+
+
+def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | None,
+          ran: tuple[list[str], Path] | None = None) -> str:
     name = (inv.manifest or {}).get("study", inv.root.name)
     head = tag("header", tag("h1", f"Study report: {esc(name)}")
                + blocks(quote(status_lines(inv))))
@@ -112,7 +122,8 @@ def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | No
             ["No complete mission in the store: no table or figure could be built."]) + store)
     nav = ("verdict:What the study finds", "store:The store", "tables:Tables 3-10",
            "statistics:Statistics", "missions:Mission viewer", "errata:Errata",
-           "method:Method") + (("benchmark:Benchmark",) if res.benchmark is not None else ())
+           "method:Method") + (("benchmark:Benchmark",) if res.benchmark is not None else ()) \
+        + (("execution:Execution",) if ran else ())
     links = "".join(tag("a", esc(t), href=f"#{i}") for i, t in (x.split(":") for x in nav))
     if res.benchmark is not None:  # the pointer report.md puts above its findings
         head += blocks(quote([md_benchmark.pointer(res.benchmark, md_benchmark.SECTION)]))
@@ -134,6 +145,8 @@ def _body(inv: Inventory, res: Results | None, clean: CleanComparison | str | No
     if res.benchmark is not None:
         parts.append(_section("benchmark", f"{md_benchmark.SECTION}. {md_benchmark.TITLE}",
                               _benchmark(res)))
+    if ran:
+        parts.append(_execution(ran))
     return "\n".join(parts)
 
 
@@ -146,11 +159,12 @@ def _data(res: Results | None) -> dict:
     return out
 
 
-def report_html(inv: Inventory, res: Results | None,
-                clean: CleanComparison | str | None) -> str:
-    """The whole page; the same store gives the same bytes (no clock, no random ids)."""
+def report_html(inv: Inventory, res: Results | None, clean: CleanComparison | str | None,
+                ran: tuple[list[str], Path] | None = None) -> str:
+    """The whole page; the same store gives the same bytes (no clock, no random ids: the
+    execution section, ``ran``, shows the store's own provenance)."""
     name = (inv.manifest or {}).get("study", inv.root.name)
-    return fill(f"Study report: {name}", _body(inv, res, clean), _data(res))
+    return fill(f"Study report: {name}", _body(inv, res, clean, ran), _data(res))
 
 
 def fill(title: str, body: str, data: dict, charts: bool = True) -> str:
