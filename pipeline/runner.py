@@ -173,8 +173,9 @@ class _Study:
                 if not (self.root / rel).is_file():
                     self.digests.pop(rel, None)
             raise
-        for spec, _ in landed:
-            _failure_path(self.root, spec).unlink(missing_ok=True)
+        if landed and (self.root / "failed").is_dir():  # an earlier failure now landed
+            for spec, _ in landed:
+                _failure_path(self.root, spec).unlink(missing_ok=True)
         return failed
 
     def _write(self, spec: MissionSpec, result: Landed, group: store.Group) -> None:

@@ -93,9 +93,14 @@ def pid_alive(pid: int) -> bool:
     return True
 
 
+def relative_path(table: str, scenario: str, algorithm: str, run: int) -> str:
+    """A run file's path relative to the study folder, as the manifest keys it (a plain string:
+    the driver books every mission's files, and pathlib costs it more than the rest)."""
+    return f"tables/{table}/scenario={scenario}/algorithm={algorithm}/run={run:03d}.parquet"
+
+
 def mission_path(root: Path, table: str, scenario: str, algorithm: str, run: int) -> Path:
-    return (Path(root) / "tables" / table / f"scenario={scenario}" / f"algorithm={algorithm}"
-            / f"run={run:03d}.parquet")
+    return Path(root) / relative_path(table, scenario, algorithm, run)
 
 
 def column_encodings(schema: pa.Schema) -> dict[str, str]:
@@ -235,12 +240,12 @@ def write_provenance(root: Path, key: MissionKey, table: pa.Table,
 
 def relative_paths(root: Path, key: tuple[str, str, int]) -> dict[str, str]:
     """Table name -> the file's path relative to the study folder (the manifest's keys)."""
-    return {t: mission_path(root, t, *key).relative_to(root).as_posix() for t in RUN_TABLES}
+    return {t: relative_path(t, *key) for t in RUN_TABLES}
 
 
 def provenance_path(root: Path, key: MissionKey) -> str:
     """The mission's provenance file, relative to the study folder."""
-    return mission_path(root, PROVENANCE, *key).relative_to(root).as_posix()
+    return relative_path(PROVENANCE, *key)
 
 
 def is_complete(root: Path, key: MissionKey) -> bool:

@@ -32,7 +32,7 @@ from planner.world import Scenario
 
 # missions last: its file marks a mission complete
 RUN_TABLES = ("steps", "fronts", "convergence", "trajectories", "missions")
-FAULT_ENV = "QUADMVO_FAULT_DIE_ONCE"  # test hook: path of a marker; the first attempt dies
+FAULT_ENV = "QUADMVO_FAULT_DIE_ONCE"  # test hook: path of a marker; a Ray worker's first task dies
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,9 @@ def mission_specs(cfg: StudyConfig,
             for a in sorted(map(algorithm_id, cfg.algorithms)) for r in range(cfg.runs)]
 
 
-def _maybe_die() -> None:
+def maybe_die() -> None:
+    """The test hook of FAULT_ENV; called by the Ray task only (pipeline.worker.execute_many),
+    never in the driver, whose warm-up flies missions too."""
     marker = os.environ.get(FAULT_ENV)
     if marker and not os.path.exists(marker):
         with open(marker, "w") as fh:
@@ -127,7 +129,6 @@ def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
     A NaN or infinite objective, constraint or flown state fails the mission (NonFiniteError
     naming the columns) instead of being stored as a result.
     """
-    _maybe_die()
     plan = plan_for(spec)
     t0 = time.perf_counter()
     flight = fly_plan(spec.config, plan)

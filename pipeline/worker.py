@@ -22,7 +22,7 @@ import numpy as np
 import pyarrow as pa
 
 from pipeline import fingerprint, schema, store
-from pipeline.tasks import MissionSpec, run_mission
+from pipeline.tasks import MissionSpec, maybe_die, run_mission
 
 
 class OtherCode(RuntimeError):
@@ -96,6 +96,7 @@ def execute(order: Order, run: Callable[[MissionSpec], dict] = run_mission) -> L
 def execute_many(orders: list[Order]) -> list[Landed | Exception]:
     """:func:`execute` for each order of one Ray task; a mission that raises gives its
     exception in its place, and the others go on."""
+    maybe_die()
     out: list[Landed | Exception] = []
     for order in orders:
         try:
