@@ -15,7 +15,7 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install browser test lint study smoke report sql bench verify clean index sweep benchmark
+.PHONY: install browser test lint study smoke report sql bench verify clean index sweep benchmark archives
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -73,6 +73,13 @@ sweep: $(STAMP)
 benchmark: $(STAMP)
 	$(PY) -m pipeline run configs/benchmark.toml --out results/benchmark
 	$(PY) -m pipeline report results/benchmark
+
+# Reference archives for a release: the paper study and the benchmark, one file each
+# (results/paper.zip, results/benchmark.zip; `archive` prints each file's sha256 to publish).
+# Run `make study` and `make benchmark` first.
+archives: $(STAMP)
+	$(PY) -m pipeline archive results/paper
+	$(PY) -m pipeline archive results/benchmark
 
 sql: $(STAMP)
 	@test -n "$(Q)" || { echo 'usage: make sql Q="SELECT ..." [STUDY=results/paper]'; exit 2; }
