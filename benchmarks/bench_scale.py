@@ -12,8 +12,10 @@ key) by a discrete-event model of pipeline.fanout on N workers:
 * a worker's first mission carries its start-up (imports, kernels from the cache): the excess
   of each worker's first mission over its algorithm's median, averaged, is charged to every
   simulated worker once instead;
-* the fixed cost (Ray start and stop, warm-up, fingerprints, manifest, catalog) is the
-  measured run's wall time minus its missions' wall time (the manifest's ``execution``).
+* the fixed cost (Ray start and stop, fingerprints, manifest, catalog) is the measured run's
+  wall time minus its missions' wall time (the manifest's ``execution``), less the kernels'
+  compilation when the run found the cache cold (``compile_wall_s``, a cost of the code, paid
+  once, not of the worker count): each run's own compilation is added back when it is checked.
 
 It prints the predicted wall time and efficiency (T1 / (N x TN)) for N = 1, 2, 8, 64, 512 and,
 for each further study folder given with ``--check`` (the same study run with another number of
@@ -75,7 +77,8 @@ def measured(root: Path) -> dict:
     return {"durations": durations, "gap_s": float(np.median(gaps)) if gaps else 0.0,
             "startup_s": startup,
             "wall_s": ex.get("wall_s"), "missions_wall_s": ex.get("missions_wall_s"),
-            "workers": ex.get("workers"), "fixed_s": (ex["wall_s"] - ex["missions_wall_s"])
+            "workers": ex.get("workers"), "compile_s": ex.get("compile_wall_s", 0.0),
+            "fixed_s": (ex["wall_s"] - ex["missions_wall_s"] - ex.get("compile_wall_s", 0.0))
             if "wall_s" in ex else 0.0}
 
 
@@ -127,7 +130,8 @@ def main() -> int:
                    if m["wall_s"] else "")
     print(f"{args.store}: {len(d)} missions, {d.sum():.1f} worker-seconds (mean {d.mean():.3f}"
           f" s, max {d.max():.2f} s), worker start-up {m['startup_s']:.1f} s, dispatch gap "
-          f"{1000 * m['gap_s']:.1f} ms, fixed cost {m['fixed_s']:.1f} s, driver "
+          f"{1000 * m['gap_s']:.1f} ms, fixed cost {m['fixed_s']:.1f} s (compilation "
+          f"{m['compile_s']:.1f} s left out), driver "
           f"{args.driver_ms:.2f} ms per result{measured_on}")
     print("| workers | predicted wall s | missions s | efficiency |")
     print("|---|---|---|---|")
@@ -144,7 +148,7 @@ def main() -> int:
             print(f"{other}: no execution record in its manifest")
             continue
         wall = simulate(d, int(o["workers"]), args.driver_ms / 1000, m["gap_s"],
-                        m["startup_s"]) + m["fixed_s"]
+                        m["startup_s"]) + m["fixed_s"] + o["compile_s"]
         err = (wall - o["wall_s"]) / o["wall_s"]
         worst = max(worst, abs(err))
         print(f"check {other} ({o['workers']} workers): measured {o['wall_s']:.1f} s, "

@@ -80,6 +80,7 @@ class Progress:
         self.total, self.done, self.stream = total, 0, stream
         self.t0 = time.perf_counter()
         self.t_last = self.t0
+        self.compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.last_print = -1.0
 
@@ -272,6 +273,7 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
     seconds = warm.warm(todo[0].config)  # once here, not once in every worker at the same time
+    progress.compile_s = seconds
     if seconds:
         print(f"compiled the numba kernels in {seconds:.1f} s; workers load them from the "
               "cache", file=progress.stream)
@@ -508,7 +510,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                     "executor": executor, "workers": workers, "ray_address": ray_address,
                     "shared_store": shared_store, "missions_run": len(todo),
                     "wall_s": time.perf_counter() - t0,  # this run's, not the study's
-                    "missions_wall_s": progress.t_last - progress.t0})
+                    "missions_wall_s": progress.t_last - progress.t0,
+                    "compile_wall_s": progress.compile_s})  # 0 with a warm kernel cache
                 build_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
