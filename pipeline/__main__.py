@@ -9,8 +9,8 @@ inside an import (or numpy's misleading "bad install" message).
 import signal
 
 _held: list[int] = []
-_previous = {s: signal.signal(s, lambda signum, frame: _held.append(signum))
-             for s in (signal.SIGINT, signal.SIGTERM)}
+for _s in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_s, lambda signum, frame: _held.append(signum))
 import pipeline.signals  # noqa: E402
 from pipeline.cli import _interrupted, main  # noqa: E402  (after the handlers, on purpose)
 from pipeline.signals import RECEIVED, Interrupted  # noqa: E402
@@ -23,8 +23,11 @@ def _stop(signum, frame):
     raise Interrupted(signum)
 
 
-signal.signal(signal.SIGINT, _previous[signal.SIGINT])
-signal.signal(signal.SIGTERM, _stop)  # every command stops on SIGTERM as on Ctrl-C
+# Both signals are recorded (RECEIVED) as well as raised: DuckDB, running a statement on the
+# main thread, can take the KeyboardInterrupt in and carry on, and the sql command's wait then
+# still sees the signal (pipeline.sqlguard); every command stops on SIGTERM as on Ctrl-C.
+signal.signal(signal.SIGINT, _stop)
+signal.signal(signal.SIGTERM, _stop)
 if _held:
     raise SystemExit(_interrupted(Interrupted(_held[0])))
 raise SystemExit(main())

@@ -173,6 +173,7 @@ def _sql(args: argparse.Namespace) -> int:
     from pipeline import sqlguard
     from pipeline.archive import study_folder
     from pipeline.catalog import connect, format_table
+    from pipeline.signals import RECEIVED
 
     opts = _options(SqlOptions, args)
     stmt = sqlguard.statement(args.query)  # refused before the study is even opened
@@ -182,7 +183,8 @@ def _sql(args: argparse.Namespace) -> int:
                           "run CONFIG --out DIR` first")
     con = connect(root)
     try:
-        res = sqlguard.run(con, stmt, opts.max_rows, opts.timeout)
+        res = sqlguard.run(con, stmt, opts.max_rows, opts.timeout,
+                           lambda: RECEIVED[-1] if RECEIVED else None)
     finally:
         con.close()
     print(format_table(res.columns, res.rows, opts.max_rows, res.more))

@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import duckdb
 
 from configmodel import ConfigError, first_line
+from pipeline.signals import Interrupted
 
 ALLOWED = (duckdb.StatementType.SELECT,)
 
@@ -50,9 +52,12 @@ def statement(sql: str) -> duckdb.Statement:
 
 
 def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
-        timeout_s: float | None = None) -> Result:
+        timeout_s: float | None = None,
+        signalled: Callable[[], int | None] = lambda: None) -> Result:
     """Execute ``stmt`` and fetch up to ``max_rows`` rows; a timeout, an interrupt or a DuckDB
-    error is one ConfigError line (a KeyboardInterrupt stays one, after the query stopped)."""
+    error is one ConfigError line (a KeyboardInterrupt stays one, after the query stopped).
+    ``signalled()`` names a signal the process received, if any: the wait stops on it even when
+    the KeyboardInterrupt it raised was taken in by DuckDB before the query started."""
     out: dict[str, object] = {}
     # The worker says it is done with an Event: Python 3.11's Thread.join, interrupted by
     # Ctrl-C, can mark a running thread as stopped, and the connection would close under it.
@@ -74,6 +79,8 @@ def run(con: duckdb.DuckDBPyConnection, stmt: duckdb.Statement, max_rows: int,
     try:
         worker.start()
         while not finished.is_set():
+            if (signum := signalled()) is not None:
+                raise Interrupted(signum)
             left = None if timeout_s is None else timeout_s - (time.monotonic() - start)
             if left is not None and left <= 0:
                 raise ConfigError(f"sql: stopped after {timeout_s:g} s (--timeout)")

@@ -100,6 +100,24 @@ def test_ctrl_c_or_sigterm_during_a_query_is_one_line(study, signum, code, name)
         assert (proc.returncode, err.strip()) == (code, f"interrupted by {name}")
 
 
+def test_a_signal_duckdb_took_in_still_stops_the_query():
+    """A Ctrl-C that DuckDB swallowed while the catalog was built (the process recorded it,
+    no exception came back) stops the query the moment the wait sees it."""
+    import duckdb
+
+    from pipeline.signals import Interrupted
+
+    con = duckdb.connect()
+    stmt = sqlguard.statement("SELECT count(*) FROM range(100000000000) t(i) WHERE i % 7 = 3")
+    t0 = time.monotonic()
+    with pytest.raises(Interrupted) as stopped:
+        sqlguard.run(con, stmt, 10, None,
+                     lambda: signal.SIGINT if time.monotonic() - t0 > 0.3 else None)
+    assert stopped.value.signum == signal.SIGINT and time.monotonic() - t0 < 10
+    assert con.execute("SELECT 42").fetchone() == (42,)  # the query was stopped, not left running
+    con.close()
+
+
 def test_a_crafted_out_path_is_never_sql(tmp_path):
     """It was: --out "/tmp/x/a' AS s0; COPY (SELECT 42 AS x) TO '/tmp/x/pwned.csv'; ATTACH
     '/tmp/x/b" ran that COPY when the catalog was built."""
