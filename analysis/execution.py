@@ -100,20 +100,25 @@ def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
     return _save(fig, path)
 
 
+def execution_lines(ex: Execution) -> list[str]:
+    """The execution section's words (Markdown lines, without heading or figure), which
+    report.md and report.html both show."""
+    phases = sum(ex.phases_s.values()) or 1.0
+    return [f"From the `provenance` table (wall clock, never hashed): {ex.missions} missions "
+            f"on {len(ex.lanes)} worker processes across {len(ex.nodes)} node(s) "
+            f"({', '.join(ex.executors)}); at most {ex.concurrency} ran at once.", "",
+            f"- span {ex.span_s:.1f} s (first start to last end), busy {ex.busy_s:.1f} "
+            f"worker-seconds: **utilisation {100 * ex.utilisation:.1f} %** of "
+            f"{ex.concurrency} workers",
+            "- phases: " + ", ".join(f"{k} {100 * v / phases:.1f} %"
+                                     for k, v in ex.phases_s.items()),
+            f"- missions per node: {', '.join(str(v) for v in ex.nodes.values())}; "
+            f"{ex.retried} mission(s) needed a retry (a worker or node died)", ""]
+
+
 def execution_md(ex: Execution, figure: str | None) -> list[str]:
     """The report's execution section (Markdown lines)."""
-    phases = sum(ex.phases_s.values()) or 1.0
-    out = ["## Execution", "",
-           f"From the `provenance` table (wall clock, never hashed): {ex.missions} missions "
-           f"on {len(ex.lanes)} worker processes across {len(ex.nodes)} node(s) "
-           f"({', '.join(ex.executors)}); at most {ex.concurrency} ran at once.", "",
-           f"- span {ex.span_s:.1f} s (first start to last end), busy {ex.busy_s:.1f} "
-           f"worker-seconds: **utilisation {100 * ex.utilisation:.1f} %** of "
-           f"{ex.concurrency} workers",
-           "- phases: " + ", ".join(f"{k} {100 * v / phases:.1f} %"
-                                    for k, v in ex.phases_s.items()),
-           f"- missions per node: {', '.join(str(v) for v in ex.nodes.values())}; "
-           f"{ex.retried} mission(s) needed a retry (a worker or node died)", ""]
+    out = ["## Execution", "", *execution_lines(ex)]
     if figure:
         out += ["**Execution timeline: each bar one mission on its worker**", "",
                 f"![Execution timeline](figures/{figure})", ""]

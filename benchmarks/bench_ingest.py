@@ -82,9 +82,9 @@ def land_each(study: _Study, batch: list) -> list:
             failed.append((spec.label, error))
             continue
         fp, inputs = study.stamp(spec)
-        store.write_mission(study.root, spec.key, result.tables, fp, inputs, result.digests)
-        store.write_provenance(study.root, spec.key, worker.provenance_table(result.provenance))
-        rel = store.relative_paths(study.root, spec.key)
+        worker.write_files(study.root, spec.key, result.tables, fp, inputs, result.digests,
+                           result.provenance, time.time())
+        rel = store.relative_paths(spec.key)
         study.digests.update({rel[t]: d for t, d in result.digests.items()})
     return failed
 

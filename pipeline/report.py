@@ -102,21 +102,6 @@ class Built:
         return self.path.with_name("report.html")
 
 
-def _execution(root: Path, tmp: Path) -> tuple[list[str], Path] | None:
-    """The execution section (analysis.execution): its Markdown lines and the timeline figure,
-    from the provenance table; None for a store without one."""
-    if not store.complete_missions(root):
-        return None
-    con = connect(root)
-    try:
-        p = execution.read(con)
-    finally:
-        con.close()
-    if p is None:
-        return None
-    ex = execution.summarize(p)
-    figure = execution.plot_timeline(p, ex, tmp / "figures" / "execution_timeline.png")
-    return execution.execution_md(ex, figure.name), figure
 
 
 @locked("report")  # one writer per study (pipeline.lock)
@@ -144,13 +129,19 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
     watch.lap("derive")
+    ran = None  # the execution section (analysis.execution), from the provenance table
     if inv.present:
         con = connect(root)
         try:
             res = compute(con, inv, tmp / "figures", gif_frames,
                           painter=painter, watch=watch)
+            provenance = execution.read(con)  # None for a store without one
         finally:
             con.close()
+        if provenance is not None:
+            ex = execution.summarize(provenance)
+            ran = ex, execution.plot_timeline(provenance, ex,
+                                              tmp / "figures" / "execution_timeline.png")
         watch.restart()
         tables = tmp / "tables"
         for t in res.tables:
@@ -158,11 +149,12 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
             t.data.to_csv(tables / f"{t.name}.csv", index=False)
             (tables / f"{t.name}.md").write_text(table_md(t), encoding="utf-8")
         clean = clean_comparison(root, res.analyses)
-    ran = _execution(root, tmp)
-    (tmp / "report.md").write_text(report_md(inv, res, clean)
-                                   + ("\n" + "\n".join(ran[0]) if ran else ""), encoding="utf-8")
+    section = "\n" + "\n".join(execution.execution_md(ran[0], ran[1].name)) if ran else ""
+    (tmp / "report.md").write_text(report_md(inv, res, clean) + section, encoding="utf-8")
     watch.lap("markdown")
-    (tmp / "report.html").write_text(report_html(inv, res, clean, ran), encoding="utf-8")
+    (tmp / "report.html").write_text(
+        report_html(inv, res, clean, (execution.execution_lines(ran[0]), ran[1]) if ran else None),
+        encoding="utf-8")
     watch.lap("html")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)

@@ -80,7 +80,6 @@ class Progress:
         self.total, self.done, self.stream = total, 0, stream
         self.t0 = time.perf_counter()
         self.t_last = self.t0
-        self.compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.last_print = -1.0
 
@@ -163,7 +162,7 @@ class _Study:
             raise
         added = {}
         for spec, result in landed:
-            rel = store.relative_paths(self.root, spec.key)
+            rel = store.relative_paths(spec.key)
             added.update({rel[t]: d for t, d in result.digests.items()})
         self.digests.update(added)
         try:
@@ -182,11 +181,8 @@ class _Study:
     def _write(self, spec: MissionSpec, result: Landed, group: store.Group) -> None:
         t0 = time.time()
         fp, inputs = self.stamp(spec)
-        store.write_mission(self.root, spec.key, result.tables, fp, inputs, result.digests,
-                            group)
-        end = time.time()
-        prov = {**result.provenance, "end_wall_s": end, "write_wall_s": end - t0}
-        store.write_provenance(self.root, spec.key, worker.provenance_table(prov), group)
+        worker.write_files(self.root, spec.key, result.tables, fp, inputs, result.digests,
+                           result.provenance, t0, group)
 
 
 def _error_line(e: BaseException) -> str:
@@ -215,13 +211,17 @@ def _run_serial(todo: list[MissionSpec], study: _Study, progress: Progress,
     return failed
 
 
+def _host_port(address: str) -> tuple[str, str, str]:
+    """``[ray://]HOST:PORT`` as (host, ":" or "", port)."""
+    return address.removeprefix("ray://").rpartition(":")
+
+
 def check_ray_address(address: str) -> None:
     """Refuse an address nothing listens on within RAY_CONNECT_TIMEOUT_S (ray.init itself
     would wait minutes, and then through C code that no signal reaches)."""
     if address in ("auto", "local"):
         return
-    text = address.removeprefix("ray://")
-    host, sep, port = text.rpartition(":")
+    host, sep, port = _host_port(address)
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise ConfigError(f"--ray-address: expected HOST:PORT, got {address!r}")
     try:
@@ -237,8 +237,7 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 
 
 def _ray_init(address: str | None, workers: int):
-    host = (address or "").removeprefix("ray://").rpartition(":")[0]
-    if host in LOOPBACK:
+    if address and _host_port(address)[0] in LOOPBACK:
         # Ray replaces a loopback address by the machine's own IP unless this is set before it
         # is imported, and a cluster started on 127.0.0.1 listens on loopback only: ray.init
         # would wait for a GCS at an address nothing serves.
@@ -266,16 +265,16 @@ def _ray_init(address: str | None, workers: int):
 
 def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers: int,
              address: str | None, sig: Interruptible, lock: StudyLock,
-             shared_store: bool = False) -> list:
+             shared_store: bool = False) -> tuple[list, float]:
     """Fan the missions out with a bounded number in flight (pipeline.fanout); workers write
-    their own files on one machine or with ``shared_store``, else the driver writes them."""
+    their own files on one machine or with ``shared_store``, else the driver writes them.
+    Returns the failures and the seconds the kernels took to compile (0 with a warm cache)."""
     if address is None:
         for k, v in LOCAL_RAY_ENV.items():
             os.environ.setdefault(k, v)
-    seconds = warm.warm(todo[0].config)  # once here, not once in every worker at the same time
-    progress.compile_s = seconds
-    if seconds:
-        print(f"compiled the numba kernels in {seconds:.1f} s; workers load them from the "
+    compile_s = warm.warm(todo[0].config)  # once here, not once in every worker at once
+    if compile_s:
+        print(f"compiled the numba kernels in {compile_s:.1f} s; workers load them from the "
               "cache", file=progress.stream)
     ray = _ray_init(address, workers)
     sig.install()  # ray.init put its own SIGTERM handler in place of ours
@@ -305,7 +304,7 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
             if guardian is not None:
                 guardian.close()
             lock.note(ray=[])
-    return failed
+    return failed, compile_s
 
 
 def _git_commit() -> str | None:
@@ -337,7 +336,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
     every mission of the config is in the store; a partial study still gets a manifest.
     """
     kept = {rel for rel in digests}
-    complete = all(set(store.relative_paths(root, s.key).values()) <= kept for s in specs)
+    complete = all(set(store.relative_paths(s.key).values()) <= kept for s in specs)
     content = store.combine(digests)
     scenarios = {s.scenario.id: s.scenario for s in specs}
     inputs = inputs or study_inputs(cfg, specs)
@@ -484,13 +483,15 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
             failed += study.land([(spec, None, error)])
         todo = [s for s in todo if not blocked[s.label]]
         progress = Progress(len(todo), stream)
+        compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
         with Interruptible() as sig:
             try:
                 if todo and executor == "serial":
                     failed += _run_serial(todo, study, progress, sig)
                 elif todo:
-                    failed += _run_ray(todo, study, progress, workers, ray_address, sig, lock,
-                                       shared_store)
+                    ray_failed, compile_s = _run_ray(todo, study, progress, workers,
+                                                     ray_address, sig, lock, shared_store)
+                    failed += ray_failed
             except BaseException as e:
                 with sig.closing():  # an interrupted or failed study still says what it holds
                     try:
@@ -511,7 +512,7 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                     "shared_store": shared_store, "missions_run": len(todo),
                     "wall_s": time.perf_counter() - t0,  # this run's, not the study's
                     "missions_wall_s": progress.t_last - progress.t0,
-                    "compile_wall_s": progress.compile_s})  # 0 with a warm kernel cache
+                    "compile_wall_s": compile_s})  # 0 with a warm kernel cache
                 build_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,

@@ -17,10 +17,10 @@ import threading
 from contextlib import contextmanager
 
 HANDLED = (signal.SIGINT, signal.SIGTERM)
-RECEIVED: list[int] = []
+RECEIVED: list[int] = []  # every SIGINT / SIGTERM handled in this process, in order
 # Whether hard_deadline may end the process (os._exit): only the command line sets it
 # (pipeline/__main__.py); run_study called from Python waits instead of killing its caller.
-HARD_EXIT = False  # every SIGINT / SIGTERM handled in this process, in order
+HARD_EXIT = False
 
 
 def interrupt_of(e: BaseException) -> Interrupted | None:

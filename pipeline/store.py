@@ -19,6 +19,7 @@ import json
 import os
 import re
 import shutil
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +46,7 @@ ENCODING_BY_TYPE = {"float": "BYTE_STREAM_SPLIT", "int": "DELTA_BINARY_PACKED"}
 # digest never sees it (table_digest drops schema metadata).
 FINGERPRINT_KEY, INPUTS_KEY, DIGEST_KEY = "quadmvo.fingerprint", "quadmvo.inputs", "quadmvo.digest"
 PROVENANCE = "provenance"  # the record table (pipeline.schema.RECORD_TABLES), never hashed
+MISSION_FILES = (*RUN_TABLES, PROVENANCE)  # every file a complete mission has
 
 
 @dataclass(frozen=True)
@@ -140,21 +142,27 @@ def _named(e: OSError, path: Path) -> OSError:
 
 
 @contextmanager
-def atomic(path: Path):
-    """Write ``path`` through this process's temp file: fsync, then rename over it.  A failure
-    (a full disk) leaves no temp file, and its error names the file."""
+def _through_temp(path: Path, sync: bool, place: Callable[[Path], None]):
+    """Write ``path``'s temp file (fsync'd when ``sync``), then ``place(tmp)``.  A failure (a
+    full disk) leaves no temp file, and its error names the file."""
     tmp = tmp_path(path)
     try:
         with open_new(tmp) as fh:
             yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+            if sync:
+                fh.flush()
+                os.fsync(fh.fileno())
+        place(tmp)
     except BaseException as e:
         tmp.unlink(missing_ok=True)
         if isinstance(e, OSError):
             raise _named(e, tmp) from None
         raise
+
+
+def atomic(path: Path):
+    """Write ``path`` through this process's temp file: fsync, then rename over it."""
+    return _through_temp(path, True, lambda tmp: os.replace(tmp, path))
 
 
 def _syncfs(folder: Path) -> None:
@@ -184,18 +192,9 @@ class Group:
         self.root = Path(root)
         self.pending: list[tuple[Path, Path]] = []  # (temp, final)
 
-    @contextmanager
     def atomic(self, path: Path):
-        tmp = tmp_path(path)
-        try:
-            with open_new(tmp) as fh:
-                yield fh
-        except BaseException as e:
-            tmp.unlink(missing_ok=True)
-            if isinstance(e, OSError):
-                raise _named(e, tmp) from None
-            raise
-        self.pending.append((tmp, path))
+        """Write ``path``'s temp file now (no fsync); :meth:`commit` puts it in place."""
+        return _through_temp(path, False, lambda tmp: self.pending.append((tmp, path)))
 
     def commit(self) -> None:
         if self.pending:
@@ -238,14 +237,9 @@ def write_provenance(root: Path, key: MissionKey, table: pa.Table,
     write_table(table, mission_path(root, PROVENANCE, *key), None, group)
 
 
-def relative_paths(root: Path, key: tuple[str, str, int]) -> dict[str, str]:
+def relative_paths(key: MissionKey) -> dict[str, str]:
     """Table name -> the file's path relative to the study folder (the manifest's keys)."""
     return {t: relative_path(t, *key) for t in RUN_TABLES}
-
-
-def provenance_path(root: Path, key: MissionKey) -> str:
-    """The mission's provenance file, relative to the study folder."""
-    return relative_path(PROVENANCE, *key)
 
 
 def is_complete(root: Path, key: MissionKey) -> bool:
@@ -255,7 +249,7 @@ def is_complete(root: Path, key: MissionKey) -> bool:
 def blocked_path(root: Path, key: MissionKey) -> Path | None:
     """A folder (or other non-file) where one of the mission's files belongs, if any: the
     mission cannot be written until someone moves it away."""
-    for t in (*RUN_TABLES, PROVENANCE):
+    for t in MISSION_FILES:
         p = mission_path(root, t, *key)
         if p.exists() and not p.is_file():
             return p
@@ -264,7 +258,7 @@ def blocked_path(root: Path, key: MissionKey) -> Path | None:
 
 def remove_mission(root: Path, key: MissionKey) -> None:
     """Delete the mission's files (only files: a folder in the way is reported, not removed)."""
-    for t in (*RUN_TABLES, PROVENANCE):
+    for t in MISSION_FILES:
         p = mission_path(root, t, *key)
         if p.is_file() or p.is_symlink():
             p.unlink(missing_ok=True)
@@ -301,7 +295,7 @@ def check_layout(root: Path, keys: list[MissionKey]) -> None:
     root = Path(root)
     folders = {root / "tables", root / "failed"}
     for s, a, _ in keys:
-        for t in (*RUN_TABLES, PROVENANCE):
+        for t in MISSION_FILES:
             leaf = mission_path(root, t, s, a, 0).parent
             folders |= {leaf, leaf.parent, leaf.parent.parent}
     for p in sorted(folders):

@@ -160,8 +160,7 @@ def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | N
 
 def expected_files(root: Path, keys: list[store.MissionKey]) -> set[str]:
     """The run-table and provenance files these missions have when complete."""
-    return {rel for k in keys for rel in (*store.relative_paths(root, k).values(),
-                                          store.provenance_path(root, k))}
+    return {store.relative_path(t, *k) for k in keys for t in store.MISSION_FILES}
 
 
 def foreign(root: Path, keys: list[store.MissionKey]) -> list[str]:

@@ -85,12 +85,22 @@ def execute(order: Order, run: Callable[[MissionSpec], dict] = run_mission) -> L
             "fly_wall_s": max(computed - start - plan_s, 0.0), "write_wall_s": 0.0}
     if order.root is None:
         return Landed(digests, tables["missions"].to_pylist()[0], prov, tables)
-    root = Path(order.root)
-    store.write_mission(root, order.spec.key, tables, order.fingerprint, order.inputs, digests)
-    end = time.time()
-    prov = {**prov, "end_wall_s": end, "write_wall_s": end - computed}
-    store.write_provenance(root, order.spec.key, provenance_table(prov))
+    prov = write_files(Path(order.root), order.spec.key, tables, order.fingerprint,
+                       order.inputs, digests, prov, computed)
     return Landed(digests, tables["missions"].to_pylist()[0], prov, None)
+
+
+def write_files(root: Path, key: store.MissionKey, tables: dict[str, pa.Table],
+                fingerprint: str, inputs: str, digests: dict[str, str], prov: dict,
+                since: float, group: store.Group | None = None) -> dict:
+    """Write a mission's run tables, then its provenance row completed with when they were on
+    disk and how long writing took from ``since`` (epoch); returns that row.  The worker and the
+    driver (with a ``group``) both write through here."""
+    store.write_mission(root, key, tables, fingerprint, inputs, digests, group)
+    end = time.time()
+    prov = {**prov, "end_wall_s": end, "write_wall_s": end - since}
+    store.write_provenance(root, key, provenance_table(prov), group)
+    return prov
 
 
 def execute_many(orders: list[Order]) -> list[Landed | Exception]:

@@ -102,11 +102,10 @@ def _viewer(res: Results) -> str:
             + viewer.missions_table(rp))
 
 
-def _execution(ran: tuple[list[str], Path] | None) -> str:
+def _execution(ran: tuple[list[str], Path]) -> str:
     """How the store was run (analysis.execution's lines, the timeline inside the page)."""
     lines, timeline = ran
-    words = [x for x in lines[1:] if not x.startswith(("![", "**Execution timeline"))]
-    return _section("execution", "Execution", blocks(words) + figure(
+    return _section("execution", "Execution", blocks(lines) + figure(
         timeline, "Execution timeline: each bar one mission on the worker that ran it "
         "(wall clock, never hashed)"))
 
