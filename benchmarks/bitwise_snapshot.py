@@ -71,7 +71,7 @@ def cases():
             for pop, it in ((2, 1), (2, 2), (3, 1), (5, 3)):
                 yield (name, v, f"tiny{pop}x{it}", 9), zdt1, 2, pop, it, {}, None
             yield (name, v, "x0", 10), zdt1, 2, 20, 10, {}, x0
-            for k, params in enumerate(EXTRA[name]):
+            for k, params in enumerate(EXTRA.get(name, [])):
                 yield (name, v, f"extra{k}", 11), zdt1, 2, 30, 30, params, None
                 yield (name, v, f"extra{k}_s5", 12), waypoint, 2, 30, 30, params, None
 

@@ -135,6 +135,13 @@ class WaypointProblem:
         U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
         return Evaluation(*evaluate_waypoints(U, *args))
 
+    @property
+    def compiled_args(self) -> tuple | None:
+        """The arguments of :func:`planner.kernel.objectives` that make it this problem's
+        optimizer view, or None (the printed constraint has no kernel): an optimizer then runs
+        its whole solve compiled (planner.optimizers.compiled)."""
+        return self._kernel_args
+
     @cached_property
     def _kernel_args(self) -> tuple | None:
         sc, w = self.scenario, self.scenario.world

@@ -12,6 +12,10 @@ evaluations a run spends, and three functions the driver calls in this order::
 Each function spends evaluations through ``run.evaluate`` and draws random numbers from
 ``run.rng`` only, so a run is a pure function of its inputs and its generator's state.
 
+An algorithm may also offer ``compiled(run, state, t0, t1, args)``: steps t0..t1 in one numba
+call against the waypoint kernel (:mod:`planner.optimizers.compiled`), the same computation as
+calling ``step`` for each.  The driver uses it when the objective carries ``compiled_args``.
+
 The objective ``fun(X)`` returns an (n, m) array (unconstrained: every point feasible) or a pair
 ``(F, cv)`` with ``cv`` (n,) >= 0 the total constraint violation (0: feasible).
 ``run.evaluate`` always answers ``(F, cv)``; the violation reaches the algorithm only under
@@ -31,8 +35,13 @@ from configmodel import ConfigError, build, describe, values
 
 # X (n, d) -> F (n, m), or -> (F, cv) with cv (n,) >= 0 the total constraint violation
 Objective = Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]]
-# observe(t, steps, n_evals, X, F): after step t of ``steps``, the archive as output() gives it
+# observe(t, steps, n_evals, X, F): after step t of ``steps``, the archive as output() gives it.
+# An observer with a ``wants(t, steps) -> bool`` method is called only at the steps it wants,
+# which lets a compiled run go on between them.
 Observer = Callable[[int, int, int, np.ndarray, np.ndarray], None]
+# compiled(run, state, t0, t1, args) -> (evaluations spent, the population it did not evaluate
+# or None): steps t0..t1 in one compiled call; see planner.optimizers.compiled
+Compiled = Callable[[Any, Any, int, int, tuple], tuple[int, np.ndarray | None]]
 VARIANTS = ("reference", "clean")
 REFERENCE_CAP_AT_5000 = 6000  # the evaluator's cap in reference mode at 50 x 100 (section 8)
 
@@ -156,6 +165,7 @@ class Algorithm:
     output: Callable[[Run, Any], tuple[np.ndarray, np.ndarray]]
     steps: Callable[[Any, int, int], int] = every_iteration
     budget: Callable[[Any, int, int], Budget] = one_population_per_iteration
+    compiled: Compiled | None = None
 
     def parameters(self, variant: str, given: Mapping[str, Any], where: str = "",
                    prefix: str = "") -> Any:
@@ -211,12 +221,26 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
                          violation=getattr(params, "constraint_domination", False))
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
-    step = algorithm.step
     n_steps = algorithm.steps(params, pop_size, iterations)
-    for t in range(1, n_steps + 1):
-        step(ctx, state, t)
-        if observe is not None:
-            observe(t, n_steps, evaluate.n_evals, *algorithm.output(ctx, state))
+    args = getattr(fun, "compiled_args", None) if algorithm.compiled else None
+    wants = getattr(observe, "wants", lambda t, steps: True)
+    t = 1
+    while t <= n_steps:
+        last = t
+        if args is None:
+            algorithm.step(ctx, state, t)
+        else:  # on to the next step the observer wants to see
+            while last < n_steps and (observe is None or not wants(last, n_steps)):
+                last += 1
+            spent, pending = algorithm.compiled(ctx, state, t, last, args)
+            evaluate.n_evals += spent
+            if pending is not None:  # raises what the Python step would have raised
+                evaluate(pending)
+                raise AssertionError(f"{algorithm.name}: the compiled run stopped before an "
+                                     "evaluation that the objective accepts")
+        if observe is not None and wants(last, n_steps):
+            observe(last, n_steps, evaluate.n_evals, *algorithm.output(ctx, state))
+        t = last + 1
     X, F = algorithm.output(ctx, state)
     if budget.exact and evaluate.n_evals != budget.needed:
         raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "

@@ -33,8 +33,8 @@ Both variants fix the [bug] of an empty ``rep2`` or ``rep3`` (an archive of posi
 duplicates): the draw falls back to the full archive.  Both trim the initial archive when
 ``pop_size`` exceeds the capacity (the reference code never overflows there with N <= 100).
 
-Leaders, moves and the archive update run in numba kernels with the random numbers drawn in
-numpy from the caller's ``rng``, one batch per iteration (sections 12.1 and 13).  Wolves are
+Leaders, moves and the archive update run in numba kernels, which draw the random numbers from
+the caller's ``rng``, one batch per iteration (sections 12.1 and 13).  Wolves are
 evaluated together after the sweep: the archive does not change during a sweep, so this is the
 reference's one-by-one evaluation reordered.
 """
@@ -47,6 +47,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import like, param
+from planner.optimizers import compiled
 from planner.optimizers.archive import grid, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
 from planner.optimizers.archive.grid import GridParams
@@ -261,7 +262,7 @@ class State:
     CA: np.ndarray  # its violations (0 without constraint domination)
     cells: np.ndarray  # each member's grid cell, as leader selection sees it
     edges: np.ndarray  # the grid, (m, nGrid - 1)
-    updates: int  # update iterations after the initial evaluation
+    a: np.ndarray  # a(t) for the updates t = 1, 2, ...
     fixed: tuple  # update_archive's arguments that stay fixed for the run
 
 
@@ -275,27 +276,64 @@ def start(run: Run, X: np.ndarray) -> State:
                                               np.empty((0, F.shape[1])), np.empty(0),
                                               np.empty((F.shape[1], p.n_grid - 1)), X, F, C,
                                               run.rng.random(2 * run.pop_size), *fixed, True)
-    return State(X, XA, FA, CA, cells, edges, steps(p, run.pop_size, run.iterations), fixed)
+    updates = steps(p, run.pop_size, run.iterations)
+    a = np.array([a_schedule(t, updates) for t in range(1, updates + 1)])
+    return State(X, XA, FA, CA, cells, edges, a, fixed)
+
+
+@njit(cache=True)
+def _before_evaluation(X, XA, cells, rng, beta, a, lower, upper, scalar_A):
+    """The iteration's one batch of uniforms (leaders, C, A, then at most N deletions, two
+    spins each: the archive holds <= capacity before the merge, so at most N can overflow)
+    and the hunt; returns the moved pack and the deletions' spins."""
+    N, D = X.shape
+    n_hunt = N_SPINS * N + 2 * 3 * N * D
+    u = rng.random(n_hunt + 2 * N)
+    return _hunt(X, XA, cells, u[:n_hunt], beta, a, lower, upper, scalar_A), u[n_hunt:]
+
+
+@njit(cache=True)
+def _compiled_steps(X, XA, FA, CA, cells, edges, rng, a, t0, t1, args, violation, cap, hunt,
+                    fixed, current):
+    """Updates t0..t1 against the waypoint kernel (planner.optimizers.compiled): the state
+    after them, the evaluations spent, and whether an evaluation was refused (then X is the
+    pack it refused)."""
+    spent = 0
+    for t in range(t0, t1 + 1):
+        X, u = _before_evaluation(X, XA, cells, rng, hunt[0], a[t - 1], hunt[1], hunt[2],
+                                  hunt[3])
+        F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
+        if not ok:
+            return X, XA, FA, CA, cells, edges, spent, True
+        spent += X.shape[0]
+        XA, FA, CA, cells, edges = update_archive(XA, FA, CA, edges, X, F, C, u, *fixed,
+                                                  current)
+    return X, XA, FA, CA, cells, edges, spent, False
 
 
 def step(run: Run, s: State, t: int) -> None:
     """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
     p = run.params
-    N, D = run.pop_size, len(run.lower)
-    a = a_schedule(t, s.updates)
-    n_sel, n_move = N_SPINS * N, 3 * N * D
-    # spins for this iteration: leaders, C, A, then at most N deletions (two spins each;
-    # the archive holds <= capacity before the merge, so at most N can overflow)
-    u = run.rng.random(n_sel + 2 * n_move + 2 * N)
-    s.X = _hunt(s.X, s.XA, s.cells, u, p.beta, a, run.lower, run.upper, p.scalar_A)
+    s.X, u = _before_evaluation(s.X, s.XA, s.cells, run.rng, p.beta, s.a[t - 1], run.lower,
+                                run.upper, p.scalar_A)
     F, C = run.evaluate(s.X)
     s.XA, s.FA, s.CA, s.cells, s.edges = update_archive(s.XA, s.FA, s.CA, s.edges, s.X, F, C,
-                                                        u[n_sel + 2 * n_move:], *s.fixed,
-                                                        p.current_grid)
+                                                        u, *s.fixed, p.current_grid)
+
+
+def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    p, ev = run.params, run.evaluate
+    s.X, s.XA, s.FA, s.CA, s.cells, s.edges, spent, refused = _compiled_steps(
+        s.X, s.XA, s.FA, s.CA, s.cells, s.edges, run.rng, s.a, t0, t1, args, ev.violation,
+        ev.cap - ev.n_evals, (p.beta, run.lower, run.upper, p.scalar_A), s.fixed,
+        p.current_grid)
+    return spent, s.X if refused else None
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
     return s.XA, s.FA
 
 
-ALGORITHM = Algorithm("mogwo", MogwoParams, PRESETS, start, step, output, steps, budget)
+ALGORITHM = Algorithm("mogwo", MogwoParams, PRESETS, start, step, output, steps, budget,
+                      compiled_steps)

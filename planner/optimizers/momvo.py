@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
@@ -168,46 +169,88 @@ def _move(U, S, weights, NI, XA, FA, CA, u, u_delete, extra, capacity_rule, divi
     return Un, XA, FA, CA
 
 
+@njit(cache=True)
+def _after_evaluation(U, I, C, XA, FA, CA, rng, WEP, TDR, dup_mode, by_violation, capacity,
+                      refresh, divisor, lower, upper, canonical, minus_at_half):
+    """Iteration t after the evaluation of ``U`` (section 3.3): archive, leader, moves.
+
+    The one batch of uniforms the iteration draws: the deletions' spins (one per removal with
+    refreshed counts, else one per member, whose logs are the keys), the leader's spin and
+    5 (N - 1) D for the moves, in that order.  (The keys' logs are numba's: they may differ
+    from numpy's vectorised log in the last bit, which cannot reorder two keys short of a
+    tie within one unit in the last place.)
+    """
+    N, D = U.shape
+    S, weights, NI, XA, FA, CA = _archive(U, I, C, XA, FA, CA, dup_mode, by_violation)
+    extra = FA.shape[0] - capacity
+    n_delete = 0 if extra <= 0 else extra if refresh else FA.shape[0]
+    u = rng.random(n_delete + 1 + 5 * (N - 1) * D)
+    u_delete = u[:n_delete]
+    if extra > 0 and not refresh:
+        u_delete = np.log(u_delete)
+    return _move(U, S, weights, NI, XA, FA, CA, u[n_delete:], u_delete, extra, int(refresh),
+                 divisor, WEP, TDR, lower, upper, canonical, minus_at_half)
+
+
+@njit(cache=True)
+def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, fixed):
+    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
+    state after them, the evaluations spent, and whether an evaluation was refused (then U
+    is the population it refused)."""
+    spent = 0
+    for t in range(t0, t1 + 1):
+        I, C, ok = compiled.evaluate(U, args, violation, spent, cap)
+        if not ok:
+            return U, XA, FA, CA, spent, True
+        spent += U.shape[0]
+        U, XA, FA, CA = _after_evaluation(U, I, C, XA, FA, CA, rng, WEP[t - 1], TDR[t - 1],
+                                          *fixed)
+    return U, XA, FA, CA, spent, False
+
+
 @dataclass(slots=True)
 class State:
     U: np.ndarray  # the universes, in the box, about to be evaluated
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
     CA: np.ndarray  # its violations (0 without constraint domination)
+    WEP: np.ndarray  # Eq. 17 for t = 1..T
+    TDR: np.ndarray  # Eq. 18 for t = 1..T
+    fixed: tuple  # _after_evaluation's arguments that stay fixed for the run
 
 
 def start(run: Run, U: np.ndarray) -> State:
+    p, T = run.params, run.iterations
+    fixed = (DUPLICATES.index(p.duplicates), p.constraint_domination, p.archive_size,
+             p.refresh_counts, p.niche_divisor, run.lower, run.upper,
+             p.step_form == "canonical", p.minus_at_half)
     return State(np.clip(U, run.lower, run.upper), np.empty((0, len(run.lower))), None,
-                 np.empty(0))
+                 np.empty(0), np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
+                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), fixed)
 
 
 def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 3.3): evaluate, archive, leader, then move universes 2..N.
-
-    Two kernels around the one batch of uniforms the iteration draws: the deletions' spins (or
-    one per member), the leader's spin and 5 (N - 1) D for the moves, in that order.
-    """
-    p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
-    N, D, T = run.pop_size, len(lower), run.iterations
+    """Iteration t (section 3.3): evaluate, then archive, leader and moves in one kernel."""
     I, C = run.evaluate(s.U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    S, weights, NI, XA, FA, CA = _archive(s.U, I, C, s.XA, FA, s.CA,
-                                          DUPLICATES.index(p.duplicates), p.constraint_domination)
-    extra = len(FA) - p.archive_size
-    n_delete = 0 if extra <= 0 else extra if p.refresh_counts else len(FA)
-    u = rng.random(n_delete + 1 + 5 * (N - 1) * D)
-    u_delete = u[:n_delete]
-    if extra > 0 and not p.refresh_counts:
-        with np.errstate(divide="ignore"):
-            u_delete = np.log(u_delete)  # numpy's log: numba's may differ in the last bit
-    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, u[n_delete:], u_delete,
-                                  extra, int(p.refresh_counts), p.niche_divisor,
-                                  wep(t, T, p.wep_min, p.wep_max), tdr(t, T, p.p), lower, upper,
-                                  p.step_form == "canonical", p.minus_at_half)
+    s.U, s.XA, s.FA, s.CA = _after_evaluation(s.U, I, C, s.XA, FA, s.CA, run.rng,
+                                              s.WEP[t - 1], s.TDR[t - 1], *s.fixed)
+
+
+def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
+    ev = run.evaluate
+    s.U, s.XA, FA, s.CA, spent, refused = _compiled_steps(
+        s.U, s.XA, FA, s.CA, run.rng, s.WEP, s.TDR, t0, t1, args, ev.violation,
+        ev.cap - ev.n_evals, s.fixed)
+    s.FA = FA if spent else s.FA
+    return spent, s.U if refused else None
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
     return s.XA, s.FA
 
 
-ALGORITHM = Algorithm("momvo", MomvoParams, PRESETS, start, step, output)
+ALGORITHM = Algorithm("momvo", MomvoParams, PRESETS, start, step, output,
+                      compiled=compiled_steps)

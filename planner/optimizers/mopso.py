@@ -25,8 +25,8 @@ Both variants fix the [bug] of the 2015 code that reuses the swarm's initial dom
 the swarm's non-dominated particles are recomputed every iteration.  The table 2 values are
 c1 = c2 = 2 (Yarpiz ships c1 = 1), alpha = 0.1, beta = 2, nGrid = 7.
 
-Speed: every random number is drawn in numpy (one ``rng.random`` call per iteration, one more
-per overflow), and the per-particle and repository work runs in small numba kernels.
+Speed: the per-particle and repository work runs in numba kernels, which draw every random
+number from the caller's ``rng`` (one ``random`` call per iteration, one more per overflow).
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner.optimizers import compiled
 from planner.optimizers.archive import grid
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, constrained_dominates
 from planner.optimizers.archive.grid import GridParams
@@ -230,35 +231,80 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarr
     survivors of a deletion keep its cells.
     """
     merged = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, _tol(p), p.alpha, True)
-    return _trim(*merged, p, rng)
+    return Repository(*_trim(*merged, p.repository_size, p.gamma, p.alpha, rng))
 
 
 def _tol(p: MopsoParams) -> float:
     return KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
 
 
-def _trim(XR, FR, CR, cells, edges, p: MopsoParams, rng: np.random.Generator) -> Repository:
+@njit(cache=True)
+def _trim(XR, FR, CR, cells, edges, capacity, gamma, alpha, rng):
     """The merged repository with its overflow deleted (two spins per deletion)."""
-    extra = len(FR) - p.repository_size
+    extra = FR.shape[0] - capacity
     if extra > 0:
-        XR, FR, CR, cells, edges = grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP,
-                                               p.gamma, rng.random(2 * extra), p.alpha, False)
-    return Repository(XR, FR, CR, cells, edges)
+        return grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP, gamma,
+                           rng.random(2 * extra), alpha, False)
+    return XR, FR, CR, cells, edges
 
 
 @njit(cache=True)
-def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, tol, alpha,
-                      accept):
+def _before_evaluation(X, V, PB, RX, cells, rng, w, pm, c1, c2, beta, lower, upper, reflect,
+                       in_place):
+    """Steps 1-4 on the iteration's batch of uniforms: leaders (2 per particle), r1 and r2
+    (2 per coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's
+    coin.  Returns the moved swarm, the fired particles and their mutants, the coins, and
+    what to evaluate: the swarm mutated in place, or the swarm and then its mutants, each
+    counted as an evaluation."""
+    N, D = X.shape
+    u = rng.random(N * (2 + 2 * D + 5))
+    X, fired, M = _move(X, V, PB, RX, cells, w, c1, c2, beta, pm, lower, upper, reflect, u)
+    if in_place:  # mutate before evaluating: one evaluation per particle
+        for q in range(fired.shape[0]):
+            X[fired[q]] = M[q]
+        E = X
+    else:
+        E = np.concatenate((X, M))
+    return X, fired, M, u[2 * N + 2 * N * D + 3 * N:], E
+
+
+@njit(cache=True)
+def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, rng, tol,
+                      alpha, gamma, capacity, accept):
     """Steps 5-7 after the evaluation, in one kernel: with ``accept``, the mutants (rows N..
-    of ``FF``, ``CC``) against their particles; pbest; the repository merged and re-gridded
-    (:func:`update_repository` before its deletions).  ``coin``: the mutants' coins (N), then
-    pbest's (N).  Returns the swarm's objectives and violations, and the merged repository."""
+    of ``FF``, ``CC``) against their particles; pbest; the repository merged, re-gridded and
+    trimmed (:func:`update_repository`).  ``coin``: the mutants' coins (N), then pbest's
+    (N)."""
     N = X.shape[0]
     F, C = FF[:N], CC[:N]
     if accept:
         _accept_mutants(X, F, C, fired, M, FF[N:], CC[N:], coin[:N])
     _update_pbest(X, F, C, PB, PF, PC, coin[N:])
-    return grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
+    XR, FR, CR, cells, edges = grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
+    return _trim(XR, FR, CR, cells, edges, capacity, gamma, alpha, rng)
+
+
+@njit(cache=True)
+def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, cells, edges, w, rng, pm, t0, t1, args,
+                    violation, cap, move, keep):
+    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
+    state after them, the evaluations spent, and whether an evaluation was refused (then the
+    last array is what it refused).  ``move``: c1, c2, beta, lower, upper, reflect, in_place;
+    ``keep``: tol, alpha, gamma, capacity, wdamp."""
+    spent = 0
+    E = X
+    for t in range(t0, t1 + 1):
+        X, fired, M, coin, E = _before_evaluation(X, V, PB, RX, cells, rng, w, pm[t - 1],
+                                                  *move)
+        FF, CC, ok = compiled.evaluate(E, args, violation, spent, cap)
+        if not ok:
+            return X, RX, RF, RC, cells, edges, w, spent, E, True
+        spent += E.shape[0]
+        RX, RF, RC, cells, edges = _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX,
+                                                     RF, RC, edges, rng, keep[0], keep[1],
+                                                     keep[2], keep[3], not move[6])
+        w *= keep[4]
+    return X, RX, RF, RC, cells, edges, w, spent, E, False
 
 
 @dataclass(slots=True)
@@ -270,43 +316,49 @@ class State:
     PC: np.ndarray  # pbest violations
     rep: Repository
     w: float  # the inertia weight of the next iteration
+    pm: np.ndarray  # the mutation probability of the iterations t = 1, 2, ...
 
 
 def start(run: Run, X: np.ndarray) -> State:
     """Evaluate the swarm; pbest is where each particle starts; the repository takes the
     non-dominated particles, gridded (capacity kept if N > nRep)."""
+    p = run.params
     F, C = run.evaluate(X)
-    rep = empty_repository(X.shape[1], F.shape[1], run.params)
-    rep = update_repository(rep, X, F, C, run.params, run.rng)
-    return State(X, np.zeros_like(X), X.copy(), F.copy(), C.copy(), rep, run.params.w)
+    rep = empty_repository(X.shape[1], F.shape[1], p)
+    rep = update_repository(rep, X, F, C, p, run.rng)
+    T = steps(p, run.pop_size, run.iterations)
+    pm = np.array([mutation_probability(t, T, p.mu) for t in range(1, T + 1)])
+    return State(X, np.zeros_like(X), X.copy(), F.copy(), C.copy(), rep, p.w, pm)
 
 
 def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
-    p, rng, lower, upper = run.params, run.rng, run.lower, run.upper
-    N, D = run.pop_size, len(lower)
-    pm = mutation_probability(t, steps(p, N, run.iterations), p.mu)
-    # every uniform of the iteration: leaders (2 per particle), r1 and r2 (2 per
-    # coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's coin
-    u = rng.random(N * (2 + 2 * D + 5))
-    c = 2 * N + 2 * N * D + 3 * N
-    X, fired, M = _move(s.X, s.V, s.PB, s.rep.X, s.rep.cells, s.w, p.c1, p.c2, p.beta, pm,
-                        lower, upper, p.reflect_velocity, u)
-    if p.mutate_in_place:  # mutate before evaluating: one evaluation per particle
-        X[fired] = M
-        FF, CC = run.evaluate(X)
-    else:  # evaluate the particles and their mutants in one call, counted per row
-        FF, CC = run.evaluate(np.concatenate((X, M)))
-    rep = s.rep
-    merged = _after_evaluation(X, FF, CC, fired, M, u[c:], s.PB, s.PF, s.PC, rep.X, rep.F,
-                               rep.cv, rep.grid, _tol(p), p.alpha, not p.mutate_in_place)
-    s.X = X
-    s.rep = _trim(*merged, p, rng)
+    p, rep = run.params, s.rep
+    s.X, fired, M, coin, E = _before_evaluation(
+        s.X, s.V, s.PB, rep.X, rep.cells, run.rng, s.w, s.pm[t - 1], p.c1, p.c2, p.beta,
+        run.lower, run.upper, p.reflect_velocity, p.mutate_in_place)
+    FF, CC = run.evaluate(E)
+    s.rep = Repository(*_after_evaluation(s.X, FF, CC, fired, M, coin, s.PB, s.PF, s.PC, rep.X,
+                                          rep.F, rep.cv, rep.grid, run.rng, _tol(p), p.alpha,
+                                          p.gamma, p.repository_size, not p.mutate_in_place))
     s.w *= p.wdamp
+
+
+def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    p, ev, rep = run.params, run.evaluate, s.rep
+    move = (p.c1, p.c2, p.beta, run.lower, run.upper, p.reflect_velocity, p.mutate_in_place)
+    keep = (_tol(p), p.alpha, p.gamma, p.repository_size, p.wdamp)
+    s.X, RX, RF, RC, cells, edges, s.w, spent, E, refused = _compiled_steps(
+        s.X, s.V, s.PB, s.PF, s.PC, rep.X, rep.F, rep.cv, rep.cells, rep.grid, s.w, run.rng,
+        s.pm, t0, t1, args, ev.violation, ev.cap - ev.n_evals, move, keep)
+    s.rep = Repository(RX, RF, RC, cells, edges)
+    return spent, E if refused else None
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
     return s.rep.X, s.rep.F
 
 
-ALGORITHM = Algorithm("mopso", MopsoParams, PRESETS, start, step, output, steps, budget)
+ALGORITHM = Algorithm("mopso", MopsoParams, PRESETS, start, step, output, steps, budget,
+                      compiled_steps)

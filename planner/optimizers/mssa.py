@@ -22,8 +22,8 @@ Both spend exactly ``pop_size * iterations`` evaluations (section 8); the last m
 evaluated.
 
 The archive update, the counts, the deletions, the food and the chain move run in one numba
-kernel per iteration; every random number is drawn from the caller's ``rng`` in numpy, one
-batch per iteration, and passed in (sections 12.1 and 13).
+kernel per iteration, which draws every random number from the caller's ``rng``, one batch per
+iteration (sections 12.1 and 13).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
@@ -109,6 +110,29 @@ def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_
     return XA, FA, CA, Xn
 
 
+@njit(cache=True)
+def _after_evaluation(XA, FA, CA, X, F, C, rng, n_spins, c1, lower, upper, capacity, divisor,
+                      dup_mode, refresh, canonical, n_lead):
+    """:func:`_iteration` on the iteration's one batch of ``n_spins`` uniforms."""
+    return _iteration(XA, FA, CA, X, F, C, rng.random(n_spins), c1, lower, upper, capacity,
+                      divisor, dup_mode, refresh, canonical, n_lead)
+
+
+@njit(cache=True)
+def _compiled_steps(X, XA, FA, CA, rng, n_spins, c1, t0, t1, args, violation, cap, fixed):
+    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
+    state after them, the evaluations spent, and whether an evaluation was refused (then X
+    is the chain it refused)."""
+    spent = 0
+    for t in range(t0, t1 + 1):
+        F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
+        if not ok:
+            return X, XA, FA, CA, spent, True
+        spent += X.shape[0]
+        XA, FA, CA, X = _after_evaluation(XA, FA, CA, X, F, C, rng, n_spins, c1[t - 1], *fixed)
+    return X, XA, FA, CA, spent, False
+
+
 # ------------------------------------------------------------------------------------------
 
 
@@ -118,7 +142,7 @@ class State:
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its objectives (None until the first evaluation)
     CA: np.ndarray  # its violations (0 without constraint domination)
-    c1: list[float]  # c1(t) for t = 1..T
+    c1: np.ndarray  # c1(t) for t = 1..T
     n_spins: int  # uniforms per iteration
     fixed: tuple  # the kernel's arguments that stay fixed for the run
 
@@ -133,7 +157,7 @@ def start(run: Run, X: np.ndarray) -> State:
              DUPLICATES.index(p.duplicates), p.refresh_counts, p.step_form == "canonical",
              n_lead)
     T = run.iterations
-    c1 = [c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)]
+    c1 = np.array([c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)])
     return State(X, np.empty((0, D)), None, np.empty(0), c1, n_spins, fixed)
 
 
@@ -141,12 +165,24 @@ def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
     F, C = run.evaluate(s.X)
     FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
-    u = run.rng.random(s.n_spins)
-    s.XA, s.FA, s.CA, s.X = _iteration(s.XA, FA, s.CA, s.X, F, C, u, s.c1[t - 1], *s.fixed)
+    s.XA, s.FA, s.CA, s.X = _after_evaluation(s.XA, FA, s.CA, s.X, F, C, run.rng, s.n_spins,
+                                              s.c1[t - 1], *s.fixed)
+
+
+def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
+    ev = run.evaluate
+    s.X, s.XA, FA, s.CA, spent, refused = _compiled_steps(
+        s.X, s.XA, FA, s.CA, run.rng, s.n_spins, s.c1, t0, t1, args, ev.violation,
+        ev.cap - ev.n_evals, s.fixed)
+    s.FA = FA if spent else s.FA
+    return spent, s.X if refused else None
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
     return s.XA, s.FA
 
 
-ALGORITHM = Algorithm("mssa", MssaParams, PRESETS, start, step, output)
+ALGORITHM = Algorithm("mssa", MssaParams, PRESETS, start, step, output,
+                      compiled=compiled_steps)

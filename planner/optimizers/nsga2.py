@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import like, param
+from planner.optimizers import compiled
 from planner.optimizers.archive.dominance import ConstraintParams, dedupe
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
@@ -512,13 +513,42 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
     return Y
 
 
+@njit(cache=True)
+def _before_evaluation(P, rng, n_children, n_mutants, n_mu, sigma, lower, upper, clamp):
+    """The generation's draws in two calls, parents and blend weights, mutant parents and
+    genes (uniform), then the mutation steps (normal), and the offspring they make."""
+    pairs = n_children // 2
+    u = rng.random(pairs * (2 + P.shape[1]) + n_mutants * (1 + n_mu))
+    z = rng.standard_normal(n_mutants * n_mu)
+    return _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
+
+
+@njit(cache=True)
+def _compiled_steps(X, F, C, rank, rng, schedule, t0, t1, args, violation, cap, n_mu, sigma,
+                    lower, upper, clamp):
+    """Generations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
+    population after them, the evaluations spent, and the offspring whose evaluation was
+    refused, if one was."""
+    spent = 0
+    N = X.shape[0]
+    for t in range(t0, t1 + 1):
+        Y = _before_evaluation(X, rng, schedule[t - 1, 0], schedule[t - 1, 1], n_mu, sigma,
+                               lower, upper, clamp)
+        FY, CY, ok = compiled.evaluate(Y, args, violation, spent, cap)
+        if not ok:
+            return X, F, C, rank, spent, Y, True
+        spent += Y.shape[0]
+        X, F, C, rank = _next_population(X, F, C, Y, FY, CY, N)
+    return X, F, C, rank, spent, X, False
+
+
 @dataclass(slots=True)
 class State:
     X: np.ndarray  # the population, sorted by rank and crowding
     F: np.ndarray
     C: np.ndarray  # violations (0 without constraint domination)
     rank: np.ndarray
-    schedule: list[tuple[int, int]]  # (children, mutants) of each generation
+    schedule: np.ndarray  # (children, mutants) of each generation
     n_mu: int  # genes per mutant
     sigma: np.ndarray  # mutation step per gene
 
@@ -530,22 +560,25 @@ def start(run: Run, X: np.ndarray) -> State:
     perm, rank, _ = _sort_population(F, C, N)
     _, _, n_mu = offspring_counts(N, len(run.lower), p.p_crossover, p.p_mutation,
                                   p.mutation_rate)
-    return State(X[perm], F[perm], C[perm], rank, generations(p, N, run.iterations), n_mu,
+    schedule = np.array(generations(p, N, run.iterations), dtype=np.int64).reshape(-1, 2)
+    return State(X[perm], F[perm], C[perm], rank, schedule, n_mu,
                  p.sigma * (run.upper - run.lower))
 
 
 def step(run: Run, s: State, t: int) -> None:
     """Generation t (section 7): children and mutants, evaluation, sort and truncation."""
-    D = len(run.lower)
-    n_children, n_mutants = s.schedule[t - 1]
-    pairs = n_children // 2
-    # all the generation's draws in two calls: parents and blend weights, mutant parents
-    # and genes (uniform), mutation steps (normal)
-    u = run.rng.random(pairs * (2 + D) + n_mutants * (1 + s.n_mu))
-    z = run.rng.standard_normal(n_mutants * s.n_mu)
-    Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
-                        run.params.clamp_mutants)
+    Y = _before_evaluation(s.X, run.rng, s.schedule[t - 1, 0], s.schedule[t - 1, 1], s.n_mu,
+                           s.sigma, run.lower, run.upper, run.params.clamp_mutants)
     s.X, s.F, s.C, s.rank = _next_population(s.X, s.F, s.C, Y, *run.evaluate(Y), run.pop_size)
+
+
+def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    ev = run.evaluate
+    s.X, s.F, s.C, s.rank, spent, Y, refused = _compiled_steps(
+        s.X, s.F, s.C, s.rank, run.rng, s.schedule, t0, t1, args, ev.violation,
+        ev.cap - ev.n_evals, s.n_mu, s.sigma, run.lower, run.upper, run.params.clamp_mutants)
+    return spent, Y if refused else None
 
 
 def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
@@ -558,4 +591,5 @@ def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
     return XF, FF
 
 
-ALGORITHM = Algorithm("nsga2", Nsga2Params, PRESETS, start, step, output, steps, budget)
+ALGORITHM = Algorithm("nsga2", Nsga2Params, PRESETS, start, step, output, steps, budget,
+                      compiled_steps)

@@ -25,8 +25,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from configmodel import param
+from planner.optimizers import compiled
 from planner.optimizers.archive import nondominated_mask
 from planner.optimizers.archive.dominance import DUPLICATES, ConstraintParams, merge
 from planner.optimizers.driver import Algorithm, Run
@@ -51,32 +53,68 @@ def archive_mask(F: np.ndarray, cv: np.ndarray | None, duplicates: str) -> np.nd
     return nondominated_mask(F, duplicates, cv)
 
 
+@njit(cache=True)
+def _after_evaluation(XA, FA, CA, X, F, cv, rng, draw, lower, upper, dup_mode):
+    """Batch X merged into the archive, then (with ``draw``) the next batch, drawn as the
+    driver draws the initial population."""
+    XA, FA, CA = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE)
+    if draw:
+        X = lower + rng.random((X.shape[0], X.shape[1])) * (upper - lower)
+    return XA, FA, CA, X
+
+
+@njit(cache=True)
+def _compiled_steps(X, XA, FA, CA, rng, t0, t1, T, args, violation, cap, lower, upper,
+                    dup_mode):
+    """Batches t0..t1 against the waypoint kernel (planner.optimizers.compiled): the state
+    after them, the evaluations spent, and whether an evaluation was refused (then X is the
+    batch it refused)."""
+    spent = 0
+    for t in range(t0, t1 + 1):
+        F, cv, ok = compiled.evaluate(X, args, violation, spent, cap)
+        if not ok:
+            return X, XA, FA, CA, spent, True
+        spent += X.shape[0]
+        XA, FA, CA, X = _after_evaluation(XA, FA, CA, X, F, cv, rng, t < T, lower, upper,
+                                          dup_mode)
+    return X, XA, FA, CA, spent, False
+
+
 @dataclass(slots=True)
 class State:
     X: np.ndarray  # the batch about to be evaluated
     XA: np.ndarray  # the archive: non-dominated among everything evaluated so far
     FA: np.ndarray | None  # its objectives (None before the first batch)
-    CA: np.ndarray | None  # its violations (0 unless constraint domination is on)
+    CA: np.ndarray  # its violations (0 unless constraint domination is on)
 
 
 def start(run: Run, X0: np.ndarray) -> State:
-    return State(X0, np.empty((0, X0.shape[1])), None, None)
+    return State(X0, np.empty((0, X0.shape[1])), None, np.empty(0))
 
 
 def step(run: Run, state: State, t: int) -> None:
     """Evaluate batch t, merge it into the archive, draw batch t + 1 (none after the last)."""
     F, cv = run.evaluate(state.X)
-    if state.FA is None:  # the first batch is merged into an empty archive of its width
-        state.FA, state.CA = np.empty((0, F.shape[1])), np.empty(0)
-    state.XA, state.FA, state.CA = merge(state.XA, state.FA, state.CA, state.X, F, cv,
-                                         DUPLICATES.index(run.params.duplicates), NO_TOLERANCE)
-    if t < run.iterations:  # the same draw layout as the driver's initial population
-        state.X = run.lower + run.rng.random((run.pop_size, len(run.lower))) * (
-            run.upper - run.lower)
+    FA = np.empty((0, F.shape[1])) if state.FA is None else state.FA
+    state.XA, state.FA, state.CA, state.X = _after_evaluation(
+        state.XA, FA, state.CA, state.X, F, cv, run.rng, t < run.iterations, run.lower,
+        run.upper, DUPLICATES.index(run.params.duplicates))
+
+
+def compiled_steps(run: Run, state: State, t0: int, t1: int, args: tuple):
+    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
+    FA = np.empty((0, compiled.M)) if state.FA is None else state.FA
+    ev = run.evaluate
+    state.X, state.XA, FA, state.CA, spent, refused = _compiled_steps(
+        state.X, state.XA, FA, state.CA, run.rng, t0, t1, run.iterations, args, ev.violation,
+        ev.cap - ev.n_evals, run.lower, run.upper, DUPLICATES.index(run.params.duplicates))
+    state.FA = FA if spent else state.FA
+    return spent, state.X if refused else None
 
 
 def output(run: Run, state: State) -> tuple[np.ndarray, np.ndarray]:
     return state.XA, state.FA
 
 
-ALGORITHM = Algorithm("random", RandomParams, PRESETS, start, step, output)
+ALGORITHM = Algorithm("random", RandomParams, PRESETS, start, step, output,
+                      compiled=compiled_steps)
