@@ -126,14 +126,13 @@ def _interp(x, xp, fp):
         return fp[0]
     if x > xp[n - 1]:
         return fp[n - 1]
-    lo, hi = 0, n - 1  # bisect for the largest j with xp[j] <= x
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if xp[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    j = hi if xp[hi] <= x else lo
+    # the largest j with xp[j] <= x, as numpy's bisection finds it: guessed as if xp were
+    # evenly spaced (the envelopes are), then walked to the answer, exact for any increasing xp
+    j = min(max(int((x - xp[0]) / (xp[n - 1] - xp[0]) * (n - 1)), 0), n - 1)
+    while j < n - 1 and xp[j + 1] <= x:
+        j += 1
+    while j > 0 and xp[j] > x:
+        j -= 1
     if j == n - 1 or xp[j] == x:
         return fp[j]
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
@@ -264,10 +263,14 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, en
             G[0, i], G[1, i], G[2, i] = goal[0], goal[1], goal[2]
         _leg_constraints(P, G, t_next, t_goal, c0, v, a, safe, frozen, not full, gT, m)
     pen = np.zeros(n)
+    violated = np.zeros(n, dtype=np.int64)  # positive g_j per candidate
+    last = np.zeros(n)  # the last positive g_j
     for j in range(cols):  # obstacle by obstacle: each candidate's sum in the order of j
         for i in range(n):
             if gT[j, i] > 0.0:
                 pen[i] += gT[j, i] * gT[j, i]
+                violated[i] += 1
+                last[i] = gT[j, i]
     phi = np.empty((n, 2))
     for i in range(n):
         phi[i, 0] = f[i, 0] + mu * pen[i]  # Eq. 15
@@ -275,7 +278,12 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, en
     if not full:  # np.maximum(g, 0).sum(axis=1), numpy's order of additions
         cv = np.empty(n)
         for i in range(n):
-            cv[i] = _pairwise_sum(gT[:, i], 0, cols)
+            # adding +0.0 changes no value, so a sum with at most one positive term is that
+            # term: only two or more need numpy's order
+            if violated[i] <= 1:
+                cv[i] = last[i]
+            else:
+                cv[i] = _pairwise_sum(gT[:, i], 0, cols)
         return np.empty((0, 3)), t_next, f, np.empty((0, cols)), phi, cv
     return np.ascontiguousarray(P.T), t_next, f, np.ascontiguousarray(gT.T), phi, np.empty(0)
 

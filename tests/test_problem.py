@@ -4,7 +4,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from planner.kernel import _interp
 from planner.problem import WaypointProblem
 from planner.world import find_scenario
 
@@ -119,3 +122,16 @@ def test_row_sum_adds_as_numpy_does(n):
     a = rng.standard_normal((3, n + 4)) * 10.0 ** rng.uniform(-8, 8, (3, n + 4))
     for lo in (0, 3):
         assert _pairwise_sum(a[1], lo, n) == np.ascontiguousarray(a[:, lo:lo + n]).sum(axis=1)[1]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=90, unique=True),
+       st.lists(st.floats(-1.5, 1.5), min_size=1, max_size=20), st.integers(0, 2**32 - 1))
+def test_the_kernels_interp_is_numpys_to_the_bit(knots, xs, seed):
+    """The leg speed's interpolation (a guessed index walked to numpy's bisection answer)
+    gives np.interp's bits for any increasing grid, evenly spaced or not, at the knots too."""
+    xp = np.sort(np.array(knots))
+    fp = np.random.default_rng(seed).uniform(5.0, 20.0, len(xp))
+    x = np.concatenate([np.array(xs), xp, [xp[0], xp[-1]]])
+    got = np.array([_interp(v, xp, fp) for v in x])
+    assert np.array_equal(got, np.interp(x, xp, fp))
