@@ -33,7 +33,7 @@ from numba import njit
 
 from configmodel import like, param
 from planner.optimizers import compiled
-from planner.optimizers.archive.dominance import ConstraintParams, dedupe
+from planner.optimizers.archive.dominance import ConstraintParams, dedupe, lex_order
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
@@ -142,26 +142,6 @@ def _stable_argsort(vals, out):
             out[q] = out[q - 1]
             q -= 1
         out[q] = p
-
-
-@njit(cache=True)
-def lex_order(F):
-    """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
-    (rare with real objectives) re-sorted stably by f2."""
-    n = F.shape[0]
-    o = np.argsort(F[:, 0], kind="mergesort")
-    p = 0
-    while p < n:
-        q = p + 1
-        while q < n and F[o[q], 0] == F[o[p], 0]:
-            q += 1
-        if q - p > 1:
-            run = o[p:q].copy()
-            sub = np.argsort(F[run, 1], kind="mergesort")
-            for r in range(q - p):
-                o[p + r] = run[sub[r]]
-        p = q
-    return o
 
 
 @njit(cache=True)

@@ -67,11 +67,32 @@ def constrained_dominates(a, ca, b, cb):
 
 
 @njit(cache=True)
+def lex_order(F):
+    """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
+    (rare with real objectives) re-sorted stably by f2.  (A NaN f1 equals nothing, so NaN
+    rows stay in index order at the end instead of in f2 order.)"""
+    n = F.shape[0]
+    o = np.argsort(F[:, 0], kind="mergesort")
+    p = 0
+    while p < n:
+        q = p + 1
+        while q < n and F[o[q], 0] == F[o[p], 0]:
+            q += 1
+        if q - p > 1:
+            run = o[p:q].copy()
+            sub = np.argsort(F[run, 1], kind="mergesort")
+            for r in range(q - p):
+                o[p + r] = run[sub[r]]
+        p = q
+    return o
+
+
+@njit(cache=True)
 def nondominated(F, mode):
     """Mask of the non-dominated rows of F (float64, (n, m)), in F's order.
 
     ``mode`` is the position of the duplicate rule in :data:`DUPLICATES`.  Two objectives use
-    a lexicographic sweep, O(n log n) (two stable argsorts stand in for ``lexsort``); any other
+    a lexicographic sweep, O(n log n) (:func:`lex_order` stands in for ``lexsort``); any other
     m the O(n^2) pairwise test.
     """
     n, m = F.shape
@@ -79,8 +100,11 @@ def nondominated(F, mode):
     if n == 0:
         return mask
     if m == 2:
-        o = np.argsort(F[:, 1], kind="mergesort")
-        order = o[np.argsort(F[o, 0], kind="mergesort")]
+        if np.isnan(F[:, 0]).any():  # numpy's lexsort order: NaN f1 last, by f2
+            o = np.argsort(F[:, 1], kind="mergesort")
+            order = o[np.argsort(F[o, 0], kind="mergesort")]
+        else:  # the same order for one sort instead of two
+            order = lex_order(F)
         best_before = np.inf  # minimum f2 over all earlier duplicate groups
         s = 0
         while s < n:
