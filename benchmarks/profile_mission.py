@@ -11,12 +11,17 @@ How each figure is measured:
 * **mission phases** (planning, flight, tables, digests, write): CPU time of each call of
   ``run_mission``'s pieces, one mission at a time.  "write" is the driver's Parquet write of
   the five tables (``store.write_mission`` into a temporary folder).
-* **optimizer phases**: every kernel an algorithm's step calls from Python is wrapped by a
-  timer (:data:`PHASES` maps each to a phase); a phase's time is exclusive of the phases it
-  calls, and bookkeeping is the rest of the solve: the driver, the Python and numpy code of the
-  step, the random draws.  A kernel that does two phases in one call is split in proportion to
-  its parts replayed on the recorded inputs (:data:`SPLITS`).  The wrappers cost about 0.3 us a
-  call; the shares are scaled to the solves' CPU time measured without them.
+* **optimizer phases**: the solves run compiled (one numba call each, planner.optimizers.
+  compiled), where nothing can be timed from outside; so the missions are planned a second
+  time through the algorithms' Python steps, which call the same kernels, and every kernel
+  they call is wrapped by a timer (:data:`PHASES` maps each to a phase; a phase's time is
+  exclusive of the phases it calls).  A kernel that does two phases in one call is split in
+  proportion to its parts replayed on the recorded inputs (:data:`SPLITS`).  The random draws
+  are made inside the kernels and count to their phase.  Bookkeeping is the compiled solves'
+  time outside their compiled calls (the driver's Python: parameters, checks, start, output);
+  the time inside them is split among evaluation, archive and selection + move in the
+  proportions of the Python pass (where each kernel call also pays its entry from Python,
+  a few microseconds, which blurs the proportions a little).
 * **flight phases**: the kernel's own cycle counters (``dynamics.sim.profile_kernel``, the same
   source built with a read of the CPU's cycle counter around each phase; the normal build has
   none), scaled to the kernel's CPU time measured without them; "wrapper" is ``fly`` outside
@@ -41,42 +46,60 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# (module, attribute) -> phase, for the kernels the algorithms' steps call from Python.  A
-# name the code does not have is skipped, so this list covers the code before and after
-# issue 15's restructuring.
+# (module, attribute) -> phase, for the kernels the algorithms' Python steps call (a profiled
+# solve runs the Python steps: inside a compiled solve nothing can be wrapped).  The draws are
+# made inside the kernels and count to their phase.
 PHASES = {
     ("planner.optimizers.driver", "Evaluator.__call__"): "evaluation",
-    ("planner.optimizers.archive.dominance", "merge"): "archive",
-    ("planner.optimizers.archive.niche", "delete_by_spins"): "archive",
-    ("planner.optimizers.archive.niche", "delete_by_keys"): "archive",
-    ("planner.optimizers.archive.grid", "merge"): "archive",
-    ("planner.optimizers.archive.grid", "shrink"): "archive",
+    ("planner.optimizers.momvo", "_after_evaluation"): "split",
+    ("planner.optimizers.mssa", "_after_evaluation"): "split",
+    ("planner.optimizers.mogwo", "_before_evaluation"): "selection + move",
     ("planner.optimizers.mogwo", "update_archive"): "archive",
-    ("planner.optimizers.mopso", "update_repository"): "archive",
-    ("planner.optimizers.mopso", "_update_pbest"): "archive",
+    ("planner.optimizers.mopso", "_before_evaluation"): "selection + move",
     ("planner.optimizers.mopso", "_after_evaluation"): "archive",
+    ("planner.optimizers.mopso", "update_repository"): "archive",
+    ("planner.optimizers.nsga2", "_before_evaluation"): "selection + move",
     ("planner.optimizers.nsga2", "_next_population"): "archive",
-    ("planner.optimizers.archive.niche", "leader"): "selection + move",
-    ("planner.optimizers.momvo", "white_holes"): "selection + move",
-    ("planner.optimizers.momvo", "_archive"): "archive",
-    ("planner.optimizers.momvo", "_move"): "selection + move",
-    ("planner.optimizers.mogwo", "_hunt"): "selection + move",
-    ("planner.optimizers.mopso", "_move"): "selection + move",
-    ("planner.optimizers.mopso", "_accept_mutants"): "selection + move",
-    ("planner.optimizers.nsga2", "_make_offspring"): "selection + move",
-    ("planner.optimizers.mssa", "_iteration"): "split",
+    ("planner.optimizers.random_search", "_after_evaluation"): "archive",
 }
 OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
 
 
-def _split_mssa_iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor,
-                          dup_mode, refresh, canonical, n_lead):
-    """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
-    the food and the chain move."""
+def _split_momvo(U, I, C, XA, FA, CA, rng, WEP, TDR, dup_mode, by_violation, capacity,
+                 refresh, divisor, lower, upper, canonical, minus_at_half):
+    """momvo._after_evaluation's parts on its recorded inputs: the archive (merge, then the
+    deletions), then the leader, the white holes and the moves."""
+    from planner.optimizers import momvo
+    from planner.optimizers.archive import niche
+
+    rng = np.random.default_rng(0)  # the replay's own stream: the costs, not the values
+    N, D = U.shape
+    t0 = time.perf_counter()
+    S, weights, NI, XA, FA, CA = momvo._archive(U.copy(), I.copy(), C.copy(), XA, FA, CA,
+                                                dup_mode, by_violation)
+    extra = FA.shape[0] - capacity
+    if extra > 0:
+        spins = rng.random(extra if refresh else FA.shape[0])
+        alive = (niche.delete_by_spins(FA, extra, spins, divisor, True) if refresh else
+                 niche.delete_by_keys(FA, extra, np.log(spins), divisor))
+        XA, FA, CA = XA[alive], FA[alive], CA[alive]
+    t1 = time.perf_counter()
+    u = rng.random(1 + 5 * (N - 1) * D)
+    momvo._move(U, S, weights, NI, XA, FA, CA, u, u[:0], 0, int(refresh), divisor, WEP, TDR,
+                lower, upper, canonical, minus_at_half)
+    t2 = time.perf_counter()
+    return {"archive": t1 - t0, "selection + move": t2 - t1}
+
+
+def _split_mssa(XA, FA, CA, X, F, C, rng, n_spins, c1, lower, upper, capacity, divisor,
+                dup_mode, refresh, canonical, n_lead):
+    """mssa._after_evaluation's parts on its recorded inputs: the archive (merge and deletion),
+    then the food and the chain move."""
     from planner.optimizers.archive import dominance, niche
     from planner.optimizers.mssa import move_chain
 
+    u = np.random.default_rng(0).random(n_spins)
     t0 = time.perf_counter()
     XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
     N, D = X.shape
@@ -92,7 +115,8 @@ def _split_mssa_iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, di
     return {"archive": t1 - t0, "selection + move": t2 - t1}
 
 
-SPLITS = {("planner.optimizers.mssa", "_iteration"): _split_mssa_iteration}
+SPLITS = {("planner.optimizers.momvo", "_after_evaluation"): _split_momvo,
+          ("planner.optimizers.mssa", "_after_evaluation"): _split_mssa}
 
 
 class PhaseTimer:
@@ -190,39 +214,46 @@ def mission_phases(cfg, specs) -> tuple[dict[str, list[float]], list]:
 
 
 def optimizer_phases(specs) -> dict[str, tuple[float, dict[str, float]]]:
-    """Per algorithm: CPU seconds of its solves per mission (median; unwrapped), and the share of
-    each phase of OPT_PHASES in them (a second pass with the wrappers)."""
+    """Per algorithm: CPU seconds of its solves per mission (median, compiled as they run), and
+    the share of each phase of OPT_PHASES in them.  Bookkeeping is the solves' time outside
+    their compiled calls (the driver's Python); the compiled calls' time is split among the
+    other phases in the proportions of a second pass through the Python steps (the same
+    kernels, each wrapped)."""
+    import dataclasses
+
     from pipeline.tasks import plan_for
     from planner import mission as mission_mod
+    from planner.optimizers import REGISTRY
 
     minimize = mission_mod.minimize
     out = {}
     for algorithm in dict.fromkeys(s.algorithm for s in specs):
         group = [s for s in specs if s.algorithm == algorithm]
-        spent = {"cpu": 0.0, "wall": 0.0}
+        spent = {"solves": 0.0, "compiled": 0.0}
         per_mission = []
 
         def cpu_minimize(*a, _spent=spent, **kw):
             result, t = _cpu(minimize, *a, **kw)
-            _spent["cpu"] += t
+            _spent["solves"] += t
             return result
 
-        def wall_minimize(*a, _spent=spent, **kw):
-            t0 = time.perf_counter()
-            try:
-                return minimize(*a, **kw)
-            finally:
-                _spent["wall"] += time.perf_counter() - t0
+        def cpu_compiled(*a, _spent=spent, _fn=REGISTRY[algorithm].compiled):
+            result, t = _cpu(_fn, *a)
+            _spent["compiled"] += t
+            return result
 
         timer = PhaseTimer()
+        original = REGISTRY[algorithm]
         try:
             mission_mod.minimize = cpu_minimize
+            REGISTRY[algorithm] = dataclasses.replace(original, compiled=cpu_compiled)
             for spec in group:
-                before = spent["cpu"]
+                before = spent["solves"]
                 plan_for(spec)
-                per_mission.append(spent["cpu"] - before)
+                per_mission.append(spent["solves"] - before)
+            mission_mod.minimize = minimize
+            REGISTRY[algorithm] = dataclasses.replace(original, compiled=None)
             undo = _patch(timer)
-            mission_mod.minimize = wall_minimize
             try:
                 for spec in group:
                     plan_for(spec)
@@ -230,10 +261,14 @@ def optimizer_phases(specs) -> dict[str, tuple[float, dict[str, float]]]:
                 _unpatch(undo)
         finally:
             mission_mod.minimize = minimize
+            REGISTRY[algorithm] = original
         timer.resolve_splits()
-        timer.time["bookkeeping"] = spent["wall"] - sum(timer.time.values())
-        out[algorithm] = (_median(per_mission),
-                          {p: timer.time[p] / spent["wall"] for p in OPT_PHASES})
+        kernels = OPT_PHASES[:-1]
+        inside = spent["compiled"] / spent["solves"]
+        total = sum(timer.time[p] for p in kernels) or 1.0
+        share = {p: inside * timer.time[p] / total for p in kernels}
+        share["bookkeeping"] = 1.0 - inside
+        out[algorithm] = (_median(per_mission), share)
     return out
 
 

@@ -46,7 +46,7 @@ from .params import (
 FF_NONE, FF_REFERENCE, FF_SETPOINT = 0, 1, 2
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
     """Eq. 27 on x, y, z in the P -> clipped V -> PI-D form; returns (ax, ay, az, clipped).
 
@@ -90,7 +90,7 @@ def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
     return ax, ay, az, clipped
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def thrust_vector(ax, ay, az, G, P):
     """Desired force F = m (a + g e_z) within the limits; returns (fx, fy, fz, u1, limited).
 
@@ -121,7 +121,7 @@ def thrust_vector(ax, ay, az, G, P):
     return fx, fy, fz, u1, limited
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def desired_attitude(fx, fy, fz, psi):
     """Eqs. 28-31 in the atan2 form: the roll and pitch that point body z along F at yaw psi.
 
@@ -157,13 +157,13 @@ def desired_attitude_literal(ux, uy, psi):
     return phi_d, theta_d
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def wrap_angle(a):
     """Angle in [-pi, pi): used on the yaw *error* only (phi, theta, psi are never wrapped)."""
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def _axis(e, rate, kp, ki, kd, kp_kd, integ, rate_max, limited):
     """One attitude axis of Eq. 27 as an angular acceleration, D on the measured body rate;
     ``kp_kd`` is kp / kd."""
@@ -175,7 +175,7 @@ def _axis(e, rate, kp, ki, kd, kp_kd, integ, rate_max, limited):
     return kp * e - kd * rate + ki * integ
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def attitude_loop(phi_d, theta_d, psi_d, X, aint, G, P, dt):
     """Inner loop of Eq. 27 on (phi, theta, psi): returns the torques (u2, u3, u4)."""
     e_phi = phi_d - X[6]

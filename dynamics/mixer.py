@@ -17,7 +17,7 @@ from .jit import maybe_njit
 from .params import Q_B, Q_D, Q_L, Q_WMAX, Q_WMIN
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def forces_from_omega(W, P):
     """Eq. 26: rotor speeds W[0..3] (rad/s) -> (u1, u2, u3, u4) in N and N m."""
     b, d, lb = P[Q_B], P[Q_D], P[Q_L] * P[Q_B]
@@ -25,7 +25,7 @@ def forces_from_omega(W, P):
     return b * (s1 + s2 + s3 + s4), lb * (s4 - s2), lb * (s3 - s1), d * (s1 - s2 + s3 - s4)
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def omega_from_forces(u1, u2, u3, u4, P, W):
     """Inverse of Eq. 26 with priority saturation; writes W[0..3] and returns 1 if it saturated.
 

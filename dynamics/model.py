@@ -46,7 +46,7 @@ def deriv(X, W, P, out):
     _deriv(X, u1, u2, u3, u4, wr, P, out)
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def _deriv(X, u1, u2, u3, u4, wr, P, out):
     """:func:`deriv` with the rotor forces and omega_r given: W is held over a step, so the
     integrators compute them once per step rather than once per stage."""
@@ -70,7 +70,7 @@ def _deriv(X, u1, u2, u3, u4, wr, P, out):
     out[11] = ((ix - iy) * p * q - P[Q_K6] * r + u4) / iz
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def _euler_rates(P, sf, cf, st, ct, p, q, r, out):
     """The Euler-angle rates ``out[6:9]`` of the body rates (p, q, r) at the roll and pitch
     whose sines and cosines are given (``zyx``), or (p, q, r) themselves (``small_angle``)."""
@@ -89,7 +89,7 @@ def _euler_rates(P, sf, cf, st, ct, p, q, r, out):
         out[8] = qr / ct
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def rk4_step(X, W, P, dt, work):
     """Advance X in place by one classic RK4 step of ``dt`` with W held; ``work`` is (5, 12)."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
@@ -111,7 +111,7 @@ def rk4_step(X, W, P, dt, work):
         X[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def rk2_step(X, W, P, dt, work):
     """Advance X in place by one explicit midpoint step (second order, two stages)."""
     k, tmp = work[0], work[4]
@@ -126,7 +126,7 @@ def rk2_step(X, W, P, dt, work):
         X[i] += dt * k[i]
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def euler_step(X, W, P, dt, work):
     """Advance X in place by one semi-implicit (symplectic) Euler step, first order and one
     evaluation of Eq. 25: the velocities and body rates first, then the positions and the
@@ -145,7 +145,7 @@ def euler_step(X, W, P, dt, work):
         X[6 + i] += dt * k[6 + i]
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def integrate(scheme, X, W, P, dt, work):
     """One step of the integrator ``scheme`` (RK4, RK2 or EULER)."""
     if scheme == RK4:

@@ -133,7 +133,7 @@ def vertex_speed_limits(
     return out
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def schedule_speed(t, st, cum, seglen, vvert, arrive, depart, R, dt):
     """The carrot speed that steers it to the planned position at ``t + dt`` (schedule mode);
     the carrot is at arc length ``st[ST_S]`` of segment ``st[ST_IDX]``.
@@ -178,7 +178,7 @@ def schedule_speed(t, st, cum, seglen, vvert, arrive, depart, R, dt):
     return max(v, 0.0)
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, out,
                   v_target):
     """Advance the carrot by one reference tick ``dt`` at up to ``v_target`` (inf in carrot
@@ -249,7 +249,7 @@ def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, 
     return st[ST_DONE] > 0.5
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def waypoint_step_update(st, wp, hold, R, px, py, pz, dt, out):
     """Setpoint = current target waypoint; next one within the acceptance radius (after the
     target's hold).  Returns True once the target is the goal."""

@@ -110,7 +110,7 @@ def _source_fingerprint() -> int:
     return int.from_bytes(h.digest()[:7], "little")
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def _segment_distance2(wp, segdir, seglen, i, x, y, z):
     """Squared distance from (x, y, z) to segment i of the polyline."""
     dx, dy, dz = x - wp[i, 0], y - wp[i, 1], z - wp[i, 2]
@@ -120,7 +120,7 @@ def _segment_distance2(wp, segdir, seglen, i, x, y, z):
     return ex * ex + ey * ey + ez * ez
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z):
     """Distance from (x, y, z) to the polyline (the cross-track error).
 
@@ -161,17 +161,25 @@ def _lap(prof, phase, start):
 def _make_kernel(fingerprint: int, profile: bool = False):
     """The simulation kernel; ``profile=True`` builds the same source with the cycle counter
     read between its phases, accumulated into ``prof`` (cycles, laps) by PROFILE_PHASES.  The
-    normal build has no counter: ``profile`` is a constant and its branches compile away."""
+    normal build has no counter: ``profile`` is a constant and its branches compile away.
 
-    @maybe_njit
+    The kernel is compiled without numba's reference counting (``_nrt=False``): with it, every
+    array handed to a helper costs an atomic increment and decrement of its count, which was a
+    third of the flight's time.  Such a function cannot allocate, so its working arrays come
+    from :func:`_kernel_scratch`; the helpers it calls every step are ``inline="always"``, so
+    they are compiled into it, without counting too (none of them allocates).
+    """
+
+    @maybe_njit(_nrt=False)
     def kernel(wp, seglen, segdir, vseg, vvert, hold, arrive, obst, P, G, R, S, X, log, met,
-               clear, passed, prof):
+               clear, passed, small, work, per_wp, mid, prof):
         """Fly until done, timeout or divergence; returns (log rows written, status).
 
         ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
         ``passed`` receives the time the drone passed each waypoint: it crossed the plane
         through the waypoint normal to the leg that ends there, or came within the done
-        radius of it.
+        radius of it.  ``small``, ``work``, ``per_wp`` and ``mid`` are the working arrays of
+        :func:`_kernel_scratch`, overwritten.
         """
         n = wp.shape[0]
         n_obst = obst.shape[0]
@@ -191,28 +199,31 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         dpos = npos * dt
         diverge = R[R_DIVERGE]
 
-        W = np.empty(4)
+        for j in range(small.shape[0]):
+            small[j] = 0.0
+        W = small[_SM_W:_SM_W + 4]
+        ref = small[_SM_REF:_SM_REF + 9]
+        st = small[_SM_ST:_SM_ST + ST_SIZE]
+        integ = small[_SM_INTEG:_SM_INTEG + 3]
+        aint = small[_SM_AINT:_SM_AINT + 3]
         w_hover = math.sqrt(m * g / (4.0 * P[Q_B]))
         for j in range(4):
             W[j] = w_hover
-        work = np.empty((5, X.shape[0]))
-        ref = np.zeros(9)
-        st = np.zeros(ST_SIZE)
-        integ = np.zeros(3)
-        aint = np.zeros(3)
         for j in range(3):
             ref[j] = wp[0, j]
-        depart = arrive + hold
-        cum = np.zeros(n)
-        mid = np.empty((n - 1, 3))  # each segment's midpoint and half length (cross-track)
-        half = np.empty(n - 1)
+        depart, cum, half, timer = per_wp[0], per_wp[1], per_wp[2], per_wp[3]
+        cum[0] = 0.0
+        for j in range(n):
+            depart[j] = arrive[j] + hold[j]
+        # each segment's midpoint (mid) and half length (cross-track)
         for j in range(n - 1):
             cum[j + 1] = cum[j] + seglen[j]
             half[j] = 0.5 * seglen[j]
             for c in range(3):
                 mid[j, c] = wp[j, c] + half[j] * segdir[j, c]
         # the schedule holds the carrot by time; the carrot mode by each hold's duration
-        timer = np.zeros(n) if scheduled else hold
+        for j in range(n):
+            timer[j] = 0.0 if scheduled else hold[j]
         if carrot:
             st[ST_HOLD] = timer[0]
         for j in range(n):
@@ -384,6 +395,20 @@ def _log_row(log, row, t, X, ref, W, sat):
     log[20, row] = sat
 
 
+# the layout of the kernel's small working vector: rotor speeds, reference (position,
+# velocity, acceleration), reference state, position and attitude integrators
+_SM_W, _SM_REF, _SM_ST, _SM_INTEG, _SM_AINT = 0, 4, 13, 13 + ST_SIZE, 16 + ST_SIZE
+_SM_SIZE = 19 + ST_SIZE
+
+
+def _kernel_scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's working arrays for a polyline of ``n`` points: the small vector (_SM_*),
+    the integrator's stages (5, N_STATE), the per-waypoint departure, cumulative length,
+    half segment length and hold timer (4, n), and the segments' midpoints (n - 1, 3)."""
+    return (np.empty(_SM_SIZE), np.empty((5, N_STATE)), np.empty((4, n)),
+            np.empty((n - 1, 3)))
+
+
 _kernel = _make_kernel(_source_fingerprint())
 _NO_PROFILE = np.zeros((2, len(PROFILE_PHASES)))  # the normal build never touches it
 _profiled_kernel = None  # the profiling build, made on first use
@@ -406,7 +431,7 @@ def profile_flight(fly_once) -> np.ndarray:
     return np.maximum(prof[0] - _lap_cost() * prof[1], 0.0)
 
 
-@maybe_njit
+@maybe_njit(inline="always")
 def _empty_laps(n):
     prof = np.zeros((2, 1))
     clock = cycle_counter()
@@ -482,7 +507,7 @@ def simulate(
     passed = np.zeros(wp.shape[0])
     rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
-                           clear, passed, _NO_PROFILE)
+                           clear, passed, *_kernel_scratch(wp.shape[0]), _NO_PROFILE)
     logd = {name: log[j, :rows].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)

@@ -211,13 +211,18 @@ class _StepContext:
 
 
 def _tracer(problem: WaypointProblem, trace: list[Snapshot]):
-    """An observer that keeps TRACE_POINTS snapshots, evenly spaced over the solve's steps."""
+    """An observer that keeps TRACE_POINTS snapshots, evenly spaced over the solve's steps
+    (it says which steps it wants, so a compiled solve runs on between them)."""
+
+    def wants(t: int, steps: int) -> bool:
+        return t == steps or (t * TRACE_POINTS) // steps != ((t - 1) * TRACE_POINTS) // steps
 
     def observe(t: int, steps: int, n_evals: int, X: np.ndarray, F: np.ndarray) -> None:
-        if t == steps or (t * TRACE_POINTS) // steps != ((t - 1) * TRACE_POINTS) // steps:
+        if wants(t, steps):
             ev = problem.evaluate(X)
             trace.append(Snapshot(n_evals, len(X), ev.f[ev.feasible]))
 
+    observe.wants = wants
     return observe
 
 
