@@ -20,6 +20,7 @@ import os
 import re
 import shutil
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -352,8 +353,14 @@ def table_digest(table: pa.Table) -> str:
 
 
 def content_digests(root: Path) -> dict[str, str]:
+    """Every run-table file's :func:`file_digest`, by relative path.  Files are read on a few
+    threads: pyarrow's decoding and hashlib's hashing release the GIL, so a 2-core machine
+    digests a study in about half the time."""
     root = Path(root)
-    return {p.relative_to(root).as_posix(): file_digest(p) for p in run_files(root)}
+    files = run_files(root)
+    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        digests = list(pool.map(file_digest, files))  # the first failure, in file order
+    return {p.relative_to(root).as_posix(): d for p, d in zip(files, digests, strict=True)}
 
 
 def combine(digests: dict[str, str]) -> str:
