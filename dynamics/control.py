@@ -131,11 +131,16 @@ def desired_attitude(fx, fy, fz, psi):
         theta_d = atan2(ux cos psi + uy sin psi, uz),
     free of the square root of a possibly negative number and of the division by cos(phi_d).
     """
+    return desired_attitude_sc(fx, fy, fz, math.sin(psi), math.cos(psi))
+
+
+@maybe_njit(inline="always")
+def desired_attitude_sc(fx, fy, fz, sp, cp):
+    """:func:`desired_attitude` with the sine ``sp`` and cosine ``cp`` of psi given."""
     n = math.sqrt(fx * fx + fy * fy + fz * fz)
     if n <= 0.0:
         return 0.0, 0.0
     ux, uy, uz = fx / n, fy / n, fz / n
-    sp, cp = math.sin(psi), math.cos(psi)
     a = ux * sp - uy * cp
     b = ux * cp + uy * sp
     return math.atan2(a, math.sqrt(b * b + uz * uz)), math.atan2(b, uz)

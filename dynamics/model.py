@@ -50,13 +50,26 @@ def deriv(X, W, P, out):
 def _deriv(X, u1, u2, u3, u4, wr, P, out):
     """:func:`deriv` with the rotor forces and omega_r given: W is held over a step, so the
     integrators compute them once per step rather than once per stage."""
+    _deriv_trig(X, attitude_trig(X), u1, u2, u3, u4, wr, P, out)
+
+
+@maybe_njit(inline="always")
+def attitude_trig(X):
+    """(sin, cos) of phi, theta and psi (X[6:9]) as one tuple of six: the first stage of a
+    step needs them, and the kernel computes them once for the controller, the tilt metric
+    and that stage."""
+    phi, theta, psi = X[6], X[7], X[8]
+    return (math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.sin(psi),
+            math.cos(psi))
+
+
+@maybe_njit(inline="always")
+def _deriv_trig(X, trig, u1, u2, u3, u4, wr, P, out):
+    """:func:`_deriv` with ``trig``, the :func:`attitude_trig` of X, given."""
     m, g = P[Q_M], P[Q_G]
     ix, iy, iz, jr = P[Q_IX], P[Q_IY], P[Q_IZ], P[Q_JR]
-    phi, theta, psi = X[6], X[7], X[8]
     p, q, r = X[9], X[10], X[11]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    sf, cf, st, ct, sp, cp = trig
     out[0] = X[3]
     out[1] = X[4]
     out[2] = X[5]
@@ -92,11 +105,17 @@ def _euler_rates(P, sf, cf, st, ct, p, q, r, out):
 @maybe_njit(inline="always")
 def rk4_step(X, W, P, dt, work):
     """Advance X in place by one classic RK4 step of ``dt`` with W held; ``work`` is (5, 12)."""
+    _rk4(X, W, P, dt, work, attitude_trig(X))
+
+
+@maybe_njit(inline="always")
+def _rk4(X, W, P, dt, work, trig):
+    """:func:`rk4_step` with the :func:`attitude_trig` of X given."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     n = X.shape[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
-    _deriv(X, u1, u2, u3, u4, wr, P, k1)
+    _deriv_trig(X, trig, u1, u2, u3, u4, wr, P, k1)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k1[i]
     _deriv(tmp, u1, u2, u3, u4, wr, P, k2)
@@ -114,11 +133,17 @@ def rk4_step(X, W, P, dt, work):
 @maybe_njit(inline="always")
 def rk2_step(X, W, P, dt, work):
     """Advance X in place by one explicit midpoint step (second order, two stages)."""
+    _rk2(X, W, P, dt, work, attitude_trig(X))
+
+
+@maybe_njit(inline="always")
+def _rk2(X, W, P, dt, work, trig):
+    """:func:`rk2_step` with the :func:`attitude_trig` of X given."""
     k, tmp = work[0], work[4]
     n = X.shape[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
-    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    _deriv_trig(X, trig, u1, u2, u3, u4, wr, P, k)
     for i in range(n):
         tmp[i] = X[i] + 0.5 * dt * k[i]
     _deriv(tmp, u1, u2, u3, u4, wr, P, k)
@@ -131,10 +156,16 @@ def euler_step(X, W, P, dt, work):
     """Advance X in place by one semi-implicit (symplectic) Euler step, first order and one
     evaluation of Eq. 25: the velocities and body rates first, then the positions and the
     angles with the new ones."""
+    _euler(X, W, P, dt, work, attitude_trig(X))
+
+
+@maybe_njit(inline="always")
+def _euler(X, W, P, dt, work, trig):
+    """:func:`euler_step` with the :func:`attitude_trig` of X given."""
     k = work[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]
-    _deriv(X, u1, u2, u3, u4, wr, P, k)
+    _deriv_trig(X, trig, u1, u2, u3, u4, wr, P, k)
     for i in (3, 4, 5, 9, 10, 11):
         X[i] += dt * k[i]
     phi, theta = X[6], X[7]
@@ -146,11 +177,12 @@ def euler_step(X, W, P, dt, work):
 
 
 @maybe_njit(inline="always")
-def integrate(scheme, X, W, P, dt, work):
-    """One step of the integrator ``scheme`` (RK4, RK2 or EULER)."""
+def integrate(scheme, X, W, P, dt, work, trig):
+    """One step of the integrator ``scheme`` (RK4, RK2 or EULER); ``trig`` is the
+    :func:`attitude_trig` of X."""
     if scheme == RK4:
-        rk4_step(X, W, P, dt, work)
+        _rk4(X, W, P, dt, work, trig)
     elif scheme == RK2:
-        rk2_step(X, W, P, dt, work)
+        _rk2(X, W, P, dt, work, trig)
     else:
-        euler_step(X, W, P, dt, work)
+        _euler(X, W, P, dt, work, trig)

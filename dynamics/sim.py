@@ -26,13 +26,13 @@ from .control import (
     FF_REFERENCE,
     FF_SETPOINT,
     attitude_loop,
-    desired_attitude,
+    desired_attitude_sc,
     position_loop,
     thrust_vector,
 )
 from .jit import cycle_counter, maybe_njit
 from .mixer import omega_from_forces
-from .model import N_STATE, integrate
+from .model import N_STATE, attitude_trig, integrate
 from .params import (
     G_FF,
     G_VCLIP_CARROT,
@@ -120,8 +120,13 @@ def _segment_distance2(wp, segdir, seglen, i, x, y, z):
     return ex * ex + ey * ey + ez * ez
 
 
+# the cross-track distance's anchor: how far the drone may move from it before the bounds
+# measured there are measured again
+ANCHOR_M = 10.0
+
+
 @maybe_njit(inline="always")
-def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z):
+def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z, anchor, lb):
     """Distance from (x, y, z) to the polyline (the cross-track error).
 
     Segment ``first`` (the carrot's, usually the nearest) is measured first; another is
@@ -129,14 +134,41 @@ def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z):
     reaches closer than the best so far.  The factor 1 + 1e-9 covers the rounding of that
     test, so a segment it skips is farther than the best in exact arithmetic and in floating
     point: the minimum is the one of measuring every segment.
+
+    Most balls are far: ``lb[i]`` is the distance from the point ``anchor[0:3]`` to ball i,
+    measured when the anchor was set, so the segment is at least ``lb[i] - |p - anchor|``
+    from p (triangle inequality): one subtraction per segment instead of the ball test, and
+    none while even the nearest of them, ``anchor[3]`` (of the segments but ``anchor[4]``, the
+    first one when the anchor was set), is farther than the best.  A segment is skipped by
+    this bound only if it exceeds the best so far by 1e-9 of it plus 1e-6 m, far more than the
+    rounding of the bound (about 1e-15 of the coordinates), so this too skips only segments
+    the ball test would skip and the result is the same.  The caller keeps ``anchor`` (5) and
+    ``lb`` (n - 1) between calls; both are set again here once p is more than ANCHOR_M from
+    the anchor or ``first`` changes (set the anchor to inf before the first call).
     """
+    ax, ay, az = x - anchor[0], y - anchor[1], z - anchor[2]
+    moved = math.sqrt(ax * ax + ay * ay + az * az)
+    if not moved <= ANCHOR_M or first != anchor[4]:
+        anchor[0], anchor[1], anchor[2], anchor[4] = x, y, z, first
+        moved = 0.0
+        nearest = math.inf
+        for i in range(seglen.shape[0]):
+            mx, my, mz = x - mid[i, 0], y - mid[i, 1], z - mid[i, 2]
+            lb[i] = math.sqrt(mx * mx + my * my + mz * mz) - half[i]
+            if i != first:
+                nearest = min(nearest, lb[i])
+        anchor[3] = nearest
     best = math.inf
     d2 = _segment_distance2(wp, segdir, seglen, first, x, y, z)
     if d2 < best:
         best = d2
     reach = math.sqrt(best)
+    if anchor[3] - moved > reach * (1.0 + 1e-9) + 1e-6:
+        return reach  # every other segment is farther
     for i in range(seglen.shape[0]):
         if i == first:
+            continue
+        if lb[i] - moved > reach * (1.0 + 1e-9) + 1e-6:
             continue
         mx, my, mz = x - mid[i, 0], y - mid[i, 1], z - mid[i, 2]
         r = reach + half[i]
@@ -178,11 +210,12 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
         ``passed`` receives the time the drone passed each waypoint: it crossed the plane
         through the waypoint normal to the leg that ends there, or came within the done
-        radius of it.  ``small``, ``work``, ``per_wp`` and ``mid`` are the working arrays of
-        :func:`_kernel_scratch`, overwritten.
+        radius of it.  ``obst`` holds the obstacles by column (N_OBST_COLS, m).  ``small``,
+        ``work``, ``per_wp`` and ``mid`` are the working arrays of :func:`_kernel_scratch`,
+        overwritten.
         """
         n = wp.shape[0]
-        n_obst = obst.shape[0]
+        n_obst = obst.shape[1]
         dt = S[S_DT]
         npos = int(S[S_POS_DECIM])
         nlog = int(S[S_LOG_DECIM])
@@ -206,12 +239,15 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         st = small[_SM_ST:_SM_ST + ST_SIZE]
         integ = small[_SM_INTEG:_SM_INTEG + 3]
         aint = small[_SM_AINT:_SM_AINT + 3]
+        anchor = small[_SM_ANCHOR:_SM_ANCHOR + 5]  # polyline_distance's
+        for j in range(3):
+            anchor[j] = math.inf
         w_hover = math.sqrt(m * g / (4.0 * P[Q_B]))
         for j in range(4):
             W[j] = w_hover
         for j in range(3):
             ref[j] = wp[0, j]
-        depart, cum, half, timer = per_wp[0], per_wp[1], per_wp[2], per_wp[3]
+        depart, cum, half, timer, lb = per_wp[0], per_wp[1], per_wp[2], per_wp[3], per_wp[4]
         cum[0] = 0.0
         for j in range(n):
             depart[j] = arrive[j] + hold[j]
@@ -235,6 +271,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         for j in range(met.shape[0]):
             met[j] = 0.0
         met[M_MIN_Z] = math.inf
+        tilt_cos = 1.0  # the cosine of the largest tilt so far (met[M_TILT] = acos of it)
 
         u1 = m * g
         ex = ey = ez = xt = 0.0  # the errors at the last reference update
@@ -262,6 +299,9 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 met[M_T] = t
                 break
             x, y, z = X[0], X[1], X[2]
+            # sin and cos of the attitude at t, computed once: the controller needs psi's,
+            # the tilt metric phi's and theta's cosines, the integrator's first stage all
+            trig = attitude_trig(X)
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- outer loop and reference (100 Hz) --------------------------------------
@@ -282,7 +322,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 ax, ay, az, _clip = position_loop(X, ref, integ, G, P, vclip, ff_mode, freeze,
                                                   dpos)
                 fx, fy, fz, u1, freeze = thrust_vector(ax, ay, az, G, P)
-                phi_d, theta_d = desired_attitude(fx, fy, fz, X[8])  # measured yaw
+                phi_d, theta_d = desired_attitude_sc(fx, fy, fz, trig[4], trig[5])  # measured yaw
             # ---- inner loop and mixer (every step) ---------------------------------------
             u2, u3, u4 = attitude_loop(phi_d, theta_d, 0.0, X, aint, G, P, dt)
             sat = omega_from_forces(u1, u2, u3, u4, P, W)
@@ -302,7 +342,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 met[M_MAX_Y] = max(met[M_MAX_Y], abs(ey))
                 met[M_MAX_Z] = max(met[M_MAX_Z], abs(ez))
                 xt = polyline_distance(wp, seglen, segdir, mid, half,
-                                       min(int(st[ST_IDX]), n - 2), x, y, z)
+                                       min(int(st[ST_IDX]), n - 2), x, y, z, anchor, lb)
                 met[M_SSE_XT] += xt * xt
                 met[M_MAX_XT] = max(met[M_MAX_XT], xt)
             met[M_MIN_Z] = min(met[M_MIN_Z], z)
@@ -314,18 +354,27 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                     break
                 passed[next_wp] = t
                 next_wp += 1
-            ctilt = math.cos(X[6]) * math.cos(X[7])
-            met[M_TILT] = max(met[M_TILT], math.acos(min(max(ctilt, -1.0), 1.0)))
+            ctilt = trig[1] * trig[3]  # cos(phi) cos(theta)
+            ctilt_c = min(max(ctilt, -1.0), 1.0)
+            # acos falls at a slope of at least 1, so a cosine above the largest tilt's by
+            # 1e-9 has an angle smaller by 1e-9, millions of times libm's rounding (within an
+            # ulp, 4e-16 rad): a step that cannot raise the maximum skips the acos
+            if ctilt_c < tilt_cos + 1e-9:
+                tilt = math.acos(ctilt_c)
+                if tilt > met[M_TILT]:
+                    met[M_TILT] = tilt
+                    tilt_cos = ctilt_c
             # clearance: the closest squared centre distance so far (the root and the
             # radius, both monotone, are applied once at the end: the same minimum)
             h = 0.5 * t * t
+            # (obst is by column and the minimum a select, so LLVM runs the obstacles in SIMD
+            # lanes, each with the same operations as one at a time)
             for j in range(n_obst):
-                cx = obst[j, 0] + obst[j, 3] * t + obst[j, 6] * h
-                cy = obst[j, 1] + obst[j, 4] * t + obst[j, 7] * h
-                cz = obst[j, 2] + obst[j, 5] * t + obst[j, 8] * h
+                cx = obst[0, j] + obst[3, j] * t + obst[6, j] * h
+                cy = obst[1, j] + obst[4, j] * t + obst[7, j] * h
+                cz = obst[2, j] + obst[5, j] * t + obst[8, j] * h
                 d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
-                if d2 < clear[j]:
-                    clear[j] = d2
+                clear[j] = min(clear[j], d2)
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
@@ -367,7 +416,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             met[M_STEPS] += 1.0
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
-            integrate(scheme, X, W, P, dt, work)
+            integrate(scheme, X, W, P, dt, work, trig)
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
             k += 1
@@ -376,7 +425,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             if profile:
                 clock = _lap(prof, PR_DYNAMICS, clock)
         for j in range(n_obst):
-            clear[j] = math.sqrt(clear[j]) - obst[j, 9]
+            clear[j] = math.sqrt(clear[j]) - obst[9, j]
         return row, status
 
     return kernel
@@ -396,16 +445,19 @@ def _log_row(log, row, t, X, ref, W, sat):
 
 
 # the layout of the kernel's small working vector: rotor speeds, reference (position,
-# velocity, acceleration), reference state, position and attitude integrators
-_SM_W, _SM_REF, _SM_ST, _SM_INTEG, _SM_AINT = 0, 4, 13, 13 + ST_SIZE, 16 + ST_SIZE
-_SM_SIZE = 19 + ST_SIZE
+# velocity, acceleration), reference state, position and attitude integrators, the
+# cross-track distance's anchor
+_SM_W, _SM_REF, _SM_ST = 0, 4, 13
+_SM_INTEG, _SM_AINT, _SM_ANCHOR = 13 + ST_SIZE, 16 + ST_SIZE, 19 + ST_SIZE
+_SM_SIZE = 24 + ST_SIZE
 
 
 def _kernel_scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The kernel's working arrays for a polyline of ``n`` points: the small vector (_SM_*),
-    the integrator's stages (5, N_STATE), the per-waypoint departure, cumulative length,
-    half segment length and hold timer (4, n), and the segments' midpoints (n - 1, 3)."""
-    return (np.empty(_SM_SIZE), np.empty((5, N_STATE)), np.empty((4, n)),
+    the integrator's stages (5, N_STATE), per waypoint the departure, cumulative length and
+    hold timer, and per segment the half length and cross-track bound (5, n; a segment's rows
+    use n - 1), and the segments' midpoints (n - 1, 3)."""
+    return (np.empty(_SM_SIZE), np.empty((5, N_STATE)), np.empty((5, n)),
             np.empty((n - 1, 3)))
 
 
@@ -505,7 +557,8 @@ def simulate(
     met = np.zeros(N_MET)
     clear = np.zeros(obst.shape[0])
     passed = np.zeros(wp.shape[0])
-    rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive, obst,
+    rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive,
+                           np.ascontiguousarray(obst.T),
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
                            clear, passed, *_kernel_scratch(wp.shape[0]), _NO_PROFILE)
     logd = {name: log[j, :rows].copy() for j, name in enumerate(LOG_COLUMNS)}
