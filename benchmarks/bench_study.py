@@ -4,8 +4,9 @@
     .venv/bin/python benchmarks/bench_study.py --paper    # configs/paper.toml (250 missions)
 
 Each configuration runs from an empty folder with Ray on 1 and then 2 local workers (and, with
---serial, in-process too), and the content hashes are compared. Targets on the 2-core machine:
-smoke under 60 s, the paper study under 120 s, speed-up at least 1.8x.
+--serial, in-process too), warm (the kernels already cached), and the content hashes are
+compared. Targets on the 2-core machine (issue 15): the paper study at most 20 s on 2 workers,
+the missions phase at least 1.9x faster on 2 workers than on 1; smoke under 60 s.
 """
 
 from __future__ import annotations
@@ -54,12 +55,14 @@ def main() -> None:
     speedup = results[("ray", 1)][0] / results[("ray", 2)][0]
     busy_speedup = results[("ray", 1)][2] / results[("ray", 2)][2]
     same = len({r[1] for r in results.values()}) == 1
-    target = 120.0 if args.paper else 60.0
+    target = 20.0 if args.paper else 60.0
+    wall2 = results[("ray", 2)][0]
     print("'missions s' runs from the first submission to the last result, without the "
           "executor's start and stop")
     print(f"speed-up 1 -> 2 workers: {speedup:.2f}x whole run, {busy_speedup:.2f}x missions "
-          "(target >= 1.8x); "
-          f"2-worker wall {results[('ray', 2)][0]:.1f} s (target < {target:.0f} s); "
+          f"(target >= 1.9x: {'met' if busy_speedup >= 1.9 else 'MISSED'}); "
+          f"2-worker wall {wall2:.1f} s (target <= {target:.0f} s: "
+          f"{'met' if wall2 <= target else 'MISSED'}); "
           f"hashes {'identical' if same else 'DIFFER'}")
 
 

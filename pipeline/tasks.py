@@ -74,11 +74,20 @@ def maybe_die() -> None:
         os._exit(1)  # a hard worker death, as a crash or the OOM killer would cause
 
 
+_ENVELOPES: dict[str, SpeedEnvelope] = {}  # per worker process: flight options -> envelope
+
+
 def envelope_for(cfg: StudyConfig, scenario: Scenario) -> SpeedEnvelope:
-    """The configured vehicle's speed along a leg, by its climb (dynamics.speed_envelope)."""
+    """The configured vehicle's speed along a leg, by its climb (dynamics.speed_envelope),
+    computed once per worker for each set of flight options (it costs milliseconds, a
+    mission asks twice)."""
     from dynamics import speed_envelope
 
-    return SpeedEnvelope(*speed_envelope(**cfg.flight_options(scenario)))
+    options = cfg.flight_options(scenario)
+    key = json.dumps(options, sort_keys=True, default=repr)
+    if key not in _ENVELOPES:
+        _ENVELOPES[key] = SpeedEnvelope(*speed_envelope(**options))
+    return _ENVELOPES[key]
 
 
 _REFERENCES: dict[str, np.ndarray] = {}  # per worker process: scenario + world -> front
