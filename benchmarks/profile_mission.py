@@ -16,12 +16,12 @@ How each figure is measured:
   time through the algorithms' Python steps, which call the same kernels, and every kernel
   they call is wrapped by a timer (:data:`PHASES` maps each to a phase; a phase's time is
   exclusive of the phases it calls).  A kernel that does two phases in one call is split in
-  proportion to its parts replayed on the recorded inputs (:data:`SPLITS`).  The random draws
-  are made inside the kernels and count to their phase.  Bookkeeping is the compiled solves'
-  time outside their compiled calls (the driver's Python: parameters, checks, start, output);
-  the time inside them is split among evaluation, archive and selection + move in the
-  proportions of the Python pass (where each kernel call also pays its entry from Python,
-  a few microseconds, which blurs the proportions a little).
+  proportion to its parts replayed on the recorded inputs (:data:`SPLITS`).  Bookkeeping is
+  the compiled solves' time outside their compiled calls (the driver's Python: parameters,
+  checks, start, output); the time inside them (the draws included) is split among
+  evaluation, archive and selection + move in the proportions of the Python pass (where each
+  kernel call also pays its entry from Python, a few microseconds, which blurs the
+  proportions a little).
 * **flight phases**: the kernel's own cycle counters (``dynamics.sim.profile_kernel``, the same
   source built with a read of the CPU's cycle counter around each phase; the normal build has
   none), scaled to the kernel's CPU time measured without them; "wrapper" is ``fly`` outside
@@ -47,59 +47,54 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 # (module, attribute) -> phase, for the kernels the algorithms' Python steps call (a profiled
-# solve runs the Python steps: inside a compiled solve nothing can be wrapped).  The draws are
-# made inside the kernels and count to their phase.
+# solve runs the Python steps: inside a compiled solve nothing can be wrapped).
 PHASES = {
     ("planner.optimizers.driver", "Evaluator.__call__"): "evaluation",
-    ("planner.optimizers.momvo", "_after_evaluation"): "split",
-    ("planner.optimizers.mssa", "_after_evaluation"): "split",
-    ("planner.optimizers.mogwo", "_before_evaluation"): "selection + move",
+    ("planner.optimizers.momvo", "_archive"): "archive",
+    ("planner.optimizers.momvo", "_move"): "split",
+    ("planner.optimizers.mssa", "_iteration"): "split",
+    ("planner.optimizers.mogwo", "_hunt"): "selection + move",
     ("planner.optimizers.mogwo", "update_archive"): "archive",
-    ("planner.optimizers.mopso", "_before_evaluation"): "selection + move",
+    ("planner.optimizers.mopso", "_move"): "selection + move",
+    ("planner.optimizers.mopso", "_to_evaluate"): "selection + move",
     ("planner.optimizers.mopso", "_after_evaluation"): "archive",
-    ("planner.optimizers.mopso", "update_repository"): "archive",
-    ("planner.optimizers.nsga2", "_before_evaluation"): "selection + move",
+    ("planner.optimizers.archive.grid", "shrink"): "archive",
+    ("planner.optimizers.nsga2", "_make_offspring"): "selection + move",
     ("planner.optimizers.nsga2", "_next_population"): "archive",
-    ("planner.optimizers.random_search", "_after_evaluation"): "archive",
+    ("planner.optimizers.random_search", "merge"): "archive",
 }
 OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
 
 
-def _split_momvo(U, I, C, XA, FA, CA, rng, WEP, TDR, dup_mode, by_violation, capacity,
-                 refresh, divisor, lower, upper, canonical, minus_at_half):
-    """momvo._after_evaluation's parts on its recorded inputs: the archive (merge, then the
-    deletions), then the leader, the white holes and the moves."""
+def _split_momvo(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, WEP, TDR,
+                 lower, upper, canonical, minus_at_half):
+    """momvo._move's parts on its recorded inputs: the deletions (archive), then the leader,
+    the white holes and the moves."""
     from planner.optimizers import momvo
     from planner.optimizers.archive import niche
 
-    rng = np.random.default_rng(0)  # the replay's own stream: the costs, not the values
-    N, D = U.shape
     t0 = time.perf_counter()
-    S, weights, NI, XA, FA, CA = momvo._archive(U.copy(), I.copy(), C.copy(), XA, FA, CA,
-                                                dup_mode, by_violation)
     extra = FA.shape[0] - capacity
     if extra > 0:
-        spins = rng.random(extra if refresh else FA.shape[0])
-        alive = (niche.delete_by_spins(FA, extra, spins, divisor, True) if refresh else
-                 niche.delete_by_keys(FA, extra, np.log(spins), divisor))
-        XA, FA, CA = XA[alive], FA[alive], CA[alive]
+        n = extra if refresh else FA.shape[0]
+        alive = (niche.delete_by_spins(FA, extra, u[:n], divisor, True) if refresh else
+                 niche.delete_by_keys(FA, extra, np.log(u[:n]), divisor))
+        XA, FA, CA, u = XA[alive], FA[alive], CA[alive], u[n:]
     t1 = time.perf_counter()
-    u = rng.random(1 + 5 * (N - 1) * D)
-    momvo._move(U, S, weights, NI, XA, FA, CA, u, u[:0], 0, int(refresh), divisor, WEP, TDR,
+    momvo._move(U, S, weights, NI, XA, FA, CA, u, FA.shape[0], refresh, divisor, WEP, TDR,
                 lower, upper, canonical, minus_at_half)
     t2 = time.perf_counter()
     return {"archive": t1 - t0, "selection + move": t2 - t1}
 
 
-def _split_mssa(XA, FA, CA, X, F, C, rng, n_spins, c1, lower, upper, capacity, divisor,
-                dup_mode, refresh, canonical, n_lead):
-    """mssa._after_evaluation's parts on its recorded inputs: the archive (merge and deletion),
-    then the food and the chain move."""
+def _split_mssa(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
+                refresh, canonical, n_lead):
+    """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
+    the food and the chain move."""
     from planner.optimizers.archive import dominance, niche
     from planner.optimizers.mssa import move_chain
 
-    u = np.random.default_rng(0).random(n_spins)
     t0 = time.perf_counter()
     XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
     N, D = X.shape
@@ -115,8 +110,8 @@ def _split_mssa(XA, FA, CA, X, F, C, rng, n_spins, c1, lower, upper, capacity, d
     return {"archive": t1 - t0, "selection + move": t2 - t1}
 
 
-SPLITS = {("planner.optimizers.momvo", "_after_evaluation"): _split_momvo,
-          ("planner.optimizers.mssa", "_after_evaluation"): _split_mssa}
+SPLITS = {("planner.optimizers.momvo", "_move"): _split_momvo,
+          ("planner.optimizers.mssa", "_iteration"): _split_mssa}
 
 
 class PhaseTimer:

@@ -33,8 +33,9 @@ Both variants fix the [bug] of an empty ``rep2`` or ``rep3`` (an archive of posi
 duplicates): the draw falls back to the full archive.  Both trim the initial archive when
 ``pop_size`` exceeds the capacity (the reference code never overflows there with N <= 100).
 
-Leaders, moves and the archive update run in numba kernels, which draw the random numbers from
-the caller's ``rng``, one batch per iteration (sections 12.1 and 13).  Wolves are
+Leaders, moves and the archive update run in numba kernels, with the random numbers drawn from
+the caller's ``rng``, one batch per iteration (sections 12.1 and 13): in numpy by the Python
+step, in numba by the compiled loop, the same stream.  Wolves are
 evaluated together after the sweep: the archive does not change during a sweep, so this is the
 reference's one-by-one evaluation reordered.
 """
@@ -282,43 +283,44 @@ def start(run: Run, X: np.ndarray) -> State:
 
 
 @njit(cache=True)
-def _before_evaluation(X, XA, cells, rng, beta, a, lower, upper, scalar_A):
-    """The iteration's one batch of uniforms (leaders, C, A, then at most N deletions, two
-    spins each: the archive holds <= capacity before the merge, so at most N can overflow)
-    and the hunt; returns the moved pack and the deletions' spins."""
-    N, D = X.shape
-    n_hunt = N_SPINS * N + 2 * 3 * N * D
-    u = rng.random(n_hunt + 2 * N)
-    return _hunt(X, XA, cells, u[:n_hunt], beta, a, lower, upper, scalar_A), u[n_hunt:]
+def spins(N, D):
+    """The uniforms of one update: leaders (N_SPINS per wolf), C and A (3 D each per wolf), then
+    at most N deletions, two spins each (the archive holds <= capacity before the merge, so at
+    most N can overflow); the first ``hunt`` of them go to :func:`_hunt`."""
+    hunt = N_SPINS * N + 2 * 3 * N * D
+    return hunt, hunt + 2 * N
 
 
 @njit(cache=True)
 def _compiled_steps(X, XA, FA, CA, cells, edges, rng, a, t0, t1, args, violation, cap, hunt,
                     fixed, current):
-    """Updates t0..t1 against the waypoint kernel (planner.optimizers.compiled): the state
-    after them, the evaluations spent, and whether an evaluation was refused (then X is the
-    pack it refused)."""
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same kernels and draws: the state after them, the evaluations spent, and whether an
+    evaluation was refused (then X is the pack it refused)."""
     spent = 0
+    n_hunt, n = spins(X.shape[0], X.shape[1])
     for t in range(t0, t1 + 1):
-        X, u = _before_evaluation(X, XA, cells, rng, hunt[0], a[t - 1], hunt[1], hunt[2],
-                                  hunt[3])
+        u = rng.random(n)
+        X = _hunt(X, XA, cells, u[:n_hunt], hunt[0], a[t - 1], hunt[1], hunt[2], hunt[3])
         F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
             return X, XA, FA, CA, cells, edges, spent, True
         spent += X.shape[0]
-        XA, FA, CA, cells, edges = update_archive(XA, FA, CA, edges, X, F, C, u, *fixed,
-                                                  current)
+        XA, FA, CA, cells, edges = update_archive(XA, FA, CA, edges, X, F, C, u[n_hunt:],
+                                                  *fixed, current)
     return X, XA, FA, CA, cells, edges, spent, False
 
 
 def step(run: Run, s: State, t: int) -> None:
     """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
     p = run.params
-    s.X, u = _before_evaluation(s.X, s.XA, s.cells, run.rng, p.beta, s.a[t - 1], run.lower,
-                                run.upper, p.scalar_A)
+    n_hunt, n = spins(*s.X.shape)
+    u = run.rng.random(n)
+    s.X = _hunt(s.X, s.XA, s.cells, u[:n_hunt], p.beta, s.a[t - 1], run.lower, run.upper,
+                p.scalar_A)
     F, C = run.evaluate(s.X)
     s.XA, s.FA, s.CA, s.cells, s.edges = update_archive(s.XA, s.FA, s.CA, s.edges, s.X, F, C,
-                                                        u, *s.fixed, p.current_grid)
+                                                        u[n_hunt:], *s.fixed, p.current_grid)
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):

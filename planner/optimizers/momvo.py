@@ -130,22 +130,36 @@ def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
 
 
 @njit(cache=True)
-def _move(U, S, weights, NI, XA, FA, CA, u, u_delete, extra, capacity_rule, divisor, WEP, TDR,
-          lower, upper, canonical, minus_at_half):
+def spins(n_archive, capacity, refresh, N, D):
+    """The uniforms iteration t draws once the archive holds ``n_archive`` members: one per
+    removal (refreshed counts) or one per member (counts once; their logs are the keys), the
+    leader's spin, and 5 (N - 1) D for the moves."""
+    extra = n_archive - capacity
+    n_delete = 0 if extra <= 0 else extra if refresh else n_archive
+    return n_delete + 1 + 5 * (N - 1) * D
+
+
+@njit(cache=True)
+def _move(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, WEP, TDR, lower, upper,
+          canonical, minus_at_half):
     """Section 3.3 steps 4-6: the deletions on overflow, the leader ``Best``, then the hole and
     wormhole steps of universes 2..N, clamped to the box for the next evaluation.
 
-    ``u``: the leader's spin, then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin,
-    (N - 1, D) each.  ``u_delete``: one spin per removal (``capacity_rule`` 1, refreshed
-    counts) or log(u) per member (0, counts once).
+    ``u``: the iteration's uniforms (:func:`spins`): the deletions' spins, the leader's spin,
+    then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin, (N - 1, D) each.  The keys'
+    logs are numba's: they may differ from numpy's vectorised log in the last bit, which cannot
+    reorder two keys short of a tie within one unit in the last place.
     """
+    extra = FA.shape[0] - capacity
     if extra > 0:
-        if capacity_rule == 1:
-            alive = niche.delete_by_spins(FA, extra, u_delete, divisor, True)
+        if refresh:
+            alive = niche.delete_by_spins(FA, extra, u[:extra], divisor, True)
+            u = u[extra:]
         else:
-            alive = niche.delete_by_keys(FA, extra, u_delete, divisor)
+            alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor)
+            u = u[FA.shape[0]:]
         XA, FA, CA = XA[alive], FA[alive], CA[alive]
-    best = XA[niche.leader(FA, divisor, capacity_rule == 1, u[0])]
+    best = XA[niche.leader(FA, divisor, refresh, u[0])]
     N, D = U.shape
     r = u[1:].reshape((5, N - 1, D))
     k = white_holes(weights, r[4])
@@ -170,41 +184,22 @@ def _move(U, S, weights, NI, XA, FA, CA, u, u_delete, extra, capacity_rule, divi
 
 
 @njit(cache=True)
-def _after_evaluation(U, I, C, XA, FA, CA, rng, WEP, TDR, dup_mode, by_violation, capacity,
-                      refresh, divisor, lower, upper, canonical, minus_at_half):
-    """Iteration t after the evaluation of ``U`` (section 3.3): archive, leader, moves.
-
-    The one batch of uniforms the iteration draws: the deletions' spins (one per removal with
-    refreshed counts, else one per member, whose logs are the keys), the leader's spin and
-    5 (N - 1) D for the moves, in that order.  (The keys' logs are numba's: they may differ
-    from numpy's vectorised log in the last bit, which cannot reorder two keys short of a
-    tie within one unit in the last place.)
-    """
-    N, D = U.shape
-    S, weights, NI, XA, FA, CA = _archive(U, I, C, XA, FA, CA, dup_mode, by_violation)
-    extra = FA.shape[0] - capacity
-    n_delete = 0 if extra <= 0 else extra if refresh else FA.shape[0]
-    u = rng.random(n_delete + 1 + 5 * (N - 1) * D)
-    u_delete = u[:n_delete]
-    if extra > 0 and not refresh:
-        u_delete = np.log(u_delete)
-    return _move(U, S, weights, NI, XA, FA, CA, u[n_delete:], u_delete, extra, int(refresh),
-                 divisor, WEP, TDR, lower, upper, canonical, minus_at_half)
-
-
-@njit(cache=True)
-def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, fixed):
-    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
-    state after them, the evaluations spent, and whether an evaluation was refused (then U
-    is the population it refused)."""
+def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, archiving,
+                    capacity, moving):
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same kernels and draws: the state after them, the evaluations spent, and whether an
+    evaluation was refused (then U is the population it refused)."""
     spent = 0
+    N, D = U.shape
     for t in range(t0, t1 + 1):
         I, C, ok = compiled.evaluate(U, args, violation, spent, cap)
         if not ok:
             return U, XA, FA, CA, spent, True
-        spent += U.shape[0]
-        U, XA, FA, CA = _after_evaluation(U, I, C, XA, FA, CA, rng, WEP[t - 1], TDR[t - 1],
-                                          *fixed)
+        spent += N
+        S, weights, NI, XA, FA, CA = _archive(U, I, C, XA, FA, CA, *archiving)
+        u = rng.random(spins(FA.shape[0], capacity, moving[0], N, D))
+        U, XA, FA, CA = _move(U, S, weights, NI, XA, FA, CA, u, capacity, moving[0],
+                              moving[1], WEP[t - 1], TDR[t - 1], *moving[2:])
     return U, XA, FA, CA, spent, False
 
 
@@ -216,25 +211,31 @@ class State:
     CA: np.ndarray  # its violations (0 without constraint domination)
     WEP: np.ndarray  # Eq. 17 for t = 1..T
     TDR: np.ndarray  # Eq. 18 for t = 1..T
-    fixed: tuple  # _after_evaluation's arguments that stay fixed for the run
+    archiving: tuple  # _archive's fixed arguments: the duplicate rule, constraint domination
+    moving: tuple  # _move's: refresh, divisor, lower, upper, canonical, minus_at_half
 
 
 def start(run: Run, U: np.ndarray) -> State:
     p, T = run.params, run.iterations
-    fixed = (DUPLICATES.index(p.duplicates), p.constraint_domination, p.archive_size,
-             p.refresh_counts, p.niche_divisor, run.lower, run.upper,
-             p.step_form == "canonical", p.minus_at_half)
+    archiving = (DUPLICATES.index(p.duplicates), p.constraint_domination)
+    moving = (p.refresh_counts, p.niche_divisor, run.lower, run.upper,
+              p.step_form == "canonical", p.minus_at_half)
     return State(np.clip(U, run.lower, run.upper), np.empty((0, len(run.lower))), None,
                  np.empty(0), np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
-                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), fixed)
+                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), archiving, moving)
 
 
 def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 3.3): evaluate, then archive, leader and moves in one kernel."""
+    """Iteration t (section 3.3): evaluate, archive, then the iteration's one batch of uniforms
+    (:func:`spins`) for the deletions, the leader and the moves."""
+    N, D = s.U.shape
+    capacity, refresh = run.params.archive_size, s.moving[0]
     I, C = run.evaluate(s.U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    s.U, s.XA, s.FA, s.CA = _after_evaluation(s.U, I, C, s.XA, FA, s.CA, run.rng,
-                                              s.WEP[t - 1], s.TDR[t - 1], *s.fixed)
+    S, weights, NI, XA, FA, CA = _archive(s.U, I, C, s.XA, FA, s.CA, *s.archiving)
+    u = run.rng.random(spins(FA.shape[0], capacity, refresh, N, D))
+    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, u, capacity, refresh,
+                                  s.moving[1], s.WEP[t - 1], s.TDR[t - 1], *s.moving[2:])
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
@@ -243,7 +244,7 @@ def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
     ev = run.evaluate
     s.U, s.XA, FA, s.CA, spent, refused = _compiled_steps(
         s.U, s.XA, FA, s.CA, run.rng, s.WEP, s.TDR, t0, t1, args, ev.violation,
-        ev.cap - ev.n_evals, s.fixed)
+        ev.cap - ev.n_evals, s.archiving, run.params.archive_size, s.moving)
     s.FA = FA if spent else s.FA
     return spent, s.U if refused else None
 

@@ -25,8 +25,9 @@ Both variants fix the [bug] of the 2015 code that reuses the swarm's initial dom
 the swarm's non-dominated particles are recomputed every iteration.  The table 2 values are
 c1 = c2 = 2 (Yarpiz ships c1 = 1), alpha = 0.1, beta = 2, nGrid = 7.
 
-Speed: the per-particle and repository work runs in numba kernels, which draw every random
-number from the caller's ``rng`` (one ``random`` call per iteration, one more per overflow).
+Speed: the per-particle and repository work runs in numba kernels; every random number comes
+from the caller's ``rng`` (one ``random`` call per iteration, one more per overflow), drawn in
+numpy by the Python step and in numba by the compiled loop: the same stream.
 """
 
 from __future__ import annotations
@@ -231,78 +232,84 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarr
     survivors of a deletion keep its cells.
     """
     merged = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, _tol(p), p.alpha, True)
-    return Repository(*_trim(*merged, p.repository_size, p.gamma, p.alpha, rng))
+    return Repository(*_trim(*merged, p, rng))
 
 
 def _tol(p: MopsoParams) -> float:
     return KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
 
 
-@njit(cache=True)
-def _trim(XR, FR, CR, cells, edges, capacity, gamma, alpha, rng):
+def _trim(XR, FR, CR, cells, edges, p: MopsoParams, rng: np.random.Generator) -> tuple:
     """The merged repository with its overflow deleted (two spins per deletion)."""
-    extra = FR.shape[0] - capacity
+    extra = len(FR) - p.repository_size
     if extra > 0:
-        return grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP, gamma,
-                           rng.random(2 * extra), alpha, False)
+        return grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP, p.gamma,
+                           rng.random(2 * extra), p.alpha, False)
     return XR, FR, CR, cells, edges
 
 
 @njit(cache=True)
-def _before_evaluation(X, V, PB, RX, cells, rng, w, pm, c1, c2, beta, lower, upper, reflect,
-                       in_place):
-    """Steps 1-4 on the iteration's batch of uniforms: leaders (2 per particle), r1 and r2
-    (2 per coordinate), mutation (fire, coordinate, value), the mutant's coin and pbest's
-    coin.  Returns the moved swarm, the fired particles and their mutants, the coins, and
-    what to evaluate: the swarm mutated in place, or the swarm and then its mutants, each
-    counted as an evaluation."""
-    N, D = X.shape
-    u = rng.random(N * (2 + 2 * D + 5))
-    X, fired, M = _move(X, V, PB, RX, cells, w, c1, c2, beta, pm, lower, upper, reflect, u)
-    if in_place:  # mutate before evaluating: one evaluation per particle
-        for q in range(fired.shape[0]):
-            X[fired[q]] = M[q]
-        E = X
-    else:
-        E = np.concatenate((X, M))
-    return X, fired, M, u[2 * N + 2 * N * D + 3 * N:], E
+def spins(N, D):
+    """The uniforms of one iteration: leaders (2 per particle), r1 and r2 (2 per coordinate),
+    mutation (fire, coordinate, value), the mutant's coin and pbest's coin; and where the
+    coins start."""
+    return N * (2 + 2 * D + 5), 2 * N + 2 * N * D + 3 * N
 
 
 @njit(cache=True)
-def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, rng, tol,
-                      alpha, gamma, capacity, accept):
+def _to_evaluate(X, fired, M, in_place):
+    """What the iteration evaluates: the swarm mutated in place (one evaluation per particle),
+    or the swarm and then its mutants, each counted as an evaluation."""
+    if in_place:
+        for q in range(fired.shape[0]):
+            X[fired[q]] = M[q]
+        return X
+    return np.concatenate((X, M))
+
+
+@njit(cache=True)
+def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, tol, alpha,
+                      accept):
     """Steps 5-7 after the evaluation, in one kernel: with ``accept``, the mutants (rows N..
-    of ``FF``, ``CC``) against their particles; pbest; the repository merged, re-gridded and
-    trimmed (:func:`update_repository`).  ``coin``: the mutants' coins (N), then pbest's
-    (N)."""
+    of ``FF``, ``CC``) against their particles; pbest; the repository merged and re-gridded
+    (:func:`update_repository` before its deletions).  ``coin``: the mutants' coins (N), then
+    pbest's (N).  Returns the merged repository."""
     N = X.shape[0]
     F, C = FF[:N], CC[:N]
     if accept:
         _accept_mutants(X, F, C, fired, M, FF[N:], CC[N:], coin[:N])
     _update_pbest(X, F, C, PB, PF, PC, coin[N:])
-    XR, FR, CR, cells, edges = grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
-    return _trim(XR, FR, CR, cells, edges, capacity, gamma, alpha, rng)
+    return grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
 
 
 @njit(cache=True)
 def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, cells, edges, w, rng, pm, t0, t1, args,
                     violation, cap, move, keep):
-    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
-    state after them, the evaluations spent, and whether an evaluation was refused (then the
-    last array is what it refused).  ``move``: c1, c2, beta, lower, upper, reflect, in_place;
-    ``keep``: tol, alpha, gamma, capacity, wdamp."""
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same kernels and draws: the state after them, the evaluations spent, and whether an
+    evaluation was refused (then the last array is what it refused).  ``move``: c1, c2, beta,
+    lower, upper, reflect, in_place; ``keep``: tol, alpha, gamma, capacity, wdamp."""
     spent = 0
+    N, D = X.shape
+    n, c = spins(N, D)
     E = X
     for t in range(t0, t1 + 1):
-        X, fired, M, coin, E = _before_evaluation(X, V, PB, RX, cells, rng, w, pm[t - 1],
-                                                  *move)
+        u = rng.random(n)
+        X, fired, M = _move(X, V, PB, RX, cells, w, move[0], move[1], move[2], pm[t - 1],
+                            move[3], move[4], move[5], u)
+        E = _to_evaluate(X, fired, M, move[6])
         FF, CC, ok = compiled.evaluate(E, args, violation, spent, cap)
         if not ok:
             return X, RX, RF, RC, cells, edges, w, spent, E, True
         spent += E.shape[0]
-        RX, RF, RC, cells, edges = _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX,
-                                                     RF, RC, edges, rng, keep[0], keep[1],
-                                                     keep[2], keep[3], not move[6])
+        RX, RF, RC, cells, edges = _after_evaluation(X, FF, CC, fired, M, u[c:], PB, PF, PC,
+                                                     RX, RF, RC, edges, keep[0], keep[1],
+                                                     not move[6])
+        extra = RF.shape[0] - keep[3]
+        if extra > 0:  # _trim, drawing its spins here
+            RX, RF, RC, cells, edges = grid.shrink(RX, RF, RC, cells, edges, extra, grid.EXP,
+                                                   keep[2], rng.random(2 * extra), keep[1],
+                                                   False)
         w *= keep[4]
     return X, RX, RF, RC, cells, edges, w, spent, E, False
 
@@ -333,14 +340,16 @@ def start(run: Run, X: np.ndarray) -> State:
 
 def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
-    p, rep = run.params, s.rep
-    s.X, fired, M, coin, E = _before_evaluation(
-        s.X, s.V, s.PB, rep.X, rep.cells, run.rng, s.w, s.pm[t - 1], p.c1, p.c2, p.beta,
-        run.lower, run.upper, p.reflect_velocity, p.mutate_in_place)
-    FF, CC = run.evaluate(E)
-    s.rep = Repository(*_after_evaluation(s.X, FF, CC, fired, M, coin, s.PB, s.PF, s.PC, rep.X,
-                                          rep.F, rep.cv, rep.grid, run.rng, _tol(p), p.alpha,
-                                          p.gamma, p.repository_size, not p.mutate_in_place))
+    p, rng, rep = run.params, run.rng, s.rep
+    N, D = s.X.shape
+    n, c = spins(N, D)
+    u = rng.random(n)
+    s.X, fired, M = _move(s.X, s.V, s.PB, rep.X, rep.cells, s.w, p.c1, p.c2, p.beta,
+                          s.pm[t - 1], run.lower, run.upper, p.reflect_velocity, u)
+    FF, CC = run.evaluate(_to_evaluate(s.X, fired, M, p.mutate_in_place))
+    merged = _after_evaluation(s.X, FF, CC, fired, M, u[c:], s.PB, s.PF, s.PC, rep.X, rep.F,
+                               rep.cv, rep.grid, _tol(p), p.alpha, not p.mutate_in_place)
+    s.rep = Repository(*_trim(*merged, p, rng))
     s.w *= p.wdamp
 
 

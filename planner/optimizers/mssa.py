@@ -22,8 +22,9 @@ Both spend exactly ``pop_size * iterations`` evaluations (section 8); the last m
 evaluated.
 
 The archive update, the counts, the deletions, the food and the chain move run in one numba
-kernel per iteration, which draws every random number from the caller's ``rng``, one batch per
-iteration (sections 12.1 and 13).
+kernel per iteration; every random number comes from the caller's ``rng``, one batch per
+iteration (sections 12.1 and 13), drawn in numpy by the Python step and in numba by the
+compiled loop: the same stream.
 """
 
 from __future__ import annotations
@@ -111,25 +112,17 @@ def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_
 
 
 @njit(cache=True)
-def _after_evaluation(XA, FA, CA, X, F, C, rng, n_spins, c1, lower, upper, capacity, divisor,
-                      dup_mode, refresh, canonical, n_lead):
-    """:func:`_iteration` on the iteration's one batch of ``n_spins`` uniforms."""
-    return _iteration(XA, FA, CA, X, F, C, rng.random(n_spins), c1, lower, upper, capacity,
-                      divisor, dup_mode, refresh, canonical, n_lead)
-
-
-@njit(cache=True)
 def _compiled_steps(X, XA, FA, CA, rng, n_spins, c1, t0, t1, args, violation, cap, fixed):
-    """Iterations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
-    state after them, the evaluations spent, and whether an evaluation was refused (then X
-    is the chain it refused)."""
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same kernel and draws: the state after them, the evaluations spent, and whether an
+    evaluation was refused (then X is the chain it refused)."""
     spent = 0
     for t in range(t0, t1 + 1):
         F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
             return X, XA, FA, CA, spent, True
         spent += X.shape[0]
-        XA, FA, CA, X = _after_evaluation(XA, FA, CA, X, F, C, rng, n_spins, c1[t - 1], *fixed)
+        XA, FA, CA, X = _iteration(XA, FA, CA, X, F, C, rng.random(n_spins), c1[t - 1], *fixed)
     return X, XA, FA, CA, spent, False
 
 
@@ -165,8 +158,8 @@ def step(run: Run, s: State, t: int) -> None:
     """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
     F, C = run.evaluate(s.X)
     FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
-    s.XA, s.FA, s.CA, s.X = _after_evaluation(s.XA, FA, s.CA, s.X, F, C, run.rng, s.n_spins,
-                                              s.c1[t - 1], *s.fixed)
+    u = run.rng.random(s.n_spins)
+    s.XA, s.FA, s.CA, s.X = _iteration(s.XA, FA, s.CA, s.X, F, C, u, s.c1[t - 1], *s.fixed)
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):

@@ -494,26 +494,26 @@ def _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
 
 
 @njit(cache=True)
-def _before_evaluation(P, rng, n_children, n_mutants, n_mu, sigma, lower, upper, clamp):
-    """The generation's draws in two calls, parents and blend weights, mutant parents and
-    genes (uniform), then the mutation steps (normal), and the offspring they make."""
-    pairs = n_children // 2
-    u = rng.random(pairs * (2 + P.shape[1]) + n_mutants * (1 + n_mu))
-    z = rng.standard_normal(n_mutants * n_mu)
-    return _make_offspring(P, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
+def draws(pairs, n_mutants, n_mu, D):
+    """A generation's draws: uniforms for the parents and blend weights, then the mutant
+    parents and genes (first call), and normal mutation steps (second call)."""
+    return pairs * (2 + D) + n_mutants * (1 + n_mu), n_mutants * n_mu
 
 
 @njit(cache=True)
 def _compiled_steps(X, F, C, rank, rng, schedule, t0, t1, args, violation, cap, n_mu, sigma,
                     lower, upper, clamp):
-    """Generations t0..t1 against the waypoint kernel (planner.optimizers.compiled): the
-    population after them, the evaluations spent, and the offspring whose evaluation was
-    refused, if one was."""
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same kernels and draws: the population after them, the evaluations spent, and the
+    offspring whose evaluation was refused, if one was."""
     spent = 0
     N = X.shape[0]
     for t in range(t0, t1 + 1):
-        Y = _before_evaluation(X, rng, schedule[t - 1, 0], schedule[t - 1, 1], n_mu, sigma,
-                               lower, upper, clamp)
+        pairs, n_mutants = schedule[t - 1, 0] // 2, schedule[t - 1, 1]
+        n_u, n_z = draws(pairs, n_mutants, n_mu, X.shape[1])
+        u = rng.random(n_u)
+        z = rng.standard_normal(n_z)
+        Y = _make_offspring(X, pairs, n_mutants, n_mu, sigma, u, z, lower, upper, clamp)
         FY, CY, ok = compiled.evaluate(Y, args, violation, spent, cap)
         if not ok:
             return X, F, C, rank, spent, Y, True
@@ -547,8 +547,12 @@ def start(run: Run, X: np.ndarray) -> State:
 
 def step(run: Run, s: State, t: int) -> None:
     """Generation t (section 7): children and mutants, evaluation, sort and truncation."""
-    Y = _before_evaluation(s.X, run.rng, s.schedule[t - 1, 0], s.schedule[t - 1, 1], s.n_mu,
-                           s.sigma, run.lower, run.upper, run.params.clamp_mutants)
+    pairs, n_mutants = int(s.schedule[t - 1, 0]) // 2, int(s.schedule[t - 1, 1])
+    n_u, n_z = draws(pairs, n_mutants, s.n_mu, len(run.lower))
+    u = run.rng.random(n_u)
+    z = run.rng.standard_normal(n_z)
+    Y = _make_offspring(s.X, pairs, n_mutants, s.n_mu, s.sigma, u, z, run.lower, run.upper,
+                        run.params.clamp_mutants)
     s.X, s.F, s.C, s.rank = _next_population(s.X, s.F, s.C, Y, *run.evaluate(Y), run.pop_size)
 
 

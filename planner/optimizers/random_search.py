@@ -54,29 +54,20 @@ def archive_mask(F: np.ndarray, cv: np.ndarray | None, duplicates: str) -> np.nd
 
 
 @njit(cache=True)
-def _after_evaluation(XA, FA, CA, X, F, cv, rng, draw, lower, upper, dup_mode):
-    """Batch X merged into the archive, then (with ``draw``) the next batch, drawn as the
-    driver draws the initial population."""
-    XA, FA, CA = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE)
-    if draw:
-        X = lower + rng.random((X.shape[0], X.shape[1])) * (upper - lower)
-    return XA, FA, CA, X
-
-
-@njit(cache=True)
 def _compiled_steps(X, XA, FA, CA, rng, t0, t1, T, args, violation, cap, lower, upper,
                     dup_mode):
-    """Batches t0..t1 against the waypoint kernel (planner.optimizers.compiled): the state
-    after them, the evaluations spent, and whether an evaluation was refused (then X is the
-    batch it refused)."""
+    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
+    the same merge and draws: the state after them, the evaluations spent, and whether an
+    evaluation was refused (then X is the batch it refused)."""
     spent = 0
     for t in range(t0, t1 + 1):
         F, cv, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
             return X, XA, FA, CA, spent, True
         spent += X.shape[0]
-        XA, FA, CA, X = _after_evaluation(XA, FA, CA, X, F, cv, rng, t < T, lower, upper,
-                                          dup_mode)
+        XA, FA, CA = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE)
+        if t < T:  # the same draw layout as the driver's initial population
+            X = lower + rng.random((X.shape[0], X.shape[1])) * (upper - lower)
     return X, XA, FA, CA, spent, False
 
 
@@ -96,9 +87,11 @@ def step(run: Run, state: State, t: int) -> None:
     """Evaluate batch t, merge it into the archive, draw batch t + 1 (none after the last)."""
     F, cv = run.evaluate(state.X)
     FA = np.empty((0, F.shape[1])) if state.FA is None else state.FA
-    state.XA, state.FA, state.CA, state.X = _after_evaluation(
-        state.XA, FA, state.CA, state.X, F, cv, run.rng, t < run.iterations, run.lower,
-        run.upper, DUPLICATES.index(run.params.duplicates))
+    state.XA, state.FA, state.CA = merge(state.XA, FA, state.CA, state.X, F, cv,
+                                         DUPLICATES.index(run.params.duplicates), NO_TOLERANCE)
+    if t < run.iterations:  # the same draw layout as the driver's initial population
+        state.X = run.lower + run.rng.random((run.pop_size, len(run.lower))) * (
+            run.upper - run.lower)
 
 
 def compiled_steps(run: Run, state: State, t0: int, t1: int, args: tuple):
