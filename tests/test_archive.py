@@ -353,3 +353,25 @@ def test_grid_deletion_thins_crowded_cells():
 def test_weights():
     np.testing.assert_array_equal(grid.weights(3, grid.POWER, 2.0), [0.0, 1.0, 4.0, 9.0])
     np.testing.assert_allclose(grid.weights(2, grid.EXP, -2.0), [0.0, np.exp(-2), np.exp(-4)])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 40), st.integers(0, 40)), min_size=1, max_size=60),
+       st.floats(1.0, 40.0), st.integers(0, 2**32 - 1))
+def test_niche_counts_on_a_staircase_match_brute_force(steps, divisor, seed):
+    """An archive is a staircase (f2 falls as f1 rises): its counts come from two windows that
+    slide along the f1 order.  Coarse grids make ties, copies and values exactly a radius apart;
+    dead rows (a deletion's survivors) are skipped."""
+    f1 = np.cumsum([a for a, _ in steps]) / 8.0
+    f2 = -np.cumsum([b for _, b in steps]) / 8.0
+    rng = np.random.default_rng(seed)
+    F = np.column_stack([f1, f2])[rng.permutation(len(steps))]
+    alive = rng.random(len(F)) < 0.8
+    alive[0] = True
+    r = niche.radius(F, alive, divisor)
+    got = niche._counts(F, alive, r)
+    live = np.flatnonzero(alive)
+    brute = np.zeros(len(F))
+    for i in live:
+        brute[i] = sum(all(abs(F[j, k] - F[i, k]) < r[k] for k in range(2)) for j in live)
+    assert np.array_equal(got, brute)

@@ -76,6 +76,10 @@ def _counts(F, alive, r):
     n = F.shape[0]
     idx = np.flatnonzero(alive)
     order = idx[np.argsort(F[idx, 0])]
+    if F.shape[1] == 2:
+        staircase = _staircase_counts(F, order, r)
+        if staircase.shape[0] == n:
+            return staircase
     counts = np.zeros(n)
     for p in range(order.shape[0]):
         i = order[p]
@@ -88,6 +92,45 @@ def _counts(F, alive, r):
             if _near(F, i, j, r):
                 counts[i] += 1.0
                 counts[j] += 1.0
+    return counts
+
+
+@njit(cache=True)
+def _staircase_counts(F, order, r):
+    """:func:`_counts` of two objectives when the rows, in f1 order, have a non-increasing f2
+    (an archive: a non-dominated set), in O(n) after the sort; an empty array otherwise.
+
+    Along such a staircase the rows within ``r_1`` of a row in f1 are one run of the order and
+    those within ``r_2`` in f2 another (``fl(a - b)`` is monotone in ``a``), and both runs move
+    forward with the row, so two pairs of pointers find them: the count is the size of their
+    overlap, the very pairs the all-pairs test accepts.  Values must be finite (inf - inf
+    breaks the monotony), as an optimizer's objectives are.
+    """
+    k = order.shape[0]
+    n = F.shape[0]
+    counts = np.zeros(n)
+    if not (r[0] > 0.0 and r[1] > 0.0):  # (or NaN): no row is near any, itself included
+        return counts
+    for p in range(k):
+        a, b = F[order[p], 0], F[order[p], 1]
+        if not (np.isfinite(a) and np.isfinite(b)):
+            return np.empty(0)
+        if p > 0 and b > F[order[p - 1], 1]:
+            return np.empty(0)
+    lo1 = hi1 = lo2 = hi2 = 0
+    for p in range(k):
+        a, b = F[order[p], 0], F[order[p], 1]
+        while not abs(F[order[lo1], 0] - a) < r[0]:
+            lo1 += 1
+        hi1 = max(hi1, p + 1)
+        while hi1 < k and abs(F[order[hi1], 0] - a) < r[0]:
+            hi1 += 1
+        while not abs(F[order[lo2], 1] - b) < r[1]:
+            lo2 += 1
+        hi2 = max(hi2, p + 1)
+        while hi2 < k and abs(F[order[hi2], 1] - b) < r[1]:
+            hi2 += 1
+        counts[order[p]] = float(min(hi1, hi2) - max(lo1, lo2))
     return counts
 
 
