@@ -13,10 +13,11 @@ Nothing changes in what a run computes: the algorithm's Python step and its comp
 the same kernels in the same order, and the random numbers are the same ``Generator`` draws:
 the step makes them in numpy, the loop inside numba from the caller's generator, advancing the
 very same stream (numba's ``random``/``standard_normal`` give numpy's numbers bit for bit).
-The step does not hand the generator to numba itself: that costs about 8 us a call.  Where the compiled call
-cannot go on (the budget's cap, a non-finite objective) it stops before that evaluation and
-hands the population back; the driver evaluates it the Python way, which raises the error the
-Python loop would have raised.
+The step does not hand the generator to numba itself: that costs about 8 us a call.
+
+Where the compiled call cannot go on (the budget's cap, a non-finite objective) it stops
+before that evaluation and hands the population back; the driver evaluates it the Python way,
+which raises the error the Python loop would have raised.
 """
 
 from __future__ import annotations
