@@ -67,7 +67,7 @@ OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
 
 
-def _split_momvo(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, WEP, TDR,
+def _split_momvo(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, WEP, TDR,
                  lower, upper, canonical, minus_at_half):
     """momvo._move's parts on its recorded inputs: the deletions (archive), then the leader,
     the white holes and the moves."""
@@ -78,12 +78,13 @@ def _split_momvo(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, W
     extra = FA.shape[0] - capacity
     if extra > 0:
         n = extra if refresh else FA.shape[0]
-        alive = (niche.delete_by_spins(FA, extra, u[:n], divisor, True) if refresh else
-                 niche.delete_by_keys(FA, extra, np.log(u[:n]), divisor))
+        alive = (niche.delete_by_spins(FA, extra, u[:n], divisor, True, by_f1) if refresh else
+                 niche.delete_by_keys(FA, extra, np.log(u[:n]), divisor, by_f1))
         XA, FA, CA, u = XA[alive], FA[alive], CA[alive], u[n:]
+        by_f1 = niche.survivors(by_f1, alive)
     t1 = time.perf_counter()
-    momvo._move(U, S, weights, NI, XA, FA, CA, u, FA.shape[0], refresh, divisor, WEP, TDR,
-                lower, upper, canonical, minus_at_half)
+    momvo._move(U, S, weights, NI, XA, FA, CA, by_f1, u, FA.shape[0], refresh, divisor, WEP,
+                TDR, lower, upper, canonical, minus_at_half)
     t2 = time.perf_counter()
     return {"archive": t1 - t0, "selection + move": t2 - t1}
 

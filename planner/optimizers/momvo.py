@@ -110,7 +110,8 @@ def _before(a, ca, b, cb, by_violation):
 def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
     """Section 3.3 steps 2-3 after the evaluation: the universes sorted by f1 (``S``), the
     white-hole weights ``-I_1`` and NI of the sorted rates, the elite universe moved to row 0 of
-    ``U``, ``I`` and ``C`` (in place), and the archive merged with the universes.
+    ``U``, ``I`` and ``C`` (in place), and the archive merged with the universes, with its
+    members in f1 order for the niche counts (``by_f1``, from the merge's own sort).
 
     Elitism: universe 1 becomes the minimum-f1 universe (the first of equals); under constraint
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
@@ -125,8 +126,8 @@ def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
     U[0] = U[elite]
     I[0] = I[elite]
     C[0] = C[elite]
-    XA, FA, CA = dominance.merge(XA, FA, CA, U, I, C, dup_mode, dominance.KEEP_EVERY_COPY)
-    return S, -I_sorted[:, 0], NI, XA, FA, CA
+    XA, FA, CA, by_f1 = dominance.merge_sorted(XA, FA, CA, U, I, C, dup_mode)
+    return S, -I_sorted[:, 0], NI, XA, FA, CA, by_f1
 
 
 @njit(cache=True)
@@ -140,8 +141,8 @@ def spins(n_archive, capacity, refresh, N, D):
 
 
 @njit(cache=True)
-def _move(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, WEP, TDR, lower, upper,
-          canonical, minus_at_half):
+def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, WEP, TDR, lower,
+          upper, canonical, minus_at_half):
     """Section 3.3 steps 4-6: the deletions on overflow, the leader ``Best``, then the hole and
     wormhole steps of universes 2..N, clamped to the box for the next evaluation.
 
@@ -153,13 +154,13 @@ def _move(U, S, weights, NI, XA, FA, CA, u, capacity, refresh, divisor, WEP, TDR
     extra = FA.shape[0] - capacity
     if extra > 0:
         if refresh:
-            alive = niche.delete_by_spins(FA, extra, u[:extra], divisor, True)
+            alive = niche.delete_by_spins(FA, extra, u[:extra], divisor, True, by_f1)
             u = u[extra:]
         else:
-            alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor)
+            alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor, by_f1)
             u = u[FA.shape[0]:]
-        XA, FA, CA = XA[alive], FA[alive], CA[alive]
-    best = XA[niche.leader(FA, divisor, refresh, u[0])]
+        XA, FA, CA, by_f1 = XA[alive], FA[alive], CA[alive], niche.survivors(by_f1, alive)
+    best = XA[niche.leader(FA, divisor, refresh, u[0], by_f1)]
     N, D = U.shape
     r = u[1:].reshape((5, N - 1, D))
     k = white_holes(weights, r[4])
@@ -196,9 +197,9 @@ def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, 
         if not ok:
             return U, XA, FA, CA, spent, True
         spent += N
-        S, weights, NI, XA, FA, CA = _archive(U, I, C, XA, FA, CA, *archiving)
+        S, weights, NI, XA, FA, CA, by_f1 = _archive(U, I, C, XA, FA, CA, *archiving)
         u = rng.random(spins(FA.shape[0], capacity, moving[0], N, D))
-        U, XA, FA, CA = _move(U, S, weights, NI, XA, FA, CA, u, capacity, moving[0],
+        U, XA, FA, CA = _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, moving[0],
                               moving[1], WEP[t - 1], TDR[t - 1], *moving[2:])
     return U, XA, FA, CA, spent, False
 
@@ -232,10 +233,11 @@ def step(run: Run, s: State, t: int) -> None:
     capacity, refresh = run.params.archive_size, s.moving[0]
     I, C = run.evaluate(s.U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    S, weights, NI, XA, FA, CA = _archive(s.U, I, C, s.XA, FA, s.CA, *s.archiving)
+    S, weights, NI, XA, FA, CA, by_f1 = _archive(s.U, I, C, s.XA, FA, s.CA, *s.archiving)
     u = run.rng.random(spins(FA.shape[0], capacity, refresh, N, D))
-    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, u, capacity, refresh,
-                                  s.moving[1], s.WEP[t - 1], s.TDR[t - 1], *s.moving[2:])
+    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
+                                  refresh, s.moving[1], s.WEP[t - 1], s.TDR[t - 1],
+                                  *s.moving[2:])
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):

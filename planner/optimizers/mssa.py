@@ -96,14 +96,15 @@ def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_
                canonical, n_lead):
     """Section 4 steps 2-4 after the evaluation of step 1: archive, food, chain move."""
     N, D = X.shape
-    XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
+    XA, FA, CA, by_f1 = dominance.merge_sorted(XA, FA, CA, X, F, C, dup_mode)
     n = FA.shape[0]
     if n > capacity:
-        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh)
+        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh, by_f1)
         XA = XA[alive]
         FA = FA[alive]
         CA = CA[alive]
-    food_idx = niche.leader(FA, divisor, refresh, u[N])
+        by_f1 = niche.survivors(by_f1, alive)
+    food_idx = niche.leader(FA, divisor, refresh, u[N], by_f1)
     m = n_lead * D
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
     c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))

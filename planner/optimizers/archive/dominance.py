@@ -96,38 +96,58 @@ def nondominated(F, mode):
     m the O(n^2) pairwise test.
     """
     n, m = F.shape
-    mask = np.zeros(n, dtype=np.bool_)
     if n == 0:
-        return mask
+        return np.zeros(0, dtype=np.bool_)
     if m == 2:
-        if np.isnan(F[:, 0]).any():  # numpy's lexsort order: NaN f1 last, by f2
-            o = np.argsort(F[:, 1], kind="mergesort")
-            order = o[np.argsort(F[o, 0], kind="mergesort")]
-        else:  # the same order for one sort instead of two
-            order = lex_order(F)
-        best_before = np.inf  # minimum f2 over all earlier duplicate groups
-        s = 0
-        while s < n:
-            i0 = order[s]
-            e = s + 1
-            while e < n and F[order[e], 0] == F[i0, 0] and F[order[e], 1] == F[i0, 1]:
-                e += 1
-            f2 = F[i0, 1]
-            if f2 < best_before:
-                if mode == 0:
-                    for q in range(s, e):
-                        mask[order[q]] = True
-                elif mode == 1:
-                    first = order[s]
-                    for q in range(s + 1, e):
-                        first = min(first, order[q])
-                    mask[first] = True
-                elif e - s == 1:
-                    mask[i0] = True
-            if f2 < best_before or np.isnan(f2):  # np.minimum.accumulate: NaN propagates
-                best_before = f2
-            s = e
-        return mask
+        return _sweep(F, _sweep_order(F), mode)
+    return _pairwise(F, mode)
+
+
+@njit(cache=True)
+def _sweep_order(F):
+    """Two objectives: the rows by (f1, f2), ties by index (numpy's lexsort order)."""
+    if np.isnan(F[:, 0]).any():  # NaN f1 last, by f2
+        o = np.argsort(F[:, 1], kind="mergesort")
+        return o[np.argsort(F[o, 0], kind="mergesort")]
+    return lex_order(F)  # the same order for one sort instead of two
+
+
+@njit(cache=True)
+def _sweep(F, order, mode):
+    """:func:`nondominated` of two objectives, along their lexicographic ``order``: a row is
+    kept when its f2 is below every f2 of the earlier distinct (f1, f2) groups."""
+    n = F.shape[0]
+    mask = np.zeros(n, dtype=np.bool_)
+    best_before = np.inf  # minimum f2 over all earlier duplicate groups
+    s = 0
+    while s < n:
+        i0 = order[s]
+        e = s + 1
+        while e < n and F[order[e], 0] == F[i0, 0] and F[order[e], 1] == F[i0, 1]:
+            e += 1
+        f2 = F[i0, 1]
+        if f2 < best_before:
+            if mode == 0:
+                for q in range(s, e):
+                    mask[order[q]] = True
+            elif mode == 1:
+                first = order[s]
+                for q in range(s + 1, e):
+                    first = min(first, order[q])
+                mask[first] = True
+            elif e - s == 1:
+                mask[i0] = True
+        if f2 < best_before or np.isnan(f2):  # np.minimum.accumulate: NaN propagates
+            best_before = f2
+        s = e
+    return mask
+
+
+@njit(cache=True)
+def _pairwise(F, mode):
+    """:func:`nondominated` for any number of objectives: the O(n^2) pairwise test."""
+    n, m = F.shape
+    mask = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         keep = True
         for j in range(n):
@@ -233,3 +253,34 @@ def merge(XA, FA, CA, X, F, C, mode, tol):
     if tol >= 0.0:
         sel = sel[dedupe(Fc[sel], tol)]
     return Xc[sel], Fc[sel], Cc[sel]
+
+
+@njit(cache=True)
+def merge_sorted(XA, FA, CA, X, F, C, mode):
+    """:func:`merge` without a tolerance rule, and the merged archive's rows in f1 order (ties
+    by f2, then row, when the sweep made it): two objectives of one violation are swept in
+    that order anyway, so the caller (the niche counts) gets it without sorting again."""
+    Xc = np.concatenate((XA, X))
+    Fc = np.concatenate((FA, F))
+    Cc = np.concatenate((CA, C))
+    n = Fc.shape[0]
+    same = True
+    for i in range(1, n):
+        if Cc[i] != Cc[0]:
+            same = False
+            break
+    if n == 0 or Fc.shape[1] != 2 or not same:  # sort the merged archive itself
+        sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
+        Fs = Fc[sel]
+        return Xc[sel], Fs, Cc[sel], np.argsort(Fs[:, 0], kind="mergesort")
+    order = _sweep_order(Fc)
+    mask = _sweep(Fc, order, mode)
+    sel = np.flatnonzero(mask)
+    row = np.cumsum(mask) - 1  # each kept row's place in the merged archive
+    by_f1 = np.empty(sel.shape[0], dtype=np.int64)
+    k = 0
+    for p in range(n):
+        if mask[order[p]]:
+            by_f1[k] = row[order[p]]
+            k += 1
+    return Xc[sel], Fc[sel], Cc[sel], by_f1

@@ -66,16 +66,35 @@ def _near(F, i, j, r):
 
 
 @njit(cache=True)
-def _counts(F, alive, r):
+def survivors(by_f1, alive):
+    """The rows of ``F[alive]`` in f1 order, from the rows of F in f1 order (``by_f1``)."""
+    row = np.cumsum(alive) - 1
+    out = np.empty(by_f1.shape[0], dtype=np.int64)
+    k = 0
+    for p in range(by_f1.shape[0]):
+        if alive[by_f1[p]]:
+            out[k] = row[by_f1[p]]
+            k += 1
+    return out[:k]
+
+
+@njit(cache=True)
+def _counts(F, alive, r, by_f1=None):
     """Niche counts of the alive rows for radius ``r`` (0 for dead rows).
 
     The same counts as the all-pairs loop: rows are visited in f1 order and each row is only
     compared with the rows after it whose f1 lies within ``r_1`` (``fl(a - b)`` is monotone in
     ``a``, so the window ends exactly where the all-pairs test would start failing in f1).
+    Each pair is tested once whatever the order of equal f1s, so any f1 order will do: a
+    caller that has every row of F in f1 order already (``by_f1``, NaN f1 last) passes it
+    instead of having the rows sorted again.
     """
     n = F.shape[0]
-    idx = np.flatnonzero(alive)
-    order = idx[np.argsort(F[idx, 0])]
+    if by_f1 is None:
+        idx = np.flatnonzero(alive)
+        order = idx[np.argsort(F[idx, 0])]
+    else:
+        order = by_f1[alive[by_f1]]
     if F.shape[1] == 2:
         staircase = _staircase_counts(F, order, r)
         if staircase.shape[0] == n:
@@ -135,18 +154,18 @@ def _staircase_counts(F, order, r):
 
 
 @njit(cache=True)
-def counts(F, divisor, at_least_one):
+def counts(F, divisor, at_least_one, by_f1=None):
     """Every member's niche count; with a zero range all are 0, lifted to 1 by
-    ``at_least_one``."""
+    ``at_least_one``.  ``by_f1``: the members in f1 order, when the caller has it."""
     alive = np.ones(F.shape[0], dtype=np.bool_)
-    c = _counts(F, alive, radius(F, alive, divisor))
+    c = _counts(F, alive, radius(F, alive, divisor), by_f1)
     if at_least_one:
         c = np.maximum(c, 1.0)
     return c
 
 
 @njit(cache=True)
-def leader(F, divisor, refresh, u):
+def leader(F, divisor, refresh, u, by_f1=None):
     """The leader's row: roulette with weights ``1 / count`` (a count of 0 weighs inf).
 
     An empty archive has no leader: only the bug-compatible rule ``duplicates="drop"`` can
@@ -154,7 +173,7 @@ def leader(F, divisor, refresh, u):
     """
     if F.shape[0] == 0:
         raise ValueError("the archive is empty: duplicates='drop' removed every member")
-    c = counts(F, divisor, refresh)
+    c = counts(F, divisor, refresh, by_f1)
     w = np.empty(c.shape[0])
     for i in range(c.shape[0]):
         w[i] = 1.0 / c[i] if c[i] > 0 else np.inf
@@ -162,7 +181,7 @@ def leader(F, divisor, refresh, u):
 
 
 @njit(cache=True)
-def delete_by_spins(F, n_remove, u, divisor, refresh):
+def delete_by_spins(F, n_remove, u, divisor, refresh, by_f1=None):
     """Survivor mask after ``n_remove`` removals, one wheel spin ``u[s]`` each (Eq. 19).
 
     Each spin is Mirjalili's wheel over the members in archive order with weights ``count``
@@ -175,7 +194,7 @@ def delete_by_spins(F, n_remove, u, divisor, refresh):
     n, m = F.shape
     alive = np.ones(n, dtype=np.bool_)
     r = radius(F, alive, divisor)
-    c = _counts(F, alive, r)
+    c = _counts(F, alive, r, by_f1)
     w = np.maximum(c, 1.0) if refresh else c.copy()
     w_total = wheels.total(w)
     lo = np.empty(m)
@@ -212,7 +231,7 @@ def delete_by_spins(F, n_remove, u, divisor, refresh):
                     w[j] = new_w
         else:
             r = radius(F, alive, divisor)
-            c = _counts(F, alive, r)
+            c = _counts(F, alive, r, by_f1)
             w_total = 0.0
             for i in range(n):
                 w[i] = max(c[i], 1.0) if alive[i] else 0.0
@@ -221,7 +240,7 @@ def delete_by_spins(F, n_remove, u, divisor, refresh):
 
 
 @njit(cache=True)
-def delete_by_keys(F, n_remove, log_u, divisor):
+def delete_by_keys(F, n_remove, log_u, divisor, by_f1=None):
     """Survivor mask after ``n_remove`` removals with the counts computed once, drawn in one
     pass: member i gets the key ``log(u_i) / count_i`` and the largest keys go (Efraimidis and
     Spirakis' weighted sampling without replacement, the same distribution as one spin per
@@ -231,7 +250,7 @@ def delete_by_keys(F, n_remove, log_u, divisor):
     (numba's ``log`` may differ from numpy's in the last bit).
     """
     n = F.shape[0]
-    c = counts(F, divisor, False)
+    c = counts(F, divisor, False, by_f1)
     neg_key = np.empty(n)
     n_positive = 0
     for i in range(n):
