@@ -340,3 +340,18 @@ def reference_front(fronts: Iterable[ArrayLike]) -> ReferenceFront:
         nan = np.full(m, np.nan)
         return ReferenceFront(points, nan, nan.copy())
     return ReferenceFront(points, points.min(axis=0), points.max(axis=0))
+
+
+HV_REF = (1.1, 1.1)  # the first-step HV's reference point, in the normalised objectives
+
+
+def first_step_hv(front: np.ndarray, reference: np.ndarray) -> float:
+    """HV of a first-step archive's feasible raw (f1, f2) against the reference front's box:
+    both normalised by the reference's ideal and nadir, reference point (1.1, 1.1); 0 for an
+    empty archive or reference.  (The sweep's and the convergence table's HV; here, not in
+    analysis.sweep, so a worker computing the table does not import scipy.stats and pandas.)"""
+    F = preprocess_front(front)
+    if F.shape[0] == 0 or reference.shape[0] == 0:
+        return 0.0
+    ideal, nadir = reference.min(axis=0), reference.max(axis=0)
+    return hypervolume(np.minimum(normalize(F, ideal, nadir), HV_REF), HV_REF)

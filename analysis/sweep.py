@@ -22,7 +22,7 @@ import pandas as pd
 from analysis import paper
 from analysis import stats as st
 from analysis.formatting import alg_order
-from analysis.metrics import hypervolume, normalize, preprocess_front
+from analysis.metrics import first_step_hv
 
 QUANTITIES = {  # column: (title, lower is better)
     "pl_over_line": ("path length over the straight line", True),
@@ -30,18 +30,6 @@ QUANTITIES = {  # column: (title, lower is better)
     "success": ("success rate (goal reached, no flown collision)", False),
     "hv_first": ("first-step hypervolume against the reference front", False),
 }
-HV_REF = (1.1, 1.1)
-
-
-def first_step_hv(front: np.ndarray, reference: np.ndarray) -> float:
-    """HV of a first-step archive's feasible raw (f1, f2) against the reference front's box:
-    both normalised by the reference's ideal and nadir, reference point (1.1, 1.1); 0 for an
-    empty archive or reference."""
-    F = preprocess_front(front)
-    if F.shape[0] == 0 or reference.shape[0] == 0:
-        return 0.0
-    ideal, nadir = reference.min(axis=0), reference.max(axis=0)
-    return hypervolume(np.minimum(normalize(F, ideal, nadir), HV_REF), HV_REF)
 
 
 def mission_values(missions: pd.DataFrame, steps: pd.DataFrame,

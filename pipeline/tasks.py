@@ -16,8 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pyarrow as pa
 
-from analysis.metrics import igd_plus, normalize
-from analysis.sweep import first_step_hv
+from analysis.metrics import first_step_hv, igd_plus, normalize
 from pipeline import schema
 from pipeline.config import StudyConfig
 from pipeline.seeds import mission_entropy, step_rng
