@@ -375,3 +375,32 @@ def test_niche_counts_on_a_staircase_match_brute_force(steps, divisor, seed):
     for i in live:
         brute[i] = sum(all(abs(F[j, k] - F[i, k]) < r[k] for k in range(2)) for j in live)
     assert np.array_equal(got, brute)
+
+
+@settings(max_examples=150, deadline=None)
+@given(fronts2, fronts2, st.integers(0, 2), st.booleans(), st.integers(0, 2**32 - 1))
+def test_the_sorted_merge_is_the_merge_and_its_f1_order(FA0, F, mode, violated, seed):
+    """merge_sorted keeps the rows merge keeps, in the same order, and lists them by f1 (a
+    permutation whose f1 never falls); niche.survivors carries that order past a deletion, and
+    the counts taken with it are the counts taken by sorting."""
+    rng = np.random.default_rng(seed)
+    FA = FA0[dominance.nondominated(FA0, 1)]  # an archive
+    XA, X = rng.random((len(FA), 2)), rng.random((len(F), 2))
+    CA = np.zeros(len(FA))
+    C = rng.integers(0, 2, len(F)) * 0.5 if violated else np.zeros(len(F))
+    want = dominance.merge(XA, FA, CA, X, F, C, mode, dominance.KEEP_EVERY_COPY)
+    *got, by_f1 = dominance.merge_sorted(XA, FA, CA, X, F, C, mode)
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+    Fm = got[1]
+    assert np.array_equal(np.sort(by_f1), np.arange(len(Fm)))
+    assert np.all(np.diff(Fm[by_f1, 0]) >= 0)
+    if len(Fm):
+        assert np.array_equal(niche.counts(Fm, 20.0, False, by_f1), niche.counts(Fm, 20.0, False))
+        alive = rng.random(len(Fm)) < 0.7
+        alive[0] = True
+        kept = niche.survivors(by_f1, alive)
+        assert np.array_equal(np.sort(kept), np.arange(alive.sum()))
+        assert np.all(np.diff(Fm[alive][kept, 0]) >= 0)
+        assert np.array_equal(niche.counts(Fm[alive], 20.0, True, kept),
+                              niche.counts(Fm[alive], 20.0, True))
