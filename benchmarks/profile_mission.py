@@ -72,7 +72,7 @@ def _split_momvo(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, div
     """momvo._move's parts on its recorded inputs: the deletions (archive), then the leader,
     the white holes and the moves."""
     from planner.optimizers import momvo
-    from planner.optimizers.archive import niche
+    from planner.optimizers.archive import dominance, niche
 
     t0 = time.perf_counter()
     extra = FA.shape[0] - capacity
@@ -81,7 +81,7 @@ def _split_momvo(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, div
         alive = (niche.delete_by_spins(FA, extra, u[:n], divisor, True, by_f1) if refresh else
                  niche.delete_by_keys(FA, extra, np.log(u[:n]), divisor, by_f1))
         XA, FA, CA, u = XA[alive], FA[alive], CA[alive], u[n:]
-        by_f1 = niche.survivors(by_f1, alive)
+        by_f1 = dominance.suborder(by_f1, alive)
     t1 = time.perf_counter()
     momvo._move(U, S, weights, NI, XA, FA, CA, by_f1, u, FA.shape[0], refresh, divisor, WEP,
                 TDR, lower, upper, canonical, minus_at_half)

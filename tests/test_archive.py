@@ -381,7 +381,7 @@ def test_niche_counts_on_a_staircase_match_brute_force(steps, divisor, seed):
 @given(fronts2, fronts2, st.integers(0, 2), st.booleans(), st.integers(0, 2**32 - 1))
 def test_the_sorted_merge_is_the_merge_and_its_f1_order(FA0, F, mode, violated, seed):
     """merge_sorted keeps the rows merge keeps, in the same order, and lists them by f1 (a
-    permutation whose f1 never falls); niche.survivors carries that order past a deletion, and
+    permutation whose f1 never falls); dominance.suborder carries that order past a deletion, and
     the counts taken with it are the counts taken by sorting."""
     rng = np.random.default_rng(seed)
     FA = FA0[dominance.nondominated(FA0, 1)]  # an archive
@@ -399,7 +399,7 @@ def test_the_sorted_merge_is_the_merge_and_its_f1_order(FA0, F, mode, violated, 
         assert np.array_equal(niche.counts(Fm, 20.0, False, by_f1), niche.counts(Fm, 20.0, False))
         alive = rng.random(len(Fm)) < 0.7
         alive[0] = True
-        kept = niche.survivors(by_f1, alive)
+        kept = dominance.suborder(by_f1, alive)
         assert np.array_equal(np.sort(kept), np.arange(alive.sum()))
         assert np.all(np.diff(Fm[alive][kept, 0]) >= 0)
         assert np.array_equal(niche.counts(Fm[alive], 20.0, True, kept),

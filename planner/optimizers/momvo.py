@@ -159,7 +159,7 @@ def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, W
         else:
             alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor, by_f1)
             u = u[FA.shape[0]:]
-        XA, FA, CA, by_f1 = XA[alive], FA[alive], CA[alive], niche.survivors(by_f1, alive)
+        XA, FA, CA, by_f1 = XA[alive], FA[alive], CA[alive], dominance.suborder(by_f1, alive)
     best = XA[niche.leader(FA, divisor, refresh, u[0], by_f1)]
     N, D = U.shape
     r = u[1:].reshape((5, N - 1, D))

@@ -103,7 +103,7 @@ def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_
         XA = XA[alive]
         FA = FA[alive]
         CA = CA[alive]
-        by_f1 = niche.survivors(by_f1, alive)
+        by_f1 = dominance.suborder(by_f1, alive)
     food_idx = niche.leader(FA, divisor, refresh, u[N], by_f1)
     m = n_lead * D
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))

@@ -33,7 +33,7 @@ from numba import njit
 
 from configmodel import like, param
 from planner.optimizers import compiled
-from planner.optimizers.archive.dominance import ConstraintParams, dedupe, lex_order
+from planner.optimizers.archive.dominance import ConstraintParams, dedupe, lex_order, one_violation
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
@@ -315,12 +315,7 @@ def _constrained_fronts(F, cv, limit):
     the last.  With one violation for every row (all feasible) this is :func:`_fronts` of F.
     Same output as :func:`_fronts`: rank (1-based), the fronts in order, front offsets."""
     n = F.shape[0]
-    same = True
-    for i in range(1, n):
-        if cv[i] != cv[0]:
-            same = False
-            break
-    if same:
+    if one_violation(cv):
         return _fronts(F, limit)
     o = np.argsort(cv, kind="mergesort")  # stable: each group in index order
     rank = np.zeros(n, dtype=np.int64)

@@ -88,6 +88,30 @@ def lex_order(F):
 
 
 @njit(cache=True)
+def one_violation(C):
+    """Every row has the same violation (all feasible, in particular): constraint domination
+    is then Pareto dominance."""
+    for i in range(1, C.shape[0]):
+        if C[i] != C[0]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def suborder(order, keep):
+    """``order`` (a permutation of a table's rows) restricted to the rows ``keep`` marks and
+    renumbered as rows of the kept table ``T[keep]``: the kept rows, in the same order."""
+    row = np.cumsum(keep) - 1  # each kept row's place in the kept table
+    out = np.empty(order.shape[0], dtype=np.int64)
+    k = 0
+    for p in range(order.shape[0]):
+        if keep[order[p]]:
+            out[k] = row[order[p]]
+            k += 1
+    return out[:k]
+
+
+@njit(cache=True)
 def nondominated(F, mode):
     """Mask of the non-dominated rows of F (float64, (n, m)), in F's order.
 
@@ -263,24 +287,11 @@ def merge_sorted(XA, FA, CA, X, F, C, mode):
     Xc = np.concatenate((XA, X))
     Fc = np.concatenate((FA, F))
     Cc = np.concatenate((CA, C))
-    n = Fc.shape[0]
-    same = True
-    for i in range(1, n):
-        if Cc[i] != Cc[0]:
-            same = False
-            break
-    if n == 0 or Fc.shape[1] != 2 or not same:  # sort the merged archive itself
+    if Fc.shape[0] == 0 or Fc.shape[1] != 2 or not one_violation(Cc):  # sort the merge itself
         sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
         Fs = Fc[sel]
         return Xc[sel], Fs, Cc[sel], np.argsort(Fs[:, 0], kind="mergesort")
     order = _sweep_order(Fc)
     mask = _sweep(Fc, order, mode)
     sel = np.flatnonzero(mask)
-    row = np.cumsum(mask) - 1  # each kept row's place in the merged archive
-    by_f1 = np.empty(sel.shape[0], dtype=np.int64)
-    k = 0
-    for p in range(n):
-        if mask[order[p]]:
-            by_f1[k] = row[order[p]]
-            k += 1
-    return Xc[sel], Fc[sel], Cc[sel], by_f1
+    return Xc[sel], Fc[sel], Cc[sel], suborder(order, mask)

@@ -66,19 +66,6 @@ def _near(F, i, j, r):
 
 
 @njit(cache=True)
-def survivors(by_f1, alive):
-    """The rows of ``F[alive]`` in f1 order, from the rows of F in f1 order (``by_f1``)."""
-    row = np.cumsum(alive) - 1
-    out = np.empty(by_f1.shape[0], dtype=np.int64)
-    k = 0
-    for p in range(by_f1.shape[0]):
-        if alive[by_f1[p]]:
-            out[k] = row[by_f1[p]]
-            k += 1
-    return out[:k]
-
-
-@njit(cache=True)
 def _counts(F, alive, r, by_f1=None):
     """Niche counts of the alive rows for radius ``r`` (0 for dead rows).
 
