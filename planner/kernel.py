@@ -1,8 +1,9 @@
-"""Compiled evaluation of the per-waypoint problem (swept and segment modes).
+"""Compiled evaluation of the per-waypoint problem (swept, segment and printed modes).
 
 The same quantities as :meth:`planner.problem.WaypointProblem.evaluate` (Eq. 1, the turning
-angle, the swept or segment constraint, Eq. 15), compiled so a population of 50 against 15
-spheres costs microseconds instead of the ~200 µs of the numpy path; the constraints run
+angle, the swept or segment constraint or the printed discriminant, Eq. 15), compiled so a
+population of 50 against 15 spheres costs microseconds instead of the ~200 µs of the numpy
+path; the constraints run
 obstacle by obstacle over the whole population, in vector instructions, and an accelerating
 obstacle's swept distance comes from the quartic of :mod:`planner.swept_kernel`.
 ``tests/test_problem.py`` checks it against the numpy path, which in turn is checked against
@@ -18,6 +19,11 @@ from numba import njit
 
 from planner.swept_kernel import min_dist2_accelerating
 
+# The constraint modes (``World.constraint``): the kernels take the mode as an integer, so the
+# three share one compiled signature.
+SWEPT, SEGMENT, PRINTED = 0, 1, 2
+MODES = {"swept": SWEPT, "segment": SEGMENT, "paper": PRINTED}
+
 
 # error_model="numpy": a float division by zero gives inf or NaN instead of raising, so the
 # loops carry no check per division and compile to vector instructions (the divisions here
@@ -32,10 +38,11 @@ def _segment_min_dist2(r0x, r0y, r0z, wx, wy, wz):
 
 
 @njit(cache=True, error_model="numpy")
-def _leg_constraints(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0):
+def _leg_constraints(A, B, T0, T1, c0, v, a, safe, mode, positive, gT, col0):
     """``gT[col0 + j, i] = (safe_j^2 - d_min^2) / safe_j^2`` for the leg ``A[:, i] -> B[:, i]``
     flown over ``[T0[i], T1[i]]`` against obstacle j; with ``positive``, ``max(0, g_j)``: g_j
-    is positive exactly when ``d_min^2 < safe_j^2``, so only those need the division.
+    is positive exactly when ``d_min^2 < safe_j^2``, so only those need the division.  The
+    segment mode freezes the obstacles at T0; the printed mode is :func:`_printed_leg`.
 
     Obstacle by obstacle, the legs in the inner loop: one stride-1 pass per obstacle that the
     compiler turns into vector instructions.  An obstacle that accelerates goes through
@@ -43,6 +50,10 @@ def _leg_constraints(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0):
     this function without that branch (it prunes a test of an argument typed None), which
     keeps the uniform loop's vector code as fast as without acceleration support.
     """
+    if mode == PRINTED:
+        _printed_leg(A, B, T0, c0, v, a, safe, positive, gT, col0)
+        return
+    frozen = mode == SEGMENT
     for j in range(c0.shape[0]):
         if a is not None and (a[j, 0] != 0.0 or a[j, 1] != 0.0 or a[j, 2] != 0.0):
             _accelerating_leg(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0, j)
@@ -64,6 +75,33 @@ def _leg_constraints(A, B, T0, T1, c0, v, a, safe, frozen, positive, gT, col0):
                 gT[col0 + j, i] = 0.0
             else:
                 gT[col0 + j, i] = (s2 - d2) / s2
+
+
+@njit(cache=True, error_model="numpy")
+def _printed_leg(A, B, T0, c0, v, a, safe, positive, gT, col0):
+    """Eq. 9-13 as printed: ``gT[col0 + j, i] = B^2 - 4AC`` of the infinite line through the
+    leg ``A[:, i] -> B[:, i]`` against obstacle j where it is at ``T0[i]``; with ``positive``,
+    ``max(0, D_j)``.  The formulas of :func:`planner.collision.paper_discriminant` and
+    ``Scenario.centers_at``, the products summed in order: numpy's einsum may fuse them (FMA
+    where the CPU has it), so the two agree to rounding, not to the bit."""
+    for j in range(c0.shape[0]):
+        r2 = safe[j] * safe[j]
+        for i in range(T0.shape[0]):
+            t0 = T0[i]
+            cx = c0[j, 0] + v[j, 0] * t0
+            cy = c0[j, 1] + v[j, 1] * t0
+            cz = c0[j, 2] + v[j, 2] * t0
+            if a is not None:
+                cx += 0.5 * a[j, 0] * (t0 * t0)
+                cy += 0.5 * a[j, 1] * (t0 * t0)
+                cz += 0.5 * a[j, 2] * (t0 * t0)
+            dx, dy, dz = B[0, i] - A[0, i], B[1, i] - A[1, i], B[2, i] - A[2, i]  # Eq. 7
+            rx, ry, rz = A[0, i] - cx, A[1, i] - cy, A[2, i] - cz
+            qa = dx * dx + dy * dy + dz * dz  # Eq. 10
+            qb = 2.0 * (dx * rx + dy * ry + dz * rz)  # Eq. 11
+            qc = (rx * rx + ry * ry + rz * rz) - r2  # Eq. 12
+            d = qb * qb - 4.0 * qa * qc  # Eq. 13
+            gT[col0 + j, i] = 0.0 if positive and d <= 0.0 else d
 
 
 # A pair is cleared without the quartic when the linear part's minimum, less the most the
@@ -217,7 +255,7 @@ def _pairwise_sum(a, lo, n):
 
 @njit(cache=True, error_model="numpy")
 def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, env_sine,
-              env_speed, mu, frozen, check_goal_leg, full):
+              env_speed, mu, mode, check_goal_leg, full):
     """The per-waypoint problem for every row of ``U``: (P, t_next, f, g, phi, cv).
 
     ``full``: every array filled (cv left empty; :class:`planner.problem.Evaluation` derives
@@ -256,12 +294,12 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, en
         if check_goal_leg:
             t_goal[i] = t_next[i] + leg2 / _leg_speed(gz, leg2, env_sine, env_speed)
     gT = np.empty((cols, n))
-    _leg_constraints(start, P, t0, t_next, c0, v, a, safe, frozen, not full, gT, 0)
+    _leg_constraints(start, P, t0, t_next, c0, v, a, safe, mode, not full, gT, 0)
     if check_goal_leg:
         G = np.empty((3, n))
         for i in range(n):
             G[0, i], G[1, i], G[2, i] = goal[0], goal[1], goal[2]
-        _leg_constraints(P, G, t_next, t_goal, c0, v, a, safe, frozen, not full, gT, m)
+        _leg_constraints(P, G, t_next, t_goal, c0, v, a, safe, mode, not full, gT, m)
     pen = np.zeros(n)
     violated = np.zeros(n, dtype=np.int64)  # positive g_j per candidate
     last = np.zeros(n)  # the last positive g_j
@@ -290,24 +328,24 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, en
 
 @njit(cache=True)
 def evaluate_waypoints(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe,
-                       env_sine, env_speed, mu, frozen, check_goal_leg):
+                       env_sine, env_speed, mu, mode, check_goal_leg):
     """Return (points (n,3), t_next (n,), f (n,2), g (n,c), phi (n,2)) for unit-box ``U``;
     leg speeds (km/s) come from the envelope ``env_speed`` over climb sines ``env_sine``."""
     P, t_next, f, g, phi, _ = _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v,
-                                        a, safe, env_sine, env_speed, mu, frozen, check_goal_leg,
+                                        a, safe, env_sine, env_speed, mu, mode, check_goal_leg,
                                         True)
     return P, t_next, f, g, phi
 
 
 @njit(cache=True)
 def objectives(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, env_sine,
-               env_speed, mu, frozen, check_goal_leg):
+               env_speed, mu, mode, check_goal_leg):
     """What an optimizer sees of unit-box ``U``: phi (n, 2), the total violation (n,), the
     same bits as :func:`evaluate_waypoints`' phi and ``np.maximum(g, 0).sum(axis=1)``, and
     whether every one of them is finite (checked here, where it costs a pass over values in
     cache rather than numpy calls)."""
     _, _, _, _, phi, cv = _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v,
-                                    a, safe, env_sine, env_speed, mu, frozen, check_goal_leg,
+                                    a, safe, env_sine, env_speed, mu, mode, check_goal_leg,
                                     False)
     total = 0.0  # a sum is finite exactly when every term is
     for i in range(cv.shape[0]):

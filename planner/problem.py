@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from planner.collision import closest_approach, paper_discriminant
-from planner.kernel import evaluate_waypoints, objectives
+from planner.kernel import MODES, evaluate_waypoints, objectives
 from planner.world import Scenario
 
 KM_PER_M = 1e-3
@@ -126,27 +126,22 @@ class WaypointProblem:
     def evaluate(self, U: np.ndarray) -> Evaluation:
         """Raw f (Eq. 1, turning angle), normalised g and penalised phi (Eq. 15) of ``U``.
 
-        Uses the compiled kernel when it applies (swept or segment mode), else the numpy path
-        (the printed constraint); the two agree to rounding (tests/test_problem.py).
+        The compiled kernel; :meth:`evaluate_numpy` computes the same in numpy, and the two
+        agree to rounding (tests/test_problem.py).
         """
-        args = self._kernel_args
-        if args is None:
-            return self.evaluate_numpy(U)
         U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
-        return Evaluation(*evaluate_waypoints(U, *args))
+        return Evaluation(*evaluate_waypoints(U, *self._kernel_args))
 
     @property
-    def compiled_args(self) -> tuple | None:
+    def compiled_args(self) -> tuple:
         """The arguments of :func:`planner.kernel.objectives` that make it this problem's
-        optimizer view, or None (the printed constraint has no kernel): an optimizer then runs
-        its whole solve compiled (planner.optimizers.compiled)."""
+        optimizer view: an optimizer then runs its whole solve compiled
+        (planner.optimizers.compiled)."""
         return self._kernel_args
 
     @cached_property
-    def _kernel_args(self) -> tuple | None:
+    def _kernel_args(self) -> tuple:
         sc, w = self.scenario, self.scenario.world
-        if w.constraint == "paper":
-            return None
         lo, hi = sc.box_km()
         # None when no sphere accelerates: the kernel's build without the quartic, whose
         # uniform loop stays as fast as before (planner.kernel._leg_constraints)
@@ -155,7 +150,7 @@ class WaypointProblem:
                 np.asarray(self.heading, dtype=np.float64), float(self.t_s), sc.goal_km,
                 sc.center_km, sc.velocity_kmps, accel, sc.radius_km + w.margin_km,
                 self.speeds.sine, self.speeds.speed_mps * KM_PER_M, w.penalty_mu,
-                w.constraint == "segment", self.check_goal_leg)
+                MODES[w.constraint], self.check_goal_leg)
 
     def evaluate_numpy(self, U: np.ndarray) -> Evaluation:
         """The same as :meth:`evaluate` in plain numpy, for every mode."""
@@ -185,16 +180,9 @@ class WaypointProblem:
         (n,), the objective protocol of planner.optimizers.minimize.  With the kernel, only
         these two are computed (the same bits as :meth:`evaluate`'s ``phi`` and
         ``violation``): an optimizer calls this a hundred times a solve."""
-        args = self._kernel_args
-        if args is None:
-            ev = self.evaluate_numpy(U)
-            phi, violation = ev.phi, ev.violation
-            # A sum is non-finite when any term is, and costs less than an elementwise test.
-            finite = np.isfinite(phi.sum() + violation.sum())
-        else:
-            if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
-                U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
-            phi, violation, finite = objectives(U, *args)
+        if U.ndim != 2 or U.dtype != np.float64 or not U.flags.c_contiguous:
+            U = np.ascontiguousarray(np.atleast_2d(U), dtype=np.float64)
+        phi, violation, finite = objectives(U, *self._kernel_args)
         # A NaN or infinite objective or constraint would reach the optimizers' compiled
         # kernels (grid indices, niche counts), which cannot handle it: fail the mission here.
         if not finite:

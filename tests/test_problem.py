@@ -43,7 +43,11 @@ def test_kernel_matches_numpy_path(sid, constraint, goal_leg):
     lo, hi = pb.scenario.box_km()
     assert np.all((a.points_km[:, 1:] >= lo) & (a.points_km[:, 1:] <= hi))
     for name in ("points_km", "t_next_s", "f", "g", "phi"):
-        assert np.allclose(getattr(a, name), getattr(b, name), rtol=1e-12, atol=1e-12), name
+        x, y = getattr(a, name), getattr(b, name)
+        # The printed discriminant B^2 - 4AC cancels (its terms run to 1e5 km^4 here): the
+        # kernel's and numpy's rounding (einsum's fused products) differ at its terms' scale.
+        scale = np.abs(y).max() if constraint == "paper" and name in ("g", "phi") else 1.0
+        assert np.allclose(x, y, rtol=1e-12, atol=1e-12 * scale), name
 
 
 def test_objectives_by_hand():

@@ -3,8 +3,8 @@
 A solve of 100 iterations used to cross from Python into numba a few times an iteration: the
 objective, then the algorithm's kernels, with numpy draws and Python bookkeeping in between.
 Those crossings (argument checks of a dozen arrays each) cost as much as the arithmetic.
-An objective that carries ``compiled_args`` (:class:`planner.problem.WaypointProblem` in the
-swept and segment modes) is the kernel :func:`planner.kernel.objectives` applied to those
+An objective that carries ``compiled_args`` (:class:`planner.problem.WaypointProblem`, in
+every constraint mode) is the kernel :func:`planner.kernel.objectives` applied to those
 arguments; an algorithm with a ``compiled`` function (see :class:`~planner.optimizers.driver.
 Algorithm`) then runs its steps inside numba, calling :func:`evaluate` below where its Python
 step calls ``run.evaluate``.
