@@ -49,10 +49,8 @@ test: $(STAMP) browser
 FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean closest
 
 study: $(STAMP)
-	@for c in $(FAMILY); do \
-	  $(PY) -m pipeline run configs/$$c.toml --out results/$$c && \
-	  $(PY) -m pipeline report results/$$c || exit 1; \
-	done
+	$(PY) -m pipeline run $(FAMILY:%=configs/%.toml)   # one Ray session for all seven
+	$(PY) -m pipeline report $(FAMILY:%=results/%)
 	$(PY) -m pipeline index results
 
 smoke: $(STAMP)

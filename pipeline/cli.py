@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -151,22 +152,39 @@ def _mission(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from pipeline.config import load_config
-    from pipeline.runner import run_study
+    from pipeline.runner import run_studies
 
     opts = _options(RunOptions, args)
-    cfg = load_config(args.config)
-    out = Path(args.out) if args.out else Path("results") / cfg.name
-    summary = run_study(cfg, out, executor=args.executor, workers=opts.workers,
-                        ray_address=args.ray_address, redo=args.redo, force=args.force,
-                        shared_store=args.shared_store)
-    for label, error in summary.failed:
-        print(f"FAILED {label}: {error}", file=sys.stderr)
-    print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
-          f"of {summary.total} missions in {summary.wall_s:.1f} s; results in {out}/ "
-          f"(content_sha256 {summary.content_sha256[:16]}...)")
-    print(f"query: python -m pipeline sql {shlex.quote(str(out))} "
-          "\"SELECT * FROM missions LIMIT 5\"")
-    return 1 if summary.failed else 0
+    configs = [load_config(c) for c in args.config]  # every config checked before any runs
+    if args.out and len(configs) > 1:
+        raise ConfigError("--out: one folder for one config; several configs each go to "
+                          "results/<config name>")
+    studies = [(cfg, Path(args.out) if args.out else Path("results") / cfg.name)
+               for cfg in configs]
+    seen: dict[Path, str] = {}
+    for (cfg, out), path in zip(studies, args.config, strict=True):
+        if out in seen:
+            raise ConfigError(f"{path}: names the study {cfg.name!r} as {seen[out]} does "
+                              f"(both would write {out}/); run them one at a time with --out")
+        seen[out] = path
+    failed = 0
+
+    def done(cfg, out: Path, summary) -> None:
+        nonlocal failed
+        failed += len(summary.failed)
+        for label, error in summary.failed:
+            print(f"FAILED {label}: {error}", file=sys.stderr)
+        print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
+              f"of {summary.total} missions in {summary.wall_s:.1f} s; results in {out}/ "
+              f"(content_sha256 {summary.content_sha256[:16]}...)")
+        print(f"query: python -m pipeline sql {shlex.quote(str(out))} "
+              "\"SELECT * FROM missions LIMIT 5\"")
+
+    # several configs share one Ray session: its start and the workers' kernels, once
+    run_studies(studies, executor=args.executor, workers=opts.workers,
+                ray_address=args.ray_address, redo=args.redo, force=args.force,
+                shared_store=args.shared_store, done=done)
+    return 1 if failed else 0
 
 
 def _sql(args: argparse.Namespace) -> int:
@@ -296,19 +314,28 @@ def _index(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from pipeline.report import GIF_FRAMES, build_report
+    from pipeline.report import GIF_FRAMES, build_report, new_painter
 
-    root = Path(args.dir)
-    if root.is_file():  # an archive: the report goes beside it, in a working copy
-        from pipeline.archive import SUFFIX, working_copy
+    paths = [Path(d) for d in args.dir]
+    if args.out and (len(paths) > 1 or not paths[0].is_file()):
+        raise ConfigError("--out: only for one archive (a study folder's report goes in it)")
+    for path in paths:  # every folder checked before any report is built
+        if not path.exists():
+            raise ConfigError(f"{path}: no such study folder; run `python -m pipeline run "
+                              f"CONFIG --out {path}` first")
+    # several reports share the figure processes; one report starts its own (with derive)
+    with new_painter() if len(paths) > 1 else nullcontext() as painter:
+        for root in paths:
+            if root.is_file():  # an archive: the report goes beside it, in a working copy
+                from pipeline.archive import SUFFIX, working_copy
 
-        out = Path(args.out) if args.out else root.with_name(root.name.removesuffix(SUFFIX))
-        root = working_copy(root, out)
-    elif args.out:
-        raise ConfigError("--out: only for an archive (a study folder's report goes in it)")
-    # a missing or empty folder raises ConfigError
-    built = build_report(root, gif_frames=GIF_FRAMES if args.gif else 0)
-    print(f"report: {built.path} and {built.html.name} ({built.status})")
+                out = Path(args.out) if args.out else root.with_name(
+                    root.name.removesuffix(SUFFIX))
+                root = working_copy(root, out)
+            # an empty folder, or one that holds no study, raises ConfigError
+            built = build_report(root, gif_frames=GIF_FRAMES if args.gif else 0,
+                                 painter=painter)
+            print(f"report: {built.path} and {built.html.name} ({built.status})")
     return 0
 
 
@@ -330,8 +357,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plan a mission larger than the stated bounds (pipeline/budget.py)")
     m.set_defaults(func=_mission)
     r = sub.add_parser("run", help="run every mission of a study config not yet complete")
-    r.add_argument("config", help="study config, e.g. configs/paper.toml")
-    r.add_argument("--out", help="study folder (default results/<config name>)")
+    r.add_argument("config", nargs="+", help="study config, e.g. configs/paper.toml; several "
+                   "run one after another in one Ray session")
+    r.add_argument("--out", help="study folder (default results/<config name>; one config "
+                   "only)")
     r.add_argument("--executor", choices=["ray", "serial"], default="ray")
     r.add_argument("--workers", type=int, default=2, help="local Ray CPUs (default 2)")
     r.add_argument("--ray-address", help="an existing Ray cluster, e.g. 10.0.0.5:6379")
@@ -380,7 +409,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(func=_index)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, report.html, tables, "
                        "figures)")
-    p.add_argument("dir", help="study folder or archive")
+    p.add_argument("dir", nargs="+", help="study folder or archive; several are built one "
+                   "after another, sharing the figure processes")
     p.add_argument("--gif", action="store_true",
                    help="also draw the animated GIF of a mission (most of the build time)")
     p.add_argument("--out", help="for an archive: the study folder the report is built in "

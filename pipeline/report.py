@@ -105,18 +105,28 @@ class Built:
 
 
 @locked("report")  # one writer per study (pipeline.lock)
-def build_report(root: Path, gif_frames: int = 0) -> Built:
+def build_report(root: Path, gif_frames: int = 0, painter: Painter | None = None) -> Built:
     """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
-    gif_frames > 0 also draws the animation with that many frames.
+    gif_frames > 0 also draws the animation with that many frames.  ``painter``: figure
+    processes that several reports share (:func:`new_painter`); without it the report
+    starts its own.
 
     Raises ConfigError for a missing folder or one that holds no study at all.
     """
     root = Path(root)
     watch = Stopwatch()
     inv = read_inventory(root)
+    if painter is not None:
+        return _build(root, inv, gif_frames, watch, painter)
     # the painter's processes start up while derive runs
     with Painter(FIGURE_WORKERS if inv.present else 1) as painter:
         return _build(root, inv, gif_frames, watch, painter)
+
+
+def new_painter() -> Painter:
+    """The figure processes a report uses, for several reports to share (their start and
+    matplotlib's import, once)."""
+    return Painter(FIGURE_WORKERS)
 
 
 def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,

@@ -263,30 +263,67 @@ def _ray_init(address: str | None, workers: int):
     return ray
 
 
-def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers: int,
-             address: str | None, sig: Interruptible, lock: StudyLock,
+class RaySession:
+    """One Ray connection that several studies share: a local instance of ``workers`` CPUs, or
+    the cluster at ``address``.  It starts when the first study with missions to run asks
+    for it (:meth:`ray`) and ends at :meth:`close`; a local instance's processes never outlive
+    this driver (pipeline.rayproc).  Sharing it spares each further study Ray's start and stop
+    and its workers' loading of the kernels (the reading family, the sweep)."""
+
+    def __init__(self, workers: int = 2, address: str | None = None) -> None:
+        self.workers, self.address = workers, address
+        self.procs: list = []  # the local instance's processes, for the study's lock record
+        self._ray = None
+        self._guardian = None
+
+    def ray(self, sig: Interruptible):
+        """The ``ray`` module, initialised; ``sig``'s handlers put back in place."""
+        if self._ray is None:
+            if self.address is None:
+                for k, v in LOCAL_RAY_ENV.items():
+                    os.environ.setdefault(k, v)
+            self._ray = _ray_init(self.address, self.workers)
+            if self.address is None:
+                self.procs = rayproc.descendants(os.getpid())
+                self._guardian = rayproc.Guardian(self.procs)
+        sig.install()  # ray.init put its own SIGTERM handler in place of ours
+        return self._ray
+
+    def close(self) -> None:
+        if self._ray is not None:
+            self._ray.shutdown()
+            self._ray = None
+        if self._guardian is not None:
+            self._guardian.close()
+            self._guardian = None
+        self.procs = []
+
+    def __enter__(self) -> RaySession:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        with Interruptible() as sig, sig.closing():  # a second Ctrl-C waits for the stop
+            self.close()
+
+
+def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, session: RaySession,
+             own: bool, sig: Interruptible, lock: StudyLock,
              shared_store: bool = False) -> tuple[list, float]:
     """Fan the missions out with a bounded number in flight (pipeline.fanout); workers write
     their own files on one machine or with ``shared_store``, else the driver writes them.
-    Returns the failures and the seconds the kernels took to compile (0 with a warm cache)."""
-    if address is None:
-        for k, v in LOCAL_RAY_ENV.items():
-            os.environ.setdefault(k, v)
+    The session is closed at the end when the study ``own``s it.  Returns the failures and
+    the seconds the kernels took to compile (0 with a warm cache)."""
     compile_s = warm.warm(todo[0].config)  # once here, not once in every worker at once
     if compile_s:
         print(f"compiled the numba kernels in {compile_s:.1f} s; workers load them from the "
               "cache", file=progress.stream)
-    ray = _ray_init(address, workers)
-    sig.install()  # ray.init put its own SIGTERM handler in place of ours
-    guardian = None
     failed = []
-    workers_write = address is None or shared_store
+    workers_write = session.address is None or shared_store
     executor = "ray-worker-writes" if workers_write else "ray-driver-writes"
     try:
-        if address is None:  # the local instance's processes must not outlive this driver
-            procs = rayproc.descendants(os.getpid())
-            lock.note(ray=procs)
-            guardian = rayproc.Guardian(procs)
+        ray = session.ray(sig)
+        if session.procs:  # a killed driver's next run of this folder reaps them
+            lock.note(ray=session.procs)
         progress.start()
         # a task whose worker or node dies is run again (the files it may have left are
         # rewritten whole: every file is renamed into place complete)
@@ -300,9 +337,8 @@ def _run_ray(todo: list[MissionSpec], study: _Study, progress: Progress, workers
                 progress.step(spec.label)
     finally:
         with sig.closing():
-            ray.shutdown()
-            if guardian is not None:
-                guardian.close()
+            if own:
+                session.close()
             lock.note(ray=[])
     return failed, compile_s
 
@@ -404,14 +440,19 @@ def _prepare(root: Path) -> None:
 
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
               ray_address: str | None = None, stream=sys.stderr, redo: bool = False,
-              force: bool = False, shared_store: bool = False) -> RunSummary:
+              force: bool = False, shared_store: bool = False,
+              session: RaySession | None = None) -> RunSummary:
     """Run every mission of ``cfg`` that is not complete in ``out``; return a summary.
 
     ``redo`` recomputes missions whose files were computed from other inputs (otherwise such a
     store is refused); ``force`` runs a study larger than pipeline.budget's bounds;
     ``shared_store`` says every node of ``ray_address`` sees ``out`` at the same path, so the
-    workers write their missions' files themselves.
+    workers write their missions' files themselves.  ``session``: the Ray session of several
+    studies (:func:`run_studies`), which then gives the workers and the address; without it
+    the study starts its own and stops it at the end.
     """
+    if session is not None:
+        workers, ray_address = session.workers, session.address
     t0 = time.perf_counter()
     root = Path(out)
     specs = mission_specs(cfg)
@@ -489,8 +530,9 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
                 if todo and executor == "serial":
                     failed += _run_serial(todo, study, progress, sig)
                 elif todo:
-                    ray_failed, compile_s = _run_ray(todo, study, progress, workers,
-                                                     ray_address, sig, lock, shared_store)
+                    ray_failed, compile_s = _run_ray(
+                        todo, study, progress, session or RaySession(workers, ray_address),
+                        session is None, sig, lock, shared_store)
                     failed += ray_failed
             except BaseException as e:
                 with sig.closing():  # an interrupted or failed study still says what it holds
@@ -517,3 +559,22 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
                       progress.t_last - progress.t0, notes)
+
+
+def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
+                workers: int = 2, ray_address: str | None = None, stream=sys.stderr,
+                redo: bool = False, force: bool = False, shared_store: bool = False,
+                done: Callable[[StudyConfig, Path, RunSummary], None] | None = None,
+                ) -> list[RunSummary]:
+    """:func:`run_study` for each (config, folder) in order, the Ray executor's in one
+    :class:`RaySession`; ``done`` is called after each study with its summary.  A study whose
+    missions fail does not stop the next; a refusal (ConfigError) or an interruption does."""
+    summaries = []
+    with RaySession(workers, ray_address) as session:
+        for cfg, out in studies:
+            summaries.append(run_study(cfg, out, executor, stream=stream, redo=redo,
+                                       force=force, shared_store=shared_store,
+                                       session=session if executor == "ray" else None))
+            if done is not None:
+                done(cfg, out, summaries[-1])
+    return summaries

@@ -22,7 +22,7 @@ from analysis.sweep_figures import sweep_figures
 from pipeline import store
 from pipeline.catalog import connect
 from pipeline.config import StudyConfig, load_config
-from pipeline.runner import run_study
+from pipeline.runner import RaySession, run_study
 from planner.problem import SpeedEnvelope
 from planner.reference_front import first_step_front
 from planner.world import ConfigError, scenario_from_resolved
@@ -90,13 +90,14 @@ def run_sweep(out: Path, bases: dict[str, StudyConfig], budgets: list[tuple[int,
     """Run every study of the sweep not yet complete, then write ``out/README.md``."""
     out = Path(out)
     configs = sweep_configs(bases, budgets, runs)
-    for (_, evals), cfg in configs.items():
-        print(f"sweep: {cfg.name} ({evals} evaluations per step)", file=stream)
-        summary = run_study(cfg, out / cfg.name, executor=executor, workers=workers,
-                            stream=stream)
-        if summary.failed:
-            raise ConfigError(f"{out / cfg.name}: {len(summary.failed)} missions failed "
-                              f"(first: {summary.failed[0][0]}); see its failed/ folder")
+    with RaySession(workers) as session:  # one Ray start for every study of the sweep
+        for (_, evals), cfg in configs.items():
+            print(f"sweep: {cfg.name} ({evals} evaluations per step)", file=stream)
+            summary = run_study(cfg, out / cfg.name, executor=executor, workers=workers,
+                                stream=stream, session=session if executor == "ray" else None)
+            if summary.failed:
+                raise ConfigError(f"{out / cfg.name}: {len(summary.failed)} missions failed "
+                                  f"(first: {summary.failed[0][0]}); see its failed/ folder")
     values: dict[str, dict[int, pd.DataFrame]] = {}
     for (reading, evals), cfg in configs.items():
         values.setdefault(reading, {})[evals] = study_values(out / cfg.name, cfg)

@@ -189,11 +189,22 @@ def test_verify_names_what_is_wrong_and_run_repairs_it(serial_study, tmp_path):
 
 def test_ray_matches_serial_on_one_and_two_workers(serial_study, tmp_path):
     _, content = serial_study
-    for workers in (1, 2):
-        r = cli("run", TINY, "--out", tmp_path / f"ray{workers}", "--workers", workers)
-        assert r.returncode == 0, r.stderr
-        manifest = json.loads((tmp_path / f"ray{workers}" / "manifest.json").read_text())
-        assert manifest["content_sha256"] == content
+    r = cli("run", TINY, "--out", tmp_path / "ray1", "--workers", 1)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "ray1" / "manifest.json").read_text())[
+        "content_sha256"] == content
+    # two configs in one command share one Ray instance, and each gives its serial hash
+    other = tmp_path / "tiny2.toml"
+    other.write_text(TINY.read_text().replace('name = "tiny"', 'name = "tiny2"')
+                     .replace("seed = 7", "seed = 8"))
+    serial2 = run_study(load_config(other), tmp_path / "serial2", executor="serial")
+    assert serial2.content_sha256 != content
+    r = cli("run", TINY, other, "--workers", 2, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("Started a local Ray instance") == 1, r.stderr
+    for name, expected in (("tiny", content), ("tiny2", serial2.content_sha256)):
+        manifest = json.loads((tmp_path / "results" / name / "manifest.json").read_text())
+        assert manifest["content_sha256"] == expected, name
 
 
 def _listeners(pids: set[int]) -> list[str]:
