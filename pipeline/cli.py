@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -314,7 +313,7 @@ def _index(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from pipeline.report import GIF_FRAMES, build_report, new_painter
+    from pipeline.report import GIF_FRAMES, build_reports
 
     paths = [Path(d) for d in args.dir]
     if args.out and (len(paths) > 1 or not paths[0].is_file()):
@@ -323,19 +322,17 @@ def _report(args: argparse.Namespace) -> int:
         if not path.exists():
             raise ConfigError(f"{path}: no such study folder; run `python -m pipeline run "
                               f"CONFIG --out {path}` first")
-    # several reports share the figure processes; one report starts its own (with derive)
-    with new_painter() if len(paths) > 1 else nullcontext() as painter:
-        for root in paths:
-            if root.is_file():  # an archive: the report goes beside it, in a working copy
-                from pipeline.archive import SUFFIX, working_copy
+    roots = []
+    for root in paths:
+        if root.is_file():  # an archive: the report goes beside it, in a working copy
+            from pipeline.archive import SUFFIX, working_copy
 
-                out = Path(args.out) if args.out else root.with_name(
-                    root.name.removesuffix(SUFFIX))
-                root = working_copy(root, out)
-            # an empty folder, or one that holds no study, raises ConfigError
-            built = build_report(root, gif_frames=GIF_FRAMES if args.gif else 0,
-                                 painter=painter)
-            print(f"report: {built.path} and {built.html.name} ({built.status})")
+            out = Path(args.out) if args.out else root.with_name(root.name.removesuffix(SUFFIX))
+            root = working_copy(root, out)
+        roots.append(root)
+    # an empty folder, or one that holds no study, raises ConfigError
+    for path, status in build_reports(roots, GIF_FRAMES if args.gif else 0):
+        print(f"report: {path} and report.html ({status})")
     return 0
 
 
@@ -409,8 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(func=_index)
     p = sub.add_parser("report", help="build DIR/report/ (report.md, report.html, tables, "
                        "figures)")
-    p.add_argument("dir", nargs="+", help="study folder or archive; several are built one "
-                   "after another, sharing the figure processes")
+    p.add_argument("dir", nargs="+", help="study folder or archive; several are built two "
+                   "at a time")
     p.add_argument("--gif", action="store_true",
                    help="also draw the animated GIF of a mission (most of the build time)")
     p.add_argument("--out", help="for an archive: the study folder the report is built in "

@@ -21,7 +21,9 @@ import json
 import os
 import shutil
 from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 
 import duckdb
@@ -107,9 +109,9 @@ class Built:
 @locked("report")  # one writer per study (pipeline.lock)
 def build_report(root: Path, gif_frames: int = 0, painter: Painter | None = None) -> Built:
     """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;
-    gif_frames > 0 also draws the animation with that many frames.  ``painter``: figure
-    processes that several reports share (:func:`new_painter`); without it the report
-    starts its own.
+    gif_frames > 0 also draws the animation with that many frames.  ``painter``: where the
+    figures are drawn (:func:`build_reports` draws them in the report's own process);
+    without it the report starts figure processes of its own.
 
     Raises ConfigError for a missing folder or one that holds no study at all.
     """
@@ -123,10 +125,32 @@ def build_report(root: Path, gif_frames: int = 0, painter: Painter | None = None
         return _build(root, inv, gif_frames, watch, painter)
 
 
-def new_painter() -> Painter:
-    """The figure processes a report uses, for several reports to share (their start and
-    matplotlib's import, once)."""
-    return Painter(FIGURE_WORKERS)
+def _build_one(root: Path, gif_frames: int) -> tuple[Path, str]:
+    """One report of several, in a process of :func:`build_reports`: its figures drawn here,
+    since the other cores build the other reports."""
+    built = build_report(root, gif_frames, painter=Painter(1))
+    return built.path, built.status
+
+
+def build_reports(roots: list[Path], gif_frames: int = 0):
+    """Build the reports of several studies, as many at once as there are cores (at most
+    two here: a report is one core's work once its figures are drawn in its own process);
+    yields (report.md path, status) in the order of ``roots``.  One report is built as
+    :func:`build_report` builds it, its figures drawn beside it."""
+    if len(roots) == 1 or FIGURE_WORKERS == 1:
+        for root in roots:
+            built = build_report(root, gif_frames)
+            yield built.path, built.status
+        return
+    with ProcessPoolExecutor(FIGURE_WORKERS, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(_build_one, root, gif_frames) for root in roots]
+        try:
+            for f in futures:
+                yield f.result()
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
 
 
 def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,

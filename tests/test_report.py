@@ -324,6 +324,28 @@ def test_report_on_a_missing_or_empty_folder_exits_2_with_one_line(tmp_path):
     assert not (tmp_path / "empty" / "report").exists()
 
 
+def test_several_reports_in_one_command_are_each_report_alone(study, tmp_path):
+    """`report A B` builds them two at a time in worker processes, the figures drawn there;
+    each report.md is the one a lone build writes.  A missing folder among them refuses the
+    command before any report is written."""
+    copies = []
+    for where in ("a", "b", "c"):
+        copies.append(tmp_path / where / study.name)
+        shutil.copytree(study, copies[-1], ignore=shutil.ignore_patterns("report"))
+    r = cli("report", copies[0], tmp_path / "nowhere")
+    assert r.returncode == 2 and "nowhere: no such study folder" in r.stderr
+    assert not (copies[0] / "report").exists()
+    r = cli("report", copies[0], copies[1])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("report: ") == 2 and str(copies[1]) in r.stdout.splitlines()[1]
+    alone = build_report(copies[2]).path.read_text()
+    for c in copies[:2]:  # the same but for the folder the report names
+        assert (c / "report" / "report.md").read_text() == alone.replace(
+            str(copies[2]), str(c))
+        assert sorted(p.name for p in (c / "report" / "figures").iterdir()) == sorted(
+            p.name for p in (copies[2] / "report" / "figures").iterdir())
+
+
 # ----------------------------------------------------------------------------------- pieces
 
 
