@@ -166,11 +166,8 @@ def _run(args: argparse.Namespace) -> int:
             raise ConfigError(f"{path}: names the study {cfg.name!r} as {seen[out]} does "
                               f"(both would write {out}/); run them one at a time with --out")
         seen[out] = path
-    failed = 0
 
     def done(cfg, out: Path, summary) -> None:
-        nonlocal failed
-        failed += len(summary.failed)
         for label, error in summary.failed:
             print(f"FAILED {label}: {error}", file=sys.stderr)
         print(f"{summary.done} run, {summary.skipped} skipped, {len(summary.failed)} failed "
@@ -180,10 +177,10 @@ def _run(args: argparse.Namespace) -> int:
               "\"SELECT * FROM missions LIMIT 5\"")
 
     # several configs share one Ray session: its start and the workers' kernels, once
-    run_studies(studies, executor=args.executor, workers=opts.workers,
-                ray_address=args.ray_address, redo=args.redo, force=args.force,
-                shared_store=args.shared_store, done=done)
-    return 1 if failed else 0
+    summaries = run_studies(studies, executor=args.executor, workers=opts.workers,
+                            ray_address=args.ray_address, redo=args.redo, force=args.force,
+                            shared_store=args.shared_store, done=done)
+    return 1 if any(s.failed for s in summaries) else 0
 
 
 def _sql(args: argparse.Namespace) -> int:

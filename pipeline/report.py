@@ -104,8 +104,6 @@ class Built:
         return self.path.with_name("report.html")
 
 
-
-
 @locked("report")  # one writer per study (pipeline.lock)
 def build_report(root: Path, gif_frames: int = 0, painter: Painter | None = None) -> Built:
     """Build DIR/report/ (report.md, report.html, tables/, figures/) from the store;

@@ -3,9 +3,9 @@
 The same quantities as :meth:`planner.problem.WaypointProblem.evaluate` (Eq. 1, the turning
 angle, the swept or segment constraint or the printed discriminant, Eq. 15), compiled so a
 population of 50 against 15 spheres costs microseconds instead of the ~200 µs of the numpy
-path; the constraints run
-obstacle by obstacle over the whole population, in vector instructions, and an accelerating
-obstacle's swept distance comes from the quartic of :mod:`planner.swept_kernel`.
+path; the constraints run obstacle by obstacle over the whole population, in vector
+instructions, and an accelerating obstacle's swept distance comes from the quartic of
+:mod:`planner.swept_kernel`.
 ``tests/test_problem.py`` checks it against the numpy path, which in turn is checked against
 brute-force sampling.
 """
