@@ -48,6 +48,12 @@ def _kill_node(node) -> list[int]:
     return pids
 
 
+# After a mission's files appear its task still has to hand its result back; a node killed
+# within those milliseconds has its task run again elsewhere, which rewrites the mission's
+# files as the other node's. The killer waits this long first, well under a mission.
+REPLY_S = 0.2
+
+
 def _killer(out, nodes, done: threading.Event, killed: dict) -> None:
     """Wait for the first mission's provenance, then kill the node that ran it."""
     import pyarrow.parquet as pq
@@ -57,7 +63,8 @@ def _killer(out, nodes, done: threading.Event, killed: dict) -> None:
         files = sorted(folder.rglob("*.parquet")) if folder.is_dir() else []
         if files:
             node_id = pq.read_table(files[0])["node"][0].as_py()
-            killed["landed"] = len(files)
+            time.sleep(REPLY_S)
+            killed["landed"] = len(list(folder.rglob("*.parquet")))
             victim = next(n for n in nodes if n.node_id == node_id)
             killed["node"], killed["pids"] = node_id, _kill_node(victim)
             return
@@ -95,9 +102,10 @@ STUDY_LIMIT_S = 600  # about 30 s on a quiet 2-core machine
 
 def test_a_cluster_that_loses_a_node_mid_study_loses_no_mission(cluster, tmp_path):
     c, nodes = cluster
-    # tiny's six missions with budgets that keep each on its worker for a second or so, long
-    # enough for the kill to find one in flight
-    cfg = config(runs=6, pop_size=20, iterations=30)
+    # tiny's six missions with budgets that keep each on its worker for about a second (the
+    # compiled solves made 20 x 30 a 50 ms mission, over before the kill), long enough for
+    # the kill to find one in flight
+    cfg = config(runs=6, pop_size=50, iterations=1000)
     serial = run_study(cfg, tmp_path / "serial", executor="serial")
     out = tmp_path / "cluster"
     done, killed = threading.Event(), {}
