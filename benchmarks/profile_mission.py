@@ -89,7 +89,7 @@ def _split_momvo(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, div
     return {"archive": t1 - t0, "selection + move": t2 - t1}
 
 
-def _split_mssa(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
+def _split_mssa(XA, FA, CA, order, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
                 refresh, canonical, n_lead):
     """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
     the food and the chain move."""
@@ -97,13 +97,14 @@ def _split_mssa(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup
     from planner.optimizers.mssa import move_chain
 
     t0 = time.perf_counter()
-    XA, FA, CA = dominance.merge(XA, FA, CA, X, F, C, dup_mode, dominance.KEEP_EVERY_COPY)
+    XA, FA, CA, order = dominance.merge(XA, FA, CA, X, F, C, dup_mode,
+                                        dominance.KEEP_EVERY_COPY, order)
     N, D = X.shape
     if FA.shape[0] > capacity:
-        alive = niche.delete_by_spins(FA, FA.shape[0] - capacity, u[:N], divisor, refresh)
-        XA, FA = XA[alive], FA[alive]
+        alive = niche.delete_by_spins(FA, FA.shape[0] - capacity, u[:N], divisor, refresh, order)
+        XA, FA, order = XA[alive], FA[alive], dominance.suborder(order, alive)
     t1 = time.perf_counter()
-    food = niche.leader(FA, divisor, refresh, u[N])
+    food = niche.leader(FA, divisor, refresh, u[N], order)
     m = n_lead * D
     move_chain(X, XA[food], c1, u[N + 1:N + 1 + m].reshape((n_lead, D)),
                u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D)), lower, upper, n_lead, canonical)

@@ -74,8 +74,8 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
         FA = FA[O.dedupe_mask(FA, tol)]
     XA, X = FA[:, :1] + 0.25, F[:, :1] + 0.25
     mode = DUPLICATES.index(duplicates)
-    XM, FM, _ = dominance.merge(XA, FA, np.zeros(len(FA)), X, F, np.zeros(len(F)), mode,
-                                dominance.KEEP_EVERY_COPY if tol is None else tol)
+    XM, FM, _, _ = dominance.merge(XA, FA, np.zeros(len(FA)), X, F, np.zeros(len(F)), mode,
+                                   dominance.KEEP_EVERY_COPY if tol is None else tol)
     XO, FO = O.merge_archive(XA, FA, X, F, duplicates, tol)
     np.testing.assert_array_equal(FM, FO)
     np.testing.assert_array_equal(XM, XO)
@@ -84,8 +84,8 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
 def test_merge_archive_puts_old_members_first():
     XA, FA = np.array([[0.0], [1.0]]), np.array([[1.0, 2.0], [2.0, 1.0]])
     X, F = np.array([[2.0], [3.0]]), np.array([[1.0, 2.0], [3.0, 3.0]])
-    XM, FM, _ = dominance.merge(XA, FA, np.zeros(2), X, F, np.zeros(2), DUPLICATES.index("first"),
-                                -1.0)
+    XM, FM, _, _ = dominance.merge(XA, FA, np.zeros(2), X, F, np.zeros(2),
+                                   DUPLICATES.index("first"), -1.0)
     assert XM[:, 0].tolist() == [0.0, 1.0]
 
 
@@ -378,29 +378,34 @@ def test_niche_counts_on_a_staircase_match_brute_force(steps, divisor, seed):
 
 
 @settings(max_examples=150, deadline=None)
-@given(fronts2, fronts2, st.integers(0, 2), st.booleans(), st.integers(0, 2**32 - 1))
-def test_the_sorted_merge_is_the_merge_and_its_f1_order(FA0, F, mode, violated, seed):
-    """merge_sorted keeps the rows merge keeps, in the same order, and lists them by f1 (a
-    permutation whose f1 never falls); dominance.suborder carries that order past a deletion, and
-    the counts taken with it are the counts taken by sorting."""
+@given(fronts2, st.lists(fronts2, min_size=1, max_size=4), st.integers(0, 2), st.booleans(),
+       st.sampled_from([-1.0, 0.0, 0.05]), st.integers(0, 2**32 - 1))
+def test_merge_lists_its_rows_by_f1_and_takes_that_order_back(FA0, batches, mode, violated, tol,
+                                                               seed):
+    """merge's f1 order is numpy's lexsort of the merged archive (f1, f2, then row); handed
+    back, with deletions between the merges carried by dominance.suborder, it changes nothing:
+    each merge keeps the rows a merge that sorts afresh keeps, and the niche counts taken with
+    the order are the counts taken by sorting."""
     rng = np.random.default_rng(seed)
     FA = FA0[dominance.nondominated(FA0, 1)]  # an archive
-    XA, X = rng.random((len(FA), 2)), rng.random((len(F), 2))
-    CA = np.zeros(len(FA))
-    C = rng.integers(0, 2, len(F)) * 0.5 if violated else np.zeros(len(F))
-    want = dominance.merge(XA, FA, CA, X, F, C, mode, dominance.KEEP_EVERY_COPY)
-    *got, by_f1 = dominance.merge_sorted(XA, FA, CA, X, F, C, mode)
-    for a, b in zip(got, want, strict=True):
-        assert np.array_equal(a, b)
-    Fm = got[1]
-    assert np.array_equal(np.sort(by_f1), np.arange(len(Fm)))
-    assert np.all(np.diff(Fm[by_f1, 0]) >= 0)
-    if len(Fm):
-        assert np.array_equal(niche.counts(Fm, 20.0, False, by_f1), niche.counts(Fm, 20.0, False))
-        alive = rng.random(len(Fm)) < 0.7
-        alive[0] = True
-        kept = dominance.suborder(by_f1, alive)
-        assert np.array_equal(np.sort(kept), np.arange(alive.sum()))
-        assert np.all(np.diff(Fm[alive][kept, 0]) >= 0)
-        assert np.array_equal(niche.counts(Fm[alive], 20.0, True, kept),
-                              niche.counts(Fm[alive], 20.0, True))
+    XA, CA = rng.random((len(FA), 2)), np.zeros(len(FA))
+    order = np.empty(0, dtype=np.int64)  # unknown: the first merge sorts
+    for F in batches:
+        X = rng.random((len(F), 2))
+        C = rng.integers(0, 2, len(F)) * 0.5 if violated else np.zeros(len(F))
+        *got, by_f1 = dominance.merge(XA, FA, CA, X, F, C, mode, tol, order)
+        *want, _ = dominance.merge(XA, FA, CA, X, F, C, mode, tol)
+        for a, b in zip(got, want, strict=True):
+            assert np.array_equal(a, b)
+        XA, FA, CA = got
+        assert np.array_equal(by_f1, np.lexsort((FA[:, 1], FA[:, 0])))
+        if len(FA):
+            assert np.array_equal(niche.counts(FA, 20.0, False, by_f1),
+                                  niche.counts(FA, 20.0, False))
+        alive = rng.random(len(FA)) < 0.7
+        alive[:1] = True
+        XA, FA, CA, order = XA[alive], FA[alive], CA[alive], dominance.suborder(by_f1, alive)
+        assert np.array_equal(order, np.lexsort((FA[:, 1], FA[:, 0])))
+        if len(FA):
+            assert np.array_equal(niche.counts(FA, 20.0, True, order),
+                                  niche.counts(FA, 20.0, True))

@@ -83,8 +83,8 @@ def test_merge_matches_the_oracle_and_keeps_the_violations(old, new, duplicates,
         FA, CA = FA[keep], CA[keep]
     XA = np.column_stack([np.arange(len(FA)), CA])  # X rows name their point and violation
     X = np.column_stack([len(FA) + np.arange(len(F)), CV])
-    XM, FM, CM = dominance.merge(XA, FA, CA, X, F, CV, DUPLICATES.index(duplicates),
-                                 dominance.KEEP_EVERY_COPY if tol is None else tol)
+    XM, FM, CM, _ = dominance.merge(XA, FA, CA, X, F, CV, DUPLICATES.index(duplicates),
+                                    dominance.KEEP_EVERY_COPY if tol is None else tol)
     Fc, Cc = np.vstack([FA, F]), np.concatenate([CA, CV])
     sel = np.flatnonzero(C.nondominated(Fc, Cc, duplicates))
     if tol is not None:

@@ -232,7 +232,7 @@ def _hunt(X, XA, cells, u, beta, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def update_archive(XA, FA, CA, edges, X, F, C, u, capacity, alpha, gamma, tol, current):
+def update_archive(XA, FA, CA, order, edges, X, F, C, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
     Non-dominated merge of archive and wolves (violations ``CA``, ``C``; section 2.5), archive
@@ -242,14 +242,17 @@ def update_archive(XA, FA, CA, edges, X, F, C, u, capacity, alpha, gamma, tol, c
     archive before indexing; otherwise the current grid indexes it [quirk].  On overflow,
     ``DeleteFromRep`` and a rebuilt grid; with ``current`` the survivors are re-indexed on it,
     otherwise they keep their old indices until the next iteration's end, so leader selection
-    lags [quirk].
+    lags [quirk].  ``order``: the archive's members in f1 order, before and after
+    (:func:`dominance.merge`).
     """
-    XA, FA, CA, cells, edges = grid.merge(XA, FA, CA, edges, X, F, C, tol, alpha, current)
+    XA, FA, CA, order, cells, edges = grid.merge(XA, FA, CA, order, edges, X, F, C, tol, alpha,
+                                                 current)
     n = FA.shape[0]
     if n > capacity:
-        XA, FA, CA, cells, edges = grid.shrink(XA, FA, CA, cells, edges, n - capacity,
-                                               grid.POWER, gamma, u, alpha, current)
-    return XA, FA, CA, cells, edges
+        XA, FA, CA, order, cells, edges = grid.shrink(XA, FA, CA, order, cells, edges,
+                                                      n - capacity, grid.POWER, gamma, u,
+                                                      alpha, current)
+    return XA, FA, CA, order, cells, edges
 
 
 # ------------------------------------------------------------------------------------------
@@ -261,6 +264,7 @@ class State:
     XA: np.ndarray  # the archive
     FA: np.ndarray
     CA: np.ndarray  # its violations (0 without constraint domination)
+    order: np.ndarray  # its members in f1 order (dominance.merge)
     cells: np.ndarray  # each member's grid cell, as leader selection sees it
     edges: np.ndarray  # the grid, (m, nGrid - 1)
     a: np.ndarray  # a(t) for the updates t = 1, 2, ...
@@ -273,13 +277,13 @@ def start(run: Run, X: np.ndarray) -> State:
     F, C = run.evaluate(X)
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
     fixed = (p.archive_size, p.alpha, p.gamma, tol)
-    XA, FA, CA, cells, edges = update_archive(np.empty((0, len(run.lower))),
-                                              np.empty((0, F.shape[1])), np.empty(0),
-                                              np.empty((F.shape[1], p.n_grid - 1)), X, F, C,
-                                              run.rng.random(2 * run.pop_size), *fixed, True)
+    XA, FA, CA, order, cells, edges = update_archive(
+        np.empty((0, len(run.lower))), np.empty((0, F.shape[1])), np.empty(0),
+        np.empty(0, dtype=np.int64), np.empty((F.shape[1], p.n_grid - 1)), X, F, C,
+        run.rng.random(2 * run.pop_size), *fixed, True)
     updates = steps(p, run.pop_size, run.iterations)
     a = np.array([a_schedule(t, updates) for t in range(1, updates + 1)])
-    return State(X, XA, FA, CA, cells, edges, a, fixed)
+    return State(X, XA, FA, CA, order, cells, edges, a, fixed)
 
 
 @njit(cache=True)
@@ -292,8 +296,8 @@ def spins(N, D):
 
 
 @njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, cells, edges, rng, a, t0, t1, args, violation, cap, hunt,
-                    fixed, current):
+def _compiled_steps(X, XA, FA, CA, order, cells, edges, rng, a, t0, t1, args, violation, cap,
+                    hunt, fixed, current):
     """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
     the same kernels and draws: the state after them, the evaluations spent, and whether an
     evaluation was refused (then X is the pack it refused)."""
@@ -304,11 +308,11 @@ def _compiled_steps(X, XA, FA, CA, cells, edges, rng, a, t0, t1, args, violation
         X = _hunt(X, XA, cells, u[:n_hunt], hunt[0], a[t - 1], hunt[1], hunt[2], hunt[3])
         F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
-            return X, XA, FA, CA, cells, edges, spent, True
+            return X, XA, FA, CA, order, cells, edges, spent, True
         spent += X.shape[0]
-        XA, FA, CA, cells, edges = update_archive(XA, FA, CA, edges, X, F, C, u[n_hunt:],
-                                                  *fixed, current)
-    return X, XA, FA, CA, cells, edges, spent, False
+        XA, FA, CA, order, cells, edges = update_archive(XA, FA, CA, order, edges, X, F, C,
+                                                         u[n_hunt:], *fixed, current)
+    return X, XA, FA, CA, order, cells, edges, spent, False
 
 
 def step(run: Run, s: State, t: int) -> None:
@@ -319,15 +323,15 @@ def step(run: Run, s: State, t: int) -> None:
     s.X = _hunt(s.X, s.XA, s.cells, u[:n_hunt], p.beta, s.a[t - 1], run.lower, run.upper,
                 p.scalar_A)
     F, C = run.evaluate(s.X)
-    s.XA, s.FA, s.CA, s.cells, s.edges = update_archive(s.XA, s.FA, s.CA, s.edges, s.X, F, C,
-                                                        u[n_hunt:], *s.fixed, p.current_grid)
+    s.XA, s.FA, s.CA, s.order, s.cells, s.edges = update_archive(
+        s.XA, s.FA, s.CA, s.order, s.edges, s.X, F, C, u[n_hunt:], *s.fixed, p.current_grid)
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
     """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
     p, ev = run.params, run.evaluate
-    s.X, s.XA, s.FA, s.CA, s.cells, s.edges, spent, refused = _compiled_steps(
-        s.X, s.XA, s.FA, s.CA, s.cells, s.edges, run.rng, s.a, t0, t1, args, ev.violation,
+    s.X, s.XA, s.FA, s.CA, s.order, s.cells, s.edges, spent, refused = _compiled_steps(
+        s.X, s.XA, s.FA, s.CA, s.order, s.cells, s.edges, run.rng, s.a, t0, t1, args, ev.violation,
         ev.cap - ev.n_evals, (p.beta, run.lower, run.upper, p.scalar_A), s.fixed,
         p.current_grid)
     return spent, s.X if refused else None

@@ -24,6 +24,7 @@ from numba import njit
 from configmodel import param
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
@@ -107,11 +108,12 @@ def _before(a, ca, b, cb, by_violation):
 
 
 @njit(cache=True)
-def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
+def _archive(U, I, C, XA, FA, CA, order, dup_mode, by_violation):
     """Section 3.3 steps 2-3 after the evaluation: the universes sorted by f1 (``S``), the
     white-hole weights ``-I_1`` and NI of the sorted rates, the elite universe moved to row 0 of
-    ``U``, ``I`` and ``C`` (in place), and the archive merged with the universes, with its
-    members in f1 order for the niche counts (``by_f1``, from the merge's own sort).
+    ``U``, ``I`` and ``C`` (in place), and the archive (its members in f1 order: ``order``)
+    merged with the universes, with the merged members in f1 order for the niche counts and
+    the next merge (``by_f1``, :func:`dominance.merge`).
 
     Elitism: universe 1 becomes the minimum-f1 universe (the first of equals); under constraint
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
@@ -126,7 +128,7 @@ def _archive(U, I, C, XA, FA, CA, dup_mode, by_violation):
     U[0] = U[elite]
     I[0] = I[elite]
     C[0] = C[elite]
-    XA, FA, CA, by_f1 = dominance.merge_sorted(XA, FA, CA, U, I, C, dup_mode)
+    XA, FA, CA, by_f1 = dominance.merge(XA, FA, CA, U, I, C, dup_mode, KEEP_EVERY_COPY, order)
     return S, -I_sorted[:, 0], NI, XA, FA, CA, by_f1
 
 
@@ -144,7 +146,8 @@ def spins(n_archive, capacity, refresh, N, D):
 def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, WEP, TDR, lower,
           upper, canonical, minus_at_half):
     """Section 3.3 steps 4-6: the deletions on overflow, the leader ``Best``, then the hole and
-    wormhole steps of universes 2..N, clamped to the box for the next evaluation.
+    wormhole steps of universes 2..N, clamped to the box for the next evaluation; returns them
+    and the archive, its members in f1 order.
 
     ``u``: the iteration's uniforms (:func:`spins`): the deletions' spins, the leader's spin,
     then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin, (N - 1, D) each.  The keys'
@@ -181,12 +184,12 @@ def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, W
                 elif r3 > 0.5 or (minus_at_half and r3 == 0.5):  # the reference: r3 > 0.5
                     x = best[j] - TDR * base
             Un[i, j] = min(max(x, lower[j]), upper[j])
-    return Un, XA, FA, CA
+    return Un, XA, FA, CA, by_f1
 
 
 @njit(cache=True)
-def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, archiving,
-                    capacity, moving):
+def _compiled_steps(U, XA, FA, CA, order, rng, WEP, TDR, t0, t1, args, violation, cap,
+                    archiving, capacity, moving):
     """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
     the same kernels and draws: the state after them, the evaluations spent, and whether an
     evaluation was refused (then U is the population it refused)."""
@@ -195,13 +198,13 @@ def _compiled_steps(U, XA, FA, CA, rng, WEP, TDR, t0, t1, args, violation, cap, 
     for t in range(t0, t1 + 1):
         I, C, ok = compiled.evaluate(U, args, violation, spent, cap)
         if not ok:
-            return U, XA, FA, CA, spent, True
+            return U, XA, FA, CA, order, spent, True
         spent += N
-        S, weights, NI, XA, FA, CA, by_f1 = _archive(U, I, C, XA, FA, CA, *archiving)
+        S, weights, NI, XA, FA, CA, by_f1 = _archive(U, I, C, XA, FA, CA, order, *archiving)
         u = rng.random(spins(FA.shape[0], capacity, moving[0], N, D))
-        U, XA, FA, CA = _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, moving[0],
-                              moving[1], WEP[t - 1], TDR[t - 1], *moving[2:])
-    return U, XA, FA, CA, spent, False
+        U, XA, FA, CA, order = _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
+                                     moving[0], moving[1], WEP[t - 1], TDR[t - 1], *moving[2:])
+    return U, XA, FA, CA, order, spent, False
 
 
 @dataclass(slots=True)
@@ -210,6 +213,7 @@ class State:
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
     CA: np.ndarray  # its violations (0 without constraint domination)
+    order: np.ndarray  # its members in f1 order (dominance.merge)
     WEP: np.ndarray  # Eq. 17 for t = 1..T
     TDR: np.ndarray  # Eq. 18 for t = 1..T
     archiving: tuple  # _archive's fixed arguments: the duplicate rule, constraint domination
@@ -222,7 +226,8 @@ def start(run: Run, U: np.ndarray) -> State:
     moving = (p.refresh_counts, p.niche_divisor, run.lower, run.upper,
               p.step_form == "canonical", p.minus_at_half)
     return State(np.clip(U, run.lower, run.upper), np.empty((0, len(run.lower))), None,
-                 np.empty(0), np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
+                 np.empty(0), np.empty(0, dtype=np.int64),
+                 np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
                  np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), archiving, moving)
 
 
@@ -233,9 +238,10 @@ def step(run: Run, s: State, t: int) -> None:
     capacity, refresh = run.params.archive_size, s.moving[0]
     I, C = run.evaluate(s.U)
     FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    S, weights, NI, XA, FA, CA, by_f1 = _archive(s.U, I, C, s.XA, FA, s.CA, *s.archiving)
+    S, weights, NI, XA, FA, CA, by_f1 = _archive(s.U, I, C, s.XA, FA, s.CA, s.order,
+                                                 *s.archiving)
     u = run.rng.random(spins(FA.shape[0], capacity, refresh, N, D))
-    s.U, s.XA, s.FA, s.CA = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
+    s.U, s.XA, s.FA, s.CA, s.order = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
                                   refresh, s.moving[1], s.WEP[t - 1], s.TDR[t - 1],
                                   *s.moving[2:])
 
@@ -244,8 +250,8 @@ def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
     """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
     FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
     ev = run.evaluate
-    s.U, s.XA, FA, s.CA, spent, refused = _compiled_steps(
-        s.U, s.XA, FA, s.CA, run.rng, s.WEP, s.TDR, t0, t1, args, ev.violation,
+    s.U, s.XA, FA, s.CA, s.order, spent, refused = _compiled_steps(
+        s.U, s.XA, FA, s.CA, s.order, run.rng, s.WEP, s.TDR, t0, t1, args, ev.violation,
         ev.cap - ev.n_evals, s.archiving, run.params.archive_size, s.moving)
     s.FA = FA if spent else s.FA
     return spent, s.U if refused else None

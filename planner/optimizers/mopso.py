@@ -207,18 +207,21 @@ def _update_pbest(X, F, C, PB, PF, PC, coin):
 
 class Repository(NamedTuple):
     """The external archive: positions, objectives, violations (0 without constraint
-    domination), each member's grid cell and the grid."""
+    domination), the members in f1 order (dominance.merge), each member's grid cell and the
+    grid."""
 
     X: np.ndarray
     F: np.ndarray
     cv: np.ndarray
+    order: np.ndarray
     cells: np.ndarray
     grid: np.ndarray  # (m, nGrid + 1) edges
 
 
 def empty_repository(D: int, M: int, p: MopsoParams) -> Repository:
     return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0),
-                      np.empty(0, dtype=np.int64), np.empty((M, p.n_grid + 1)))
+                      np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64),
+                      np.empty((M, p.n_grid + 1)))
 
 
 def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarray,
@@ -231,7 +234,8 @@ def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarr
     reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
     survivors of a deletion keep its cells.
     """
-    merged = grid.merge(rep.X, rep.F, rep.cv, rep.grid, X, F, C, _tol(p), p.alpha, True)
+    merged = grid.merge(rep.X, rep.F, rep.cv, rep.order, rep.grid, X, F, C, _tol(p), p.alpha,
+                        True)
     return Repository(*_trim(*merged, p, rng))
 
 
@@ -239,13 +243,13 @@ def _tol(p: MopsoParams) -> float:
     return KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
 
 
-def _trim(XR, FR, CR, cells, edges, p: MopsoParams, rng: np.random.Generator) -> tuple:
+def _trim(XR, FR, CR, order, cells, edges, p: MopsoParams, rng: np.random.Generator) -> tuple:
     """The merged repository with its overflow deleted (two spins per deletion)."""
     extra = len(FR) - p.repository_size
     if extra > 0:
-        return grid.shrink(XR, FR, CR, cells, edges, extra, grid.EXP, p.gamma,
+        return grid.shrink(XR, FR, CR, order, cells, edges, extra, grid.EXP, p.gamma,
                            rng.random(2 * extra), p.alpha, False)
-    return XR, FR, CR, cells, edges
+    return XR, FR, CR, order, cells, edges
 
 
 @njit(cache=True)
@@ -268,7 +272,7 @@ def _to_evaluate(X, fired, M, in_place):
 
 
 @njit(cache=True)
-def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, tol, alpha,
+def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, RO, edges, tol, alpha,
                       accept):
     """Steps 5-7 after the evaluation, in one kernel: with ``accept``, the mutants (rows N..
     of ``FF``, ``CC``) against their particles; pbest; the repository merged and re-gridded
@@ -279,11 +283,11 @@ def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, edges, 
     if accept:
         _accept_mutants(X, F, C, fired, M, FF[N:], CC[N:], coin[:N])
     _update_pbest(X, F, C, PB, PF, PC, coin[N:])
-    return grid.merge(RX, RF, RC, edges, X, F, C, tol, alpha, True)
+    return grid.merge(RX, RF, RC, RO, edges, X, F, C, tol, alpha, True)
 
 
 @njit(cache=True)
-def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, cells, edges, w, rng, pm, t0, t1, args,
+def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, RO, cells, edges, w, rng, pm, t0, t1, args,
                     violation, cap, move, keep):
     """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
     the same kernels and draws: the state after them, the evaluations spent, and whether an
@@ -300,18 +304,18 @@ def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, cells, edges, w, rng, pm, t0, 
         E = _to_evaluate(X, fired, M, move[6])
         FF, CC, ok = compiled.evaluate(E, args, violation, spent, cap)
         if not ok:
-            return X, RX, RF, RC, cells, edges, w, spent, E, True
+            return X, RX, RF, RC, RO, cells, edges, w, spent, E, True
         spent += E.shape[0]
-        RX, RF, RC, cells, edges = _after_evaluation(X, FF, CC, fired, M, u[c:], PB, PF, PC,
-                                                     RX, RF, RC, edges, keep[0], keep[1],
-                                                     not move[6])
+        RX, RF, RC, RO, cells, edges = _after_evaluation(X, FF, CC, fired, M, u[c:], PB, PF,
+                                                         PC, RX, RF, RC, RO, edges, keep[0],
+                                                         keep[1], not move[6])
         extra = RF.shape[0] - keep[3]
         if extra > 0:  # _trim, drawing its spins here
-            RX, RF, RC, cells, edges = grid.shrink(RX, RF, RC, cells, edges, extra, grid.EXP,
-                                                   keep[2], rng.random(2 * extra), keep[1],
-                                                   False)
+            RX, RF, RC, RO, cells, edges = grid.shrink(RX, RF, RC, RO, cells, edges, extra,
+                                                       grid.EXP, keep[2],
+                                                       rng.random(2 * extra), keep[1], False)
         w *= keep[4]
-    return X, RX, RF, RC, cells, edges, w, spent, E, False
+    return X, RX, RF, RC, RO, cells, edges, w, spent, E, False
 
 
 @dataclass(slots=True)
@@ -348,7 +352,8 @@ def step(run: Run, s: State, t: int) -> None:
                           s.pm[t - 1], run.lower, run.upper, p.reflect_velocity, u)
     FF, CC = run.evaluate(_to_evaluate(s.X, fired, M, p.mutate_in_place))
     merged = _after_evaluation(s.X, FF, CC, fired, M, u[c:], s.PB, s.PF, s.PC, rep.X, rep.F,
-                               rep.cv, rep.grid, _tol(p), p.alpha, not p.mutate_in_place)
+                               rep.cv, rep.order, rep.grid, _tol(p), p.alpha,
+                               not p.mutate_in_place)
     s.rep = Repository(*_trim(*merged, p, rng))
     s.w *= p.wdamp
 
@@ -358,10 +363,10 @@ def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
     p, ev, rep = run.params, run.evaluate, s.rep
     move = (p.c1, p.c2, p.beta, run.lower, run.upper, p.reflect_velocity, p.mutate_in_place)
     keep = (_tol(p), p.alpha, p.gamma, p.repository_size, p.wdamp)
-    s.X, RX, RF, RC, cells, edges, s.w, spent, E, refused = _compiled_steps(
-        s.X, s.V, s.PB, s.PF, s.PC, rep.X, rep.F, rep.cv, rep.cells, rep.grid, s.w, run.rng,
-        s.pm, t0, t1, args, ev.violation, ev.cap - ev.n_evals, move, keep)
-    s.rep = Repository(RX, RF, RC, cells, edges)
+    s.X, RX, RF, RC, RO, cells, edges, s.w, spent, E, refused = _compiled_steps(
+        s.X, s.V, s.PB, s.PF, s.PC, rep.X, rep.F, rep.cv, rep.order, rep.cells, rep.grid, s.w,
+        run.rng, s.pm, t0, t1, args, ev.violation, ev.cap - ev.n_evals, move, keep)
+    s.rep = Repository(RX, RF, RC, RO, cells, edges)
     return spent, E if refused else None
 
 

@@ -38,6 +38,7 @@ from numba import njit
 from configmodel import param
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
@@ -92,11 +93,12 @@ def move_chain(X, food, c1, c2, c3, lower, upper, n_lead, canonical):
 
 
 @njit(cache=True)
-def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode, refresh,
-               canonical, n_lead):
-    """Section 4 steps 2-4 after the evaluation of step 1: archive, food, chain move."""
+def _iteration(XA, FA, CA, order, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
+               refresh, canonical, n_lead):
+    """Section 4 steps 2-4 after the evaluation of step 1: archive (its members in f1 order:
+    ``order``, returned for the next merge), food, chain move."""
     N, D = X.shape
-    XA, FA, CA, by_f1 = dominance.merge_sorted(XA, FA, CA, X, F, C, dup_mode)
+    XA, FA, CA, by_f1 = dominance.merge(XA, FA, CA, X, F, C, dup_mode, KEEP_EVERY_COPY, order)
     n = FA.shape[0]
     if n > capacity:
         alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh, by_f1)
@@ -109,11 +111,12 @@ def _iteration(XA, FA, CA, X, F, C, u, c1, lower, upper, capacity, divisor, dup_
     c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
     c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
     Xn = move_chain(X, XA[food_idx], c1, c2, c3, lower, upper, n_lead, canonical)
-    return XA, FA, CA, Xn
+    return XA, FA, CA, by_f1, Xn
 
 
 @njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, rng, n_spins, c1, t0, t1, args, violation, cap, fixed):
+def _compiled_steps(X, XA, FA, CA, order, rng, n_spins, c1, t0, t1, args, violation, cap,
+                    fixed):
     """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
     the same kernel and draws: the state after them, the evaluations spent, and whether an
     evaluation was refused (then X is the chain it refused)."""
@@ -121,10 +124,11 @@ def _compiled_steps(X, XA, FA, CA, rng, n_spins, c1, t0, t1, args, violation, ca
     for t in range(t0, t1 + 1):
         F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
-            return X, XA, FA, CA, spent, True
+            return X, XA, FA, CA, order, spent, True
         spent += X.shape[0]
-        XA, FA, CA, X = _iteration(XA, FA, CA, X, F, C, rng.random(n_spins), c1[t - 1], *fixed)
-    return X, XA, FA, CA, spent, False
+        XA, FA, CA, order, X = _iteration(XA, FA, CA, order, X, F, C, rng.random(n_spins),
+                                          c1[t - 1], *fixed)
+    return X, XA, FA, CA, order, spent, False
 
 
 # ------------------------------------------------------------------------------------------
@@ -136,6 +140,7 @@ class State:
     XA: np.ndarray  # the archive
     FA: np.ndarray | None  # its objectives (None until the first evaluation)
     CA: np.ndarray  # its violations (0 without constraint domination)
+    order: np.ndarray  # its members in f1 order (dominance.merge)
     c1: np.ndarray  # c1(t) for t = 1..T
     n_spins: int  # uniforms per iteration
     fixed: tuple  # the kernel's arguments that stay fixed for the run
@@ -152,7 +157,8 @@ def start(run: Run, X: np.ndarray) -> State:
              n_lead)
     T = run.iterations
     c1 = np.array([c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)])
-    return State(X, np.empty((0, D)), None, np.empty(0), c1, n_spins, fixed)
+    return State(X, np.empty((0, D)), None, np.empty(0), np.empty(0, dtype=np.int64), c1,
+                 n_spins, fixed)
 
 
 def step(run: Run, s: State, t: int) -> None:
@@ -160,15 +166,16 @@ def step(run: Run, s: State, t: int) -> None:
     F, C = run.evaluate(s.X)
     FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
     u = run.rng.random(s.n_spins)
-    s.XA, s.FA, s.CA, s.X = _iteration(s.XA, FA, s.CA, s.X, F, C, u, s.c1[t - 1], *s.fixed)
+    s.XA, s.FA, s.CA, s.order, s.X = _iteration(s.XA, FA, s.CA, s.order, s.X, F, C, u,
+                                                s.c1[t - 1], *s.fixed)
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
     """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
     FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
     ev = run.evaluate
-    s.X, s.XA, FA, s.CA, spent, refused = _compiled_steps(
-        s.X, s.XA, FA, s.CA, run.rng, s.n_spins, s.c1, t0, t1, args, ev.violation,
+    s.X, s.XA, FA, s.CA, s.order, spent, refused = _compiled_steps(
+        s.X, s.XA, FA, s.CA, s.order, run.rng, s.n_spins, s.c1, t0, t1, args, ev.violation,
         ev.cap - ev.n_evals, s.fixed)
     s.FA = FA if spent else s.FA
     return spent, s.X if refused else None

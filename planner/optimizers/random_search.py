@@ -54,7 +54,7 @@ def archive_mask(F: np.ndarray, cv: np.ndarray | None, duplicates: str) -> np.nd
 
 
 @njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, rng, t0, t1, T, args, violation, cap, lower, upper,
+def _compiled_steps(X, XA, FA, CA, order, rng, t0, t1, T, args, violation, cap, lower, upper,
                     dup_mode):
     """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
     the same merge and draws: the state after them, the evaluations spent, and whether an
@@ -63,12 +63,12 @@ def _compiled_steps(X, XA, FA, CA, rng, t0, t1, T, args, violation, cap, lower, 
     for t in range(t0, t1 + 1):
         F, cv, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
-            return X, XA, FA, CA, spent, True
+            return X, XA, FA, CA, order, spent, True
         spent += X.shape[0]
-        XA, FA, CA = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE)
+        XA, FA, CA, order = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE, order)
         if t < T:  # the same draw layout as the driver's initial population
             X = lower + rng.random((X.shape[0], X.shape[1])) * (upper - lower)
-    return X, XA, FA, CA, spent, False
+    return X, XA, FA, CA, order, spent, False
 
 
 @dataclass(slots=True)
@@ -77,18 +77,20 @@ class State:
     XA: np.ndarray  # the archive: non-dominated among everything evaluated so far
     FA: np.ndarray | None  # its objectives (None before the first batch)
     CA: np.ndarray  # its violations (0 unless constraint domination is on)
+    order: np.ndarray  # its members in f1 order (merge)
 
 
 def start(run: Run, X0: np.ndarray) -> State:
-    return State(X0, np.empty((0, X0.shape[1])), None, np.empty(0))
+    return State(X0, np.empty((0, X0.shape[1])), None, np.empty(0), np.empty(0, dtype=np.int64))
 
 
 def step(run: Run, state: State, t: int) -> None:
     """Evaluate batch t, merge it into the archive, draw batch t + 1 (none after the last)."""
     F, cv = run.evaluate(state.X)
     FA = np.empty((0, F.shape[1])) if state.FA is None else state.FA
-    state.XA, state.FA, state.CA = merge(state.XA, FA, state.CA, state.X, F, cv,
-                                         DUPLICATES.index(run.params.duplicates), NO_TOLERANCE)
+    state.XA, state.FA, state.CA, state.order = merge(
+        state.XA, FA, state.CA, state.X, F, cv, DUPLICATES.index(run.params.duplicates),
+        NO_TOLERANCE, state.order)
     if t < run.iterations:  # the same draw layout as the driver's initial population
         state.X = run.lower + run.rng.random((run.pop_size, len(run.lower))) * (
             run.upper - run.lower)
@@ -98,9 +100,10 @@ def compiled_steps(run: Run, state: State, t0: int, t1: int, args: tuple):
     """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
     FA = np.empty((0, compiled.M)) if state.FA is None else state.FA
     ev = run.evaluate
-    state.X, state.XA, FA, state.CA, spent, refused = _compiled_steps(
-        state.X, state.XA, FA, state.CA, run.rng, t0, t1, run.iterations, args, ev.violation,
-        ev.cap - ev.n_evals, run.lower, run.upper, DUPLICATES.index(run.params.duplicates))
+    state.X, state.XA, FA, state.CA, state.order, spent, refused = _compiled_steps(
+        state.X, state.XA, FA, state.CA, state.order, run.rng, t0, t1, run.iterations, args,
+        ev.violation, ev.cap - ev.n_evals, run.lower, run.upper,
+        DUPLICATES.index(run.params.duplicates))
     state.FA = FA if spent else state.FA
     return spent, state.X if refused else None
 

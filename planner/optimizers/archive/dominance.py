@@ -261,37 +261,68 @@ def dedupe(F, tol):
 
 
 @njit(cache=True)
-def merge(XA, FA, CA, X, F, C, mode, tol):
+def merge(XA, FA, CA, X, F, C, mode, tol, order=None):
     """The archive after offering it ``(X, F)`` of violations ``C``: the rows of ``[FA; F]``
     no other row constraint-dominates, under the duplicate rule ``mode``, then, when
     ``tol >= 0``, without rows within ``tol`` of an earlier kept one.  Rows keep their order,
     archive rows first, so existing members win; each keeps its violation for the next merge.
 
-    An archive is always free of such near copies, so the tolerance rule only ever removes
-    new points (the reference codes' order of checks).
+    Also returns the merged archive's rows in f1 order (for two objectives :func:`lex_order`'s
+    order: by f1, f2, then row), which the niche counts use and the next merge takes back as
+    ``order``: the archive's own rows in that order (what this function returned, carried past
+    deletions by :func:`suborder`).  With it only the new rows are sorted and the two orders
+    merged, in O(n); without it (None) the archive's order is sorted here.  Either way the
+    result is the same.
+
+    An archive is always free of near copies, so the tolerance rule only ever removes new
+    points (the reference codes' order of checks).
     """
     Xc = np.concatenate((XA, X))
     Fc = np.concatenate((FA, F))
     Cc = np.concatenate((CA, C))
-    sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
+    if Fc.shape[1] != 2 or Fc.shape[0] == 0 or np.isnan(Fc).any():  # no lexicographic sweep
+        sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
+        if tol >= 0.0:
+            sel = sel[dedupe(Fc[sel], tol)]
+        Fs = Fc[sel]
+        by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else np.argsort(Fs[:, 0], kind="mergesort")
+        return Xc[sel], Fs, Cc[sel], by_f1
+    nA = FA.shape[0]
+    if order is None or order.shape[0] != nA:
+        order = lex_order(FA)
+    lex = _merged_order(Fc, order, lex_order(F) + nA)
+    if one_violation(Cc):  # Pareto dominance: the sweep along that order
+        mask = _sweep(Fc, lex, mode)
+    else:
+        mask = constrained_nondominated(Fc, Cc, mode)
     if tol >= 0.0:
-        sel = sel[dedupe(Fc[sel], tol)]
-    return Xc[sel], Fc[sel], Cc[sel]
+        sel = np.flatnonzero(mask)
+        mask[sel[~dedupe(Fc[sel], tol)]] = False
+    sel = np.flatnonzero(mask)
+    return Xc[sel], Fc[sel], Cc[sel], suborder(lex, mask)
 
 
 @njit(cache=True)
-def merge_sorted(XA, FA, CA, X, F, C, mode):
-    """:func:`merge` without a tolerance rule, and the merged archive's rows in f1 order (ties
-    by f2, then row, when the sweep made it): two objectives of one violation are swept in
-    that order anyway, so the caller (the niche counts) gets it without sorting again."""
-    Xc = np.concatenate((XA, X))
-    Fc = np.concatenate((FA, F))
-    Cc = np.concatenate((CA, C))
-    if Fc.shape[0] == 0 or Fc.shape[1] != 2 or not one_violation(Cc):  # sort the merge itself
-        sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
-        Fs = Fc[sel]
-        return Xc[sel], Fs, Cc[sel], np.argsort(Fs[:, 0], kind="mergesort")
-    order = _sweep_order(Fc)
-    mask = _sweep(Fc, order, mode)
-    sel = np.flatnonzero(mask)
-    return Xc[sel], Fc[sel], Cc[sel], suborder(order, mask)
+def _merged_order(F, first, second):
+    """:func:`lex_order` of F (no NaN) from that of its rows ``first`` (the rows before
+    ``second``'s) and of ``second``, both already in that order: one pass of a merge, a row of
+    ``first`` going first when (f1, f2) ties, as its index is smaller."""
+    a, b = first.shape[0], second.shape[0]
+    out = np.empty(a + b, dtype=np.int64)
+    i = j = 0
+    for k in range(a + b):
+        if j == b:
+            out[k] = first[i]
+            i += 1
+        elif i == a:
+            out[k] = second[j]
+            j += 1
+        else:
+            p, q = first[i], second[j]
+            if F[q, 0] < F[p, 0] or (F[q, 0] == F[p, 0] and F[q, 1] < F[p, 1]):
+                out[k] = q
+                j += 1
+            else:
+                out[k] = p
+                i += 1
+    return out
