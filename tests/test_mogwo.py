@@ -97,6 +97,31 @@ def test_leader_exclusion_with_positional_duplicates_falls_back_to_full_archive(
     assert np.all(picks == 0)
 
 
+def _partition(group: np.ndarray) -> set[frozenset]:
+    return {frozenset(np.flatnonzero(group == g).tolist()) for g in np.unique(group)}
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_position_groups_along_the_f1_order_are_the_sorted_groups(seed):
+    """The groups found along the archive's f1 order (objectives a function of the position,
+    with ties in f1 between different positions, copies, and NaN objectives) are the groups of
+    the position sort, and each group's members are listed under it."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 40))
+    spots = rng.integers(0, 6, (int(rng.integers(1, 12)), 2)) / 5.0  # few distinct positions
+    XA = spots[rng.integers(0, len(spots), n)]
+    FA = np.column_stack([np.round(XA[:, 0] + XA[:, 1], 1), XA[:, 0] - XA[:, 1]])
+    if seed % 4 == 0:
+        FA[XA[:, 0] == XA[0, 0], 0] = np.nan
+    order = np.lexsort((FA[:, 1], FA[:, 0])) if seed % 2 else np.argsort(FA[:, 0], kind="stable")
+    want, _, _ = G._position_groups(XA)
+    group, gstart, members = G._position_groups_along(XA, FA, order)
+    assert _partition(group) == _partition(want)
+    assert np.array_equal(np.sort(members), np.arange(n))
+    for g in range(len(gstart) - 1):
+        assert set(group[members[gstart[g]:gstart[g + 1]]]) == {g}
+
+
 def test_wolf_move_by_hand():
     XA = np.array([[0.2, 0.4], [0.6, 0.8], [0.5, 0.5]])
     X = np.array([[0.3, 0.3]])

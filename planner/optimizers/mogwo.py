@@ -126,7 +126,49 @@ def _position_groups(XA):
 
 
 @njit(cache=True)
-def select_leaders(XA, cells, u, beta):
+def _position_groups_along(XA, FA, order):
+    """:func:`_position_groups` without sorting positions: members at one position have the
+    same objectives, so each group lies in a run of equal f1 (NaN counting as equal) of the
+    archive's f1 ``order``, and only such runs of two or more (copies, rare) are split by
+    position.  The same groups; their numbering and the order of their members may differ,
+    which nothing depends on."""
+    n, D = XA.shape
+    group = np.full(n, -1, dtype=np.int64)
+    gstart = np.zeros(n + 1, dtype=np.int64)
+    members = np.empty(n, dtype=np.int64)
+    g = 0
+    filled = 0
+    s = 0
+    while s < n:
+        f = FA[order[s], 0]
+        e = s + 1
+        while e < n and (FA[order[e], 0] == f or (np.isnan(f) and np.isnan(FA[order[e], 0]))):
+            e += 1
+        for p in range(s, e):  # each member not yet placed opens a group of its copies
+            i = order[p]
+            if group[i] >= 0:
+                continue
+            gstart[g] = filled
+            for q in range(p, e):
+                j = order[q]
+                if group[j] < 0:
+                    same = True
+                    for k in range(D):
+                        if XA[j, k] != XA[i, k]:
+                            same = False
+                            break
+                    if same:
+                        group[j] = g
+                        members[filled] = j
+                        filled += 1
+            g += 1
+        s = e
+    gstart[g] = n
+    return group, gstart[:g + 1], members
+
+
+@njit(cache=True)
+def select_leaders(XA, cells, u, beta, FA=None, order=None):
     """Delta, beta and alpha wolf (archive rows) for each row of spins ``u`` (n_wolves, 6).
 
     Delta from the full archive; beta from rep2 (without delta's position) when the archive
@@ -134,14 +176,18 @@ def select_leaders(XA, cells, u, beta):
     than two.  Otherwise the draw is an independent one from the full archive (section 5).
     A cell is chosen by ``occupancy^(-beta)`` over the cells occupied by the candidates, then a
     candidate of it uniformly.  An empty rep2 or rep3 (only positional duplicates left) falls
-    back to the full archive: the reference indexes an empty ``rep`` there [bug].
+    back to the full archive: the reference indexes an empty ``rep`` there [bug].  With the
+    archive's objectives ``FA`` and f1 ``order`` (dominance.merge) positions need no sorting.
     """
     n = XA.shape[0]
     slot, counts, start, by_slot = grid.slots(cells)
     K = counts.shape[0]
     table = grid.weights(int(counts.max()), grid.POWER, -beta)
     w_all = grid.cell_weights(counts, table, np.empty(K))
-    group, gstart, members = _position_groups(XA)
+    if order is None:
+        group, gstart, members = _position_groups(XA)
+    else:
+        group, gstart, members = _position_groups_along(XA, FA, order)
     # out[i] == stamp: member i is not a candidate for the current draw.  Stamps are fresh per
     # wolf and per draw (2v for rep2, 2v + 1 for rep3), so nothing needs resetting; NONE is
     # never written and stands for the full archive.
@@ -220,12 +266,12 @@ def move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def _hunt(X, XA, cells, u, beta, a, lower, upper, scalar_A):
+def _hunt(X, XA, FA, order, cells, u, beta, a, lower, upper, scalar_A):
     """Every wolf's three leaders and its move, from the iteration's batch of uniforms
     ``u``: leader spins (6 per wolf), then C and A (3 D each per wolf)."""
     N, D = X.shape
     n_sel, n_move = N_SPINS * N, 3 * N * D
-    leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
+    leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta, FA, order)
     uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
     uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
     return move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A)
@@ -305,7 +351,8 @@ def _compiled_steps(X, XA, FA, CA, order, cells, edges, rng, a, t0, t1, args, vi
     n_hunt, n = spins(X.shape[0], X.shape[1])
     for t in range(t0, t1 + 1):
         u = rng.random(n)
-        X = _hunt(X, XA, cells, u[:n_hunt], hunt[0], a[t - 1], hunt[1], hunt[2], hunt[3])
+        X = _hunt(X, XA, FA, order, cells, u[:n_hunt], hunt[0], a[t - 1], hunt[1], hunt[2],
+                  hunt[3])
         F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
         if not ok:
             return X, XA, FA, CA, order, cells, edges, spent, True
@@ -320,8 +367,8 @@ def step(run: Run, s: State, t: int) -> None:
     p = run.params
     n_hunt, n = spins(*s.X.shape)
     u = run.rng.random(n)
-    s.X = _hunt(s.X, s.XA, s.cells, u[:n_hunt], p.beta, s.a[t - 1], run.lower, run.upper,
-                p.scalar_A)
+    s.X = _hunt(s.X, s.XA, s.FA, s.order, s.cells, u[:n_hunt], p.beta, s.a[t - 1], run.lower,
+                run.upper, p.scalar_A)
     F, C = run.evaluate(s.X)
     s.XA, s.FA, s.CA, s.order, s.cells, s.edges = update_archive(
         s.XA, s.FA, s.CA, s.order, s.edges, s.X, F, C, u[n_hunt:], *s.fixed, p.current_grid)
