@@ -81,6 +81,16 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
     np.testing.assert_array_equal(XM, XO)
 
 
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, st.tuples(st.integers(0, 60), st.just(2)),
+              elements=st.sampled_from([0.0, 0.5, 1.0, 2.0, np.nan, -0.0, np.inf])))
+def test_lex_order_is_numpys_lexsort(F):
+    """Rows by (f1, f2), ties by row, NaN f2 last; coarse values make long runs of ties.  NaN
+    f1 is left out: lex_order keeps such rows in row order at the end, lexsort sorts them by f2."""
+    F[np.isnan(F[:, 0]), 0] = 3.0
+    assert np.array_equal(dominance.lex_order(F), np.lexsort((F[:, 1], F[:, 0])))
+
+
 def test_merge_archive_puts_old_members_first():
     XA, FA = np.array([[0.0], [1.0]]), np.array([[1.0, 2.0], [2.0, 1.0]])
     X, F = np.array([[2.0], [3.0]]), np.array([[1.0, 2.0], [3.0, 3.0]])

@@ -158,6 +158,25 @@ def test_sorting_and_truncation_follow_yarpiz(F, n_keep):
     assert np.array_equal(idx, keep[perm2]) and np.array_equal(r, rank2[perm2])
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_survivors_of_the_first_front_are_sorted_as_yarpiz_sorts_them(seed):
+    """When every survivor comes from the first front (the common case once a run has
+    converged) the second sort takes a shortcut; it must give Yarpiz's order all the same:
+    clones on a front of 60 points, and 20 dominated points behind it."""
+    rng = np.random.default_rng(seed)
+    f1 = rng.integers(0, 30, 60) / 30.0  # clones: repeated f1 values on one front
+    front = np.column_stack([f1, 1.0 - f1])
+    F = np.ascontiguousarray(rng.permutation(np.vstack([front, front[:20] + 0.5])))
+    n_keep = int(rng.integers(2, 50))
+    perm = sort_population(F)[0]
+    keep = perm[:n_keep]
+    rank2, crowd2 = rank_and_crowding(F[keep], general=True)
+    assert (rank2 == 1).all()
+    by_crowd = np.argsort(-crowd2, kind="stable")
+    idx, r = _survive(F, np.zeros(len(F)), n_keep)
+    assert np.array_equal(idx, keep[by_crowd]) and (r == 1).all()
+
+
 def test_three_objectives_use_the_general_sort():
     rng = np.random.default_rng(2)
     F = rng.integers(0, 4, (40, 3)).astype(float)

@@ -391,8 +391,15 @@ def _sort_population(F, cv, limit):
     descending.  Only the first ``limit`` positions are guaranteed (truncation cuts the rest).
     Returns the permutation, and rank and crowding in the new order.
     """
-    n = F.shape[0]
     rank, crowd, starts = _rank_and_crowding(F, cv, limit)
+    return _by_rank_and_crowding(rank, crowd, starts, limit)
+
+
+@njit(cache=True)
+def _by_rank_and_crowding(rank, crowd, starts, limit):
+    """:func:`_sort_population`'s permutation (and rank and crowding in its order) from the
+    rank, crowding and front offsets."""
+    n = rank.shape[0]
     perm = np.empty(n, dtype=np.int64)
     fill = starts[:-1].copy()
     for i in range(n):
@@ -421,13 +428,29 @@ def _sort_population(F, cv, limit):
 def _survive(F, cv, n_keep):
     """One generation's selection: sort the merged set, keep the first ``n_keep``, then rank,
     crowd and sort the survivors again (Yarpiz does both).  Indices into F, and their ranks."""
-    perm, _, _ = _sort_population(F, cv, n_keep)
+    perm, rank, _ = _sort_population(F, cv, n_keep)
     keep = perm[:n_keep]
     Fk = np.empty((n_keep, F.shape[1]))
     for p in range(n_keep):
         Fk[p] = F[keep[p]]
-    perm2, rank, _ = _sort_population(Fk, cv[keep], n_keep)
+    if rank[n_keep - 1] == 1:  # every survivor in the first front (common once converged)
+        perm2, rank, _ = _sort_one_front(Fk, n_keep)
+    else:
+        perm2, rank, _ = _sort_population(Fk, cv[keep], n_keep)
     return keep[perm2], rank
+
+
+@njit(cache=True)
+def _sort_one_front(F, limit):
+    """:func:`_sort_population` of points that are all in the first front, as survivors from
+    the first front of a larger set are: no point dominates another, and all have the least
+    violation of that set, so each ranking path (:func:`_constrained_fronts`) makes them one
+    front in index order; only the crowding is left to compute."""
+    n = F.shape[0]
+    order = np.arange(n)
+    starts = np.array([0, n])
+    return _by_rank_and_crowding(np.ones(n, dtype=np.int64), _crowding(F, order, starts, limit),
+                                 starts, limit)
 
 
 @njit(cache=True)

@@ -69,7 +69,7 @@ def constrained_dominates(a, ca, b, cb):
 @njit(cache=True)
 def lex_order(F):
     """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
-    (rare with real objectives) re-sorted stably by f2.  (A NaN f1 equals nothing, so NaN
+    (short: copies, mostly) re-sorted stably by f2.  (A NaN f1 equals nothing, so NaN
     rows stay in index order at the end instead of in f2 order.)"""
     n = F.shape[0]
     o = np.argsort(F[:, 0], kind="mergesort")
@@ -78,11 +78,15 @@ def lex_order(F):
         q = p + 1
         while q < n and F[o[q], 0] == F[o[p], 0]:
             q += 1
-        if q - p > 1:
-            run = o[p:q].copy()
-            sub = np.argsort(F[run, 1], kind="mergesort")
-            for r in range(q - p):
-                o[p + r] = run[sub[r]]
+        for r in range(p + 1, q):  # a stable insertion sort by f2 (NaN last), in place
+            v = o[r]
+            f2 = F[v, 1]
+            k = r
+            while k > p and (f2 < F[o[k - 1], 1] or (np.isnan(F[o[k - 1], 1])
+                                                     and not np.isnan(f2))):
+                o[k] = o[k - 1]
+                k -= 1
+            o[k] = v
         p = q
     return o
 
