@@ -22,6 +22,9 @@ def test_white_hole_is_always_the_first_universe_for_positive_objectives():
     I = rng.uniform(0.1, 30, (50, 2))
     I_sorted, NI = normalized_inflation(I)
     assert np.all(np.diff(I_sorted, axis=0) >= 0)
+    by_f1 = np.argsort(I[:, 0], kind="stable")  # the caller's f1 order sorts the same
+    again = normalized_inflation(I, by_f1)
+    assert np.array_equal(again[0], I_sorted) and np.array_equal(again[1], NI)
     assert np.allclose(NI, I_sorted[:, 0] / np.linalg.norm(I_sorted, axis=1))
     k = white_holes(-I_sorted[:, 0], rng.random((49, 2)))
     assert np.all(k == 0)

@@ -59,16 +59,23 @@ def tdr(t: int, T: int, p: float = 6.0) -> float:
 
 
 @njit(cache=True)
-def normalized_inflation(I):
+def normalized_inflation(I, by_f1=None):
     """Sorted inflation rates and NI as the reference computes them [quirk] (3.3, step 2).
 
     Each column is sorted on its own, and ``NI_k`` is the k-th smallest f1 divided by the norm
     of (k-th smallest f1, k-th smallest f2, ...): MATLAB's ``normr`` plus linear indexing.
+    ``by_f1``: the rows in f1 order, when the caller has them, which sorts the first column.
+    (Sorted values are the same whichever sort made them; only zeros of either sign may trade
+    places, and a signed zero changes neither NI's comparisons nor the white-hole wheel.)
     """
     n, m = I.shape
     I_sorted = np.empty((n, m))
     for k in range(m):
-        I_sorted[:, k] = np.sort(I[:, k])
+        if k == 0 and by_f1 is not None:
+            for i in range(n):
+                I_sorted[i, 0] = I[by_f1[i], 0]
+        else:
+            I_sorted[:, k] = np.sort(I[:, k])
     NI = np.zeros(n)
     for i in range(n):
         sq = 0.0
@@ -119,8 +126,9 @@ def _archive(U, I, C, XA, FA, CA, order, dup_mode, by_violation):
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
     moves with it (the reference's X/F mismatch is a [bug], fixed).
     """
-    S = U[np.argsort(I[:, 0], kind="mergesort")]
-    I_sorted, NI = normalized_inflation(I)
+    by_f1 = np.argsort(I[:, 0], kind="mergesort")
+    S = U[by_f1]
+    I_sorted, NI = normalized_inflation(I, by_f1)
     elite = 0
     for i in range(1, U.shape[0]):
         if _before(I[i, 0], C[i], I[elite, 0], C[elite], by_violation):
