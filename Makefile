@@ -5,6 +5,8 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 STUDY  ?= results/paper
+# the reading family of `make study` (see the study target); install warms its kernels
+FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean closest
 
 export RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER := 0   # node IP 127.0.0.1: loopback-only listeners
 export RAY_AUTH_MODE ?= disabled                 # explicit; use 'token' for a shared cluster
@@ -21,7 +23,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
-	$(PY) -m pipeline.warm   # compile the numba kernels once, into NUMBA_CACHE_DIR
+	$(PY) -m pipeline.warm configs/smoke.toml $(FAMILY:%=configs/%.toml)   # every kernel they use, into NUMBA_CACHE_DIR
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -46,8 +48,6 @@ test: $(STAMP) browser
 # The reading family: the paper as written, one study per contested reading, the clean
 # protocol. `make study` runs every study not yet complete, reports each, then writes the index
 # results/README.md (docs/design.md section 6).
-FAMILY := paper topsis-minmax heading-goal constraint-printed flight-pid clean closest
-
 study: $(STAMP)
 	$(PY) -m pipeline run $(FAMILY:%=configs/%.toml)   # one Ray session for all seven
 	$(PY) -m pipeline report $(FAMILY:%=results/%)

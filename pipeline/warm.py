@@ -6,8 +6,9 @@ per algorithm (the study's world and flight options, a population of 4 and 2 ite
 compiles exactly the kernels and type signatures a real mission uses, one process per algorithm
 on as many cores as there are.  numba keeps them in ``NUMBA_CACHE_DIR`` (the Makefile points it
 at ``build/numba-cache``); a stamp there (the source hash and numba's version) makes a second
-call for the same kind of study free.  ``make install`` runs ``python -m pipeline.warm``, so
-every node it installs has the cache.
+call for the same kind of study free.  ``make install`` runs ``python -m pipeline.warm`` with
+the configs of ``make study`` (``python -m pipeline.warm [CONFIG...]``: every kind of study
+they name, in one pool), so every node it installs has the cache.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dataclasses import replace
 from multiprocessing import get_context
 from pathlib import Path
 
+from configmodel import ConfigError
 from pipeline import fingerprint, store
 from pipeline.config import StudyConfig, load_config
 from pipeline.tasks import MissionSpec, run_mission
@@ -74,31 +76,44 @@ def _fly_tiny(cfg: StudyConfig, algorithm: str) -> str:
 def warm(cfg: StudyConfig | None = None, processes: int | None = None) -> float:
     """Compile (or load) every kernel the study's missions use; returns the seconds it took,
     0 when the cache was already warm."""
-    cfg = cfg or load_config(DEFAULT_CONFIG)
-    if is_warm(cfg):
+    return warm_studies([cfg or load_config(DEFAULT_CONFIG)], processes)
+
+
+def warm_studies(cfgs: list[StudyConfig], processes: int | None = None) -> float:
+    """:func:`warm` for several studies in one pool of processes: one tiny mission per
+    algorithm of every kind of study (:func:`_what`) the cache does not hold yet."""
+    kinds: dict[str, StudyConfig] = {}
+    for cfg in cfgs:
+        if not is_warm(cfg):
+            kinds.setdefault(_what(cfg), cfg)
+    if not kinds:
         return 0.0
     t0 = time.perf_counter()
-    algorithms = sorted(cfg.algorithms)
-    n = max(1, min(processes or os.cpu_count() or 1, len(algorithms)))
+    jobs = [(cfg, a) for cfg in kinds.values() for a in sorted(cfg.algorithms)]
+    n = max(1, min(processes or os.cpu_count() or 1, len(jobs)))
     if n == 1:
-        for a in algorithms:
+        for cfg, a in jobs:
             _fly_tiny(cfg, a)
     else:  # spawn: a fresh interpreter, not a fork of a driver that holds threads and locks
         with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
-            list(pool.map(_fly_tiny, [cfg] * len(algorithms), algorithms))
+            list(pool.map(_fly_tiny, *zip(*jobs, strict=True)))
     path = _stamp_path()
     if path is not None:
         data = _read()
         studies = data.get("studies", []) if data.get("code") == _stamp() else []
         path.parent.mkdir(parents=True, exist_ok=True)
         with store.atomic(path) as fh:  # two drivers warming at once each write it whole
-            fh.write(json.dumps({"code": _stamp(), "studies": sorted({*studies, _what(cfg)})},
+            fh.write(json.dumps({"code": _stamp(), "studies": sorted({*studies, *kinds})},
                                 sort_keys=True).encode() + b"\n")
     return time.perf_counter() - t0
 
 
 if __name__ == "__main__":
-    seconds = warm(load_config(sys.argv[1]) if len(sys.argv) > 1 else None)
+    try:
+        configs = [load_config(a) for a in sys.argv[1:]] or [load_config(DEFAULT_CONFIG)]
+    except ConfigError as e:
+        sys.exit(f"warm: {e}")
+    seconds = warm_studies(configs)
     print(f"numba kernels {'compiled and cached' if seconds else 'already cached'}"
           + (f" in {seconds:.1f} s" if seconds else "")
           + f" ({os.environ.get('NUMBA_CACHE_DIR') or 'next to the sources'})")

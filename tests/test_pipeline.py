@@ -311,3 +311,32 @@ def test_a_failing_mission_is_recorded_and_the_others_go_on(tmp_path, monkeypatc
     summary = run_study(load_config(TINY), tmp_path / "f", executor="serial")
     assert summary.done == 1 and not (tmp_path / "f" / "failed" / "s1__momvo__run=002.json"
                                       ).exists()
+
+
+def test_warming_several_configs_flies_each_kind_once(tmp_path, monkeypatch):
+    """`python -m pipeline.warm CONFIG...` (make install): configs that differ only in what
+    the kernels never see (here the seed) are one kind of study, warmed once; the stamp then
+    says both are warm, and a kind it never warmed (another variant) is not."""
+    from dataclasses import replace
+
+    from pipeline import warm
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # only the stamp goes there
+    flown = []
+    monkeypatch.setattr(warm, "_fly_tiny", lambda cfg, a: flown.append((cfg.name, a)) or a)
+    smoke = load_config(ROOT / "configs" / "smoke.toml")
+    other_seed = replace(smoke, name="other-seed", seed=smoke.seed + 1)
+    assert warm.warm_studies([smoke, other_seed], processes=1) > 0
+    assert flown == [("smoke", a) for a in sorted(smoke.algorithms)]
+    assert warm.is_warm(smoke) and warm.is_warm(other_seed)
+    assert not warm.is_warm(replace(smoke, variant="clean"))
+    assert warm.warm_studies([other_seed], processes=1) == 0.0
+    assert len(flown) == len(smoke.algorithms)
+
+
+def test_warm_names_a_missing_config_in_one_line(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "pipeline.warm", str(tmp_path / "nope.toml")],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode != 0
+    assert out.stderr.strip().splitlines() == [f"warm: {tmp_path / 'nope.toml'}: no such "
+                                               "config file"]
