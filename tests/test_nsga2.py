@@ -139,6 +139,40 @@ def test_2d_sort_equals_yarpiz_sort(F):
     assert not np.isnan(crowd).any()
 
 
+def crowding_by_definition(F: np.ndarray, fronts_: list[np.ndarray]) -> np.ndarray:
+    """Yarpiz ``CalcCrowdingDistance`` read literally: per front and objective a stable sort
+    of the members in front order, infinite ends, interior gaps over the range (none when the
+    range is zero)."""
+    crowd = np.zeros(len(F))
+    for members in fronts_:
+        if len(members) <= 2:
+            crowd[members] = np.inf
+            continue
+        for k in range(F.shape[1]):
+            v = F[members, k]
+            so = np.argsort(v, kind="stable")
+            span = abs(v[so[0]] - v[so[-1]])
+            crowd[members[so[0]]] += np.inf
+            if span > 0:
+                for p in range(1, len(members) - 1):
+                    crowd[members[so[p]]] += abs(v[so[p + 1]] - v[so[p - 1]]) / span
+            crowd[members[so[-1]]] += np.inf
+    return crowd
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.one_of(lattice, reals, hnp.arrays(np.float64, st.tuples(st.integers(1, 40),
+                                                                  st.just(3)),
+                                            elements=st.integers(0, 3).map(float))))
+def test_crowding_is_yarpiz_crowding(F):
+    """The kernel's crowding (which takes a two-objective front's f2 order from its f1 order)
+    is the literal definition on every front, clones and three objectives included."""
+    F = np.ascontiguousarray(F)
+    for general in (False, True):
+        _, crowd = rank_and_crowding(F, general)
+        assert np.array_equal(crowd, crowding_by_definition(F, fronts(F, general)))
+
+
 @settings(max_examples=150, deadline=None)
 @given(st.one_of(lattice, reals), st.integers(1, 40))
 def test_sorting_and_truncation_follow_yarpiz(F, n_keep):

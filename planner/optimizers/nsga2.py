@@ -255,12 +255,12 @@ def _fronts_2d(F, limit):
         fill[k] += 1
     order = np.empty(n, dtype=np.int64)
     pos = np.empty(n, dtype=np.int64)  # position of each point within its front's order
-    s0 = starts[0]
-    s1 = starts[1]
-    first = np.sort(lex[s0:s1])  # F1 in index order
-    for p in range(s1 - s0):
-        order[s0 + p] = first[p]
-        pos[first[p]] = p
+    p = 0
+    for i in range(n):  # F1 in index order
+        if rank[i] == 1:
+            order[p] = i
+            pos[i] = p
+            p += 1
     key = np.empty(n, dtype=np.int64)
     srt = np.empty(n, dtype=np.int64)
     for k in range(1, n_fronts):
@@ -346,6 +346,24 @@ def _constrained_fronts(F, cv, limit):
 
 
 @njit(cache=True)
+def _f2_order(F, members, by_f1, out):
+    """The stable f2 order of a front's ``members`` from their stable f1 order, two objectives
+    without NaN: along a front f2 falls as f1 rises, and equal f1 means a copy (equal f2), so
+    the f2 order is the f1 order's runs of copies taken last to first, each run as it is."""
+    size = by_f1.shape[0]
+    q = 0
+    e = size
+    while e > 0:
+        b = e - 1
+        while b > 0 and F[members[by_f1[b - 1]], 0] == F[members[by_f1[e - 1]], 0]:
+            b -= 1
+        for p in range(b, e):
+            out[q] = by_f1[p]
+            q += 1
+        e = b
+
+
+@njit(cache=True)
 def _crowding(F, order, starts, limit):
     """Yarpiz ``CalcCrowdingDistance`` per front, with the zero-range [bug] guarded; fronts
     starting at or after ``limit`` are skipped (left at 0)."""
@@ -353,6 +371,7 @@ def _crowding(F, order, starts, limit):
     crowd = np.zeros(n)
     vals = np.empty(n)
     so = np.empty(n, dtype=np.int64)
+    by_f1 = np.empty(n, dtype=np.int64)
     for f in range(len(starts) - 1):
         if starts[f] >= limit:
             break
@@ -362,10 +381,17 @@ def _crowding(F, order, starts, limit):
             for p in range(size):
                 crowd[members[p]] = np.inf
             continue
+        nan = False
         for k in range(m):
             for p in range(size):
                 vals[p] = F[members[p], k]
-            _stable_argsort(vals[:size], so[:size])  # MATLAB's sort is stable
+                nan = nan or np.isnan(vals[p])
+            if k == 1 and m == 2 and not nan:
+                _f2_order(F, members, by_f1[:size], so[:size])
+            else:
+                _stable_argsort(vals[:size], so[:size])  # MATLAB's sort is stable
+            if k == 0:
+                by_f1[:size] = so[:size]
             span = abs(vals[so[0]] - vals[so[size - 1]])
             crowd[members[so[0]]] += np.inf
             if span > 0.0:  # a zero range (only clones) leaves interiors at 0, not 0/0 = NaN
