@@ -276,7 +276,8 @@ def merge(XA, FA, CA, X, F, C, mode, tol, order=None):
     ``order``: the archive's own rows in that order (what this function returned, carried past
     deletions by :func:`suborder`).  With it only the new rows are sorted and the two orders
     merged, in O(n); without it (None) the archive's order is sorted here.  Either way the
-    result is the same.
+    result is the same.  (Rows of different violations, or NaN objectives, take the general
+    path, which sorts the merged archive instead.)
 
     An archive is always free of near copies, so the tolerance rule only ever removes new
     points (the reference codes' order of checks).
@@ -284,26 +285,32 @@ def merge(XA, FA, CA, X, F, C, mode, tol, order=None):
     Xc = np.concatenate((XA, X))
     Fc = np.concatenate((FA, F))
     Cc = np.concatenate((CA, C))
-    if Fc.shape[1] != 2 or Fc.shape[0] == 0 or np.isnan(Fc).any():  # no lexicographic sweep
-        sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
-        if tol >= 0.0:
-            sel = sel[dedupe(Fc[sel], tol)]
-        Fs = Fc[sel]
-        by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else np.argsort(Fs[:, 0], kind="mergesort")
-        return Xc[sel], Fs, Cc[sel], by_f1
-    nA = FA.shape[0]
-    if order is None or order.shape[0] != nA:
-        order = lex_order(FA)
-    lex = _merged_order(Fc, order, lex_order(F) + nA)
-    if one_violation(Cc):  # Pareto dominance: the sweep along that order
+    if Fc.shape[1] == 2 and one_violation(Cc) and not _any_nan(Fc):  # the sweep, in O(n)
+        nA = FA.shape[0]
+        if order is None or order.shape[0] != nA:
+            order = lex_order(FA)
+        lex = _merged_order(Fc, order, lex_order(F) + nA)
         mask = _sweep(Fc, lex, mode)
-    else:
-        mask = constrained_nondominated(Fc, Cc, mode)
-    if tol >= 0.0:
+        if tol >= 0.0:
+            sel = np.flatnonzero(mask)
+            mask[sel[~dedupe(Fc[sel], tol)]] = False
         sel = np.flatnonzero(mask)
-        mask[sel[~dedupe(Fc[sel], tol)]] = False
-    sel = np.flatnonzero(mask)
-    return Xc[sel], Fc[sel], Cc[sel], suborder(lex, mask)
+        return Xc[sel], Fc[sel], Cc[sel], suborder(lex, mask)
+    sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
+    if tol >= 0.0:
+        sel = sel[dedupe(Fc[sel], tol)]
+    Fs = Fc[sel]
+    by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else np.argsort(Fs[:, 0], kind="mergesort")
+    return Xc[sel], Fs, Cc[sel], by_f1
+
+
+@njit(cache=True)
+def _any_nan(F):
+    for i in range(F.shape[0]):
+        for k in range(F.shape[1]):
+            if np.isnan(F[i, k]):
+                return True
+    return False
 
 
 @njit(cache=True)
