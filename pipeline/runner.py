@@ -569,6 +569,7 @@ def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
     """:func:`run_study` for each (config, folder) in order, the Ray executor's in one
     :class:`RaySession`; ``done`` is called after each study with its summary.  A study whose
     missions fail does not stop the next; a refusal (ConfigError) or an interruption does."""
+    warm.fresh_cache()  # no stale kernels, whichever executor runs them
     summaries = []
     with RaySession(workers, ray_address) as session:
         for cfg, out in studies:

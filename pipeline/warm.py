@@ -9,10 +9,15 @@ at ``build/numba-cache``); a stamp there (the source hash and numba's version) m
 call for the same kind of study free.  ``make install`` runs ``python -m pipeline.warm`` with
 the configs of ``make study`` (``python -m pipeline.warm [CONFIG...]``: every kind of study
 they name, in one pool), so every node it installs has the cache.
+
+The stamp also records the kernel sources the cache was filled from (:func:`fresh_cache`): a
+cache of other sources is emptied before anything runs, since numba would keep stale copies of
+edited kernels inside the cached kernels that call them.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import sys
@@ -28,7 +33,10 @@ from pipeline.config import StudyConfig, load_config
 from pipeline.tasks import MissionSpec, run_mission
 
 STAMP = "quadmvo-warm.json"
-DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "smoke.toml"
+PROJECT = Path(__file__).resolve().parent.parent
+DEFAULT_CONFIG = PROJECT / "configs" / "smoke.toml"
+KERNEL_PACKAGES = ("planner", "dynamics", "analysis")  # where the numba kernels live
+CACHE_SUFFIXES = (".nbi", ".nbc")  # numba's index and data files
 
 
 def _stamp_path() -> Path | None:
@@ -46,6 +54,52 @@ def _stamp() -> dict:
 def _what(cfg: StudyConfig) -> str:
     """What decides which kernels a study compiles: its algorithms, variant and flight."""
     return json.dumps([sorted(cfg.algorithms), cfg.variant, cfg.flight], sort_keys=True)
+
+
+def kernel_sources() -> str:
+    """SHA-256 of every project module that compiles numba kernels, byte for byte: numba
+    keys a cached function by its own file's stamp and line numbers only, so even an edit
+    to a comment of one kernel file can leave stale code in the cached functions of another
+    that call it."""
+    h = hashlib.sha256()
+    for path in sorted(p for pkg in KERNEL_PACKAGES for p in (PROJECT / pkg).rglob("*.py")):
+        text = path.read_bytes()
+        if b"njit" in text:
+            h.update(path.relative_to(PROJECT).as_posix().encode() + b"\0" + text)
+    return h.hexdigest()
+
+
+def fresh_cache() -> bool:
+    """Empty ``NUMBA_CACHE_DIR`` of numba's files when another version of the kernel sources
+    filled it (or none is on record), and record this one.
+
+    numba checks a cached function against its own file only: a cached kernel keeps running
+    the code it was compiled with for the kernels it calls from other files, so after an
+    edit (a ``git pull``) it could compute what the old code computed, or fail.  Returns
+    whether anything was removed; only numba's own files (and the stamp) are touched."""
+    path = _stamp_path()
+    if path is None or not path.parent.is_dir():
+        return False
+    sources = kernel_sources()
+    data = _read()
+    if data.get("kernels") == sources:
+        return False
+    removed = False
+    for p in sorted(path.parent.rglob("*"), key=lambda q: -len(q.parts)):
+        if p.is_file() and p.suffix in CACHE_SUFFIXES:
+            p.unlink(missing_ok=True)
+            removed = True
+        elif p.is_dir() and not any(p.iterdir()):
+            p.rmdir()
+    _write({"kernels": sources})  # no kind of study is warm for these sources yet
+    return removed
+
+
+def _write(data: dict) -> None:
+    path = _stamp_path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with store.atomic(path) as fh:  # two drivers warming at once each write it whole
+        fh.write(json.dumps(data, sort_keys=True).encode() + b"\n")
 
 
 def _read() -> dict:
@@ -82,6 +136,7 @@ def warm(cfg: StudyConfig | None = None, processes: int | None = None) -> float:
 def warm_studies(cfgs: list[StudyConfig], processes: int | None = None) -> float:
     """:func:`warm` for several studies in one pool of processes: one tiny mission per
     algorithm of every kind of study (:func:`_what`) the cache does not hold yet."""
+    fresh_cache()
     kinds: dict[str, StudyConfig] = {}
     for cfg in cfgs:
         if not is_warm(cfg):
@@ -97,14 +152,10 @@ def warm_studies(cfgs: list[StudyConfig], processes: int | None = None) -> float
     else:  # spawn: a fresh interpreter, not a fork of a driver that holds threads and locks
         with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
             list(pool.map(_fly_tiny, *zip(*jobs, strict=True)))
-    path = _stamp_path()
-    if path is not None:
+    if _stamp_path() is not None:
         data = _read()
         studies = data.get("studies", []) if data.get("code") == _stamp() else []
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with store.atomic(path) as fh:  # two drivers warming at once each write it whole
-            fh.write(json.dumps({"code": _stamp(), "studies": sorted({*studies, *kinds})},
-                                sort_keys=True).encode() + b"\n")
+        _write({**data, "code": _stamp(), "studies": sorted({*studies, *kinds})})
     return time.perf_counter() - t0
 
 

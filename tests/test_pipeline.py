@@ -340,3 +340,23 @@ def test_warm_names_a_missing_config_in_one_line(tmp_path):
     assert out.returncode != 0
     assert out.stderr.strip().splitlines() == [f"warm: {tmp_path / 'nope.toml'}: no such "
                                                "config file"]
+
+
+def test_a_cache_of_other_kernel_sources_is_emptied(tmp_path, monkeypatch):
+    """numba checks a cached kernel against its own file only, so a cache filled from other
+    kernel sources is emptied of numba's files (nothing else) before anything runs, once."""
+    from pipeline import warm
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    cached = tmp_path / "planner_0123" / "kernel.objectives-320.py311.nbi"
+    cached.parent.mkdir()
+    cached.write_bytes(b"index")
+    (tmp_path / "planner_0123" / "kernel.objectives-320.py311.1.nbc").write_bytes(b"code")
+    (tmp_path / "notes.txt").write_text("not numba's")
+    (tmp_path / warm.STAMP).write_text(json.dumps({"kernels": "another tree"}))
+    assert warm.fresh_cache()
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["notes.txt", warm.STAMP]
+    assert json.loads((tmp_path / warm.STAMP).read_text()) == {"kernels": warm.kernel_sources()}
+    cached.parent.mkdir()
+    cached.write_bytes(b"index of these sources")
+    assert not warm.fresh_cache() and cached.exists()  # the sources on record: kept
