@@ -250,11 +250,14 @@ def test_fixed_count_deletion_is_the_sequential_wheel():
                                   [False, False, True, True, True])
 
 
-@settings(max_examples=60, deadline=None)
-@given(fronts, st.integers(0, 40), st.integers(0, 2**31))
-def test_keyed_deletion_matches_the_oracle(F, n_remove, seed):
+@settings(max_examples=120, deadline=None)
+@given(fronts, st.integers(0, 40), st.integers(0, 2**31), st.booleans())
+def test_keyed_deletion_matches_the_oracle(F, n_remove, seed, coarse):
+    """Coarse uniforms make ties among the keys, and u = 0 infinite ones, as count-0 members
+    have: ties go in archive order."""
     n_remove = min(n_remove, len(F))
-    u = np.random.default_rng(seed).random(len(F))
+    rng = np.random.default_rng(seed)
+    u = rng.choice([0.0, 0.25, 0.5], len(F)) if coarse else rng.random(len(F))
     with np.errstate(divide="ignore"):
         log_u = np.log(u)
     np.testing.assert_array_equal(niche.delete_by_keys(F, n_remove, log_u, 20.0),

@@ -247,10 +247,20 @@ def delete_by_keys(F, n_remove, log_u, divisor, by_f1=None):
         else:
             neg_key[i] = np.inf
     alive = np.ones(n, dtype=np.bool_)
-    order = np.argsort(neg_key, kind="mergesort")
     n_keyed = min(n_remove, n_positive)
-    for p in range(n_keyed):
-        alive[order[p]] = False
+    if n_keyed > 0:  # the n_keyed smallest negated keys go, ties by archive order
+        cut = np.partition(neg_key, n_keyed - 1)[n_keyed - 1]  # (the keys are never NaN)
+        at_cut = n_keyed
+        for i in range(n):
+            if neg_key[i] < cut:
+                alive[i] = False
+                at_cut -= 1
+        for i in range(n):
+            if at_cut == 0:
+                break
+            if neg_key[i] == cut:
+                alive[i] = False
+                at_cut -= 1
     rest = n_remove - n_keyed
     for i in range(n):
         if rest == 0:
