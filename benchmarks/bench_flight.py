@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.warm import fresh_cache
+
 REPO = Path(__file__).resolve().parents[1]
 TARGET_MS = 40.0
 # run 0 of these (scenario, algorithm) pairs of configs/paper.toml: every scenario and
@@ -200,6 +202,7 @@ def main() -> None:
     ap.add_argument("--no-study", action="store_true", help="skip the step-size study")
     ap.add_argument("--python-window", type=float, default=60.0, help="simulated s, pure Python")
     args = ap.parse_args()
+    fresh_cache()  # never time stale kernels (pipeline.warm)
     flights = paper_flights(args.store)
     bench_missions(flights, args.repeat)
     if not args.no_study:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.warm import fresh_cache
 from planner.optimizers import REGISTRY, VARIANTS, minimize
 from planner.problem import WaypointProblem
 from planner.world import find_scenario
@@ -110,6 +111,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--missions", type=int, default=2, help="runs of each scenario x algorithm")
     args = ap.parse_args()
+    fresh_cache()  # never time stale kernels (pipeline.warm)
     bench_solves(args.repeats)
     if args.missions > 0:
         bench_missions(args.missions)

@@ -16,6 +16,7 @@ import sys
 
 import numpy as np
 
+from pipeline.warm import fresh_cache
 from planner.optimizers import REGISTRY, VARIANTS, minimize
 from planner.problem import WaypointProblem
 from planner.world import find_scenario
@@ -95,6 +96,7 @@ def main() -> int:
     if len(sys.argv) != 3 or sys.argv[1] not in ("save", "check"):
         print(__doc__)
         return 2
+    fresh_cache()  # never check stale kernels (pipeline.warm)
     out = snapshot()
     if sys.argv[1] == "save":
         np.savez(sys.argv[2], **out)

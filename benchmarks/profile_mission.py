@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.warm import fresh_cache
+
 ROOT = Path(__file__).resolve().parent.parent
 
 # (module, attribute) -> phase, for the kernels the algorithms' Python steps call (a profiled
@@ -299,6 +301,7 @@ def main() -> None:
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper.toml"))
     ap.add_argument("--runs", type=int, default=1, help="runs per (scenario, algorithm)")
     args = ap.parse_args()
+    fresh_cache()  # never time stale kernels (pipeline.warm)
 
     from pipeline.config import load_config
     from pipeline.tasks import fly_plan, mission_specs, plan_for, reference_front
