@@ -78,14 +78,15 @@ def fresh_cache() -> bool:
     edit (a ``git pull``) it could compute what the old code computed, or fail.  Returns
     whether anything was removed; only numba's own files (and the stamp) are touched."""
     path = _stamp_path()
-    if path is None or not path.parent.is_dir():
+    if path is None:  # numba caches beside the sources: nothing of ours to manage
         return False
     sources = kernel_sources()
     data = _read()
     if data.get("kernels") == sources:
         return False
     removed = False
-    for p in sorted(path.parent.rglob("*"), key=lambda q: -len(q.parts)):
+    found = path.parent.rglob("*") if path.parent.is_dir() else ()
+    for p in sorted(found, key=lambda q: -len(q.parts)):
         if p.is_file() and p.suffix in CACHE_SUFFIXES:
             p.unlink(missing_ok=True)
             removed = True

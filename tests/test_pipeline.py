@@ -360,3 +360,7 @@ def test_a_cache_of_other_kernel_sources_is_emptied(tmp_path, monkeypatch):
     cached.parent.mkdir()
     cached.write_bytes(b"index of these sources")
     assert not warm.fresh_cache() and cached.exists()  # the sources on record: kept
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "new"))  # a first install's cache
+    assert not warm.fresh_cache()
+    assert json.loads((tmp_path / "new" / warm.STAMP).read_text()) == {
+        "kernels": warm.kernel_sources()}
