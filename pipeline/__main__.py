@@ -3,7 +3,7 @@
 SIGTERM stops every command as Ctrl-C does (one line, exit 128 + the signal).  A Ctrl-C or
 SIGTERM while the modules import (numpy, numba, duckdb: a second or two) is held
 until they are in place and then ends the command with one line, instead of a traceback from
-inside an import (or numpy's misleading "bad install" message).
+inside an import (or numpy's misleading "bad install" message, or DuckDB's abort).
 """
 
 import signal
@@ -11,6 +11,11 @@ import signal
 _held: list[int] = []
 for _s in (signal.SIGINT, signal.SIGTERM):
     signal.signal(_s, lambda signum, frame: _held.append(signum))
+# DuckDB's native module aborts the process (SIGABRT, "Critical nanobind error") when an
+# exception is raised inside its initialisation, so it is imported here, while signals are
+# held, not later by the command that needs it (about 0.1 s)
+import duckdb  # noqa: E402, F401
+
 import pipeline.signals  # noqa: E402
 from pipeline.cli import _interrupted, main  # noqa: E402  (after the handlers, on purpose)
 from pipeline.signals import RECEIVED, Interrupted  # noqa: E402
