@@ -21,6 +21,12 @@ from planner.zdt import zdt1
 DEFAULT_N_GRID = G.PRESETS["reference"].n_grid
 
 
+def select_leaders(XA, cells, u, beta):
+    """MOGWO's draw for an archive whose objectives are its positions (copies of a position
+    are then copies of its objectives, as in a real archive), in their f1 order."""
+    return G.select_leaders(XA, XA, np.lexsort((XA[:, 1], XA[:, 0])), cells, u, beta)
+
+
 def spins(n: int) -> np.ndarray:
     """Evenly spread spins (n, 6): frequencies then follow the wheel's weights closely."""
     rng = np.random.default_rng(n)
@@ -59,7 +65,7 @@ def test_leader_weights_favour_sparse_cells():
     """Delta: cell weight occupancy^-beta, then a uniform member (2.3)."""
     XA = np.array([[0.1, 0.0], [0.2, 0.0], [0.3, 0.0]])
     cells = np.array([4, 7, 7])  # one lone member, two sharing a cell
-    picks = G.select_leaders(XA, cells, spins(17000), 4.0)
+    picks = select_leaders(XA, cells, spins(17000), 4.0)
     share = np.bincount(picks[:, 0], minlength=3) / len(picks)
     np.testing.assert_allclose(share, [16 / 17, 1 / 34, 1 / 34], atol=2e-3)
 
@@ -68,7 +74,7 @@ def test_three_distinct_leaders_when_possible():
     rng = np.random.default_rng(2)
     XA = rng.random((12, 2))
     cells = rng.integers(0, 5, 12)
-    picks = G.select_leaders(XA, cells, rng.random((500, 6)), 4.0)
+    picks = select_leaders(XA, cells, rng.random((500, 6)), 4.0)
     assert np.all(picks[:, 0] != picks[:, 1])
     assert np.all(picks[:, 1] != picks[:, 2])
     assert np.all(picks[:, 0] != picks[:, 2])
@@ -77,23 +83,23 @@ def test_three_distinct_leaders_when_possible():
 def test_leader_exclusion_with_positional_duplicates_falls_back_to_full_archive():
     """rep2 / rep3 empty (every member at delta's position) -> the full archive [bug fixed]."""
     XA = np.array([[0.5, 0.5]] * 3)
-    picks = G.select_leaders(XA, np.array([3, 3, 3]), spins(300), 4.0)
+    picks = select_leaders(XA, np.array([3, 3, 3]), spins(300), 4.0)
     for q in range(3):  # all three draws range over the whole archive
         assert set(picks[:, q]) == {0, 1, 2}
     # [p, p, q]: delta at p -> beta is q; delta at q -> beta among the p's.  rep3 is then empty
     # in both cases, so alpha comes from the full archive.
     XA = np.array([[0.1, 0.1], [0.1, 0.1], [0.9, 0.9]])
-    picks = G.select_leaders(XA, np.array([0, 0, 8]), spins(3000), 4.0)
+    picks = select_leaders(XA, np.array([0, 0, 8]), spins(3000), 4.0)
     for d, b in picks[:, :2]:
         assert not np.array_equal(XA[d], XA[b])
     assert set(picks[:, 2]) == {0, 1, 2}
     # two members: beta from rep2 (the other one), alpha independent from the full archive
     XA = np.array([[0.1, 0.1], [0.9, 0.9]])
-    picks = G.select_leaders(XA, np.array([0, 8]), spins(400), 4.0)
+    picks = select_leaders(XA, np.array([0, 8]), spins(400), 4.0)
     assert np.all(picks[:, 0] != picks[:, 1])
     assert set(picks[:, 2]) == {0, 1}
     # one member: all three coincide
-    picks = G.select_leaders(XA[:1], np.array([0]), spins(10), 4.0)
+    picks = select_leaders(XA[:1], np.array([0]), spins(10), 4.0)
     assert np.all(picks == 0)
 
 
@@ -102,10 +108,11 @@ def _partition(group: np.ndarray) -> set[frozenset]:
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_position_groups_along_the_f1_order_are_the_sorted_groups(seed):
+def test_position_groups_along_the_f1_order_are_the_positions(seed):
     """The groups found along the archive's f1 order (objectives a function of the position,
-    with ties in f1 between different positions, copies, and NaN objectives) are the groups of
-    the position sort, and each group's members are listed under it."""
+    with ties in f1 between different positions, copies, and NaN objectives) are the sets of
+    members at one position (numpy's unique rows), and each group's members are listed under
+    it."""
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 40))
     spots = rng.integers(0, 6, (int(rng.integers(1, 12)), 2)) / 5.0  # few distinct positions
@@ -114,9 +121,9 @@ def test_position_groups_along_the_f1_order_are_the_sorted_groups(seed):
     if seed % 4 == 0:
         FA[XA[:, 0] == XA[0, 0], 0] = np.nan
     order = np.lexsort((FA[:, 1], FA[:, 0])) if seed % 2 else np.argsort(FA[:, 0], kind="stable")
-    want, _, _ = G._position_groups(XA)
-    group, gstart, members = G._position_groups_along(XA, FA, order)
-    assert _partition(group) == _partition(want)
+    _, at = np.unique(XA, axis=0, return_inverse=True)
+    group, gstart, members = G._position_groups(XA, FA, order)
+    assert _partition(group) == _partition(at.ravel())
     assert np.array_equal(np.sort(members), np.arange(n))
     for g in range(len(gstart) - 1):
         assert set(group[members[gstart[g]:gstart[g + 1]]]) == {g}

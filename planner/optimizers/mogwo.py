@@ -98,40 +98,12 @@ def budget(p: MogwoParams, pop_size: int, iterations: int) -> Budget:
 
 
 @njit(cache=True)
-def _position_groups(XA):
-    """Group id per member: members at identical positions share one (rows sorted
-    lexicographically), plus the members of each group (``members[gstart[g]:gstart[g+1]]``)."""
-    n, D = XA.shape
-    order = np.arange(n)
-    for j in range(D - 1, -1, -1):
-        order = order[np.argsort(XA[order, j], kind="mergesort")]
-    group = np.empty(n, dtype=np.int64)
-    gstart = np.zeros(n + 1, dtype=np.int64)
-    g = -1
-    for q in range(n):
-        i = order[q]
-        new = q == 0
-        if not new:
-            p = order[q - 1]
-            for j in range(D):
-                if XA[i, j] != XA[p, j]:
-                    new = True
-                    break
-        if new:
-            g += 1
-            gstart[g] = q
-        group[i] = g
-    gstart[g + 1] = n
-    return group, gstart[:g + 2], order
-
-
-@njit(cache=True)
-def _position_groups_along(XA, FA, order):
-    """:func:`_position_groups` without sorting positions: members at one position have the
-    same objectives, so each group lies in a run of equal f1 (NaN counting as equal) of the
-    archive's f1 ``order``, and only such runs of two or more (copies, rare) are split by
-    position.  The same groups; their numbering and the order of their members may differ,
-    which nothing depends on."""
+def _position_groups(XA, FA, order):
+    """Group id per member: members at identical positions share one, plus the members of
+    each group (``members[gstart[g]:gstart[g+1]]``).  Members at one position have the same
+    objectives ``FA``, so each group lies in a run of equal f1 (NaN counting as equal) of the
+    archive's f1 ``order`` (dominance.merge), and only runs of two or more (copies, rare) are
+    split by position: no sort of the positions."""
     n, D = XA.shape
     group = np.full(n, -1, dtype=np.int64)
     gstart = np.zeros(n + 1, dtype=np.int64)
@@ -168,7 +140,7 @@ def _position_groups_along(XA, FA, order):
 
 
 @njit(cache=True)
-def select_leaders(XA, cells, u, beta, FA=None, order=None):
+def select_leaders(XA, FA, order, cells, u, beta):
     """Delta, beta and alpha wolf (archive rows) for each row of spins ``u`` (n_wolves, 6).
 
     Delta from the full archive; beta from rep2 (without delta's position) when the archive
@@ -176,18 +148,15 @@ def select_leaders(XA, cells, u, beta, FA=None, order=None):
     than two.  Otherwise the draw is an independent one from the full archive (section 5).
     A cell is chosen by ``occupancy^(-beta)`` over the cells occupied by the candidates, then a
     candidate of it uniformly.  An empty rep2 or rep3 (only positional duplicates left) falls
-    back to the full archive: the reference indexes an empty ``rep`` there [bug].  With the
-    archive's objectives ``FA`` and f1 ``order`` (dominance.merge) positions need no sorting.
+    back to the full archive: the reference indexes an empty ``rep`` there [bug].  ``FA`` and
+    ``order``: the archive's objectives and f1 order, which find its positional copies.
     """
     n = XA.shape[0]
     slot, counts, start, by_slot = grid.slots(cells)
     K = counts.shape[0]
     table = grid.weights(int(counts.max()), grid.POWER, -beta)
     w_all = grid.cell_weights(counts, table, np.empty(K))
-    if order is None:
-        group, gstart, members = _position_groups(XA)
-    else:
-        group, gstart, members = _position_groups_along(XA, FA, order)
+    group, gstart, members = _position_groups(XA, FA, order)
     # out[i] == stamp: member i is not a candidate for the current draw.  Stamps are fresh per
     # wolf and per draw (2v for rep2, 2v + 1 for rep3), so nothing needs resetting; NONE is
     # never written and stands for the full archive.
@@ -271,7 +240,7 @@ def _hunt(X, XA, FA, order, cells, u, beta, a, lower, upper, scalar_A):
     ``u``: leader spins (6 per wolf), then C and A (3 D each per wolf)."""
     N, D = X.shape
     n_sel, n_move = N_SPINS * N, 3 * N * D
-    leaders = select_leaders(XA, cells, u[:n_sel].reshape((N, N_SPINS)), beta, FA, order)
+    leaders = select_leaders(XA, FA, order, cells, u[:n_sel].reshape((N, N_SPINS)), beta)
     uC = u[n_sel:n_sel + n_move].reshape((N, 3, D))
     uA = u[n_sel + n_move:n_sel + 2 * n_move].reshape((N, 3, D))
     return move_wolves(X, XA, leaders, uC, uA, a, lower, upper, scalar_A)

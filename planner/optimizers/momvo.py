@@ -249,9 +249,9 @@ def step(run: Run, s: State, t: int) -> None:
     S, weights, NI, XA, FA, CA, by_f1 = _archive(s.U, I, C, s.XA, FA, s.CA, s.order,
                                                  *s.archiving)
     u = run.rng.random(spins(FA.shape[0], capacity, refresh, N, D))
-    s.U, s.XA, s.FA, s.CA, s.order = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
-                                  refresh, s.moving[1], s.WEP[t - 1], s.TDR[t - 1],
-                                  *s.moving[2:])
+    s.U, s.XA, s.FA, s.CA, s.order = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u,
+                                           capacity, refresh, s.moving[1], s.WEP[t - 1],
+                                           s.TDR[t - 1], *s.moving[2:])
 
 
 def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
