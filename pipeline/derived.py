@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from analysis.derive import FRONT_COLUMNS, derived_tables
 from pipeline import store
@@ -67,9 +66,9 @@ def derive(root: Path) -> DeriveSummary:
     """(Re)build `metrics` and `coverage` for every complete mission, then the catalog."""
     root = Path(root)
     keys = store.complete_missions(root)
-    fronts = {k: pq.read_table(store.mission_path(root, "fronts", *k), columns=list(FRONT_COLUMNS))
+    fronts = {k: store.read_file(store.mission_path(root, "fronts", *k), list(FRONT_COLUMNS))
               for k in keys}
-    missions = {k: pq.read_table(store.mission_path(root, "missions", *k)).to_pylist()[0]
+    missions = {k: store.read_file(store.mission_path(root, "missions", *k)).to_pylist()[0]
                 for k in keys}
     tables = derived_tables(fronts, missions)
     for name, groups in tables.items():

@@ -334,9 +334,21 @@ def content_columns(table: pa.Table) -> pa.Table:
     return table.select([c for c in table.column_names if not c.endswith("_wall_s")])
 
 
+def read_file(path: Path, columns: list[str] | None = None) -> pa.Table:
+    """One Parquet file, whole or the named columns.
+
+    ``pq.ParquetFile`` rather than ``pq.read_table``: read_table sets up a dataset for every
+    call, about 4 ms a file, which is most of the time to read a mission's small tables; the
+    table read is the same.  One thread: the callers that read many files spread them over
+    threads or processes themselves.
+    """
+    with pq.ParquetFile(path) as f:
+        return f.read(columns=columns, use_threads=False)
+
+
 def file_digest(path: Path) -> str:
     """SHA-256 of a file's content columns (:func:`table_digest` of what the file holds)."""
-    return table_digest(pq.read_table(path))
+    return table_digest(read_file(path))
 
 
 def table_digest(table: pa.Table) -> str:

@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from configmodel import first_line
 from pipeline import schema, store
@@ -113,7 +112,7 @@ def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | N
             problems.append(f"{rel}: missing")
             continue
         try:
-            table = pq.read_table(path)
+            table = store.read_file(path)
             digest = store.table_digest(table)
         except Exception as e:  # truncated, not Parquet, or types Arrow IPC cannot stream
             problems.append(f"{rel}: unreadable ({type(e).__name__}: {first_line(e)})")
