@@ -16,13 +16,13 @@ import sys
 import time
 from pathlib import Path
 
-import pyarrow.parquet as pq
-
 from pipeline import store
 from pipeline.tasks import RUN_TABLES
 
 PLAIN = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
          "write_statistics": True}  # the store's options before the encodings were chosen
+ZSTD3 = {"compression": "zstd", "compression_level": 3, "write_statistics": True,
+         "data_page_version": "2.0"}  # the store's options before issue 15 chose LZ4
 
 
 def candidates(table) -> dict[str, dict | None]:
@@ -34,19 +34,23 @@ def candidates(table) -> dict[str, dict | None]:
         "zstd 3, plain (before)": PLAIN,
         "zstd 3, byte-stream-split floats": {**PLAIN, "use_dictionary": rest,
                                              "column_encoding": floats},
-        "store: zstd 3, bss floats, delta ints, v2 pages": None,
+        "store: lz4, bss floats, delta ints, v2 pages": None,
+        "zstd 3, bss floats, delta ints, v2 pages": {**ZSTD3, "column_encoding": enc,
+                                                     "use_dictionary": rest},
         "zstd 9, bss floats, delta ints, v2 pages": {
-            **store.WRITER_OPTIONS, "compression_level": 9, "column_encoding": enc,
-            "use_dictionary": rest},
+            **ZSTD3, "compression_level": 9, "column_encoding": enc, "use_dictionary": rest},
+        "zstd 1, bss floats, delta ints, v2 pages": {
+            **ZSTD3, "compression_level": 1, "column_encoding": enc, "use_dictionary": rest},
     }
 
 
 def main(root: Path) -> int:
     files = store.run_files(root)
-    tables = [(p.parts[-4], pq.read_table(p).replace_schema_metadata(None)) for p in files]
+    tables = [(p.parts[-4], store.read_file(p).replace_schema_metadata(None)) for p in files]
     names = list(candidates(tables[0][1]))
     size = {n: dict.fromkeys(RUN_TABLES, 0) for n in names}
     spent = {n: 0.0 for n in names}
+    read = {n: 0.0 for n in names}
     bad = {n: 0 for n in names}
     for kind, table in tables:
         digest = store.table_digest(table)
@@ -57,15 +61,18 @@ def main(root: Path) -> int:
             spent[name] += time.perf_counter() - t0
             size[name][kind] += buf.tell()
             buf.seek(0)
-            bad[name] += store.table_digest(pq.read_table(buf)) != digest
-    print(f"{len(files)} run-table files of {root}; MB per table, write time (seconds, "
-          "summed), files whose values changed")
-    print(f"| encoding | {' | '.join(RUN_TABLES)} | total MB | write s | changed |")
-    print("|---" * (len(RUN_TABLES) + 4) + "|")
+            t0 = time.process_time()
+            back = store.read_file(buf)
+            read[name] += time.process_time() - t0
+            bad[name] += store.table_digest(back) != digest
+    print(f"{len(files)} run-table files of {root}; MB per table, write and read time "
+          "(seconds, summed; the read is CPU time, one thread), files whose values changed")
+    print(f"| encoding | {' | '.join(RUN_TABLES)} | total MB | write s | read s | changed |")
+    print("|---" * (len(RUN_TABLES) + 5) + "|")
     for name in names:
         mb = [size[name][t] / 1e6 for t in RUN_TABLES]
         print(f"| {name} | {' | '.join(f'{m:.1f}' for m in mb)} | {sum(mb):.1f} | "
-              f"{spent[name]:.2f} | {bad[name]} |")
+              f"{spent[name]:.2f} | {read[name]:.2f} | {bad[name]} |")
     return 1 if any(bad.values()) else 0
 
 

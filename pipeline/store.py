@@ -37,11 +37,12 @@ _ID = r"[A-Za-z0-9_-]+"  # scenario and algorithm ids are path-safe (planner.wor
 _RUN_FILE = re.compile(rf"scenario=({_ID})/algorithm=({_ID})/run=(\d{{3,}})\.parquet$")
 MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
 # Encodings by column type (benchmarks/bench_store.py measures the alternatives): floats as
-# byte-stream-split (the exponent bytes of neighbouring samples line up, and zstd squeezes them),
+# byte-stream-split (the exponent bytes of neighbouring samples line up for the codec),
 # integers delta-encoded (run, step, member and counters change little row to row), strings as
 # dictionaries (status, fallback: a handful of values).  Values are unchanged bit for bit.
-WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "write_statistics": True,
-                  "data_page_version": "2.0"}
+# LZ4 rather than zstd 3: a mission's files take a third less time to write and a fifth less
+# to read, for 7 % more bytes (writing was an eighth of a worker's time per mission).
+WRITER_OPTIONS = {"compression": "lz4", "write_statistics": True, "data_page_version": "2.0"}
 ENCODING_BY_TYPE = {"float": "BYTE_STREAM_SPLIT", "int": "DELTA_BINARY_PACKED"}
 # Parquet key-value metadata each run-table file carries (pipeline.fingerprint); the content
 # digest never sees it (table_digest drops schema metadata).
