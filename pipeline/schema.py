@@ -290,6 +290,8 @@ def nonfinite(name: str, table: pa.Table) -> list[str]:
         if not pa.types.is_floating(table.schema.field(column).type):
             continue
         values = table[column]
+        if pc.all(pc.is_finite(values)).as_py() is not False:  # the common case: one pass
+            continue
         nan = pc.sum(pc.is_nan(values)).as_py() or 0
         bad = (nan if column not in MAY_BE_NAN.get(name, ()) else 0) + \
             (pc.sum(pc.is_inf(values)).as_py() or 0)
