@@ -218,12 +218,13 @@ def convergence_table(run: int, plan: MissionPlan, reference: np.ndarray) -> pa.
     normalise both; HV reference point 1.1, 1.1; IGD+ NaN while nothing is feasible)."""
     trace = plan.steps[0].trace
     hv, igd = [], []
+    if reference.shape[0]:  # the same box and normalised reference for every snapshot
+        lo, hi = reference.min(axis=0), reference.max(axis=0)
+        normalized_reference = normalize(reference, lo, hi)
     for snap in trace:
         hv.append(first_step_hv(snap.feasible_f, reference))
         if snap.feasible_f.shape[0] and reference.shape[0]:
-            lo, hi = reference.min(axis=0), reference.max(axis=0)
-            igd.append(igd_plus(normalize(snap.feasible_f, lo, hi), normalize(reference, lo,
-                                                                              hi)))
+            igd.append(igd_plus(normalize(snap.feasible_f, lo, hi), normalized_reference))
         else:
             igd.append(float("nan"))
     return schema.table("convergence", {
