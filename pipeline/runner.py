@@ -30,7 +30,8 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -41,9 +42,10 @@ from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
 from pipeline.lock import StudyLock
 from pipeline.signals import Interrupted, Interruptible, hard_deadline
-from pipeline.tasks import MissionSpec, mission_specs, run_mission
+from pipeline.tasks import MissionSpec, mission_specs, plan_key, run_mission
 from pipeline.verify import check_mission, foreign
 from pipeline.worker import Landed, Order
+from planner.mission import MissionPlan
 from planner.optimizers import REGISTRY, plugins
 from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
@@ -113,6 +115,37 @@ def _failure_path(root: Path, spec: MissionSpec) -> Path:
     return root / "failed" / f"{s}__{a}__run={r:03d}.json"
 
 
+class PlanShare:
+    """The plans that missions of several studies of one run have in common (tasks.plan_key):
+    the first mission to run with a key plans and sends its plan back, each later one flies
+    it.  The reading family's flight-pid study changes only the flight, so it flies the paper
+    study's plans instead of making them again.  A plan is held until its last mission has
+    been sent off; one whose mission fails is made again by the next."""
+
+    def __init__(self, specs: Iterable[MissionSpec]) -> None:
+        counts = Counter(plan_key(s) for s in specs)
+        self.left = {k: n for k, n in counts.items() if n > 1}  # missions yet to fly each
+        self.plans: dict[str, MissionPlan] = {}
+
+    def take(self, spec: MissionSpec) -> tuple[MissionPlan | None, bool]:
+        """For a mission about to be sent: its plan if one was made, and whether to send the
+        one it makes back (a later mission flies it too)."""
+        key = plan_key(spec)
+        if key not in self.left:
+            return None, False
+        self.left[key] -= 1
+        plan = self.plans.get(key)
+        if not self.left[key]:
+            del self.left[key]
+            self.plans.pop(key, None)
+        return plan, plan is None and key in self.left
+
+    def keep(self, spec: MissionSpec, plan: MissionPlan) -> None:
+        key = plan_key(spec)
+        if key in self.left:
+            self.plans[key] = plan
+
+
 @dataclass
 class _Study:
     """What the driver writes with: the folder, the missions' stamps and the digests so far."""
@@ -122,6 +155,7 @@ class _Study:
     inputs_of: Callable[[MissionSpec], dict]  # a mission's inputs (pipeline.fingerprint)
     source: str  # the driver's source hash
     digests: dict[str, str] = field(default_factory=dict)
+    plans: PlanShare | None = None  # plans shared with the other studies of this run
 
     def __post_init__(self):
         self.where = str(self.root.resolve())  # as a worker, in whatever folder, names it
@@ -133,8 +167,9 @@ class _Study:
 
     def order(self, spec: MissionSpec, executor: str, workers_write: bool) -> Order:
         fp, inputs = self.stamp(spec)
+        plan, share = self.plans.take(spec) if self.plans is not None else (None, False)
         return Order(spec, fp, inputs, self.source, self.where if workers_write else None,
-                     executor, time.time())
+                     executor, time.time(), plan, share)
 
     def land(self, batch: list[tuple[MissionSpec, Landed | None, str | None]]) -> list:
         """Book a batch of finished missions: write what the driver must write (the tables of
@@ -156,6 +191,8 @@ class _Study:
                     continue
                 if result.tables is not None:
                     self._write(spec, result, group)
+                if result.plan is not None and self.plans is not None:
+                    self.plans.keep(spec, result.plan)
                 landed.append((spec, result))
         except BaseException:
             group.abort()
@@ -441,7 +478,7 @@ def _prepare(root: Path) -> None:
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
               ray_address: str | None = None, stream=sys.stderr, redo: bool = False,
               force: bool = False, shared_store: bool = False,
-              session: RaySession | None = None) -> RunSummary:
+              session: RaySession | None = None, plans: PlanShare | None = None) -> RunSummary:
     """Run every mission of ``cfg`` that is not complete in ``out``; return a summary.
 
     ``redo`` recomputes missions whose files were computed from other inputs (otherwise such a
@@ -449,7 +486,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     ``shared_store`` says every node of ``ray_address`` sees ``out`` at the same path, so the
     workers write their missions' files themselves.  ``session``: the Ray session of several
     studies (:func:`run_studies`), which then gives the workers and the address; without it
-    the study starts its own and stops it at the end.
+    the study starts its own and stops it at the end.  ``plans``: the plans this study has in
+    common with the other studies of the run (:class:`PlanShare`).
     """
     if session is not None:
         workers, ray_address = session.workers, session.address
@@ -515,7 +553,7 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         for line in notes:
             print(line, file=stream)
         study = _Study(root, inputs["stamps"], inputs["inputs_of"], inputs["code"]["source"],
-                       digests)
+                       digests, plans=plans)
         write_manifest(cfg, root, specs, study.digests, inputs)  # the record before any work
         failed = []
         blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
@@ -567,15 +605,19 @@ def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
                 done: Callable[[StudyConfig, Path, RunSummary], None] | None = None,
                 ) -> list[RunSummary]:
     """:func:`run_study` for each (config, folder) in order, the Ray executor's in one
-    :class:`RaySession`; ``done`` is called after each study with its summary.  A study whose
+    :class:`RaySession`, missions that plan alike in different studies planned once
+    (:class:`PlanShare`); ``done`` is called after each study with its summary.  A study whose
     missions fail does not stop the next; a refusal (ConfigError) or an interruption does."""
     warm.fresh_cache()  # no stale kernels, whichever executor runs them
     summaries = []
+    plans = (PlanShare(s for cfg, _ in studies for s in mission_specs(cfg))
+             if len(studies) > 1 else None)
     with RaySession(workers, ray_address) as session:
         for cfg, out in studies:
             summaries.append(run_study(cfg, out, executor, stream=stream, redo=redo,
                                        force=force, shared_store=shared_store,
-                                       session=session if executor == "ray" else None))
+                                       session=session if executor == "ray" else None,
+                                       plans=plans))
             if done is not None:
                 done(cfg, out, summaries[-1])
     return summaries

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import pickle
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -103,17 +104,31 @@ def reference_front(cfg: StudyConfig, scenario: Scenario) -> np.ndarray:
     return _REFERENCES[key]
 
 
+def _planning_inputs(spec: MissionSpec) -> tuple[list[int], dict]:
+    """Everything a mission's plan depends on: its seed entropy and the planner's arguments
+    (the config's protocol, the scenario, the vehicle's speed along a leg)."""
+    cfg = spec.config
+    entropy = mission_entropy(cfg.seed, spec.scenario.id, spec.algorithm, spec.run)
+    return entropy, {"scenario": spec.scenario, "algorithm": spec.algorithm,
+                     "pop_size": cfg.pop_size, "iterations": cfg.iterations,
+                     "variant": cfg.variant, "params": cfg.params(spec.algorithm),
+                     "envelope": envelope_for(cfg, spec.scenario)}
+
+
 def plan_for(spec: MissionSpec, progress=None) -> MissionPlan:
     """Plan one mission under its config's protocol, with its name-keyed seeds, timing each
     leg at the speed the configured vehicle holds along it."""
-    cfg = spec.config
-    entropy = mission_entropy(cfg.seed, spec.scenario.id, spec.algorithm, spec.run)
-    envelope = envelope_for(cfg, spec.scenario)
-    return plan_mission(spec.scenario, spec.algorithm,
-                        step_rng=lambda k, attempt: step_rng(entropy, k, attempt),
-                        pop_size=cfg.pop_size, iterations=cfg.iterations, variant=cfg.variant,
-                        params=cfg.params(spec.algorithm), envelope=envelope,
+    entropy, args = _planning_inputs(spec)
+    return plan_mission(**args, step_rng=lambda k, attempt: step_rng(entropy, k, attempt),
                         progress=progress)
+
+
+def plan_key(spec: MissionSpec) -> str:
+    """A digest of everything :func:`plan_for` hands the planner: two missions with the same
+    key get the same plan, bit for bit, whatever study they belong to (the reading family's
+    flight-pid study plans exactly as the paper study does).  The pickle holds every value
+    (the scenario's arrays byte for byte); missions that differ in any input differ here."""
+    return hashlib.sha256(pickle.dumps(_planning_inputs(spec), protocol=5)).hexdigest()
 
 
 def fly_plan(cfg: StudyConfig, plan: MissionPlan, **options) -> FlightResult:
@@ -131,13 +146,14 @@ class NonFiniteError(FloatingPointError):
     """A run table holds a NaN or an infinity where the schema allows none."""
 
 
-def run_mission(spec: MissionSpec) -> dict[str, pa.Table]:
-    """Plan, fly and verify one mission; return its four run tables.
+def run_mission(spec: MissionSpec, plan: MissionPlan | None = None) -> dict[str, pa.Table]:
+    """Plan, fly and verify one mission; return its four run tables.  ``plan``: the mission's
+    plan when it is already made (:func:`plan_key`), which is then flown as it is.
 
     A NaN or infinite objective, constraint or flown state fails the mission (NonFiniteError
     naming the columns) instead of being stored as a result.
     """
-    plan = plan_for(spec)
+    plan = plan_for(spec) if plan is None else plan
     t0 = time.perf_counter()
     flight = fly_plan(spec.config, plan)
     flight_wall = time.perf_counter() - t0

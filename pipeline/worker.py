@@ -22,7 +22,8 @@ import numpy as np
 import pyarrow as pa
 
 from pipeline import fingerprint, schema, store
-from pipeline.tasks import MissionSpec, maybe_die, run_mission
+from pipeline.tasks import MissionSpec, maybe_die, plan_for, run_mission
+from planner.mission import MissionPlan
 
 
 class OtherCode(RuntimeError):
@@ -40,6 +41,8 @@ class Order:
     root: str | None  # the store, when the worker writes the files; None: the driver does
     executor: str  # the provenance table's executor column
     queued_wall_s: float  # when the driver submitted it (epoch)
+    plan: MissionPlan | None = None  # its plan, made for a mission of an earlier study alike
+    share: bool = False  # send the plan back: a later study's mission flies it too
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,7 @@ class Landed:
     missions: dict  # the one-row missions table as plain values (cheap to send back)
     provenance: dict  # PROVENANCE column -> value; the driver completes write/end if it writes
     tables: dict[str, pa.Table] | None
+    plan: MissionPlan | None = None  # the mission's plan, when the order asked to share it
 
 
 def _where() -> tuple[str, int]:
@@ -66,28 +70,36 @@ def _where() -> tuple[str, int]:
     return ctx.get_node_id() or socket.gethostname(), attempt
 
 
-def execute(order: Order, run: Callable[[MissionSpec], dict] = run_mission) -> Landed:
-    """Run one mission and, when ``order.root`` is set, write its files (atomically, fsync)."""
+def execute(order: Order, run: Callable[..., dict] = run_mission) -> Landed:
+    """Run one mission and, when ``order.root`` is set, write its files (atomically, fsync).
+
+    ``run(spec)`` plans and flies it; ``run(spec, plan)`` flies a plan made before: the one
+    the order brings, or, when the order asks to share it, the one made here first.  A
+    brought plan's planning time is the one it took where it was made: the missions table
+    keeps it (the mission's elapsed time), the provenance row says no planning ran here."""
     start = time.time()
     source = fingerprint.code()["source"]
     if source != order.source:
         raise OtherCode(f"its worker runs other code (source {source[:12]}) than the driver "
                         f"({order.source[:12]}); install the same tree on every node")
-    tables = run(order.spec)
+    plan = order.plan if order.plan is not None or not order.share else plan_for(order.spec)
+    tables = run(order.spec) if plan is None else run(order.spec, plan)
     computed = time.time()
     digests = {name: store.table_digest(t) for name, t in tables.items()}
     node, attempt = _where()
-    plan_s = float(tables["missions"]["planning_wall_s"][0].as_py())
+    plan_s = (0.0 if order.plan is not None
+              else float(tables["missions"]["planning_wall_s"][0].as_py()))
     prov = {"run": order.spec.run, "executor": order.executor, "node": node,
             "host": socket.gethostname(), "worker_pid": os.getpid(), "attempt": attempt,
             "queued_wall_s": order.queued_wall_s, "start_wall_s": start,
             "end_wall_s": computed, "plan_wall_s": plan_s,
             "fly_wall_s": max(computed - start - plan_s, 0.0), "write_wall_s": 0.0}
+    shared = plan if order.share else None
     if order.root is None:
-        return Landed(digests, tables["missions"].to_pylist()[0], prov, tables)
+        return Landed(digests, tables["missions"].to_pylist()[0], prov, tables, shared)
     prov = write_files(Path(order.root), order.spec.key, tables, order.fingerprint,
                        order.inputs, digests, prov, computed)
-    return Landed(digests, tables["missions"].to_pylist()[0], prov, None)
+    return Landed(digests, tables["missions"].to_pylist()[0], prov, None, shared)
 
 
 def write_files(root: Path, key: store.MissionKey, tables: dict[str, pa.Table],

@@ -364,3 +364,67 @@ def test_a_cache_of_other_kernel_sources_is_emptied(tmp_path, monkeypatch):
     assert not warm.fresh_cache()
     assert json.loads((tmp_path / "new" / warm.STAMP).read_text()) == {
         "kernels": warm.kernel_sources()}
+
+
+# --------------------------------------------------------------------------- shared plans
+
+
+def _tiny(name: str, **change):
+    data = {"name": name, "seed": 7, "scenarios": ["s1"], "algorithms": ["momvo"], "runs": 3,
+            "pop_size": 10, "iterations": 8, "variant": "reference", **change}
+    return config_from_dict(data, f"{name}.toml")
+
+
+def _provenance(root: Path) -> dict[int, tuple[float, float]]:
+    """run -> (the provenance row's plan_wall_s, the missions row's planning_wall_s)."""
+    out = {}
+    for r in range(3):
+        prov = pq.read_table(store.mission_path(root, store.PROVENANCE, "s1", "momvo", r))
+        row = pq.read_table(store.mission_path(root, "missions", "s1", "momvo", r))
+        out[r] = (prov["plan_wall_s"][0].as_py(), row["planning_wall_s"][0].as_py())
+    return out
+
+
+def test_plan_share_hands_a_plan_to_each_later_mission_with_its_key():
+    from pipeline.runner import PlanShare
+    from pipeline.tasks import mission_specs
+
+    a, b, c = (mission_specs(_tiny("a"))[0], mission_specs(_tiny("b", iterations=9))[0],
+               mission_specs(_tiny("c", flight={"paper_literal": True}))[0])
+    share = PlanShare([a, b, c, c])  # b plans otherwise (more iterations): never shared
+    assert share.take(b) == (None, False)
+    assert share.take(a) == (None, True)  # the first of three: plan and send it back
+    share.keep(a, "plan of a")
+    assert share.take(c) == ("plan of a", False)
+    assert share.take(c) == ("plan of a", False)
+    assert share.left == {} and share.plans == {}  # nothing held once the last one went
+
+
+def test_a_plan_failing_to_come_back_is_made_again_by_the_next_mission():
+    from pipeline.runner import PlanShare
+    from pipeline.tasks import mission_specs
+
+    a = mission_specs(_tiny("a"))[0]
+    share = PlanShare([a, a, a])
+    assert share.take(a) == (None, True)  # its mission fails: no keep()
+    assert share.take(a) == (None, True)
+    share.keep(a, "plan")
+    assert share.take(a) == ("plan", False)
+
+
+def test_studies_that_plan_alike_plan_once_and_store_what_each_alone_stores(tmp_path):
+    """The second study (another flight) flies the first one's plans: its files are those of
+    the study run alone (the oracle), its provenance says it planned nothing, and its missions
+    keep the planning time their plans took."""
+    from pipeline.runner import run_studies
+
+    first, second = _tiny("first"), _tiny("second", flight={"paper_literal": True})
+    together = run_studies([(first, tmp_path / "first"), (second, tmp_path / "second")],
+                           executor="serial")
+    alone = run_study(second, tmp_path / "alone", executor="serial")
+    assert together[1].content_sha256 == alone.content_sha256
+    assert together[0].content_sha256 == run_study(first, tmp_path / "first-alone",
+                                                   executor="serial").content_sha256
+    shared, made = _provenance(tmp_path / "second"), _provenance(tmp_path / "first")
+    assert all(shared[r][0] == 0.0 and shared[r][1] == made[r][1] > 0.0 for r in range(3))
+    assert all(p > 0.0 for p, _ in _provenance(tmp_path / "alone").values())
