@@ -89,6 +89,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/validate_zdt.py
 	$(PY) benchmarks/bench_study.py
 	$(PY) benchmarks/bench_report.py
+	$(PY) benchmarks/bench_family.py
 
 verify: $(STAMP)
 	$(PY) -m pipeline verify $(STUDY)
