@@ -248,11 +248,17 @@ def _descendants(root: int) -> set[int]:
 LOOPBACK = ("0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000")
 
 
-def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(serial_study,
-                                                                      tmp_path):
-    _, content = serial_study
+def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(tmp_path):
+    # 60 tiny missions: after the workers' first two (about 1.5 s, loading the kernels) the
+    # rest take about 2.5 s, time enough for the interrupt to land in the middle (with the six
+    # of tiny.toml they took 0.2 s, and a slow scan of /proc let them all finish)
+    runs = 60
+    config = tmp_path / "tiny60.toml"
+    config.write_text(TINY.read_text().replace("runs = 6", f"runs = {runs}"))
+    content = run_study(load_config(config), tmp_path / "serial", executor="serial"
+                        ).content_sha256
     out = tmp_path / "interrupted"
-    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "run", str(TINY), "--out",
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "run", str(config), "--out",
                              str(out)], cwd=ROOT, env=ENV, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen: list[str] = []
@@ -260,22 +266,22 @@ def test_interrupted_ray_run_resumes_to_the_same_hash_on_loopback_only(serial_st
     first = out / "tables/missions/scenario=s1/algorithm=momvo"
     scanned = 0.0
     while time.time() < deadline:
+        if first.exists() and any(first.glob("*.parquet")):
+            break
         if time.time() - scanned > 1.0:  # scanning /proc is slow on a loaded machine
             seen += _listeners(_descendants(proc.pid))
             scanned = time.time()
-        if first.exists() and any(first.glob("*.parquet")):
-            break
         time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    proc.communicate(timeout=60)
     assert seen, "no Ray listener was found while the study ran"
     bad = [s for s in seen if s.split(":")[1] not in LOOPBACK]
     assert not bad, f"non-loopback listeners: {bad}"
-    os.killpg(proc.pid, signal.SIGINT)
-    proc.communicate(timeout=60)
     assert proc.returncode != 0
     assert not json.loads((out / "manifest.json").read_text())["complete"]
     done = len(list((out / "tables/missions").rglob("*.parquet")))
-    assert 1 <= done < 6, f"{done} missions were complete at the interrupt"
-    r = cli("run", TINY, "--out", out)
+    assert 1 <= done < runs, f"{done} missions were complete at the interrupt"
+    r = cli("run", config, "--out", out)
     assert r.returncode == 0, r.stderr
     assert json.loads((out / "manifest.json").read_text())["content_sha256"] == content
 
