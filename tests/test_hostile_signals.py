@@ -12,9 +12,10 @@ import time
 from pathlib import Path
 
 import pytest
-from hostile import ENV, ROOT, TINY, cli, config, content, one_line
+from hostile import ENV, ROOT, TINY, cli, config, content, one_line, tiny, write_config
 
 import pipeline.runner as runner
+from pipeline.config import load_config
 from pipeline.runner import run_study
 from pipeline.signals import Interrupted
 from pipeline.verify import verify
@@ -26,8 +27,22 @@ def clean(tmp_path_factory):
     return run_study(config(runs=6), out, executor="serial").content_sha256
 
 
-def _start(out: Path, *extra) -> subprocess.Popen:
-    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "run", str(TINY), "--out",
+# A Ray study long enough to be stopped in the middle: after the workers' first two missions
+# (loading the kernels) the other four of tiny.toml land within about 0.2 s, less than a scan
+# of /proc can take on a loaded machine; 60 runs take about 2.5 s more.
+LONG_RUNS = 60
+
+
+@pytest.fixture(scope="module")
+def long_study(tmp_path_factory) -> tuple[Path, str]:
+    """A 60-run tiny.toml and its serial content hash."""
+    where = tmp_path_factory.mktemp("signals-long")
+    path = write_config(where / "tiny60.toml", tiny(runs=LONG_RUNS))
+    return path, run_study(load_config(path), where / "serial", executor="serial").content_sha256
+
+
+def _start(out: Path, *extra, study: Path = TINY) -> subprocess.Popen:
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "run", str(study), "--out",
                              str(out), *extra], cwd=ROOT, env=ENV, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = out / "tables/missions/scenario=s1/algorithm=momvo"
@@ -78,10 +93,11 @@ def test_an_interrupt_inside_a_kernel_stops_the_study(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL])
-def test_a_stopped_ray_driver_leaves_no_ray_process(clean, tmp_path, signum):
+def test_a_stopped_ray_driver_leaves_no_ray_process(long_study, tmp_path, signum):
     """It was: a killed Ray driver left Ray agents listening on loopback."""
+    study, clean = long_study
     out = tmp_path / f"ray{signum}"
-    proc = _start(out, "--workers", "2")
+    proc = _start(out, "--workers", "2", study=study)
     seen = _descendants(proc.pid)
     assert len(seen) >= 3, "no Ray processes were found"
     os.kill(proc.pid, signum)  # the driver only, as a scheduler or the OOM killer would
@@ -93,7 +109,7 @@ def test_a_stopped_ray_driver_leaves_no_ray_process(clean, tmp_path, signum):
         time.sleep(0.2)
     left = [p for p in seen if Path(f"/proc/{p}").exists()]
     assert not left, f"still running: {left}"
-    r = cli("run", TINY, "--out", out, "--executor", "serial")
+    r = cli("run", study, "--out", out, "--executor", "serial")
     assert r.returncode == 0 and content(out) == clean and verify(out) == []
 
 
