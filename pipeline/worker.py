@@ -82,7 +82,9 @@ def execute(order: Order, run: Callable[..., dict] = run_mission) -> Landed:
     if source != order.source:
         raise OtherCode(f"its worker runs other code (source {source[:12]}) than the driver "
                         f"({order.source[:12]}); install the same tree on every node")
-    plan = order.plan if order.plan is not None or not order.share else plan_for(order.spec)
+    plan = order.plan
+    if plan is None and order.share:  # planned here, so that it can go back to the driver
+        plan = plan_for(order.spec)
     tables = run(order.spec) if plan is None else run(order.spec, plan)
     computed = time.time()
     digests = {name: store.table_digest(t) for name, t in tables.items()}

@@ -13,6 +13,7 @@ from pathlib import Path
 import duckdb
 import pyarrow.parquet as pq
 import pytest
+from hostile import config as tiny_config
 
 from pipeline import store
 from pipeline.catalog import connect, query
@@ -376,9 +377,8 @@ def test_a_cache_of_other_kernel_sources_is_emptied(tmp_path, monkeypatch):
 
 
 def _tiny(name: str, **change):
-    data = {"name": name, "seed": 7, "scenarios": ["s1"], "algorithms": ["momvo"], "runs": 3,
-            "pop_size": 10, "iterations": 8, "variant": "reference", **change}
-    return config_from_dict(data, f"{name}.toml")
+    """tests/data/tiny.toml with three runs, named ``name``, with ``change`` applied."""
+    return tiny_config(f"{name}.toml", name=name, **change)
 
 
 def _provenance(root: Path) -> dict[int, tuple[float, float]]:
