@@ -62,7 +62,7 @@ def bench_guard(repeat: int) -> None:
 
 
 def bench_archive(store: Path) -> None:
-    from pipeline import archive
+    from pipeline import bundle as archive
     from pipeline.verify import verify
 
     with tempfile.TemporaryDirectory() as tmp:

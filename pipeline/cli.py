@@ -185,7 +185,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _sql(args: argparse.Namespace) -> int:
     from pipeline import sqlguard
-    from pipeline.archive import study_folder
+    from pipeline.bundle import study_folder
     from pipeline.catalog import connect, format_table
     from pipeline.signals import RECEIVED
 
@@ -210,7 +210,7 @@ def _verify(args: argparse.Namespace) -> int:
 
     path = Path(args.dir)
     if path.is_file():
-        from pipeline.archive import verify_archive
+        from pipeline.bundle import verify_archive
 
         problems, root, sha = verify_archive(path)
         what = f"archive sha256 {sha}; members, "
@@ -242,7 +242,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _archive(args: argparse.Namespace) -> int:
-    from pipeline.archive import pack
+    from pipeline.bundle import pack
 
     packed = pack(Path(args.dir), Path(args.out) if args.out else None)
     print(f"archive: {packed.path} ({packed.members} members, {packed.bytes / 1e6:.1f} MB, "
@@ -262,7 +262,7 @@ def _schema(args: argparse.Namespace) -> int:
         views = {name: [(c.name, str(c.type), f"{c.doc} [{c.unit}]" if c.unit else c.doc)
                         for c in cols] for name, cols in schema.dictionary().items()}
     else:
-        from pipeline.archive import study_folder
+        from pipeline.bundle import study_folder
 
         root = study_folder(args.dir)
         if not (root / "study.duckdb").exists():
@@ -322,7 +322,7 @@ def _report(args: argparse.Namespace) -> int:
     roots = []
     for root in paths:
         if root.is_file():  # an archive: the report goes beside it, in a working copy
-            from pipeline.archive import SUFFIX, working_copy
+            from pipeline.bundle import SUFFIX, working_copy
 
             out = Path(args.out) if args.out else root.with_name(root.name.removesuffix(SUFFIX))
             root = working_copy(root, out)

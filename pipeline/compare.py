@@ -2,7 +2,7 @@
 stores, without re-running the references (docs/plugins.md section 4).
 
 This module reads and writes; analysis.compare computes. Each argument is a study folder or an
-archive (pipeline.archive). The stores must be complete and must have run the same protocol:
+archive (pipeline.bundle). The stores must be complete and must have run the same protocol:
 the same scenarios with identical resolved definitions, budget (N, T), runs, seed, variant and
 flight settings; anything else is refused in one line that names every difference. Their
 ``missions`` rows are pooled; MINE's algorithms that no reference ran are the new ones. An
@@ -26,7 +26,7 @@ from analysis import compare as cmp_mod
 from analysis import paper
 from analysis.html.compare import compare_html
 from analysis.markdown.compare import Source, compare_md
-from pipeline import archive, store
+from pipeline import atomic, bundle, store
 from pipeline.catalog import connect
 from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
@@ -58,8 +58,8 @@ def open_store(arg: str) -> Store:
     path = Path(arg)
     if not path.exists():
         raise ConfigError(f"{arg}: no such study folder or archive")
-    sha = archive.file_sha256(path) if path.is_file() else None
-    root = archive.study_folder(path)
+    sha = bundle.file_sha256(path) if path.is_file() else None
+    root = bundle.study_folder(path)
     manifest = store.read_manifest(root)
     if manifest is None or "config" not in manifest:
         raise ConfigError(f"{arg}: not a study (no readable manifest.json)")
@@ -165,9 +165,7 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
     source = {a: mine.label for a in new} | {a: s.label for a, s in taken.items()}
 
     out = Path(out) if out else _default_out(mine_arg)
-    tmp = out.with_name(f".{out.name}.tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    tmp = atomic.new_sibling(out)
     try:
         result = cmp_mod.compute(missions, new, list(taken), source, tmp / "figures")
         sources = [_source(mine, "new", new, notes)] + [
@@ -183,8 +181,7 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
         (tmp / "compare.md").write_text(compare_md(result, sources, protocol), encoding="utf-8")
         (tmp / "compare.html").write_text(compare_html(result, sources, protocol),
                                           encoding="utf-8")
-        shutil.rmtree(out, ignore_errors=True)
-        tmp.rename(out)
+        atomic.swap_folder(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return Compared(out / "compare.md", tuple(new), result.reference)
@@ -201,5 +198,5 @@ def _default_out(mine_arg: str) -> Path:
     """MINE/compare for a folder, beside an archive for an archive (its cache is read-only)."""
     path = Path(mine_arg)
     if path.is_file():
-        return path.with_name(path.name.removesuffix(archive.SUFFIX) + "-compare")
+        return path.with_name(path.name.removesuffix(bundle.SUFFIX) + "-compare")
     return path / "compare"

@@ -4,18 +4,18 @@ DIR/index.html, its claims matrix linked into each study's report.html.
 Every subfolder of DIR that holds a study (a manifest and a catalog) is one study of the
 family; analysis.family summarises each from its catalog and puts them side by side, and
 analysis.markdown.family and analysis.html.family render the index. Reads only the stores;
-writes only DIR/README.md and DIR/index.html (each to a temporary file, then renamed).
+writes only DIR/README.md and DIR/index.html (each whole or not at all, pipeline.atomic).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from analysis.family import FamilyIndex, family_index, summarize
 from analysis.html import family_html
 from analysis.markdown.family import family_md
 from pipeline import store
+from pipeline.atomic import write_text_atomic
 from pipeline.catalog import CATALOG, connect
 from planner.world import ConfigError
 
@@ -47,11 +47,6 @@ def build_index(root: Path) -> tuple[Path, FamilyIndex]:
             con.close()
     ix = family_index(summaries)
     out = root / INDEX
-    tmp = out.with_name(f".{INDEX}.tmp.{os.getpid()}")
-    tmp.write_text(family_md(ix), encoding="utf-8")
-    tmp.replace(out)
-    page = root / INDEX_HTML  # the claims matrix linked into each study's report.html
-    tmp = page.with_name(f".{INDEX_HTML}.tmp.{os.getpid()}")
-    tmp.write_text(family_html(ix), encoding="utf-8")
-    tmp.replace(page)
+    write_text_atomic(out, family_md(ix))
+    write_text_atomic(root / INDEX_HTML, family_html(ix))  # the claims matrix of report.html
     return out, ix

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -38,7 +37,7 @@ from analysis.queries import run_sql
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, mission_analyses
 from analysis.stopwatch import Stopwatch
-from pipeline import store
+from pipeline import atomic, store
 from pipeline.catalog import connect
 from pipeline.derived import derive
 from pipeline.lock import locked
@@ -154,9 +153,7 @@ def build_reports(roots: list[Path], gif_frames: int = 0):
 def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
            painter: Painter) -> Built:
     final = root / REPORT
-    tmp = store.tmp_path(root / f".{REPORT}")  # .report.tmp.<pid>
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    tmp = atomic.new_sibling(final)  # .report.tmp.<pid>
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
@@ -188,6 +185,5 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
         report_html(inv, res, clean, (execution.execution_lines(ran[0]), ran[1]) if ran else None),
         encoding="utf-8")
     watch.lap("html")
-    shutil.rmtree(final, ignore_errors=True)
-    tmp.rename(final)
+    atomic.swap_folder(tmp, final)
     return Built(final / "report.md", status_line(inv), watch)

@@ -9,7 +9,6 @@ intervals, and per budget the Friedman / Iman-Davenport and Holm-adjusted pairwi
 
 from __future__ import annotations
 
-import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -20,6 +19,7 @@ from analysis.markdown.sweep import sweep_md
 from analysis.sweep import mission_values
 from analysis.sweep_figures import sweep_figures
 from pipeline import store
+from pipeline.atomic import write_text_atomic
 from pipeline.catalog import connect
 from pipeline.config import StudyConfig, load_config
 from pipeline.runner import RaySession, run_study
@@ -103,9 +103,7 @@ def run_sweep(out: Path, bases: dict[str, StudyConfig], budgets: list[tuple[int,
         values.setdefault(reading, {})[evals] = study_values(out / cfg.name, cfg)
     figures = sweep_figures(values, out / "figures")
     path = out / INDEX
-    tmp = path.with_name(f".{INDEX}.tmp.{os.getpid()}")
     studies = {r: [c.name for (rr, _), c in configs.items() if rr == r] for r in bases}
-    tmp.write_text(sweep_md(values, figures, studies), encoding="utf-8")
-    tmp.replace(path)
+    write_text_atomic(path, sweep_md(values, figures, studies))
     return path
 

@@ -15,7 +15,7 @@ import pytest
 from scipy import stats
 
 from analysis.compare import CRITERIA, Criterion, compare_criterion
-from pipeline import archive
+from pipeline import bundle as archive
 from pipeline.cli import main
 from pipeline.compare import compare_stores
 from pipeline.config import check_plugins, config_from_dict

@@ -1,5 +1,6 @@
-"""Study archives: one file holding a finished store, readable wherever a study folder is
-(docs/plugins.md section 5).
+"""Study bundles: one zip file holding a finished store, readable wherever a study folder is
+(``python -m pipeline archive``, docs/plugins.md section 5).  Not the Pareto archives of
+``planner.optimizers.archive``: the command keeps its name, the module says what it makes.
 
 ``pack(DIR)`` writes ``DIR.zip``: an uncompressed zip (the Parquet pages are compressed
 already) of ``manifest.json`` and every run-table file the manifest lists, preceded by
@@ -28,7 +29,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline import store
+from pipeline import atomic, store
 from pipeline.catalog import CATALOG, build_catalog
 from planner.optimizers.plugins import one_line
 from planner.world import ConfigError
@@ -104,18 +105,12 @@ def pack(root: Path, out: Path | None = None) -> Packed:
     out = Path(out) if out is not None else root.with_name(root.name + SUFFIX)
     if out.resolve().is_relative_to(root.resolve()):
         raise ConfigError(f"{out}: the archive cannot be written inside the study it packs")
-    tmp = out.with_name(f".{out.name}{store.TMP_MARK}{os.getpid()}")
-    try:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as z:
-            z.writestr(_member(INDEX), json.dumps(index, indent=2, sort_keys=True) + "\n")
-            for name in members:
-                with open(root / name, "rb") as src, z.open(_member(name), "w") as dst:
-                    shutil.copyfileobj(src, dst, _CHUNK)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with store.atomic(out) as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_STORED,
+                                                 allowZip64=True) as z:
+        z.writestr(_member(INDEX), json.dumps(index, indent=2, sort_keys=True) + "\n")
+        for name in members:
+            with open(root / name, "rb") as src, z.open(_member(name), "w") as dst:
+                shutil.copyfileobj(src, dst, _CHUNK)
     return Packed(out, file_sha256(out), content, len(members), out.stat().st_size)
 
 
@@ -198,8 +193,7 @@ def extract(path: Path) -> Path:
         raise ConfigError(f"{problems[0]} ({len(problems)} problem(s); "
                           f"`python -m pipeline verify {path}`)")
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{key}{store.TMP_MARK}{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
+    tmp = atomic.new_sibling(final)
     try:
         with zipfile.ZipFile(path) as z:
             for name in index["members"]:
