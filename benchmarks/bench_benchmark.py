@@ -37,7 +37,8 @@ import numpy as np
 
 from pipeline.catalog import query
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.ray_session import LOCAL_RAY_ENV
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 12 * 60.0

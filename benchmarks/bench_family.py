@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pipeline.runner import LOCAL_RAY_ENV
+from pipeline.ray_session import LOCAL_RAY_ENV
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 150.0

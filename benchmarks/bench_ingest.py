@@ -40,7 +40,8 @@ sys.path.insert(0, str(ROOT))
 
 from pipeline import fanout, store, worker  # noqa: E402
 from pipeline.config import config_from_dict  # noqa: E402
-from pipeline.runner import _Study, study_inputs, write_manifest  # noqa: E402
+from pipeline.landing import Study as _Study  # noqa: E402
+from pipeline.manifest import study_inputs, write_manifest  # noqa: E402
 from pipeline.tasks import MissionSpec, mission_specs, run_mission  # noqa: E402
 
 

@@ -19,7 +19,8 @@ import time
 from pathlib import Path
 
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.ray_session import LOCAL_RAY_ENV
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 

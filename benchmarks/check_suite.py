@@ -28,7 +28,8 @@ from pathlib import Path
 from pipeline import suite_files
 from pipeline.catalog import query
 from pipeline.config import config_from_dict
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.ray_session import LOCAL_RAY_ENV
+from pipeline.runner import run_study
 from planner.suite import SUITES, generate_pool, select
 from planner.world import World, scenario_files
 

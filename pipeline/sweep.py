@@ -22,7 +22,8 @@ from pipeline import store
 from pipeline.atomic import write_text_atomic
 from pipeline.catalog import connect
 from pipeline.config import StudyConfig, load_config
-from pipeline.runner import RaySession, run_study
+from pipeline.ray_session import RaySession
+from pipeline.runner import run_study
 from planner.problem import SpeedEnvelope
 from planner.reference_front import first_step_front
 from planner.world import ConfigError, scenario_from_resolved

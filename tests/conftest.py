@@ -10,7 +10,7 @@ import os
 from hypothesis import settings
 
 from pipeline import warm
-from pipeline.runner import LOCAL_RAY_ENV
+from pipeline.ray_session import LOCAL_RAY_ENV
 
 for _key, _value in {**LOCAL_RAY_ENV, "PYTHONHASHSEED": "0"}.items():
     os.environ.setdefault(_key, _value)

@@ -392,7 +392,7 @@ def _provenance(root: Path) -> dict[int, tuple[float, float]]:
 
 
 def test_plan_share_hands_a_plan_to_each_later_mission_with_its_key():
-    from pipeline.runner import PlanShare
+    from pipeline.landing import PlanShare
     from pipeline.tasks import mission_specs
 
     a, b, c = (mission_specs(_tiny("a"))[0], mission_specs(_tiny("b", iterations=9))[0],
@@ -407,7 +407,7 @@ def test_plan_share_hands_a_plan_to_each_later_mission_with_its_key():
 
 
 def test_a_plan_failing_to_come_back_is_made_again_by_the_next_mission():
-    from pipeline.runner import PlanShare
+    from pipeline.landing import PlanShare
     from pipeline.tasks import mission_specs
 
     a = mission_specs(_tiny("a"))[0]

@@ -1,0 +1,135 @@
+"""The Ray connection a run uses: a local instance or an existing cluster, its address checked
+before anything waits on it, its start bounded in time, and its errors as one line
+(docs/pipeline.md section 2).
+
+``LOCAL_RAY_ENV`` is the environment a local instance runs in (the Makefile exports the same);
+``RaySession`` is one connection that several studies of one run share.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+
+from configmodel import first_line
+from pipeline import rayproc, worker
+from pipeline.signals import Interrupted, Interruptible, hard_deadline
+from planner.world import ConfigError
+
+LOCAL_RAY_ENV = {
+    "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",  # node IP 127.0.0.1: loopback-only listeners
+    "RAY_AUTH_MODE": "disabled",  # explicit; a shared cluster sets 'token' itself
+    "RAY_USAGE_STATS_ENABLED": "0",
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+}
+RAY_CONNECT_TIMEOUT_S = 10.0  # TCP connect to --ray-address
+RAY_INIT_TIMEOUT_S = {"remote": 60.0, "local": 180.0}  # ray.init, then the study gives up
+
+
+def error_line(e: BaseException) -> str:
+    """An exception as one line with its type (``TimeoutError: ...``)."""
+    return f"{type(e).__name__}: {first_line(e)}" if str(e).strip() else type(e).__name__
+
+
+def task_error(e: BaseException) -> str:
+    """A failed mission's error as one line: its own error inside Ray's wrapper (or as the
+    serial executor caught it); a worker of other code says just that."""
+    cause = getattr(e, "cause", None) or e
+    return first_line(cause) if isinstance(cause, worker.OtherCode) else error_line(cause)
+
+
+def _host_port(address: str) -> tuple[str, str, str]:
+    """``[ray://]HOST:PORT`` as (host, ":" or "", port)."""
+    return address.removeprefix("ray://").rpartition(":")
+
+
+def check_ray_address(address: str) -> None:
+    """Refuse an address nothing listens on within RAY_CONNECT_TIMEOUT_S (ray.init itself
+    would wait minutes, and then through C code that no signal reaches)."""
+    if address in ("auto", "local"):
+        return
+    host, sep, port = _host_port(address)
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigError(f"--ray-address: expected HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)),
+                                 timeout=RAY_CONNECT_TIMEOUT_S).close()
+    except OSError as e:
+        reason = e.strerror or str(e) or type(e).__name__
+        raise ConfigError(f"--ray-address {address}: not reachable within "
+                          f"{RAY_CONNECT_TIMEOUT_S:g} s ({reason})") from None
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
+
+
+def _ray_init(address: str | None, workers: int):
+    if address and _host_port(address)[0] in LOOPBACK:
+        # Ray replaces a loopback address by the machine's own IP unless this is set before it
+        # is imported, and a cluster started on 127.0.0.1 listens on loopback only: ray.init
+        # would wait for a GCS at an address nothing serves.
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+    import ray
+
+    where = "remote" if address else "local"
+    limit = RAY_INIT_TIMEOUT_S[where]
+    what = f"connecting to Ray at {address}" if address else "starting a local Ray instance"
+    message = (f"--ray-address {address}: no Ray cluster answered within {limit:g} s"
+               if address else f"the local Ray instance did not start within {limit:g} s")
+    try:
+        with hard_deadline(limit, what, message):
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address="local", num_cpus=workers, include_dashboard=False,
+                         log_to_driver=False, object_store_memory=512 * 2**20)
+    except SystemExit as e:  # ray.init's own SIGTERM handler exits
+        raise Interrupted(signal.SIGTERM) from e
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
+        raise ConfigError(f"ray: {what} failed ({error_line(e)})") from None
+    return ray
+
+
+class RaySession:
+    """One Ray connection that several studies share: a local instance of ``workers`` CPUs, or
+    the cluster at ``address``.  It starts when the first study with missions to run asks
+    for it (:meth:`ray`) and ends at :meth:`close`; a local instance's processes never outlive
+    this driver (pipeline.rayproc).  Sharing it spares each further study Ray's start and stop
+    and its workers' loading of the kernels (the reading family, the sweep)."""
+
+    def __init__(self, workers: int = 2, address: str | None = None) -> None:
+        self.workers, self.address = workers, address
+        self.procs: list = []  # the local instance's processes, for the study's lock record
+        self._ray = None
+        self._guardian = None
+
+    def ray(self, sig: Interruptible):
+        """The ``ray`` module, initialised; ``sig``'s handlers put back in place."""
+        if self._ray is None:
+            if self.address is None:
+                for k, v in LOCAL_RAY_ENV.items():
+                    os.environ.setdefault(k, v)
+            self._ray = _ray_init(self.address, self.workers)
+            if self.address is None:
+                self.procs = rayproc.descendants(os.getpid())
+                self._guardian = rayproc.Guardian(self.procs)
+        sig.install()  # ray.init put its own SIGTERM handler in place of ours
+        return self._ray
+
+    def close(self) -> None:
+        if self._ray is not None:
+            self._ray.shutdown()
+            self._ray = None
+        if self._guardian is not None:
+            self._guardian.close()
+            self._guardian = None
+        self.procs = []
+
+    def __enter__(self) -> RaySession:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        with Interruptible() as sig, sig.closing():  # a second Ctrl-C waits for the stop
+            self.close()
