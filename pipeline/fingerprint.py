@@ -23,11 +23,13 @@ be checked, and its manifest rebuilt, from the files alone.
 from __future__ import annotations
 
 import ast
+import copy
 import functools
 import hashlib
 import json
 import sys
 from collections import Counter
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -35,8 +37,11 @@ from typing import Any
 from configmodel import build, values
 
 PROJECT = Path(__file__).resolve().parent.parent
-PACKAGES = ("configmodel", "dynamics", "pipeline", "planner")  # the project's own packages
+# The project's own packages (pyproject.toml's packages.find): the modules the fingerprint
+# follows and hashes, and where pipeline.warm looks for numba kernels.
+PACKAGES = ("analysis", "configmodel", "dynamics", "pipeline", "planner")
 ENTRY = "pipeline.tasks"  # run_mission: everything it imports computes a mission
+REGISTRY_MODULE = "planner.optimizers"  # the optimizer registry: imports every algorithm
 CONTENT_PACKAGES = ("numpy", "numba", "llvmlite", "pyarrow")
 MissionKey = tuple[str, str, int]
 
@@ -52,6 +57,13 @@ def digest(obj: Any) -> str:
 
 # ----------------------------------------------------------------------------------------- code
 
+@dataclass(frozen=True)
+class _Module:
+    path: str  # relative to PROJECT
+    tree: ast.Module  # without docstrings
+    imports: frozenset[str]  # the project modules it imports, with their parent packages
+
+
 def _module_file(name: str) -> Path | None:
     parts = name.split(".")
     if parts[0] not in PACKAGES:
@@ -63,6 +75,15 @@ def _module_file(name: str) -> Path | None:
     return None
 
 
+def _absolute(node: ast.ImportFrom, package: str) -> str:
+    """The module a ``from ... import`` names, relative imports resolved against ``package``
+    (the importing module's package)."""
+    if not node.level:
+        return node.module or ""
+    parts = package.split(".")[:len(package.split(".")) - node.level + 1]
+    return ".".join(parts + ([node.module] if node.module else []))
+
+
 def _imported(tree: ast.Module, module: str, is_package: bool) -> set[str]:
     """Every module name ``tree`` imports (function-level imports included), with each parent
     package, since importing ``a.b.c`` runs ``a`` and ``a.b`` too."""
@@ -72,11 +93,7 @@ def _imported(tree: ast.Module, module: str, is_package: bool) -> set[str]:
         if isinstance(node, ast.Import):
             names.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = package.split(".")[:len(package.split(".")) - node.level + 1]
-                base = ".".join(parts + ([node.module] if node.module else []))
-            else:
-                base = node.module or ""
+            base = _absolute(node, package)
             names.add(base)
             names.update(f"{base}.{alias.name}" for alias in node.names)  # maybe submodules
     return {".".join(n.split(".")[:i]) for n in names for i in range(1, n.count(".") + 2)}
@@ -92,25 +109,151 @@ def _without_docstrings(tree: ast.Module) -> ast.Module:
     return tree
 
 
+def _tree_hash(tree: ast.Module) -> str:
+    dump = ast.dump(tree, annotate_fields=False, include_attributes=False)
+    return hashlib.sha256(dump.encode()).hexdigest()
+
+
 @functools.cache
-def source_files() -> dict[str, str]:
-    """Relative path -> hash of every project module a mission's computation imports."""
-    seen: dict[str, Path] = {}
+def _modules() -> dict[str, _Module]:
+    """Every project module in the import closure of ENTRY, by name."""
+    found: dict[str, _Module] = {}
     frontier = [ENTRY]
     while frontier:
         name = frontier.pop()
         path = _module_file(name)
-        if path is None or name in seen:
+        if path is None or name in found:
             continue
-        seen[name] = path
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        frontier.extend(_imported(tree, name, path.name == "__init__.py") - set(seen))
+        tree = _without_docstrings(ast.parse(path.read_text(encoding="utf-8"),
+                                             filename=str(path)))
+        imports = {m for m in _imported(tree, name, path.name == "__init__.py")
+                   if m != name and _module_file(m) is not None}
+        found[name] = _Module(path.relative_to(PROJECT).as_posix(), tree, frozenset(imports))
+        frontier.extend(imports - set(found))
+    return found
+
+
+def _closure(start: str, cut: frozenset[str] = frozenset()) -> set[str]:
+    """``start`` and every project module it imports, transitively, leaving out the registry's
+    imports of the modules in ``cut``."""
+    graph, seen, frontier = _modules(), set(), [start]
+    while frontier:
+        name = frontier.pop()
+        if name in seen or name not in graph:
+            continue
+        seen.add(name)
+        frontier.extend(graph[name].imports - (cut if name == REGISTRY_MODULE else set()))
+    return seen
+
+
+@functools.cache
+def source_files() -> dict[str, str]:
+    """Relative path -> hash of every project module a mission's computation imports."""
+    return dict(sorted((m.path, _tree_hash(m.tree)) for m in _modules().values()))
+
+
+def _declares_only(tree: ast.Module) -> bool:
+    """Importing the module binds its own names and does nothing else: its top level holds
+    only imports, definitions and assignments to plain names (no call of its own, no
+    assignment into another module), so it cannot change what another algorithm computes."""
+    def plain(t: ast.expr) -> bool:
+        return isinstance(t, ast.Name) or (isinstance(t, ast.Tuple) and all(map(plain, t.elts)))
+
+    declarations = (ast.Import, ast.ImportFrom, ast.FunctionDef, ast.AsyncFunctionDef,
+                    ast.ClassDef, ast.Pass)
+    return all(isinstance(node, declarations)
+               or (isinstance(node, ast.Assign) and all(map(plain, node.targets)))
+               or (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name))
+               for node in tree.body)
+
+
+def _algorithm_modules() -> dict[str, str]:
+    """Built-in algorithm name -> its own module: the one module the registry imports from its
+    own package that declares the registry's entry (holds it as one of its names), so that no
+    other module can stand in for it.  An entry no such module declares has none."""
+    import importlib
+
+    from planner.optimizers import REGISTRY
+
+    graph = _modules()
+    if REGISTRY_MODULE not in graph:
+        return {}
+    candidates = sorted(m for m in graph[REGISTRY_MODULE].imports
+                        if m.rpartition(".")[0] == REGISTRY_MODULE)
     out = {}
-    for path in seen.values():
-        tree = _without_docstrings(ast.parse(path.read_text(encoding="utf-8")))
-        dump = ast.dump(tree, annotate_fields=False, include_attributes=False)
-        out[path.relative_to(PROJECT).as_posix()] = hashlib.sha256(dump.encode()).hexdigest()
-    return dict(sorted(out.items()))
+    for name, entry in REGISTRY.items():
+        declared = [m for m in candidates
+                    if any(v is entry for v in vars(importlib.import_module(m)).values())]
+        if len(declared) == 1:
+            out[name] = declared[0]
+    return out
+
+
+class _Drop(ast.NodeTransformer):
+    """Take every mention of ``names`` out of the registry's lists, calls and imports."""
+
+    def __init__(self, names: set[str]):
+        self.names = names
+
+    def mentions(self, node: ast.AST | None) -> bool:
+        return node is not None and any(isinstance(n, ast.Name) and n.id in self.names
+                                        for n in ast.walk(node))
+
+    def generic_visit(self, node: ast.AST) -> ast.AST | None:
+        super().generic_visit(node)
+        if isinstance(node, ast.Tuple | ast.List | ast.Set):
+            node.elts = [e for e in node.elts if not self.mentions(e)]
+        elif isinstance(node, ast.Call):
+            node.args = [a for a in node.args if not self.mentions(a)]
+            node.keywords = [k for k in node.keywords if not self.mentions(k.value)]
+        elif isinstance(node, ast.Dict):
+            pairs = [(k, v) for k, v in zip(node.keys, node.values, strict=True)
+                     if not (self.mentions(k) or self.mentions(v))]
+            node.keys, node.values = [k for k, _ in pairs], [v for _, v in pairs]
+        elif isinstance(node, ast.Import | ast.ImportFrom) and not node.names:
+            return None
+        return node
+
+
+def _registry_for(others: frozenset[str]) -> ast.Module | None:
+    """The registry's syntax tree as the missions of one algorithm see it: the modules of the
+    ``others`` taken out of its imports, and every element of a list, call or dict that names
+    one of them taken out (its line in the registry).  None when a mention is left that this
+    cannot take out: then the registry counts whole."""
+    tree = copy.deepcopy(_modules()[REGISTRY_MODULE].tree)
+    bound: set[str] = set()  # the local names the others' modules (or their names) are bound to
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = _absolute(node, REGISTRY_MODULE)
+            out = [a for a in node.names if base in others or f"{base}.{a.name}" in others]
+        elif isinstance(node, ast.Import):
+            out = [a for a in node.names if a.name in others and a.asname]
+        else:
+            continue
+        bound.update(a.asname or a.name for a in out)
+        node.names = [a for a in node.names if a not in out]
+    tree = _Drop(bound).visit(tree)
+    return None if _Drop(bound).mentions(tree) else tree
+
+
+@functools.cache
+def _scope(algorithm: str) -> tuple[frozenset[str], str] | None:
+    """What the missions of built-in ``algorithm`` compute with (module docstring, "code"):
+    the paths of the modules they hash besides the registry, and the registry's hash as they
+    see it; None when they hash every module (a plugin, or a tree the rule cannot split)."""
+    own = _algorithm_modules()
+    if algorithm not in own:
+        return None
+    cut = frozenset(own.values())
+    names = _closure(ENTRY, cut) | _closure(own[algorithm], cut)
+    graph = _modules()
+    if not all(_declares_only(graph[m].tree) for m in set(graph) - names):
+        return None  # a module only other algorithms use does more than declare when imported
+    registry = _registry_for(cut - {own[algorithm]})
+    if registry is None:
+        return None
+    paths = frozenset(graph[m].path for m in names if m != REGISTRY_MODULE)
+    return paths, _tree_hash(registry)
 
 
 def _version(pkg: str) -> str:
@@ -136,6 +279,20 @@ def code_summary(record: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in record.items() if k != "files"}
 
 
+def mission_code(record: dict[str, Any], algorithm: str) -> dict[str, Any]:
+    """The code part of the inputs of a mission of ``algorithm`` (a store id): the code record
+    of this tree (:func:`code`) without the per-file hashes, its source hash taken over the
+    modules that algorithm's missions compute with (module docstring, "code")."""
+    summary = code_summary(record)
+    scope = _scope(algorithm)
+    if scope is None:
+        return summary
+    paths, registry = scope
+    files = {p: record["files"].get(p) for p in paths}
+    files[_modules()[REGISTRY_MODULE].path] = registry
+    return {**summary, "source": digest(dict(sorted(files.items())))}
+
+
 # ------------------------------------------------------------------------------------- missions
 
 def protocol(cfg, algorithm: str) -> dict[str, Any]:
@@ -159,7 +316,7 @@ def protocol(cfg, algorithm: str) -> dict[str, Any]:
 def mission_inputs(key: MissionKey, protocol_: dict, scenario: dict, code_: dict) -> dict:
     s, a, r = key
     return {"mission": {"scenario": s, "algorithm": a, "run": r}, "protocol": protocol_,
-            "scenario": scenario, "code": code_summary(code_)}
+            "scenario": scenario, "code": mission_code(code_, a)}
 
 
 def fingerprint(inputs: dict) -> str:

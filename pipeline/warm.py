@@ -17,6 +17,7 @@ edited kernels inside the cached kernels that call them.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
@@ -35,7 +36,6 @@ from pipeline.tasks import MissionSpec, run_mission
 STAMP = "quadmvo-warm.json"
 PROJECT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = PROJECT / "configs" / "smoke.toml"
-KERNEL_PACKAGES = ("planner", "dynamics", "analysis")  # where the numba kernels live
 CACHE_SUFFIXES = (".nbi", ".nbc")  # numba's index and data files
 
 
@@ -56,15 +56,28 @@ def _what(cfg: StudyConfig) -> str:
     return json.dumps([sorted(cfg.algorithms), cfg.variant, cfg.flight], sort_keys=True)
 
 
+def _compiles_kernels(text: bytes) -> bool:
+    """The module names ``njit`` (numba's, or a wrapper such as ``maybe_njit``) in its code,
+    not only in a string or a comment."""
+    for node in ast.walk(ast.parse(text)):
+        name = (node.id if isinstance(node, ast.Name) else node.attr
+                if isinstance(node, ast.Attribute) else node.asname or node.name
+                if isinstance(node, ast.alias) else "")
+        if "njit" in name:
+            return True
+    return False
+
+
 def kernel_sources() -> str:
-    """SHA-256 of every project module that compiles numba kernels, byte for byte: numba
-    keys a cached function by its own file's stamp and line numbers only, so even an edit
-    to a comment of one kernel file can leave stale code in the cached functions of another
-    that call it."""
+    """SHA-256 of every project module (any of ``fingerprint.PACKAGES``) that compiles numba
+    kernels, byte for byte: numba keys a cached function by its own file's stamp and line
+    numbers only, so even an edit to a comment of one kernel file can leave stale code in
+    the cached functions of another that call it."""
     h = hashlib.sha256()
-    for path in sorted(p for pkg in KERNEL_PACKAGES for p in (PROJECT / pkg).rglob("*.py")):
+    paths = (p for pkg in fingerprint.PACKAGES for p in (PROJECT / pkg).rglob("*.py"))
+    for path in sorted(paths):
         text = path.read_bytes()
-        if b"njit" in text:
+        if b"njit" in text and _compiles_kernels(text):
             h.update(path.relative_to(PROJECT).as_posix().encode() + b"\0" + text)
     return h.hexdigest()
 
