@@ -9,11 +9,39 @@ A mission's *inputs* are everything its four run tables depend on:
   algorithm changes no other mission's inputs;
 * ``scenario``: the resolved scenario (start, goal, obstacles, world), so editing a scenario
   file changes the inputs of that scenario's missions only;
-* ``code``: the source that computes a mission (the import closure of ``pipeline.tasks`` inside
-  this project, each module hashed as its syntax tree without docstrings, so comments,
-  formatting and docstrings do not count), the Python version, the versions of the packages
-  whose arithmetic reaches the tables (numpy, numba, llvmlite, pyarrow) and whether the kernels
-  are compiled (``QUADMVO_NO_JIT``).
+* ``code``: the source that computes a mission, the Python version, the versions of the
+  packages whose arithmetic reaches the tables (numpy, numba, llvmlite, pyarrow) and whether the
+  kernels are compiled (``QUADMVO_NO_JIT``).  The source is the project's modules (``PACKAGES``)
+  in the import closure of ``pipeline.tasks`` (``analysis.metrics`` included: the convergence
+  table's indicators), each hashed as its syntax tree without docstrings, so comments,
+  formatting and docstrings do not count.
+
+The code part is scoped per algorithm.  The registry (``planner.optimizers``) imports every
+algorithm, so every mission imports every algorithm's module, yet a mission of a built-in
+algorithm hashes only
+
+1. the *common* modules: the closure of ``pipeline.tasks`` with the registry's imports of the
+   algorithms' own modules left out;
+2. its algorithm's own module (the one module of ``planner/optimizers/`` the registry imports
+   that declares the algorithm's registry entry) and every module that one imports: a module
+   two algorithms import (``archive/grid.py``) counts for both, one the common modules import
+   counts for all;
+3. the registry as its missions see it: its syntax tree with the other algorithms' modules
+   taken out of its imports and their elements taken out of its lists (their registry lines).
+
+So adding an optimizer, or editing one, changes the fingerprints of that optimizer's missions
+only.  This is sound (a mission's content is a function of what it hashes) because what a
+mission imports without hashing cannot reach its content: the modules it leaves out are
+reached only through other algorithms' modules, and each of them only declares names when
+imported (its top level is imports, definitions and assignments to plain names; checked, else
+every mission hashes every module); the module it hashes as its own is the one that
+declares the very entry the registry runs for it (checked by identity, so no other module can
+stand in unhashed); and the registry's entries do not interact: a mission
+reads its own entry only, and its seeds are keyed by names, not by an entry's place in the
+registry.  A plugin's missions, and an algorithm the rule cannot split out, hash the whole
+closure (a plugin's own source hash is in its parameters).  The manifest's code record keeps
+every file's hash (to name what changed) and the whole closure's ``source`` (a worker running
+another tree is refused by it).
 
 The fingerprint is the SHA-256 of the inputs as canonical JSON.  Every run-table file carries
 both (Parquet key-value metadata, which ``pipeline.store.table_digest`` ignores), so a store can
