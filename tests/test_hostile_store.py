@@ -43,8 +43,10 @@ def test_every_file_carries_its_mission_fingerprint_and_content_ignores_it(study
         assert store.table_digest(table.replace_schema_metadata(None)) == digest
     inputs = json.loads(stamp.inputs)
     assert set(inputs) == {"mission", "protocol", "scenario", "code"}
-    assert inputs["code"]["source"] == manifest["code"]["source"]
+    assert inputs["code"] == fingerprint.mission_code(manifest["code"], "momvo")
+    assert inputs["code"]["source"] != manifest["code"]["source"]  # momvo's part of the code
     assert "planner/mission.py" in manifest["code"]["files"]
+    assert "analysis/metrics.py" in manifest["code"]["files"]  # the convergence table's
     assert "pipeline/runner.py" not in manifest["code"]["files"]  # not a mission's computation
 
 
