@@ -315,10 +315,16 @@ def mission_code(record: dict[str, Any], algorithm: str) -> dict[str, Any]:
     scope = _scope(algorithm)
     if scope is None:
         return summary
-    paths, registry = scope
-    files = {p: record["files"].get(p) for p in paths}
-    files[_modules()[REGISTRY_MODULE].path] = registry
-    return {**summary, "source": digest(dict(sorted(files.items())))}
+    key = (record["source"], algorithm)  # a study asks once for each of its missions
+    if key not in _MISSION_SOURCES:
+        paths, registry = scope
+        files = {p: record["files"].get(p) for p in paths}
+        files[_modules()[REGISTRY_MODULE].path] = registry
+        _MISSION_SOURCES[key] = digest(dict(sorted(files.items())))
+    return {**summary, "source": _MISSION_SOURCES[key]}
+
+
+_MISSION_SOURCES: dict[tuple[str, str], str] = {}  # (the record's source, algorithm) -> source
 
 
 # ------------------------------------------------------------------------------------- missions

@@ -26,6 +26,7 @@ def _forget() -> None:
     for cached in (fingerprint._modules, fingerprint.source_files, fingerprint.code,
                    fingerprint._scope):
         cached.cache_clear()
+    fingerprint._MISSION_SOURCES.clear()
 
 
 def _sources() -> dict[str, str]:
