@@ -13,7 +13,7 @@ from pathlib import Path
 
 from hostile import ENV, ROOT, content, one_line, snapshot, tiny, write_config
 
-from pipeline import fingerprint
+from pipeline import fingerprint, warm
 
 
 def _cache_dir(folder: Path) -> str:
@@ -22,14 +22,20 @@ def _cache_dir(folder: Path) -> str:
     return f"{os.path.basename(folder)}_{hashlib.sha1(folder.encode()).hexdigest()}"
 
 
-def _seed(cache: Path, tree: Path) -> None:
+def _seed(cache: Path, tree: Path, monkeypatch) -> None:
     """Give the copy the kernels this tree's cache holds, so that it loads them instead of
     compiling them all (minutes): numba keys its cache by the source folder's path and checks
-    each file's own time stamp and size, which the copy keeps.  Without a cache to seed
-    from, the copy compiles (slower, same results)."""
+    each file's own time stamp and size, which the copy keeps (an edited file's kernels are
+    compiled again); the stamp says which kernel sources the cache is for, else the copy's
+    run would empty it (pipeline.warm.fresh_cache).  Without a cache to seed from, the copy
+    compiles (slower, same results)."""
     ours = os.environ.get("NUMBA_CACHE_DIR")
     if not ours or not Path(ours).is_dir():
         return
+    with monkeypatch.context() as m:
+        m.setattr(warm, "PROJECT", tree)
+        cache.mkdir(exist_ok=True)
+        (cache / warm.STAMP).write_text(json.dumps({"kernels": warm.kernel_sources()}))
     for pkg in fingerprint.PACKAGES:
         for folder in [ROOT / pkg, *(p for p in (ROOT / pkg).rglob("*") if p.is_dir())]:
             found = Path(ours) / _cache_dir(folder)
@@ -38,7 +44,7 @@ def _seed(cache: Path, tree: Path) -> None:
                                 dirs_exist_ok=True)
 
 
-def test_an_edit_of_the_metrics_refuses_the_rerun_and_redo_recomputes(tmp_path):
+def test_an_edit_of_the_metrics_refuses_the_rerun_and_redo_recomputes(tmp_path, monkeypatch):
     tree, cache, out = tmp_path / "tree", tmp_path / "numba-cache", tmp_path / "study"
     for folder in (*fingerprint.PACKAGES, "scenarios"):  # copy2: the files keep their times
         shutil.copytree(ROOT / folder, tree / folder,
@@ -51,7 +57,7 @@ def test_an_edit_of_the_metrics_refuses_the_rerun_and_redo_recomputes(tmp_path):
                                str(out), "--executor", "serial", *extra], cwd=tree, env=env,
                               capture_output=True, text=True)
 
-    _seed(cache, tree)
+    _seed(cache, tree, monkeypatch)
     first = run()
     assert first.returncode == 0, first.stderr
     clean, stamps = content(out), json.loads((out / "manifest.json").read_text())["fingerprints"]
@@ -71,7 +77,7 @@ def test_an_edit_of_the_metrics_refuses_the_rerun_and_redo_recomputes(tmp_path):
     assert "--redo" in line
     assert snapshot(out) == before  # nothing touched
 
-    _seed(cache, tree)  # the refusal emptied the copy's cache (its kernel sources changed)
+    _seed(cache, tree, monkeypatch)  # the refusal emptied the copy's cache (other kernel sources)
     redone = run("--redo")
     assert redone.returncode == 0, redone.stderr
     assert "2 run, 0 skipped" in redone.stdout + redone.stderr, redone.stderr
