@@ -60,9 +60,14 @@ def _compiles_kernels(text: bytes) -> bool:
     """The module names ``njit`` (numba's, or a wrapper such as ``maybe_njit``) in its code,
     not only in a string or a comment."""
     for node in ast.walk(ast.parse(text)):
-        name = (node.id if isinstance(node, ast.Name) else node.attr
-                if isinstance(node, ast.Attribute) else node.asname or node.name
-                if isinstance(node, ast.alias) else "")
+        if isinstance(node, ast.Name):
+            name = node.id
+        elif isinstance(node, ast.Attribute):
+            name = node.attr
+        elif isinstance(node, ast.alias):
+            name = node.asname or node.name
+        else:
+            continue
         if "njit" in name:
             return True
     return False
