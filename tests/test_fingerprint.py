@@ -7,6 +7,7 @@ edit reaches exactly the missions whose algorithms import the edited module.
 """
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -164,7 +165,9 @@ def test_adding_an_optimizer_keeps_every_other_missions_fingerprint(tmp_path):
              "r = f.code()\n"
              "assert f.PROJECT.resolve() == __import__('pathlib').Path.cwd().resolve()\n"
              "print(json.dumps({a: f.mission_code(r, a)['source'] for a in REGISTRY}))\n")
-    r = subprocess.run([sys.executable, "-c", probe], cwd=copy, capture_output=True, text=True)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}  # not ours
+    r = subprocess.run([sys.executable, "-c", probe], cwd=copy, capture_output=True, text=True,
+                       env=env)
     assert r.returncode == 0, r.stderr
     after = json.loads(r.stdout)
     before = _sources()
