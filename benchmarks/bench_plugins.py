@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from examples.plugins.mu_lambda import optimize  # noqa: E402
 from planner.optimizers import minimize  # noqa: E402
-from planner.problem import WaypointProblem  # noqa: E402
+from planner.problem import first_step_problem  # noqa: E402
 from planner.world import find_scenario  # noqa: E402
 
 
@@ -40,9 +40,7 @@ def _median(fn, repeat: int) -> float:
 
 
 def bench_guard(repeat: int) -> None:
-    sc = find_scenario("s5")
-    problem = WaypointProblem(sc, sc.start_km, np.array(sc.world.initial_heading),
-                              float(sc.waypoint_x()[1]), 0.0)  # as benchmarks/vs_pymoo.py
+    problem = first_step_problem(find_scenario("s5"))
 
     def objectives(U):  # the penalised objectives, what a plugin without the flag sees
         return problem(U)[0]

@@ -23,18 +23,12 @@ import numpy as np
 
 from pipeline.warm import fresh_cache
 from planner.optimizers import REGISTRY, VARIANTS, minimize
-from planner.problem import WaypointProblem
+from planner.problem import first_step_problem
 from planner.world import find_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SOLVE_TARGET_MS = 2.0
 MISSION_TARGET_MS = 40.0
-
-
-def first_step_problem(sid: str = "s5") -> WaypointProblem:
-    sc = find_scenario(sid)
-    x = sc.waypoint_x()
-    return WaypointProblem(sc, sc.start_km, sc.initial_heading(), float(x[1]), 0.0)
 
 
 def zero_cost(U: np.ndarray) -> np.ndarray:
@@ -62,7 +56,7 @@ def ms(seconds: list[float]) -> float:
 
 
 def bench_solves(repeats: int) -> None:
-    pb = first_step_problem()
+    pb = first_step_problem(find_scenario("s5"))
     pb(np.full((2, 2), 0.5))  # compile the kernel outside the timing
     print(f"waypoint solve, scenario s5 step 1, 50 x 100, median of {repeats}; CPU and wall "
           f"ms; load average {os.getloadavg()[0]:.1f} (target <= {SOLVE_TARGET_MS:.0f} ms CPU)")

@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/first_step_feasibility.py [--scenarios s5] [--runs 10]
         [--variants reference clean] [--seed 20260101]
 
-Each run is the first planning step of a mission (planner.reference_front.first_step_problem)
+Each run is the first planning step of a mission (planner.problem.first_step_problem)
 at 50 x 100 with that mission's own generator (pipeline.seeds, study seed ``--seed``), so the
 counts are the ones a study's ``steps.front_feasible`` at step 1 would give.  Beside each count,
 how many runs evaluated at least one feasible point: constraint domination (the clean variants,
@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.seeds import mission_entropy, step_rng
 from planner.optimizers import REGISTRY, minimize
-from planner.reference_front import first_step_problem
+from planner.problem import first_step_problem
 from planner.world import find_scenario
 
 

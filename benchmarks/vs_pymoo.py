@@ -27,7 +27,7 @@ import numpy as np
 
 from analysis.metrics import igd_plus, normalized_hypervolume, preprocess_front, reference_front
 from planner.optimizers import minimize
-from planner.problem import WaypointProblem
+from planner.problem import first_step_problem
 from planner.world import find_scenario
 from planner.zdt import zdt1, zdt_front
 
@@ -71,12 +71,6 @@ def run_ours(fun, lower, upper, ss: np.random.SeedSequence, variant: str
     res = minimize("nsga2", fun, lower, upper, pop_size=POP, iterations=ITERATIONS, rng=rng,
                    variant=variant)
     return res.F, res.n_evals, time.perf_counter() - t0
-
-
-def waypoint_problem() -> WaypointProblem:
-    sc = find_scenario("s5")
-    x = sc.waypoint_x()
-    return WaypointProblem(sc, sc.start_km, np.array(sc.world.initial_heading), float(x[1]), 0.0)
 
 
 SOLVERS = ("pymoo NSGA2", "ours clean", "ours reference")
@@ -127,7 +121,7 @@ def main() -> None:
     Z = zdt_front("zdt1", 1000)
     for d in (2, 30):
         compare("ZDT1", zdt1, d, np.zeros(d), np.ones(d), Z, args.seeds)
-    pb = waypoint_problem()
+    pb = first_step_problem(find_scenario("s5"))
     pb(np.full((2, 2), 0.5))  # compile the problem's kernel outside the timings
     compare("Waypoint problem, scenario s5 step 1, penalised objectives", pb, 2, pb.lower,
             pb.upper, None, args.seeds)

@@ -28,7 +28,7 @@ import numpy as np
 
 from planner.collision import closest_approach, polyline_clearance
 from planner.optimizers import minimize
-from planner.problem import KM_PER_M, Evaluation, SpeedEnvelope, WaypointProblem
+from planner.problem import KM_PER_M, Evaluation, SpeedEnvelope, WaypointProblem, step_problem
 from planner.topsis import topsis
 from planner.world import Scenario
 
@@ -190,10 +190,8 @@ class _StepContext:
 
     def solve(self, hold: float, iterations: int) -> _Attempt:
         sc, w = self.scenario, self.scenario.world
-        problem = WaypointProblem(sc, self.point, self.heading,
-                                  float(sc.waypoint_x()[self.index + 1]), self.t_arrive + hold,
-                                  check_goal_leg=self.index == w.n_waypoints - 3,
-                                  envelope=self.envelope)
+        problem = step_problem(sc, self.index, self.point, self.heading, self.t_arrive + hold,
+                               self.envelope)
         attempt = next(self.counter)
         rng = self.step_rng(self.index + 1, attempt)
         trace: list[Snapshot] = []

@@ -191,3 +191,28 @@ class WaypointProblem:
             raise FloatingPointError(f"{bad} of {len(phi)} candidates have a NaN or infinite "
                                      f"objective or constraint at t = {self.t_s:.6g} s")
         return phi, violation
+
+
+def step_problem(scenario: Scenario, index: int, current_km: np.ndarray, heading: np.ndarray,
+                 t_s: float, envelope: SpeedEnvelope | None = None) -> WaypointProblem:
+    """Step ``index + 1`` of a mission (0-based ``index``): from ``w_i`` at ``t_s`` to the next
+    waypoint's x, every world setting read from ``scenario.world``.
+
+    The last free step (``index == n_waypoints - 3``) also constrains the forced leg to the
+    goal, so the planned polyline is checked end to end (planner.mission).
+    """
+    x = scenario.waypoint_x()
+    return WaypointProblem(scenario, current_km, heading, float(x[index + 1]), t_s,
+                           check_goal_leg=index == scenario.world.n_waypoints - 3,
+                           envelope=envelope)
+
+
+def first_step_problem(scenario: Scenario,
+                       envelope: SpeedEnvelope | None = None) -> WaypointProblem:
+    """Step 1 of every mission of ``scenario``: from the start at t = 0 with the world's
+    initial heading (a vector, or ``"goal"``: start -> goal) to x_2; the same problem a
+    mission's first solve builds (tests/test_first_step_builder.py).  ``envelope``: the
+    vehicle's speed along a leg (pipeline.tasks.envelope_for); None flies every leg at the
+    world's cruise speed."""
+    return step_problem(scenario, 0, np.array(scenario.start_km), scenario.initial_heading(),
+                        0.0, envelope)

@@ -13,19 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from planner.optimizers.archive import nondominated_mask
-from planner.problem import SpeedEnvelope, WaypointProblem
+from planner.problem import SpeedEnvelope, first_step_problem
 from planner.world import Scenario
 
 RESOLUTION = 401  # grid points per axis: 25-45 m in y and 15 m in z for the paper's boxes
-
-
-def first_step_problem(scenario: Scenario,
-                       envelope: SpeedEnvelope | None = None) -> WaypointProblem:
-    """Step 1 of every mission of ``scenario``: from the start at t = 0 to x_2."""
-    x = scenario.waypoint_x()
-    return WaypointProblem(scenario, np.array(scenario.start_km), scenario.initial_heading(),
-                           float(x[1]), 0.0, check_goal_leg=scenario.world.n_waypoints == 3,
-                           envelope=envelope)
 
 
 def first_step_front(scenario: Scenario, envelope: SpeedEnvelope | None = None,
