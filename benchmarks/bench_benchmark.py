@@ -37,7 +37,7 @@ import numpy as np
 
 from pipeline.catalog import query
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 12 * 60.0
@@ -184,8 +184,6 @@ def main() -> None:
                     "results/benchmark, or results/benchmark-subset-K")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     args = ap.parse_args()
-    for k, v in LOCAL_RAY_ENV.items():
-        os.environ.setdefault(k, v)
     cfg = load_config(ROOT / "configs" / "benchmark.toml")
     stream = open(os.devnull, "w") if args.quiet else sys.stderr
     if args.full:

@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pipeline.runner import LOCAL_RAY_ENV
+from pipeline.environment import child_env
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 150.0
@@ -47,8 +47,7 @@ def timed(cmd: list[str], cwd: Path, env: dict) -> float:
 
 def main() -> None:
     names = family()
-    env = {**os.environ, **LOCAL_RAY_ENV, "PYTHONHASHSEED": "0", "MKL_NUM_THREADS": "1",
-           "PYTHONPATH": str(ROOT)}
+    env = child_env({"PYTHONPATH": str(ROOT)})
     env.setdefault("NUMBA_CACHE_DIR", str(ROOT / "build" / "numba-cache"))
     py = sys.executable
     load0 = os.getloadavg()[0]

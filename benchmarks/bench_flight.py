@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.environment import child_env
 from pipeline.warm import fresh_cache
 
 REPO = Path(__file__).resolve().parents[1]
@@ -174,7 +175,7 @@ print(json.dumps({"jit": dynamics.JIT_ENABLED, "import_s": t1 - t0, "walls": wal
 def _child(opts: dict, repeat: int, env: dict[str, str]) -> dict:
     out = subprocess.run(
         [sys.executable, "-c", _CHILD, json.dumps([GOLDEN_KM, opts, repeat])],
-        cwd=REPO, env={**os.environ, **env}, check=True, capture_output=True, text=True,
+        cwd=REPO, env=child_env(env), check=True, capture_output=True, text=True,
     )  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
 

@@ -40,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 
 from pipeline import fanout, store, worker  # noqa: E402
 from pipeline.config import config_from_dict  # noqa: E402
+from pipeline.environment import child_env  # noqa: E402
 from pipeline.runner import _Study, study_inputs, write_manifest  # noqa: E402
 from pipeline.tasks import MissionSpec, mission_specs, run_mission  # noqa: E402
 
@@ -152,7 +153,7 @@ def main() -> int:
     if args.one:
         print(json.dumps(one(args.one[0], int(args.one[1]), folder)))
         return 0
-    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "OMP_NUM_THREADS": "1"}
+    env = child_env()
     print("| mode | missions | end to end missions/s | driver CPU ms/mission | driver can absorb "
           "missions/s | fingerprints+manifest s | driver peak RSS MB | failed |")
     print("|---|---|---|---|---|---|---|---|")

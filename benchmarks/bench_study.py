@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -29,8 +29,6 @@ def main() -> None:
     ap.add_argument("--paper", action="store_true", help="the paper config instead of smoke")
     ap.add_argument("--serial", action="store_true", help="also time the serial executor")
     args = ap.parse_args()
-    for k, v in LOCAL_RAY_ENV.items():
-        os.environ.setdefault(k, v)
     cfg = load_config(ROOT / "configs" / ("paper.toml" if args.paper else "smoke.toml"))
     n = len(cfg.scenarios) * len(cfg.algorithms) * cfg.runs
     runs = [("ray", 1), ("ray", 2)] + ([("serial", 1)] if args.serial else [])

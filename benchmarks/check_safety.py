@@ -26,7 +26,7 @@ from pathlib import Path
 
 from pipeline.catalog import query
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -91,8 +91,6 @@ def main() -> None:
     ap.add_argument("--skip-clean", action="store_true")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    for k, v in LOCAL_RAY_ENV.items():
-        os.environ.setdefault(k, v)
     smoke = load_config(ROOT / "configs" / "smoke.toml")
     smoke = replace(smoke, scenarios=("s1", "s2", "s3", "s4", "s5"), runs=10)
     studies = []

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import sys
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ from pathlib import Path
 from pipeline import suite_files
 from pipeline.catalog import query
 from pipeline.config import config_from_dict
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.runner import run_study
 from planner.suite import SUITES, generate_pool, select
 from planner.world import World, scenario_files
 
@@ -79,8 +78,6 @@ def main() -> None:
                     "record of the others is kept")
     ap.add_argument("--no-write", action="store_true", help="print only; leave the suite as is")
     args = ap.parse_args()
-    for k, v in LOCAL_RAY_ENV.items():
-        os.environ.setdefault(k, v)
     spec = SUITES[args.suite]
     folder = suite_files.suite_dir(spec.name)
     files = {k: p for k, p in scenario_files().items() if p.parent == folder}

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from pipeline.catalog import query
 from pipeline.config import load_config
-from pipeline.runner import LOCAL_RAY_ENV, run_study
+from pipeline.runner import run_study
 
 ROOT = Path(__file__).resolve().parent.parent
 READINGS = {"sum (paper)": "sum", "min-max": "minmax"}
@@ -53,8 +53,6 @@ def main() -> None:
     ap.add_argument("--out", help="keep the stores here (default: a temporary folder)")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    for k, v in LOCAL_RAY_ENV.items():
-        os.environ.setdefault(k, v)
     base = load_config(ROOT / "configs" / "paper.toml")
     with tempfile.TemporaryDirectory(prefix="sweep-penalty-") as tmp:
         root = Path(args.out or tmp)

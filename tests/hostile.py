@@ -4,7 +4,6 @@ command line in a subprocess, and the one-line check every refusal must pass."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import tomllib
@@ -12,11 +11,11 @@ from pathlib import Path
 
 from pipeline import store
 from pipeline.config import config_from_dict
+from pipeline.environment import child_env
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "tests" / "data" / "tiny.toml"
-ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled",
-       "RAY_USAGE_STATS_ENABLED": "0", "OMP_NUM_THREADS": "1"}
+ENV = child_env()  # the environment of every subprocess of the tests
 
 
 def tiny(**change) -> dict:

@@ -6,7 +6,6 @@ report, sql, verify, resume, the same hash serial and on Ray."""
 from __future__ import annotations
 
 import json
-import os
 import re
 import subprocess
 import sys
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hostile import ENV
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
@@ -30,8 +30,6 @@ from pipeline.verify import verify
 
 ROOT = Path(__file__).resolve().parent.parent
 SUITE_TINY = ROOT / "tests" / "data" / "suite_tiny.toml"
-ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled",
-       "RAY_USAGE_STATS_ENABLED": "0", "OMP_NUM_THREADS": "1"}
 ALGS = ["mssa", "momvo", "nsga2", "random"]  # the paper's order, then the baseline
 
 

@@ -5,7 +5,6 @@ the literal ablation config."""
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -15,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hostile import ENV
 from PIL import Image
 
 from analysis import paper
@@ -37,7 +37,6 @@ CONFIG = ROOT / "tests" / "data" / "report_tiny.toml"
 CFG = load_config(CONFIG)
 N_SCEN, N_ALG, N_RUNS = len(CFG.scenarios), len(CFG.algorithms), CFG.runs
 FRAMES = 4  # the GIF is checked, not watched
-ENV = {**os.environ, "OMP_NUM_THREADS": "1"}
 
 
 @pytest.fixture(scope="module")
