@@ -15,8 +15,9 @@ How each figure is measured:
   compiled), where nothing can be timed from outside; so the missions are planned a second
   time through the algorithms' Python steps, which call the same kernels, and every kernel
   they call is wrapped by a timer (:data:`PHASES` maps each to a phase; a phase's time is
-  exclusive of the phases it calls).  A kernel that does two phases in one call is split in
-  proportion to its parts replayed on the recorded inputs (:data:`SPLITS`).  Bookkeeping is
+  exclusive of the phases it calls).  Only the library's own functions are timed, never a copy:
+  a kernel that does two phases in one call (MOMVO's move deletes from the archive first, MSSA's
+  iteration merges, deletes and moves) is its own phase, "archive + move".  Bookkeeping is
   the compiled solves' time outside their compiled calls (the driver's Python: parameters,
   checks, start, output); the time inside them (the draws included) is split among
   evaluation, archive and selection + move in the proportions of the Python pass (where each
@@ -53,8 +54,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PHASES = {
     ("planner.optimizers.driver", "Evaluator.__call__"): "evaluation",
     ("planner.optimizers.momvo", "_archive"): "archive",
-    ("planner.optimizers.momvo", "_move"): "split",
-    ("planner.optimizers.mssa", "_iteration"): "split",
+    ("planner.optimizers.momvo", "_move"): "archive + move",
+    ("planner.optimizers.mssa", "_iteration"): "archive + move",
     ("planner.optimizers.mogwo", "_hunt"): "selection + move",
     ("planner.optimizers.mogwo", "update_archive"): "archive",
     ("planner.optimizers.mopso", "_move"): "selection + move",
@@ -65,69 +66,19 @@ PHASES = {
     ("planner.optimizers.nsga2", "_next_population"): "archive",
     ("planner.optimizers.random_search", "merge"): "archive",
 }
-OPT_PHASES = ("evaluation", "archive", "selection + move", "bookkeeping")
+OPT_PHASES = ("evaluation", "archive", "selection + move", "archive + move", "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
-
-
-def _split_momvo(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, WEP, TDR,
-                 lower, upper, canonical, minus_at_half):
-    """momvo._move's parts on its recorded inputs: the deletions (archive), then the leader,
-    the white holes and the moves."""
-    from planner.optimizers import momvo
-    from planner.optimizers.archive import dominance, niche
-
-    t0 = time.perf_counter()
-    extra = FA.shape[0] - capacity
-    if extra > 0:
-        n = extra if refresh else FA.shape[0]
-        alive = (niche.delete_by_spins(FA, extra, u[:n], divisor, True, by_f1) if refresh else
-                 niche.delete_by_keys(FA, extra, np.log(u[:n]), divisor, by_f1))
-        XA, FA, CA, u = XA[alive], FA[alive], CA[alive], u[n:]
-        by_f1 = dominance.suborder(by_f1, alive)
-    t1 = time.perf_counter()
-    momvo._move(U, S, weights, NI, XA, FA, CA, by_f1, u, FA.shape[0], refresh, divisor, WEP,
-                TDR, lower, upper, canonical, minus_at_half)
-    t2 = time.perf_counter()
-    return {"archive": t1 - t0, "selection + move": t2 - t1}
-
-
-def _split_mssa(XA, FA, CA, order, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
-                refresh, canonical, n_lead):
-    """mssa._iteration's parts on its recorded inputs: the archive (merge and deletion), then
-    the food and the chain move."""
-    from planner.optimizers.archive import dominance, niche
-    from planner.optimizers.mssa import move_chain
-
-    t0 = time.perf_counter()
-    XA, FA, CA, order = dominance.merge(XA, FA, CA, X, F, C, dup_mode,
-                                        dominance.KEEP_EVERY_COPY, order)
-    N, D = X.shape
-    if FA.shape[0] > capacity:
-        alive = niche.delete_by_spins(FA, FA.shape[0] - capacity, u[:N], divisor, refresh, order)
-        XA, FA, order = XA[alive], FA[alive], dominance.suborder(order, alive)
-    t1 = time.perf_counter()
-    food = niche.leader(FA, divisor, refresh, u[N], order)
-    m = n_lead * D
-    move_chain(X, XA[food], c1, u[N + 1:N + 1 + m].reshape((n_lead, D)),
-               u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D)), lower, upper, n_lead, canonical)
-    t2 = time.perf_counter()
-    return {"archive": t1 - t0, "selection + move": t2 - t1}
-
-
-SPLITS = {("planner.optimizers.momvo", "_move"): _split_momvo,
-          ("planner.optimizers.mssa", "_iteration"): _split_mssa}
 
 
 class PhaseTimer:
     """Exclusive wall time per phase of wrapped calls (a call's time minus its wrapped
-    children's), and the arguments of the calls to be split."""
+    children's)."""
 
     def __init__(self):
         self.time = defaultdict(float)
         self.stack = [0.0]
-        self.recorded = defaultdict(list)
 
-    def wrap(self, fn, phase, key):
+    def wrap(self, fn, phase):
         timer = self
 
         def timed(*args, **kwargs):
@@ -139,22 +90,9 @@ class PhaseTimer:
                 elapsed = time.perf_counter() - t0
                 inner = timer.stack.pop()
                 timer.stack[-1] += elapsed
-                if phase == "split":
-                    timer.recorded[key].append((elapsed - inner, args))
-                else:
-                    timer.time[phase] += elapsed - inner
+                timer.time[phase] += elapsed - inner
 
         return timed
-
-    def resolve_splits(self):
-        """Split the recorded fused calls in proportion to their replayed parts."""
-        for key, calls in self.recorded.items():
-            for elapsed, args in calls:
-                parts = SPLITS[key](*args)
-                total = sum(parts.values()) or 1.0
-                for phase, t in parts.items():
-                    self.time[phase] += elapsed * t / total
-        self.recorded.clear()
 
 
 def _patch(timer: PhaseTimer) -> list:
@@ -166,9 +104,9 @@ def _patch(timer: PhaseTimer) -> list:
             cls, name = attr.split(".")
             owner = getattr(mod, cls, None)
         fn = getattr(owner, name, None) if owner is not None else None
-        if fn is None:
-            continue
-        setattr(owner, name, timer.wrap(fn, phase, (modname, attr)))
+        if fn is None:  # the library moved on: time what it calls now, not what it called
+            raise SystemExit(f"profile_mission: {modname}.{attr} is gone; update PHASES")
+        setattr(owner, name, timer.wrap(fn, phase))
         undo.append((owner, name, fn))
     return undo
 
@@ -261,7 +199,6 @@ def optimizer_phases(specs) -> dict[str, tuple[float, dict[str, float]]]:
         finally:
             mission_mod.minimize = minimize
             REGISTRY[algorithm] = original
-        timer.resolve_splits()
         kernels = OPT_PHASES[:-1]
         inside = spent["compiled"] / spent["solves"]
         total = sum(timer.time[p] for p in kernels) or 1.0
@@ -338,7 +275,7 @@ def main() -> None:
           + ", ".join(f"{k} {v:.0f}" for k, v in reference_ms.items()))
 
     print("\nplanning per algorithm, CPU ms per mission: the whole planning (median), its 19 "
-          "solves, and how the solves split")
+          "solves, and how the solves split (\"archive + move\": one kernel doing both)")
     print(f"{'algorithm':<10}{'planning':>9}{'solves':>9}"
           + "".join(f"{p:>17}" for p in OPT_PHASES))
     planning = defaultdict(list)

@@ -5,9 +5,10 @@
 For each problem (2 and 10 variables), algorithm and variant: the median of IGD+ over the seeds
 and its spread (interquartile range and min-max), measured on the native output (archive,
 repository or NSGA-II's F1) against a 1000-point sample of the analytic front
-(docs/analysis.md section 1.4).  A random search with the same number of evaluations (its
-non-dominated subset) is the floor row: an optimizer that does not beat it has not optimised.
-Seeds come from ``SeedSequence([problem, d, seed])`` so every algorithm sees the same seeds.
+(docs/analysis.md section 1.4).  The library's random search (``random``, the registry's
+baseline: N T uniform points, their non-dominated set) is the floor rows: an optimizer that does
+not beat it has not optimised.  Seeds come from ``SeedSequence([problem, d, seed])`` so every
+algorithm sees the same seeds.
 """
 
 from __future__ import annotations
@@ -19,18 +20,11 @@ import numpy as np
 
 from analysis.metrics import igd_plus
 from planner.optimizers import REGISTRY, VARIANTS, minimize
-from planner.optimizers import archive as A
 from planner.zdt import ZDT, ZDT_NAMES, zdt_front
 
 
 def seed_rng(problem: str, d: int, seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([ZDT_NAMES.index(problem), d, seed]))
-
-
-def random_search(fun, d: int, n_evals: int, rng: np.random.Generator) -> np.ndarray:
-    """Non-dominated objectives of ``n_evals`` uniform points: the floor any optimizer must beat."""
-    F = fun(rng.random((n_evals, d)))
-    return F[A.nondominated_mask(F, "first")]
 
 
 def summarise(values: list[float]) -> str:
@@ -46,7 +40,6 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=100)
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 10])
     args = ap.parse_args()
-    budget = args.pop * args.iterations
     names = list(REGISTRY)
     print(f"IGD+ on ZDT at {args.pop} x {args.iterations}, {args.seeds} seeds: "
           "median  [IQR]  (min-max); evals = median evaluations per run")
@@ -72,13 +65,6 @@ def main() -> None:
                         sizes.append(len(res.F))
                     print(f"  {name:<10}{variant:<11}{summarise(scores)}"
                           f"{int(np.median(evals)):>7}{int(np.median(sizes)):>6}")
-            scores, sizes = [], []
-            for seed in range(args.seeds):
-                F = random_search(fun, d, budget, seed_rng(problem, d, 1000 + seed))
-                scores.append(igd_plus(F, Z))
-                sizes.append(len(F))
-            print(f"  {'random':<10}{'search':<11}{summarise(scores)}{budget:>7}"
-                  f"{int(np.median(sizes)):>6}")
     print(f"\n{time.perf_counter() - t0:.1f} s")
 
 

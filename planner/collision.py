@@ -81,12 +81,6 @@ def closest_approach(p0: np.ndarray, p1: np.ndarray, t0: float | np.ndarray,
     return np.sqrt(best)
 
 
-def segment_distance(p0: np.ndarray, p1: np.ndarray, centers_km: np.ndarray) -> np.ndarray:
-    """Distance (km) from fixed centres (m, 3) to segments ``p0 -> p1``, shape (n, m)."""
-    zero = np.zeros_like(np.asarray(centers_km, dtype=np.float64))
-    return closest_approach(p0, p1, 0.0, 0.0, centers_km, zero, frozen=True)
-
-
 def paper_discriminant(p0: np.ndarray, p1: np.ndarray, centers_km: np.ndarray,
                        radius_km: np.ndarray) -> np.ndarray:
     """Eq. 9-13 as printed: ``D_j = B^2 - 4AC`` of the infinite line against sphere j, (n, m).

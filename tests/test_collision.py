@@ -5,12 +5,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
-from planner.collision import (
-    closest_approach,
-    paper_discriminant,
-    polyline_clearance,
-    segment_distance,
-)
+from planner.collision import closest_approach, paper_discriminant, polyline_clearance
+
+
+def segment_distance(p0, p1, centers_km):
+    """Distance (km) from fixed centres (m, 3) to segments ``p0 -> p1`` (n, m): the frozen
+    mode of closest_approach with the spheres at rest (a test-only helper, moved here)."""
+    zero = np.zeros_like(np.asarray(centers_km, dtype=np.float64))
+    return closest_approach(p0, p1, 0.0, 0.0, centers_km, zero, frozen=True)
 
 
 def oracle(p0, p1, t0, t1, c0, v, a, frozen=False, samples=20001):

@@ -69,7 +69,8 @@ def test_builder_is_the_missions_first_step(sid, world, envelope, monkeypatch):
 def test_goal_heading_turns_nothing_towards_the_goal():
     """Closed form: with heading "goal", a candidate on the start-goal line has turning angle
     f2 = 0 (the vector heading (1, 0, 0) turns it by the line's angle to the x axis)."""
-    base = find_scenario("s5")
+    s5 = find_scenario("s5")  # start and goal at ground level: the box reaches below them
+    base = replace(s5, world=replace(s5.world, z_range_km=(-1.0, 6.0)))
     sc = replace(base, world=replace(base.world, initial_heading="goal"))
     pb = first_step_problem(sc)
     line = sc.goal_km - sc.start_km

@@ -1,4 +1,8 @@
-"""What the optimizer quality tests share: ZDT1's true front and the random-search baseline."""
+"""What the optimizer quality tests share: ZDT1's true front and the random-search baseline.
+
+:func:`random_search_igd_plus` is the independent oracle of the library's ``random``
+(tests/test_random_search.py checks the two equal seed for seed); the quality tests compare an
+optimizer with the library's own baseline, ``minimize("random", ...)``."""
 
 import numpy as np
 
@@ -29,5 +33,7 @@ def igd_plus_against_random_search(algorithm: str, variant: str, seeds, *,
         res = minimize(algorithm, zdt1, np.zeros(2), np.ones(2), pop_size=50, iterations=100,
                        rng=np.random.default_rng(seed), variant=variant)
         ours.append(igd_plus(res.F, front))
-        rand.append(random_search_igd_plus(seed + random_seed_offset, front=front))
+        baseline = minimize("random", zdt1, np.zeros(2), np.ones(2), pop_size=50,
+                            iterations=100, rng=np.random.default_rng(seed + random_seed_offset))
+        rand.append(igd_plus(baseline.F, front))
     return ours, rand
