@@ -131,14 +131,9 @@ def _rk4(X, W, P, dt, work, trig):
 
 
 @maybe_njit(inline="always")
-def rk2_step(X, W, P, dt, work):
-    """Advance X in place by one explicit midpoint step (second order, two stages)."""
-    _rk2(X, W, P, dt, work, attitude_trig(X))
-
-
-@maybe_njit(inline="always")
 def _rk2(X, W, P, dt, work, trig):
-    """:func:`rk2_step` with the :func:`attitude_trig` of X given."""
+    """Advance X in place by one explicit midpoint step (second order, two stages); ``trig``
+    is the :func:`attitude_trig` of X."""
     k, tmp = work[0], work[4]
     n = X.shape[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
@@ -152,16 +147,10 @@ def _rk2(X, W, P, dt, work, trig):
 
 
 @maybe_njit(inline="always")
-def euler_step(X, W, P, dt, work):
+def _euler(X, W, P, dt, work, trig):
     """Advance X in place by one semi-implicit (symplectic) Euler step, first order and one
     evaluation of Eq. 25: the velocities and body rates first, then the positions and the
-    angles with the new ones."""
-    _euler(X, W, P, dt, work, attitude_trig(X))
-
-
-@maybe_njit(inline="always")
-def _euler(X, W, P, dt, work, trig):
-    """:func:`euler_step` with the :func:`attitude_trig` of X given."""
+    angles with the new ones; ``trig`` is the :func:`attitude_trig` of X."""
     k = work[0]
     u1, u2, u3, u4 = forces_from_omega(W, P)
     wr = (W[0] - W[1] + W[2] - W[3]) * P[Q_GYRO]

@@ -6,15 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from oracles.attitude import desired_attitude_literal
 
 from dynamics import Gains, QuadParams
-from dynamics.control import (
-    attitude_loop,
-    desired_attitude,
-    desired_attitude_literal,
-    thrust_vector,
-    wrap_angle,
-)
+from dynamics.control import attitude_loop, desired_attitude, thrust_vector, wrap_angle
 from dynamics.mixer import forces_from_omega, omega_from_forces
 from dynamics.model import deriv, rk4_step
 from dynamics.params import RefConfig
