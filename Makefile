@@ -17,7 +17,8 @@ export MKL_NUM_THREADS := 1
 export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
 export PYTHONHASHSEED := 0
 
-.PHONY: install browser test lint study smoke report sql bench verify clean index sweep benchmark archives
+.PHONY: install system-deps test test-fast integration test-system lint
+.PHONY: study smoke report sql bench verify clean index sweep benchmark archives
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -31,19 +32,42 @@ install: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
-# The browser test (tests/test_report_html.py) drives Debian's Chromium through Playwright's
-# Python package (a dev extra); Playwright never downloads a browser here. As root, install the
-# system package when it is missing; elsewhere the test skips and says why.
-browser:
-	@if [ ! -x /usr/bin/chromium ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-	  echo "installing Debian's chromium for the browser test (apt-get)"; \
+# System packages the suite can use, installed only when asked (CI calls this before `make
+# test`; no test target installs anything): Debian's Chromium, which the browser test
+# (tests/system/test_report_html_browser.py) drives through Playwright's Python package (a dev
+# extra; Playwright never downloads a browser here). As root it runs apt-get; elsewhere it
+# prints the command, and without Chromium the browser test skips and says why.
+system-deps:
+	@if [ -x /usr/bin/chromium ]; then \
+	  echo "system-deps: /usr/bin/chromium is installed (the browser test runs)"; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "system-deps: installing Debian's chromium package for the browser test (apt-get)"; \
 	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } \
-	    >/dev/null 2>&1 || echo "chromium could not be installed: the browser test will skip"; \
+	    >/dev/null 2>&1 || echo "system-deps: chromium could not be installed (the test skips)"; \
+	else \
+	  echo "system-deps: not root: for the browser test run 'sudo apt-get install chromium'"; \
 	fi
 
-test: $(STAMP) browser
+# The tiers (docs/testing.md): tests/ is the unit tier, tests/integration/ and tests/system/
+# the marked ones. `make test` runs them all (what CI runs); `make test-fast` the unit tier,
+# with its slowest tests and its wall and CPU time.
+UNIT := -m "not integration and not system"
+
+test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
+
+test-fast: SHELL := /bin/bash
+test-fast: $(STAMP)
+	$(VENV)/bin/ruff check .
+	TIMEFORMAT='test-fast: %R s wall, %U s user + %S s system CPU'; \
+	  time $(PY) -m pytest $(UNIT) --durations=15
+
+integration: $(STAMP)
+	$(PY) -m pytest -m integration
+
+test-system: $(STAMP)
+	$(PY) -m pytest -m system
 
 # The reading family: the paper as written, one study per contested reading, the clean
 # protocol. `make study` runs every study not yet complete, reports each, then writes the index

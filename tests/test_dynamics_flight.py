@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +11,6 @@ import pytest
 
 import dynamics
 from dynamics import Gains, RefConfig, SimConfig, fly, simulate
-
-REPO = Path(__file__).resolve().parents[1]
 
 LOG_KEYS = {
     "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "phi_rad", "theta_rad", "psi_rad",
@@ -115,44 +109,6 @@ def test_position_step_10m(axis):
     # the other axes move only through the attitude transient (a 55 deg pitch kick)
     other = [k for k in "xyz" if k != "xyz"[axis]]
     assert all(np.max(np.abs(log[k + "_m"] - wp[0, "xyz".index(k)])) < 0.6 for k in other)
-
-
-def _python_engine(tmp_path: Path, script: str) -> dict:
-    """Run ``script`` with the kernels as plain Python (QUADMVO_NO_JIT=1) in a subprocess."""
-    out = tmp_path / "py.npz"
-    code = textwrap.dedent(script).format(out=str(out))
-    env = {**os.environ, "QUADMVO_NO_JIT": "1"}
-    subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, check=True, timeout=120)
-    with np.load(out) as z:
-        return {k: z[k] for k in z.files}
-
-
-SAME_SOURCE_SCRIPT = """
-    import numpy as np, dynamics
-    assert not dynamics.JIT_ENABLED
-    wp = np.array([[0, 0, 0], [0.08, 0.03, 0.02], [0.12, -0.02, 0.03]])
-    obs = dict(center_km=[[0.05, 0.0, 0.01]], velocity_kmps=[[0.0, 0.001, 0.0]],
-               accel_kmps2=[[0.0, 0.0, 0.0]], radius_km=[0.004])
-    r = dynamics.fly(wp, obs, t_max_s=10.0, hold_s=[0.5, 0.0, 0.0])
-    np.savez({out!r}, **r.log, **{{"m_" + k: v for k, v in r.metrics.items()}})
-"""
-
-
-@pytest.mark.skipif(not dynamics.JIT_ENABLED, reason="numba not available: nothing to compare")
-def test_numba_and_pure_python_agree(tmp_path):
-    py = _python_engine(tmp_path, SAME_SOURCE_SCRIPT)
-    wp = np.array([[0, 0, 0], [0.08, 0.03, 0.02], [0.12, -0.02, 0.03]])
-    obs = dict(center_km=[[0.05, 0.0, 0.01]], velocity_kmps=[[0.0, 0.001, 0.0]],
-               accel_kmps2=[[0.0, 0.0, 0.0]], radius_km=[0.004])
-    r = fly(wp, obs, t_max_s=10.0, hold_s=[0.5, 0.0, 0.0])
-    assert r.metrics["status"] == "timeout" and r.log["t_s"][-1] == pytest.approx(10.0)
-    for k, v in r.log.items():
-        np.testing.assert_allclose(py[k], v, rtol=0, atol=1e-9, err_msg=k)
-    for k, v in r.metrics.items():
-        if isinstance(v, str):
-            assert str(py["m_" + k]) == v
-        else:
-            np.testing.assert_allclose(py["m_" + k], v, rtol=1e-9, atol=1e-12, err_msg=k)
 
 
 def test_steep_descent_is_capped_and_tracked():
@@ -429,4 +385,3 @@ def test_divergence_returns_status_and_partial_log():
     assert 0.0 < r.metrics["flight_time_s"] < 10.0
     assert len(r.log["t_s"]) >= 2 and np.all(np.isfinite(r.log["x_m"]))
     assert r.log["t_s"][-1] == pytest.approx(r.metrics["flight_time_s"])
-

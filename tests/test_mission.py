@@ -1,7 +1,5 @@
 """The mission loop: scenario 5 with MOMVO reaches the goal clear of every obstacle, bit for bit."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -86,16 +84,6 @@ def test_choose_falls_back_to_the_least_violating_member():
     assert (k, ok) == (1, False) and np.isnan(c)
     k, c, ok = choose(f, np.array([0.3, -0.1, -0.2]))
     assert ok and k in (1, 2)
-
-
-def test_mission_command_prints_a_summary():
-    r = subprocess.run([sys.executable, "-m", "pipeline", "mission", "s1", "momvo", "--run", "0"],
-                       capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 0, r.stderr
-    for needle in ("path length", "straight line 12.042 km", "planned min clearance",
-                   "infeasible steps", "planning time", "status                done",
-                   "tracking RMS", "flown min clearance", "mission time (ET)"):
-        assert needle in r.stdout
 
 
 @pytest.mark.parametrize("algorithm", list(REGISTRY))

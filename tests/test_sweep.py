@@ -7,33 +7,9 @@ from scipy import stats as sps
 
 from analysis import stats as st
 from analysis.sweep import first_step_hv
-from pipeline.config import config_from_dict
-from pipeline.sweep import run_sweep
 from planner.optimizers import minimize
 from planner.reference_front import first_step_front, first_step_problem
 from planner.world import find_scenario
-
-BASE = {"name": "paper", "seed": 5, "scenarios": ["s1", "s4"], "algorithms": ["momvo", "nsga2",
-        "mssa"], "runs": 3, "pop_size": 4, "iterations": 3}
-
-
-@pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sweep")
-    path = run_sweep(out, {"paper": config_from_dict(BASE, "paper.toml")}, [(4, 3), (8, 5)],
-                     executor="serial")
-    return out, path.read_text(encoding="utf-8")
-
-
-def test_every_budget_is_an_ordinary_store_and_the_report_has_its_parts(sweep):
-    out, text = sweep
-    for name in ("paper-4x3", "paper-8x5"):
-        assert (out / name / "manifest.json").exists() and f"[{name}]({name}/)" in text
-    assert "## 1. Where the algorithms separate" in text and "## 3. Tests per budget" in text
-    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert figures == sorted(f"paper_{q}.png" for q in ("pl_over_line", "infeasible_share",
-                                                       "success", "hv_first"))
-    assert text.count("| paper |") == 2 * 4  # a row per budget and quantity
 
 
 def test_wilcoxon_holm_is_scipy_wilcoxon_with_holm():

@@ -1,8 +1,6 @@
 """Scenarios: Table 1 verbatim, obstacle motion, and one clear error per bad input."""
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -101,13 +99,3 @@ def test_bad_file_from_disk(tmp_path):
     p.write_text("id = [")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_scenario(p)
-
-
-def test_cli_bad_input_is_one_line_and_nonzero():
-    for argv, needle in ((["mission", "s5", "momvox"], "unknown id 'momvox'"),
-                         (["mission", "s9", "momvo"], "unknown scenario 's9'")):
-        r = subprocess.run([sys.executable, "-m", "pipeline", *argv], capture_output=True,
-                           text=True, cwd=ROOT)
-        assert r.returncode == 2
-        lines = r.stderr.strip().splitlines()
-        assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr

@@ -15,7 +15,7 @@ from pipeline.config import config_from_dict
 from pipeline.family import build_index
 from pipeline.runner import run_study
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BASE = {"name": "paper", "seed": 3, "scenarios": ["s1", "s4"], "algorithms": ["momvo", "nsga2",
         "mssa"], "runs": 2, "pop_size": 10, "iterations": 6}
 

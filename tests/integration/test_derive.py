@@ -20,7 +20,7 @@ from pipeline.derived import derive
 from pipeline.runner import run_study
 from pipeline.store import complete_missions
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "tests" / "data" / "report_tiny.toml"
 ALGS = ("momvo", "nsga2")  # two are enough for pairs; the report tests run all five
 RUNS = 2
