@@ -8,31 +8,15 @@ import tomllib
 
 import numpy as np
 import pytest
-from hostile import ROOT, config, tiny
+from hostile import ROOT, tiny
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from configmodel import ConfigError
 from pipeline import budget
-from pipeline.config import config_from_dict, load_config
-from pipeline.runner import run_study
+from pipeline.config import config_from_dict
 from planner.problem import WaypointProblem
 from planner.world import find_scenario, load_scenario, scenario_from_dict
-
-
-def test_force_passes_a_stated_bound_but_never_a_domain():
-    cfg = config(pop_size=10_000, iterations=100_000)
-    size = budget.study_size(cfg, [cfg.scenario("s1")])
-    assert budget.check(size) and size.missions == 3
-    with pytest.raises(ConfigError, match="larger than its stated bound"):
-        run_study(cfg, "/nonexistent/never-created", executor="serial")
-    with pytest.raises(ConfigError, match="must be in"):
-        config(pop_size=10**7)  # --force changes nothing here: there is no such config
-    for name in ("paper", "clean", "smoke", "topsis-minmax", "heading-goal",
-                 "constraint-printed", "flight-pid"):
-        shipped = load_config(ROOT / "configs" / f"{name}.toml")
-        scenarios = [shipped.scenario(s) for s in shipped.scenarios]
-        assert budget.check(budget.study_size(shipped, scenarios)) is None, name
 
 
 def test_a_non_finite_objective_never_reaches_an_optimizer(monkeypatch):

@@ -1,7 +1,8 @@
 """Issue 10, defects 5-9, on the command line and in studies: out-of-domain and oversized studies
-are one line before any work, extreme but valid values never crash a kernel, a NaN fails its
-mission and verify reports it, usage mistakes and files that are no text are one line. The
-loaders' domains and property tests are in tests/test_hostile_inputs.py."""
+are one line before any work (--force passes a stated bound, never a domain), extreme but valid
+values never crash a kernel, a NaN fails its mission and verify reports it, usage mistakes and
+files that are no text are one line. The loaders' domains and property tests are in
+tests/test_hostile_inputs.py."""
 
 import math
 import subprocess
@@ -13,8 +14,8 @@ from hostile import MISSION, ROOT, cli, config, last_line, one_line, tiny, write
 
 import pipeline.runner as runner
 from configmodel import ConfigError
-from pipeline import store
-from pipeline.config import config_from_dict
+from pipeline import budget, store
+from pipeline.config import config_from_dict, load_config
 from pipeline.runner import run_study
 from pipeline.verify import verify
 
@@ -47,6 +48,21 @@ def test_out_of_domain_and_oversized_studies_are_one_line_before_any_work(change
     r = cli("run", cfg, "--out", tmp_path / "o", "--executor", "serial")
     one_line(r, needle)
     assert not (tmp_path / "o").exists()
+
+
+def test_force_passes_a_stated_bound_but_never_a_domain():
+    cfg = config(pop_size=10_000, iterations=100_000)
+    size = budget.study_size(cfg, [cfg.scenario("s1")])
+    assert budget.check(size) and size.missions == 3
+    with pytest.raises(ConfigError, match="larger than its stated bound"):
+        run_study(cfg, "/nonexistent/never-created", executor="serial")
+    with pytest.raises(ConfigError, match="must be in"):
+        config(pop_size=10**7)  # --force changes nothing here: there is no such config
+    for name in ("paper", "clean", "smoke", "topsis-minmax", "heading-goal",
+                 "constraint-printed", "flight-pid"):
+        shipped = load_config(ROOT / "configs" / f"{name}.toml")
+        scenarios = [shipped.scenario(s) for s in shipped.scenarios]
+        assert budget.check(budget.study_size(shipped, scenarios)) is None, name
 
 
 def test_extreme_but_valid_values_never_crash_a_kernel(tmp_path):
