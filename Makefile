@@ -49,8 +49,9 @@ system-deps:
 	fi
 
 # The tiers (docs/testing.md): tests/ is the unit tier, tests/integration/ and tests/system/
-# the marked ones. `make test` runs them all (what CI runs); `make test-fast` the unit tier,
-# with its slowest tests and its wall and CPU time.
+# the marked ones. `make test` runs them all, in one process (what CI runs); `make test-fast`
+# the unit tier on every core (pytest-xdist, one file per worker at a time), with its slowest
+# tests and its wall and CPU time.
 UNIT := -m "not integration and not system"
 
 test: $(STAMP)
@@ -61,7 +62,7 @@ test-fast: SHELL := /bin/bash
 test-fast: $(STAMP)
 	$(VENV)/bin/ruff check .
 	TIMEFORMAT='test-fast: %R s wall, %U s user + %S s system CPU'; \
-	  time $(PY) -m pytest $(UNIT) --durations=15
+	  time $(PY) -m pytest $(UNIT) -n auto --dist loadfile --durations=15
 
 integration: $(STAMP)
 	$(PY) -m pytest -m integration
