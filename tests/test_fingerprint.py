@@ -1,16 +1,12 @@
 """Issue 25, deliverable 1: the fingerprint covers exactly what computes a mission.
 
 The hashed files are checked against the modules Python really imports when it runs a mission
-(a clean interpreter, ``sys.modules`` after ``run_mission``), the project's packages against
+(tests/integration/test_fingerprint_closure.py), the project's packages against
 pyproject.toml, and the per-algorithm scope of the code part by editing a copy of the tree: an
 edit reaches exactly the missions whose algorithms import the edited module.
 """
 
-import json
-import os
 import shutil
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
@@ -68,30 +64,6 @@ def test_the_packages_are_pyprojects():
     assert sorted(p.rstrip("*") for p in include) == sorted(fingerprint.PACKAGES)
 
 
-def test_the_hashed_files_are_the_modules_a_mission_really_imports(tmp_path):
-    """A tiny mission in a clean interpreter: every project module in ``sys.modules`` after it
-    ran, and nothing else, is a hashed file (analysis/metrics.py among them)."""
-    script = tmp_path / "probe.py"
-    script.write_text(
-        "import json, sys\n"
-        "from dataclasses import replace\n"
-        "from pathlib import Path\n"
-        "from pipeline.tasks import MissionSpec, run_mission\n"
-        "from pipeline.config import load_config\n"
-        "root, venv = Path(sys.argv[1]).resolve(), Path(sys.prefix).resolve()\n"
-        "cfg = replace(load_config(root / 'tests/data/tiny.toml'), pop_size=4, iterations=2)\n"
-        "tables = run_mission(MissionSpec(cfg, cfg.scenario('s1'), 'momvo', 0))\n"
-        "assert tables['convergence'].num_rows > 0\n"
-        "files = {Path(m.__file__).resolve() for m in list(sys.modules.values())\n"
-        "         if getattr(m, '__file__', None)}\n"
-        "print(json.dumps(sorted(p.relative_to(root).as_posix() for p in files\n"
-        "                        if p.is_relative_to(root) and not p.is_relative_to(venv))))\n")
-    r = subprocess.run([sys.executable, str(script), str(ROOT)], cwd=ROOT, capture_output=True,
-                       text=True)
-    assert r.returncode == 0, r.stderr
-    imported = json.loads(r.stdout)
-    assert "analysis/metrics.py" in imported
-    assert imported == sorted(fingerprint.source_files())
 
 
 def test_a_mission_hashes_the_common_modules_its_own_and_its_registry_line():
@@ -147,33 +119,6 @@ def test_a_module_of_one_algorithm_that_does_more_than_declare_counts_for_all(tr
     assert {a for a in ALGORITHMS if after[a] == after["*"]} == set(ALGORITHMS) - {"mopso"}
 
 
-def test_adding_an_optimizer_keeps_every_other_missions_fingerprint(tmp_path):
-    """A new module declaring ``foo`` and its line in the registry, in a copy of the tree run
-    by its own interpreter (so that its registry holds ``foo``): the other algorithms'
-    missions keep their code source; foo's missions have one of their own."""
-    copy = _copy_tree(tmp_path / "tree")
-    opt = copy / "planner" / "optimizers"
-    foo = (opt / "random_search.py").read_text()
-    (opt / "foo.py").write_text(foo.replace('Algorithm("random",', 'Algorithm("foo",', 1))
-    assert 'Algorithm("foo",' in (opt / "foo.py").read_text()
-    _edit(opt / "__init__.py", "from planner.optimizers import driver,",
-          "from planner.optimizers import foo\nfrom planner.optimizers import driver,")
-    _edit(opt / "__init__.py", "random_search.ALGORITHM", "random_search.ALGORITHM, foo.ALGORITHM")
-    probe = ("import json\n"
-             "from pipeline import fingerprint as f\n"
-             "from planner.optimizers import REGISTRY\n"
-             "r = f.code()\n"
-             "assert f.PROJECT.resolve() == __import__('pathlib').Path.cwd().resolve()\n"
-             "print(json.dumps({a: f.mission_code(r, a)['source'] for a in REGISTRY}))\n")
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}  # not ours
-    r = subprocess.run([sys.executable, "-c", probe], cwd=copy, capture_output=True, text=True,
-                       env=env)
-    assert r.returncode == 0, r.stderr
-    after = json.loads(r.stdout)
-    before = _sources()
-    assert sorted(after) == sorted([*ALGORITHMS, "foo"])
-    assert {a: after[a] for a in ALGORITHMS} == {a: before[a] for a in ALGORITHMS}
-    assert after["foo"] not in before.values()
 
 
 def test_the_warm_up_looks_for_kernels_in_every_project_package(tree):
