@@ -22,8 +22,7 @@ from planner.problem import WaypointProblem
 from planner.world import find_scenario
 from planner.zdt import zdt1
 
-CAPACITY = {"momvo": "archive_size", "mssa": "archive_size", "mogwo": "archive_size",
-            "mopso": "repository_size"}
+CAPACITY = {name: a.capacity for name, a in REGISTRY.items() if a.capacity}
 EXTRA = {"momvo": [{"step_form": "range"}, {"duplicates": "drop"}, {"duplicates": "keep"}],
          "mssa": [{"step_form": "range", "duplicates": "drop"},
                   {"leader_share": 0.3, "c1_scale": 1.0}],

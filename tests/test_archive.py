@@ -12,6 +12,9 @@ from hypothesis.extra.numpy import arrays
 from oracles import archive_numpy as O
 
 from planner.optimizers.archive import DUPLICATES, dominance, grid, niche, nondominated_mask, wheels
+from planner.optimizers.archive.dominance import Archive
+
+NO_ORDER = np.empty(0, dtype=np.int64)  # an archive's f1 order, unknown: merge sorts afresh
 
 # small integer grids make ties and exact duplicates common
 fronts = arrays(np.float64, st.tuples(st.integers(1, 40), st.just(2)),
@@ -74,7 +77,8 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
         FA = FA[O.dedupe_mask(FA, tol)]
     XA, X = FA[:, :1] + 0.25, F[:, :1] + 0.25
     mode = DUPLICATES.index(duplicates)
-    XM, FM, _, _ = dominance.merge(XA, FA, np.zeros(len(FA)), X, F, np.zeros(len(F)), mode,
+    XM, FM, _, _ = dominance.merge(Archive(XA, FA, np.zeros(len(FA)), NO_ORDER), X, F,
+                                   np.zeros(len(F)), mode,
                                    dominance.KEEP_EVERY_COPY if tol is None else tol)
     XO, FO = O.merge_archive(XA, FA, X, F, duplicates, tol)
     np.testing.assert_array_equal(FM, FO)
@@ -94,7 +98,7 @@ def test_lex_order_is_numpys_lexsort(F):
 def test_merge_archive_puts_old_members_first():
     XA, FA = np.array([[0.0], [1.0]]), np.array([[1.0, 2.0], [2.0, 1.0]])
     X, F = np.array([[2.0], [3.0]]), np.array([[1.0, 2.0], [3.0, 3.0]])
-    XM, FM, _, _ = dominance.merge(XA, FA, np.zeros(2), X, F, np.zeros(2),
+    XM, FM, _, _ = dominance.merge(Archive(XA, FA, np.zeros(2), NO_ORDER), X, F, np.zeros(2),
                                    DUPLICATES.index("first"), -1.0)
     assert XM[:, 0].tolist() == [0.0, 1.0]
 
@@ -406,8 +410,8 @@ def test_merge_lists_its_rows_by_f1_and_takes_that_order_back(FA0, batches, mode
     for F in batches:
         X = rng.random((len(F), 2))
         C = rng.integers(0, 2, len(F)) * 0.5 if violated else np.zeros(len(F))
-        *got, by_f1 = dominance.merge(XA, FA, CA, X, F, C, mode, tol, order)
-        *want, _ = dominance.merge(XA, FA, CA, X, F, C, mode, tol)
+        *got, by_f1 = dominance.merge(Archive(XA, FA, CA, order), X, F, C, mode, tol)
+        *want, _ = dominance.merge(Archive(XA, FA, CA, NO_ORDER), X, F, C, mode, tol)
         for a, b in zip(got, want, strict=True):
             assert np.array_equal(a, b)
         XA, FA, CA = got

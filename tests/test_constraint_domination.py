@@ -16,9 +16,9 @@ from oracles import constraint_domination as C
 
 from planner.optimizers import REGISTRY, VARIANTS, minimize, parameters
 from planner.optimizers.archive import DUPLICATES, dominance, nondominated_mask
+from planner.optimizers.archive.sorting import constrained_fronts, survive
 from planner.optimizers.driver import Evaluator
 from planner.optimizers.mopso import _update_pbest
-from planner.optimizers.nsga2 import _constrained_fronts, _survive
 from planner.reference_front import first_step_problem
 from planner.world import find_scenario
 
@@ -83,7 +83,8 @@ def test_merge_matches_the_oracle_and_keeps_the_violations(old, new, duplicates,
         FA, CA = FA[keep], CA[keep]
     XA = np.column_stack([np.arange(len(FA)), CA])  # X rows name their point and violation
     X = np.column_stack([len(FA) + np.arange(len(F)), CV])
-    XM, FM, CM, _ = dominance.merge(XA, FA, CA, X, F, CV, DUPLICATES.index(duplicates),
+    XM, FM, CM, _ = dominance.merge(dominance.Archive(XA, FA, CA, np.empty(0, dtype=np.int64)),
+                                    X, F, CV, DUPLICATES.index(duplicates),
                                     dominance.KEEP_EVERY_COPY if tol is None else tol)
     Fc, Cc = np.vstack([FA, F]), np.concatenate([CA, CV])
     sel = np.flatnonzero(C.nondominated(Fc, Cc, duplicates))
@@ -115,7 +116,7 @@ def test_without_violations_it_is_pareto_dominance(pc, duplicates):
 def test_constrained_fronts_match_the_peeling_oracle(pc, m):
     F, cv = pc
     F = np.ascontiguousarray(np.column_stack([F] + [F[:, :1] * 0.5] * (m - 2)))
-    rank, order, starts = _constrained_fronts(F, cv, len(F))
+    rank, order, starts = constrained_fronts(F, cv, len(F))
     np.testing.assert_array_equal(rank, C.ranks(F, cv))
     assert sorted(order.tolist()) == list(range(len(F)))  # every row listed once
     for k in range(len(starts) - 1):  # fronts listed one after another, in rank order
@@ -127,7 +128,7 @@ def test_constrained_fronts_match_the_peeling_oracle(pc, m):
 def test_survival_keeps_the_best_ranks_feasible_first(pc, n_keep):
     F, cv = pc
     n_keep = min(n_keep, len(F))
-    idx, rank = _survive(np.ascontiguousarray(F), cv, n_keep)
+    idx, rank = survive(np.ascontiguousarray(F), cv, n_keep)
     true_rank = C.ranks(F, cv)
     assert len(set(idx.tolist())) == n_keep
     gone = np.setdiff1d(np.arange(len(F)), idx)

@@ -16,6 +16,7 @@ from zdt_baseline import igd_plus_against_random_search
 from planner.optimizers import minimize
 from planner.optimizers import mogwo as G
 from planner.optimizers.archive import grid, nondominated_mask
+from planner.optimizers.archive.dominance import Archive
 from planner.zdt import zdt1
 
 DEFAULT_N_GRID = G.PRESETS["reference"].n_grid
@@ -165,18 +166,18 @@ def test_reference_keeps_duplicates_clean_dedupes():
     empty_X, empty_F, no_edges = np.empty((0, 2)), np.empty((0, 2)), np.empty((2, 9))
     none, zero = np.empty(0), np.zeros(len(F))  # violations: every point feasible
     u = np.zeros(8)
-    _, FA, _, _, _, _ = G.update_archive(empty_X, empty_F, none, NO_ORDER, no_edges, X, F,
-                                         zero, u, 100, 0.1, 2.0, -1.0, True)
+    FA = G.update_archive(Archive(empty_X, empty_F, none, NO_ORDER), no_edges, X, F, zero, u,
+                          100, 0.1, 2.0, -1.0, True)[0].F
     assert len(FA) == 3  # DetermineDomination: the copies stand [quirk]; 0.3 + 1e-13 dominated
-    _, FA, _, _, _, _ = G.update_archive(empty_X, empty_F, none, NO_ORDER, no_edges, X, F,
-                                         zero, u, 100, 0.1, 2.0, 1e-12, True)
+    FA = G.update_archive(Archive(empty_X, empty_F, none, NO_ORDER), no_edges, X, F, zero, u,
+                          100, 0.1, 2.0, 1e-12, True)[0].F
     assert len(FA) == 2
     # near-duplicates within the tolerance: the earliest one (the archive's) stays
     Xa, Fa = X[2:3], F[2:3]
     Fn = np.array([[0.5 - 1e-13, 0.3 + 5e-13], [0.2, 0.6]])
     keep = nondominated_mask(np.vstack([Fa, Fn]), "keep")
-    _, FA, _, _, _, _ = G.update_archive(Xa, Fa, np.zeros(1), NO_ORDER, grid.edges(Fa, 9, 0.1),
-                                         X[:2], Fn, np.zeros(2), u, 100, 0.1, 2.0, 1e-12, True)
+    FA = G.update_archive(Archive(Xa, Fa, np.zeros(1), NO_ORDER), grid.edges(Fa, 9, 0.1), X[:2],
+                          Fn, np.zeros(2), u, 100, 0.1, 2.0, 1e-12, True)[0].F
     survivors = np.vstack([Fa, Fn])[keep]
     np.testing.assert_array_equal(FA, survivors[O.dedupe_mask(survivors, 1e-12)])
     np.testing.assert_array_equal(FA, [[0.5, 0.3], [0.2, 0.6]])
@@ -190,10 +191,11 @@ def test_grid_rebuilt_after_overflow_and_reference_indices_lag():
     old = grid.edges(F[:5] * 0.5, 9, 0.1)  # a stale grid, as after early iterations
     u = rng.random(60)
     for clean in (False, True):
-        XA, FA, _, _, cells, edges = G.update_archive(np.empty((0, 2)), np.empty((0, 2)),
-                                                      np.empty(0), NO_ORDER, old, X, F,
-                                                      np.zeros(30), u, 10, 0.1, 2.0,
-                                                      1e-12 if clean else -1.0, clean)
+        A, cells, edges = G.update_archive(Archive(np.empty((0, 2)), np.empty((0, 2)),
+                                                   np.empty(0), NO_ORDER), old, X, F,
+                                           np.zeros(30), u, 10, 0.1, 2.0,
+                                           1e-12 if clean else -1.0, clean)
+        FA = A.F
         assert len(FA) == 10
         np.testing.assert_array_equal(edges, O.grid_edges(FA, 9, 0.1))  # rebuilt on overflow
         if clean:

@@ -15,16 +15,9 @@ from zdt_baseline import igd_plus_against_random_search
 
 from planner.optimizers import minimize, parameters
 from planner.optimizers.archive import grid, nondominated_mask
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, empty
 from planner.optimizers.driver import budget_cap
-from planner.optimizers.mopso import (
-    PRESETS,
-    _fly,
-    budget,
-    empty_repository,
-    expected_mutants,
-    mutation_probability,
-    update_repository,
-)
+from planner.optimizers.mopso import PRESETS, _fly, budget, expected_mutants, mutation_probability
 from planner.zdt import zdt_front
 
 
@@ -82,12 +75,18 @@ def test_repository_never_holds_a_dominated_member_nor_exceeds_capacity(seq, cap
                                                                         seed):
     prm = parameters("mopso", variant, {"repository_size": cap})
     rng = np.random.default_rng(seed)
-    rep = empty_repository(1, 2, prm)
-    for F in seq:
-        rep = update_repository(rep, F[:, :1].copy(), F, np.zeros(len(F)), prm, rng)
+    tol = KEEP_EVERY_COPY if prm.dedupe_tol is None else prm.dedupe_tol
+    rep, cells, edges = empty(1), np.empty(0, dtype=np.int64), np.empty((0, prm.n_grid + 1))
+    for F in seq:  # mopso.tell's merge and re-grid, then mopso.ask's deletions
+        rep, cells, edges = grid.merge(rep, edges, F[:, :1].copy(), F, np.zeros(len(F)), tol,
+                                       prm.alpha, True)
+        extra = len(rep.F) - cap
+        if extra > 0:
+            rep, cells, edges = grid.shrink(rep, cells, edges, extra, grid.EXP, prm.gamma,
+                                            rng.random(2 * extra), prm.alpha, False)
         assert 1 <= len(rep.F) <= cap
         assert nondominated_mask(rep.F, "keep").all()  # duplicates may stay, dominated not
-        assert len(rep.cells) == len(rep.F)  # cells of the grid built before deleting
+        assert len(cells) == len(rep.F)  # cells of the grid built before deleting
         if variant == "clean":
             assert O.dedupe_mask(rep.F, 1e-12).all()
         assert np.array_equal(rep.X[:, 0], rep.F[:, 0])  # X and F rows stay paired

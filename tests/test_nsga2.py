@@ -10,19 +10,9 @@ from oracles import archive_numpy as O
 from zdt_baseline import igd_plus_against_random_search
 
 from planner.optimizers import minimize
-from planner.optimizers.nsga2 import (
-    PRESETS,
-    _crowding,
-    _fronts_2d,
-    _fronts_general,
-    _rank_and_crowding,
-    _sort_population,
-    _survive,
-    budget,
-    clean_schedule,
-    matlab_round,
-    offspring_counts,
-)
+from planner.optimizers.archive import sorting
+from planner.optimizers.archive.sorting import crowding, fronts_2d, fronts_general, survive
+from planner.optimizers.nsga2 import PRESETS, budget, clean_schedule, matlab_round, offspring_counts
 from planner.zdt import zdt1, zdt_front
 
 # ------------------------------------------------------------------------------------------
@@ -36,9 +26,9 @@ def rank_and_crowding(F: np.ndarray, general: bool = False) -> tuple[np.ndarray,
     """
     F = np.ascontiguousarray(F, dtype=np.float64)
     if general:
-        rank, order, starts = _fronts_general(F)
-        return rank, _crowding(F, order, starts, len(F))
-    rank, crowd, _ = _rank_and_crowding(F, np.zeros(len(F)), len(F))
+        rank, order, starts = fronts_general(F)
+        return rank, crowding(F, order, starts, len(F))
+    rank, crowd, _ = sorting.rank_and_crowding(F, np.zeros(len(F)), len(F))
     return rank, crowd
 
 
@@ -46,14 +36,14 @@ def fronts(F: np.ndarray, general: bool = False) -> list[np.ndarray]:
     """The fronts of F as index arrays, each in Yarpiz's order."""
     F = np.ascontiguousarray(F, dtype=np.float64)
     use_2d = F.shape[1] == 2 and not general and not np.isnan(F).any()
-    _, order, starts = _fronts_2d(F, len(F)) if use_2d else _fronts_general(F)
+    _, order, starts = fronts_2d(F, len(F)) if use_2d else fronts_general(F)
     return [order[starts[k]:starts[k + 1]] for k in range(len(starts) - 1)]
 
 
 def sort_population(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(perm, rank, crowding)``: F's rows ordered by rank, then crowding descending."""
     F = np.ascontiguousarray(F, dtype=np.float64)
-    return _sort_population(F, np.zeros(len(F)), len(F))
+    return sorting.sort_population(F, np.zeros(len(F)), len(F))
 
 
 # ------------------------------------------------------------------------------------------
@@ -188,7 +178,7 @@ def test_sorting_and_truncation_follow_yarpiz(F, n_keep):
     rank2, crowd2 = rank_and_crowding(F[keep], general=True)
     by_crowd = np.argsort(-crowd2, kind="stable")
     perm2 = by_crowd[np.argsort(rank2[by_crowd], kind="stable")]
-    idx, r = _survive(np.ascontiguousarray(F), np.zeros(len(F)), n_keep)
+    idx, r = survive(np.ascontiguousarray(F), np.zeros(len(F)), n_keep)
     assert np.array_equal(idx, keep[perm2]) and np.array_equal(r, rank2[perm2])
 
 
@@ -207,7 +197,7 @@ def test_survivors_of_the_first_front_are_sorted_as_yarpiz_sorts_them(seed):
     rank2, crowd2 = rank_and_crowding(F[keep], general=True)
     assert (rank2 == 1).all()
     by_crowd = np.argsort(-crowd2, kind="stable")
-    idx, r = _survive(F, np.zeros(len(F)), n_keep)
+    idx, r = survive(F, np.zeros(len(F)), n_keep)
     assert np.array_equal(idx, keep[by_crowd]) and (r == 1).all()
 
 

@@ -29,8 +29,8 @@ from planner.zdt import zdt1
 ALGORITHMS = list(REGISTRY)
 EVERY = [(name, variant) for name in ALGORITHMS for variant in VARIANTS]
 REFERENCE_EVALS = {"momvo": 5000, "mssa": 5000, "mogwo": 5050, "nsga2": 5650, "random": 5000}
-CAPACITY = {"momvo": "archive_size", "mssa": "archive_size", "mogwo": "archive_size",
-            "mopso": "repository_size"}  # NSGA-II outputs at most N points (its F1)
+CAPACITY = {name: a.capacity for name, a in REGISTRY.items() if a.capacity}
+# (NSGA-II outputs at most N points, its F1; random search every non-dominated point it saw)
 UNBOUNDED = {"random"}  # the non-dominated set of every point evaluated: up to N T points
 
 

@@ -2,19 +2,25 @@
 
 An algorithm is an :class:`Algorithm`: its parameter class and one preset per variant (the
 whole difference between ``reference`` and ``clean``, docs/optimizers.md section 1), how many
-evaluations a run spends, and three functions the driver calls in this order::
+evaluations a run spends, its state and two kernels, which the driver's one loop calls::
 
-    state = start(run, X0)                 # X0: the initial population (or the caller's x0)
-    for t in 1 .. steps(params, N, T):
-        step(run, state, t)                # advances the state in place
-    X, F = output(run, state)
+    state, X = start(run, X0)             # X0: the initial population (or the caller's x0)
+    for t in (0 if initial_evaluation else 1) .. steps(params, N, T):
+        F, C = run.evaluate(X)            # the only place a run evaluates
+        state, n_u, n_z = tell(state, t, X, F, C)     # absorb; say what the next ask draws
+        state, X = ask(state, t, rng.random(n_u), rng.standard_normal(n_z))  # propose
+    X, F = output(state)
 
-Each function spends evaluations through ``run.evaluate`` and draws random numbers from
-``run.rng`` only, so a run is a pure function of its inputs and its generator's state.
-
-An algorithm may also offer ``compiled(run, state, t0, t1, args)``: steps t0..t1 in one numba
-call against the waypoint kernel (:mod:`planner.optimizers.compiled`), the same computation as
-calling ``step`` for each.  The driver uses it when the objective carries ``compiled_args``.
+``tell`` and ``ask`` are numba kernels of plain arguments (the state is a NamedTuple of
+arrays and numbers), so the same two functions serve this loop and its compiled twin,
+:func:`planner.optimizers.compiled.loop`, which the driver runs instead when the objective
+carries ``compiled_args`` (the waypoint kernel), through the algorithm's ``compiled`` entry.
+A step ends with its ``ask``: the archive a step leaves, after deletions that share their
+draws with the next move (MOMVO, MSSA, MOPSO), is what an observer sees and the output; the
+``ask`` of the last step proposes nothing more than it must (an empty set, except where the
+reference code moves once more).  Every random number comes from the run's generator in the
+order the loop draws it (``start`` may draw too, once), so a run is a pure function of its
+inputs and its generator's state.  docs/optimizers.md, "Adding an optimizer", is the recipe.
 
 The objective ``fun(X)`` returns an (n, m) array (unconstrained: every point feasible) or a pair
 ``(F, cv)`` with ``cv`` (n,) >= 0 the total constraint violation (0: feasible).
@@ -39,9 +45,14 @@ Objective = Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]]
 # An observer with a ``wants(t, steps) -> bool`` method is called only at the steps it wants,
 # which lets a compiled run go on between them.
 Observer = Callable[[int, int, int, np.ndarray, np.ndarray], None]
-# compiled(run, state, t0, t1, args) -> (evaluations spent, the population it did not evaluate
-# or None): steps t0..t1 in one compiled call; see planner.optimizers.compiled
-Compiled = Callable[[Any, Any, int, int, tuple], tuple[int, np.ndarray | None]]
+# tell(state, t, X, F, C) -> (state, uniforms, normals the next ask draws), a numba kernel
+Tell = Callable[[Any, int, np.ndarray, np.ndarray, np.ndarray], tuple[Any, int, int]]
+# ask(state, t, u, z) -> (state, the candidates to evaluate next), a numba kernel
+Ask = Callable[[Any, int, np.ndarray, np.ndarray], tuple[Any, np.ndarray]]
+# compiled(state, X, t0, t1, rng, args, violation, cap) -> (state, X, spent, every evaluation
+# made): the module's compiled.loop with its tell and ask; see planner.optimizers.compiled
+Compiled = Callable[..., tuple[Any, np.ndarray, int, bool]]
+NO_DRAWS = np.empty(0)
 VARIANTS = ("reference", "clean")
 REFERENCE_CAP_AT_5000 = 6000  # the evaluator's cap in reference mode at 50 x 100 (section 8)
 
@@ -153,19 +164,29 @@ def one_population_per_iteration(params: Any, pop_size: int, iterations: int) ->
     return Budget(pop_size * iterations)
 
 
+def archive_output(state: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``output`` of an algorithm whose result is its archive, the state's ``A``."""
+    return state.A.X, state.A.F
+
+
 @dataclass(frozen=True)
 class Algorithm:
-    """One optimizer: its parameters, its variants and the three functions of its run."""
+    """One optimizer, all its facts in one entry of ``REGISTRY``: names, parameters, variants,
+    budget, and the functions of its run (module docstring)."""
 
-    name: str
+    name: str  # the id of configs and the store: "nsga2"
+    label: str  # the paper's name: "NSGA-II"
     Params: type  # a frozen configmodel dataclass: declared fields are the user's parameters
     presets: Mapping[str, Any]  # variant -> Params instance
-    start: Callable[[Run, np.ndarray], Any]
-    step: Callable[[Run, Any, int], None]
-    output: Callable[[Run, Any], tuple[np.ndarray, np.ndarray]]
+    start: Callable[[Run, np.ndarray], tuple[Any, np.ndarray]]  # (run, X0) -> (state, X)
+    tell: Tell
+    ask: Ask
+    compiled: Compiled | None  # None: every run takes the Python loop
+    output: Callable[[Any], tuple[np.ndarray, np.ndarray]] = archive_output
+    capacity: str | None = None  # the parameter that bounds the output's size, if one does
     steps: Callable[[Any, int, int], int] = every_iteration
     budget: Callable[[Any, int, int], Budget] = one_population_per_iteration
-    compiled: Compiled | None = None
+    initial_evaluation: bool = False  # X0 is evaluated as step 0, before the first of steps
 
     def parameters(self, variant: str, given: Mapping[str, Any], where: str = "",
                    prefix: str = "") -> Any:
@@ -220,28 +241,34 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     evaluate = Evaluator(fun, budget_cap(variant, pop_size, iterations, budget.needed),
                          violation=getattr(params, "constraint_domination", False))
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
-    state = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
+    state, X = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
     n_steps = algorithm.steps(params, pop_size, iterations)
     args = getattr(fun, "compiled_args", None) if algorithm.compiled else None
     wants = getattr(observe, "wants", lambda t, steps: True)
-    t = 1
+    tell, ask = algorithm.tell, algorithm.ask
+    t = 0 if algorithm.initial_evaluation else 1
     while t <= n_steps:
         last = t
         if args is None:
-            algorithm.step(ctx, state, t)
-        else:  # on to the next step the observer wants to see
-            while last < n_steps and (observe is None or not wants(last, n_steps)):
+            F, C = evaluate(X)
+            state, n_u, n_z = tell(state, t, X, F, C)
+            state, X = ask(state, t, rng.random(n_u),
+                           rng.standard_normal(n_z) if n_z else NO_DRAWS)
+        else:  # on to the next step the observer wants to see (step 0 it never sees)
+            while last < n_steps and (last < 1 or observe is None or not wants(last, n_steps)):
                 last += 1
-            spent, pending = algorithm.compiled(ctx, state, t, last, args)
+            state, X, spent, done = algorithm.compiled(state, X, t, last, rng, args,
+                                                       evaluate.violation,
+                                                       evaluate.cap - evaluate.n_evals)
             evaluate.n_evals += spent
-            if pending is not None:  # raises what the Python step would have raised
-                evaluate(pending)
+            if not done:  # raises what the Python loop would have raised
+                evaluate(X)
                 raise AssertionError(f"{algorithm.name}: the compiled run stopped before an "
                                      "evaluation that the objective accepts")
-        if observe is not None and wants(last, n_steps):
-            observe(last, n_steps, evaluate.n_evals, *algorithm.output(ctx, state))
+        if observe is not None and last >= 1 and wants(last, n_steps):
+            observe(last, n_steps, evaluate.n_evals, *algorithm.output(state))
         t = last + 1
-    X, F = algorithm.output(ctx, state)
+    X, F = algorithm.output(state)
     if budget.exact and evaluate.n_evals != budget.needed:
         raise AssertionError(f"{algorithm.name} spent {evaluate.n_evals} evaluations, "
                              f"not {budget.needed}")

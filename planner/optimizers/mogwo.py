@@ -34,23 +34,24 @@ duplicates): the draw falls back to the full archive.  Both trim the initial arc
 ``pop_size`` exceeds the capacity (the reference code never overflows there with N <= 100).
 
 Leaders, moves and the archive update run in numba kernels, with the random numbers drawn from
-the caller's ``rng``, one batch per iteration (sections 12.1 and 13): in numpy by the Python
-step, in numba by the compiled loop, the same stream.  Wolves are
-evaluated together after the sweep: the archive does not change during a sweep, so this is the
-reference's one-by-one evaluation reordered.
+the caller's ``rng``, one batch per iteration (sections 12.1 and 13): in numpy by the driver's
+Python loop, in numba by the compiled one, the same stream.  Wolves are evaluated together
+after the sweep: the archive does not change during a sweep, so this is the reference's
+one-by-one evaluation reordered.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from configmodel import like, param
 from planner.optimizers import compiled
-from planner.optimizers.archive import grid, wheels
-from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
+from planner.optimizers.archive import dominance, grid, wheels
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
@@ -247,58 +248,51 @@ def _hunt(X, XA, FA, order, cells, u, beta, a, lower, upper, scalar_A):
 
 
 @njit(cache=True)
-def update_archive(XA, FA, CA, order, edges, X, F, C, u, capacity, alpha, gamma, tol, current):
+def update_archive(A, edges, X, F, C, u, capacity, alpha, gamma, tol, current):
     """Archive step after a sweep (section 5): merge, index, delete on overflow, rebuild.
 
-    Non-dominated merge of archive and wolves (violations ``CA``, ``C``; section 2.5), archive
-    rows first (``DetermineDomination``: copies do not dominate each other); with ``tol >= 0``
-    copies within ``tol`` go (clean).
+    Non-dominated merge of the archive ``A`` and the wolves (violations ``C``; section 2.5),
+    archive rows first (``DetermineDomination``: copies do not dominate each other); with
+    ``tol >= 0`` copies within ``tol`` go (clean).
     With ``current`` (clean, and the initial archive) the grid is rebuilt from the merged
     archive before indexing; otherwise the current grid indexes it [quirk].  On overflow,
     ``DeleteFromRep`` and a rebuilt grid; with ``current`` the survivors are re-indexed on it,
     otherwise they keep their old indices until the next iteration's end, so leader selection
-    lags [quirk].  ``order``: the archive's members in f1 order, before and after
-    (:func:`dominance.merge`).
+    lags [quirk].  Returns the archive, its cells and the grid.
     """
-    XA, FA, CA, order, cells, edges = grid.merge(XA, FA, CA, order, edges, X, F, C, tol, alpha,
-                                                 current)
-    n = FA.shape[0]
+    A, cells, edges = grid.merge(A, edges, X, F, C, tol, alpha, current)
+    n = A.F.shape[0]
     if n > capacity:
-        XA, FA, CA, order, cells, edges = grid.shrink(XA, FA, CA, order, cells, edges,
-                                                      n - capacity, grid.POWER, gamma, u,
-                                                      alpha, current)
-    return XA, FA, CA, order, cells, edges
+        A, cells, edges = grid.shrink(A, cells, edges, n - capacity, grid.POWER, gamma, u,
+                                      alpha, current)
+    return A, cells, edges
 
 
 # ------------------------------------------------------------------------------------------
 
 
-@dataclass(slots=True)
-class State:
-    X: np.ndarray  # the pack
-    XA: np.ndarray  # the archive
-    FA: np.ndarray
-    CA: np.ndarray  # its violations (0 without constraint domination)
-    order: np.ndarray  # its members in f1 order (dominance.merge)
+class State(NamedTuple):
+    X: np.ndarray  # the pack as last evaluated
+    A: Archive
     cells: np.ndarray  # each member's grid cell, as leader selection sees it
     edges: np.ndarray  # the grid, (m, nGrid - 1)
+    u: np.ndarray  # the deletion spins of the next archive update
     a: np.ndarray  # a(t) for the updates t = 1, 2, ...
     fixed: tuple  # update_archive's arguments that stay fixed for the run
+    hunt: tuple  # _hunt's: beta, lower, upper, scalar_A, current grid
 
 
-def start(run: Run, X: np.ndarray) -> State:
-    """Evaluate the initial wolves and build the initial archive (trimmed if N > capacity)."""
+def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
+    """The state before the initial evaluation (step 0), with the spins its archive update
+    may delete by: the initial archive is trimmed if N > capacity."""
     p = run.params
-    F, C = run.evaluate(X)
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
-    fixed = (p.archive_size, p.alpha, p.gamma, tol)
-    XA, FA, CA, order, cells, edges = update_archive(
-        np.empty((0, len(run.lower))), np.empty((0, F.shape[1])), np.empty(0),
-        np.empty(0, dtype=np.int64), np.empty((F.shape[1], p.n_grid - 1)), X, F, C,
-        run.rng.random(2 * run.pop_size), *fixed, True)
     updates = steps(p, run.pop_size, run.iterations)
     a = np.array([a_schedule(t, updates) for t in range(1, updates + 1)])
-    return State(X, XA, FA, CA, order, cells, edges, a, fixed)
+    return State(X, dominance.empty(X.shape[1]), np.empty(0, dtype=np.int64),
+                 np.empty((0, p.n_grid - 1)), run.rng.random(2 * run.pop_size), a,
+                 (p.archive_size, p.alpha, p.gamma, tol),
+                 (p.beta, run.lower, run.upper, p.scalar_A, p.current_grid)), X
 
 
 @njit(cache=True)
@@ -311,51 +305,32 @@ def spins(N, D):
 
 
 @njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, order, cells, edges, rng, a, t0, t1, args, violation, cap,
-                    hunt, fixed, current):
-    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
-    the same kernels and draws: the state after them, the evaluations spent, and whether an
-    evaluation was refused (then X is the pack it refused)."""
-    spent = 0
-    n_hunt, n = spins(X.shape[0], X.shape[1])
-    for t in range(t0, t1 + 1):
-        u = rng.random(n)
-        X = _hunt(X, XA, FA, order, cells, u[:n_hunt], hunt[0], a[t - 1], hunt[1], hunt[2],
-                  hunt[3])
-        F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
-        if not ok:
-            return X, XA, FA, CA, order, cells, edges, spent, True
-        spent += X.shape[0]
-        XA, FA, CA, order, cells, edges = update_archive(XA, FA, CA, order, edges, X, F, C,
-                                                         u[n_hunt:], *fixed, current)
-    return X, XA, FA, CA, order, cells, edges, spent, False
+def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, compiled
+    return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-def step(run: Run, s: State, t: int) -> None:
-    """Update t (section 5): leaders, moves, one sweep of evaluations, archive."""
-    p = run.params
-    n_hunt, n = spins(*s.X.shape)
-    u = run.rng.random(n)
-    s.X = _hunt(s.X, s.XA, s.FA, s.order, s.cells, u[:n_hunt], p.beta, s.a[t - 1], run.lower,
-                run.upper, p.scalar_A)
-    F, C = run.evaluate(s.X)
-    s.XA, s.FA, s.CA, s.order, s.cells, s.edges = update_archive(
-        s.XA, s.FA, s.CA, s.order, s.edges, s.X, F, C, u[n_hunt:], *s.fixed, p.current_grid)
+@njit(cache=True)
+def tell(s, t, X, F, C):
+    """The archive update of sweep t (step 0: the initial archive, on a current grid); update
+    t + 1 then draws its uniforms, unless t was the last."""
+    current = t == 0 or s.hunt[4]
+    A, cells, edges = update_archive(s.A, s.edges, X, F, C, s.u, *s.fixed, current)
+    n = spins(X.shape[0], X.shape[1])[1] if t < s.a.shape[0] else 0
+    return State(X, A, cells, edges, s.u, s.a, s.fixed, s.hunt), n, 0
 
 
-def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
-    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
-    p, ev = run.params, run.evaluate
-    s.X, s.XA, s.FA, s.CA, s.order, s.cells, s.edges, spent, refused = _compiled_steps(
-        s.X, s.XA, s.FA, s.CA, s.order, s.cells, s.edges, run.rng, s.a, t0, t1, args, ev.violation,
-        ev.cap - ev.n_evals, (p.beta, run.lower, run.upper, p.scalar_A), s.fixed,
-        p.current_grid)
-    return spent, s.X if refused else None
+@njit(cache=True)
+def ask(s, t, u, z):
+    """Update t + 1's leaders and moves (section 5): the pack to evaluate; nothing after the
+    last update."""
+    if t == s.a.shape[0]:
+        return s, s.X[:0]
+    n_hunt = spins(s.X.shape[0], s.X.shape[1])[0]
+    beta, lower, upper, scalar_A, _ = s.hunt
+    X = _hunt(s.X, s.A.X, s.A.F, s.A.order, s.cells, u[:n_hunt], beta, s.a[t], lower, upper,
+              scalar_A)
+    return State(X, s.A, s.cells, s.edges, u[n_hunt:], s.a, s.fixed, s.hunt), X
 
 
-def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
-    return s.XA, s.FA
-
-
-ALGORITHM = Algorithm("mogwo", MogwoParams, PRESETS, start, step, output, steps, budget,
-                      compiled_steps)
+ALGORITHM = Algorithm("mogwo", "MOGWO", MogwoParams, PRESETS, start, tell, ask, solve,
+                      capacity="archive_size", steps=steps, budget=budget, initial_evaluation=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -24,7 +25,7 @@ from numba import njit
 from configmodel import param
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
-from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
@@ -115,12 +116,11 @@ def _before(a, ca, b, cb, by_violation):
 
 
 @njit(cache=True)
-def _archive(U, I, C, XA, FA, CA, order, dup_mode, by_violation):
+def _archive(U, I, C, A, dup_mode, by_violation):
     """Section 3.3 steps 2-3 after the evaluation: the universes sorted by f1 (``S``), the
     white-hole weights ``-I_1`` and NI of the sorted rates, the elite universe moved to row 0 of
-    ``U``, ``I`` and ``C`` (in place), and the archive (its members in f1 order: ``order``)
-    merged with the universes, with the merged members in f1 order for the niche counts and
-    the next merge (``by_f1``, :func:`dominance.merge`).
+    ``U``, ``I`` and ``C`` (in place), and the archive ``A`` merged with the universes
+    (:func:`dominance.merge`, its members in f1 order for the niche counts and the next merge).
 
     Elitism: universe 1 becomes the minimum-f1 universe (the first of equals); under constraint
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
@@ -136,8 +136,7 @@ def _archive(U, I, C, XA, FA, CA, order, dup_mode, by_violation):
     U[0] = U[elite]
     I[0] = I[elite]
     C[0] = C[elite]
-    XA, FA, CA, by_f1 = dominance.merge(XA, FA, CA, U, I, C, dup_mode, KEEP_EVERY_COPY, order)
-    return S, -I_sorted[:, 0], NI, XA, FA, CA, by_f1
+    return S, -I_sorted[:, 0], NI, dominance.merge(A, U, I, C, dup_mode, KEEP_EVERY_COPY)
 
 
 @njit(cache=True)
@@ -151,27 +150,23 @@ def spins(n_archive, capacity, refresh, N, D):
 
 
 @njit(cache=True)
-def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, WEP, TDR, lower,
-          upper, canonical, minus_at_half):
+def _move(U, S, weights, NI, A, u, capacity, refresh, divisor, WEP, TDR, lower, upper,
+          canonical, minus_at_half):
     """Section 3.3 steps 4-6: the deletions on overflow, the leader ``Best``, then the hole and
     wormhole steps of universes 2..N, clamped to the box for the next evaluation; returns them
-    and the archive, its members in f1 order.
+    and the archive.
 
     ``u``: the iteration's uniforms (:func:`spins`): the deletions' spins, the leader's spin,
     then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin, (N - 1, D) each.  The keys'
     logs are numba's: they may differ from numpy's vectorised log in the last bit, which cannot
     reorder two keys short of a tie within one unit in the last place.
     """
-    extra = FA.shape[0] - capacity
+    extra = A.F.shape[0] - capacity
     if extra > 0:
-        if refresh:
-            alive = niche.delete_by_spins(FA, extra, u[:extra], divisor, True, by_f1)
-            u = u[extra:]
-        else:
-            alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor, by_f1)
-            u = u[FA.shape[0]:]
-        XA, FA, CA, by_f1 = XA[alive], FA[alive], CA[alive], dominance.suborder(by_f1, alive)
-    best = XA[niche.leader(FA, divisor, refresh, u[0], by_f1)]
+        used = extra if refresh else A.F.shape[0]
+        A = niche.shrink(A, extra, u[:used], divisor, refresh, not refresh)
+        u = u[used:]
+    best = A.X[niche.leader(A.F, divisor, refresh, u[0], A.order)]
     N, D = U.shape
     r = u[1:].reshape((5, N - 1, D))
     k = white_holes(weights, r[4])
@@ -192,82 +187,57 @@ def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, W
                 elif r3 > 0.5 or (minus_at_half and r3 == 0.5):  # the reference: r3 > 0.5
                     x = best[j] - TDR * base
             Un[i, j] = min(max(x, lower[j]), upper[j])
-    return Un, XA, FA, CA, by_f1
+    return Un, A
 
 
-@njit(cache=True)
-def _compiled_steps(U, XA, FA, CA, order, rng, WEP, TDR, t0, t1, args, violation, cap,
-                    archiving, capacity, moving):
-    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
-    the same kernels and draws: the state after them, the evaluations spent, and whether an
-    evaluation was refused (then U is the population it refused)."""
-    spent = 0
-    N, D = U.shape
-    for t in range(t0, t1 + 1):
-        I, C, ok = compiled.evaluate(U, args, violation, spent, cap)
-        if not ok:
-            return U, XA, FA, CA, order, spent, True
-        spent += N
-        S, weights, NI, XA, FA, CA, by_f1 = _archive(U, I, C, XA, FA, CA, order, *archiving)
-        u = rng.random(spins(FA.shape[0], capacity, moving[0], N, D))
-        U, XA, FA, CA, order = _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity,
-                                     moving[0], moving[1], WEP[t - 1], TDR[t - 1], *moving[2:])
-    return U, XA, FA, CA, order, spent, False
-
-
-@dataclass(slots=True)
-class State:
-    U: np.ndarray  # the universes, in the box, about to be evaluated
-    XA: np.ndarray  # the archive
-    FA: np.ndarray | None  # its inflation rates (None until the first evaluation)
-    CA: np.ndarray  # its violations (0 without constraint domination)
-    order: np.ndarray  # its members in f1 order (dominance.merge)
+class State(NamedTuple):
+    U: np.ndarray  # the universes as last evaluated, the elite in row 0
+    S: np.ndarray  # ... sorted by f1
+    weights: np.ndarray  # the white-hole weights -I_1, sorted
+    NI: np.ndarray  # the normalised inflation rates, sorted [quirk]
+    A: Archive
     WEP: np.ndarray  # Eq. 17 for t = 1..T
     TDR: np.ndarray  # Eq. 18 for t = 1..T
     archiving: tuple  # _archive's fixed arguments: the duplicate rule, constraint domination
-    moving: tuple  # _move's: refresh, divisor, lower, upper, canonical, minus_at_half
+    moving: tuple  # _move's: capacity, refresh, divisor, lower, upper, canonical, minus_at_half
 
 
-def start(run: Run, U: np.ndarray) -> State:
+def start(run: Run, U: np.ndarray) -> tuple[State, np.ndarray]:
+    """The state before the first evaluation, and the universes: U in the box."""
     p, T = run.params, run.iterations
+    U = np.clip(U, run.lower, run.upper)
     archiving = (DUPLICATES.index(p.duplicates), p.constraint_domination)
-    moving = (p.refresh_counts, p.niche_divisor, run.lower, run.upper,
+    moving = (p.archive_size, p.refresh_counts, p.niche_divisor, run.lower, run.upper,
               p.step_form == "canonical", p.minus_at_half)
-    return State(np.clip(U, run.lower, run.upper), np.empty((0, len(run.lower))), None,
-                 np.empty(0), np.empty(0, dtype=np.int64),
+    none = np.empty(0)
+    return State(U, U, none, none, dominance.empty(len(run.lower)),
                  np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
-                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), archiving, moving)
+                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), archiving, moving), U
 
 
-def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 3.3): evaluate, archive, then the iteration's one batch of uniforms
-    (:func:`spins`) for the deletions, the leader and the moves."""
-    N, D = s.U.shape
-    capacity, refresh = run.params.archive_size, s.moving[0]
-    I, C = run.evaluate(s.U)
-    FA = np.empty((0, I.shape[1])) if s.FA is None else s.FA
-    S, weights, NI, XA, FA, CA, by_f1 = _archive(s.U, I, C, s.XA, FA, s.CA, s.order,
-                                                 *s.archiving)
-    u = run.rng.random(spins(FA.shape[0], capacity, refresh, N, D))
-    s.U, s.XA, s.FA, s.CA, s.order = _move(s.U, S, weights, NI, XA, FA, CA, by_f1, u,
-                                           capacity, refresh, s.moving[1], s.WEP[t - 1],
-                                           s.TDR[t - 1], *s.moving[2:])
+@njit(cache=True)
+def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, compiled
+    return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
-    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
-    FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
-    ev = run.evaluate
-    s.U, s.XA, FA, s.CA, s.order, spent, refused = _compiled_steps(
-        s.U, s.XA, FA, s.CA, s.order, run.rng, s.WEP, s.TDR, t0, t1, args, ev.violation,
-        ev.cap - ev.n_evals, s.archiving, run.params.archive_size, s.moving)
-    s.FA = FA if spent else s.FA
-    return spent, s.U if refused else None
+@njit(cache=True)
+def tell(s, t, U, I, C):
+    """Iteration t's evaluation (section 3.3 steps 2-3): elitism and the archive; the iteration
+    then draws :func:`spins` uniforms."""
+    S, weights, NI, A = _archive(U, I, C, s.A, *s.archiving)
+    capacity, refresh = s.moving[0], s.moving[1]
+    n = spins(A.F.shape[0], capacity, refresh, U.shape[0], U.shape[1])
+    return State(U, S, weights, NI, A, s.WEP, s.TDR, s.archiving, s.moving), n, 0
 
 
-def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
-    return s.XA, s.FA
+@njit(cache=True)
+def ask(s, t, u, z):
+    """Iteration t's deletions, leader and moves (steps 4-6): the universes of iteration t + 1
+    (the last iteration's go unevaluated, as in the reference loop)."""
+    U, A = _move(s.U, s.S, s.weights, s.NI, s.A, u, s.moving[0], s.moving[1], s.moving[2],
+                 s.WEP[t - 1], s.TDR[t - 1], *s.moving[3:])
+    return State(U, s.S, s.weights, s.NI, A, s.WEP, s.TDR, s.archiving, s.moving), U
 
 
-ALGORITHM = Algorithm("momvo", MomvoParams, PRESETS, start, step, output,
-                      compiled=compiled_steps)
+ALGORITHM = Algorithm("momvo", "MOMVO", MomvoParams, PRESETS, start, tell, ask, solve,
+                      capacity="archive_size")

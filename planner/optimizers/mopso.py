@@ -26,8 +26,9 @@ the swarm's non-dominated particles are recomputed every iteration.  The table 2
 c1 = c2 = 2 (Yarpiz ships c1 = 1), alpha = 0.1, beta = 2, nGrid = 7.
 
 Speed: the per-particle and repository work runs in numba kernels; every random number comes
-from the caller's ``rng`` (one ``random`` call per iteration, one more per overflow), drawn in
-numpy by the Python step and in numba by the compiled loop: the same stream.
+from the caller's ``rng`` (one ``random`` call between two evaluations: the repository's
+deletion spins, then the next iteration's), drawn in
+numpy by the driver's Python loop and in numba by the compiled one: the same stream.
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ from numba import njit
 
 from configmodel import param
 from planner.optimizers import compiled
-from planner.optimizers.archive import grid
-from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, constrained_dominates
+from planner.optimizers.archive import dominance, grid
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive, constrained_dominates
 from planner.optimizers.archive.grid import GridParams
 from planner.optimizers.driver import Algorithm, Budget, Run
 
@@ -202,56 +203,6 @@ def _update_pbest(X, F, C, PB, PF, PC, coin):
             PC[i] = C[i]
 
 
-# ------------------------------------------------------------------------------------------
-
-
-class Repository(NamedTuple):
-    """The external archive: positions, objectives, violations (0 without constraint
-    domination), the members in f1 order (dominance.merge), each member's grid cell and the
-    grid."""
-
-    X: np.ndarray
-    F: np.ndarray
-    cv: np.ndarray
-    order: np.ndarray
-    cells: np.ndarray
-    grid: np.ndarray  # (m, nGrid + 1) edges
-
-
-def empty_repository(D: int, M: int, p: MopsoParams) -> Repository:
-    return Repository(np.empty((0, D)), np.empty((0, M)), np.empty(0),
-                      np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64),
-                      np.empty((M, p.n_grid + 1)))
-
-
-def update_repository(rep: Repository, X: np.ndarray, F: np.ndarray, C: np.ndarray,
-                      p: MopsoParams, rng: np.random.Generator) -> Repository:
-    """Merge the swarm, re-grid, and delete the overflow (end of each iteration).
-
-    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
-    once keeps the same rows, since a particle dominated within the swarm is dominated in
-    the union too.  Either way the swarm's domination is computed afresh (the 2015 code
-    reuses stale flags, a [bug]).  The grid is built from the merged repository, and the
-    survivors of a deletion keep its cells.
-    """
-    merged = grid.merge(rep.X, rep.F, rep.cv, rep.order, rep.grid, X, F, C, _tol(p), p.alpha,
-                        True)
-    return Repository(*_trim(*merged, p, rng))
-
-
-def _tol(p: MopsoParams) -> float:
-    return KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
-
-
-def _trim(XR, FR, CR, order, cells, edges, p: MopsoParams, rng: np.random.Generator) -> tuple:
-    """The merged repository with its overflow deleted (two spins per deletion)."""
-    extra = len(FR) - p.repository_size
-    if extra > 0:
-        return grid.shrink(XR, FR, CR, order, cells, edges, extra, grid.EXP, p.gamma,
-                           rng.random(2 * extra), p.alpha, False)
-    return XR, FR, CR, order, cells, edges
-
-
 @njit(cache=True)
 def spins(N, D):
     """The uniforms of one iteration: leaders (2 per particle), r1 and r2 (2 per coordinate),
@@ -271,108 +222,101 @@ def _to_evaluate(X, fired, M, in_place):
     return np.concatenate((X, M))
 
 
-@njit(cache=True)
-def _after_evaluation(X, FF, CC, fired, M, coin, PB, PF, PC, RX, RF, RC, RO, edges, tol, alpha,
-                      accept):
-    """Steps 5-7 after the evaluation, in one kernel: with ``accept``, the mutants (rows N..
-    of ``FF``, ``CC``) against their particles; pbest; the repository merged and re-gridded
-    (:func:`update_repository` before its deletions).  ``coin``: the mutants' coins (N), then
-    pbest's (N).  Returns the merged repository."""
-    N = X.shape[0]
-    F, C = FF[:N], CC[:N]
-    if accept:
-        _accept_mutants(X, F, C, fired, M, FF[N:], CC[N:], coin[:N])
-    _update_pbest(X, F, C, PB, PF, PC, coin[N:])
-    return grid.merge(RX, RF, RC, RO, edges, X, F, C, tol, alpha, True)
+# ------------------------------------------------------------------------------------------
 
 
-@njit(cache=True)
-def _compiled_steps(X, V, PB, PF, PC, RX, RF, RC, RO, cells, edges, w, rng, pm, t0, t1, args,
-                    violation, cap, move, keep):
-    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
-    the same kernels and draws: the state after them, the evaluations spent, and whether an
-    evaluation was refused (then the last array is what it refused).  ``move``: c1, c2, beta,
-    lower, upper, reflect, in_place; ``keep``: tol, alpha, gamma, capacity, wdamp."""
-    spent = 0
-    N, D = X.shape
-    n, c = spins(N, D)
-    E = X
-    for t in range(t0, t1 + 1):
-        u = rng.random(n)
-        X, fired, M = _move(X, V, PB, RX, cells, w, move[0], move[1], move[2], pm[t - 1],
-                            move[3], move[4], move[5], u)
-        E = _to_evaluate(X, fired, M, move[6])
-        FF, CC, ok = compiled.evaluate(E, args, violation, spent, cap)
-        if not ok:
-            return X, RX, RF, RC, RO, cells, edges, w, spent, E, True
-        spent += E.shape[0]
-        RX, RF, RC, RO, cells, edges = _after_evaluation(X, FF, CC, fired, M, u[c:], PB, PF,
-                                                         PC, RX, RF, RC, RO, edges, keep[0],
-                                                         keep[1], not move[6])
-        extra = RF.shape[0] - keep[3]
-        if extra > 0:  # _trim, drawing its spins here
-            RX, RF, RC, RO, cells, edges = grid.shrink(RX, RF, RC, RO, cells, edges, extra,
-                                                       grid.EXP, keep[2],
-                                                       rng.random(2 * extra), keep[1], False)
-        w *= keep[4]
-    return X, RX, RF, RC, RO, cells, edges, w, spent, E, False
-
-
-@dataclass(slots=True)
-class State:
+class State(NamedTuple):
     X: np.ndarray  # the swarm
     V: np.ndarray  # its velocities
     PB: np.ndarray  # pbest positions
     PF: np.ndarray  # pbest objectives
     PC: np.ndarray  # pbest violations
-    rep: Repository
-    w: float  # the inertia weight of the next iteration
+    A: Archive  # the repository
+    cells: np.ndarray  # its members' grid cells
+    edges: np.ndarray  # its grid, (m, nGrid + 1) edges
+    fired: np.ndarray  # the particles whose mutants M are evaluated this iteration
+    M: np.ndarray
+    coins: np.ndarray  # the mutants' coins (N), then pbest's (N)
+    w: float  # the inertia weight of the next flight
     pm: np.ndarray  # the mutation probability of the iterations t = 1, 2, ...
+    move: tuple  # c1, c2, beta, lower, upper, reflect, in place
+    keep: tuple  # tol, alpha, gamma, capacity, wdamp
 
 
-def start(run: Run, X: np.ndarray) -> State:
-    """Evaluate the swarm; pbest is where each particle starts; the repository takes the
-    non-dominated particles, gridded (capacity kept if N > nRep)."""
+def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
+    """The state before the initial evaluation (step 0): a swarm at rest, where pbest and the
+    repository will start."""
     p = run.params
-    F, C = run.evaluate(X)
-    rep = empty_repository(X.shape[1], F.shape[1], p)
-    rep = update_repository(rep, X, F, C, p, run.rng)
     T = steps(p, run.pop_size, run.iterations)
     pm = np.array([mutation_probability(t, T, p.mu) for t in range(1, T + 1)])
-    return State(X, np.zeros_like(X), X.copy(), F.copy(), C.copy(), rep, p.w, pm)
+    D = X.shape[1]
+    tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
+    none = np.empty(0)
+    return State(X, np.zeros_like(X), X, np.empty((0, 0)), none, dominance.empty(D),
+                 np.empty(0, dtype=np.int64), np.empty((0, p.n_grid + 1)),
+                 np.empty(0, dtype=np.int64), np.empty((0, D)), none, p.w, pm,
+                 (p.c1, p.c2, p.beta, run.lower, run.upper, p.reflect_velocity,
+                  p.mutate_in_place),
+                 (tol, p.alpha, p.gamma, p.repository_size, p.wdamp)), X
 
 
-def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 6): leaders, flight, mutation, evaluation, pbest, repository."""
-    p, rng, rep = run.params, run.rng, s.rep
+@njit(cache=True)
+def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, compiled
+    return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
+
+
+@njit(cache=True)
+def tell(s, t, E, FF, CC):
+    """Iteration t's evaluations (section 6 steps 5-7): with separate mutants (rows N.. of
+    ``E``) each against its particle, pbest, then the repository merged and re-gridded, its
+    overflow left to :func:`ask` (the deletion spins come first in the next batch).  Step 0:
+    pbest is where each particle starts and the repository takes the non-dominated ones.
+
+    Yarpiz adds the swarm's non-dominated particles and filters again; filtering the union
+    once keeps the same rows, since a particle dominated within the swarm is dominated in
+    the union too.  Either way the swarm's domination is computed afresh (the 2015 code
+    reuses stale flags, a [bug])."""
+    tol, alpha, _, capacity, wdamp = s.keep
     N, D = s.X.shape
-    n, c = spins(N, D)
-    u = rng.random(n)
-    s.X, fired, M = _move(s.X, s.V, s.PB, rep.X, rep.cells, s.w, p.c1, p.c2, p.beta,
-                          s.pm[t - 1], run.lower, run.upper, p.reflect_velocity, u)
-    FF, CC = run.evaluate(_to_evaluate(s.X, fired, M, p.mutate_in_place))
-    merged = _after_evaluation(s.X, FF, CC, fired, M, u[c:], s.PB, s.PF, s.PC, rep.X, rep.F,
-                               rep.cv, rep.order, rep.grid, _tol(p), p.alpha,
-                               not p.mutate_in_place)
-    s.rep = Repository(*_trim(*merged, p, rng))
-    s.w *= p.wdamp
+    F, C = FF[:N], CC[:N]
+    PB, PF, PC, w = s.PB, s.PF, s.PC, s.w
+    if t == 0:
+        PB, PF, PC = s.X.copy(), F.copy(), C.copy()
+    else:
+        if not s.move[6]:
+            _accept_mutants(s.X, F, C, s.fired, s.M, FF[N:], CC[N:], s.coins[:N])
+        _update_pbest(s.X, F, C, PB, PF, PC, s.coins[N:])
+        w *= wdamp
+    R, cells, edges = grid.merge(s.A, s.edges, s.X, F, C, tol, alpha, True)
+    n = 2 * max(R.F.shape[0] - capacity, 0) + (spins(N, D)[0] if t < s.pm.shape[0] else 0)
+    return State(s.X, s.V, PB, PF, PC, R, cells, edges, s.fired, s.M, s.coins, w, s.pm,
+                 s.move, s.keep), n, 0
 
 
-def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
-    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
-    p, ev, rep = run.params, run.evaluate, s.rep
-    move = (p.c1, p.c2, p.beta, run.lower, run.upper, p.reflect_velocity, p.mutate_in_place)
-    keep = (_tol(p), p.alpha, p.gamma, p.repository_size, p.wdamp)
-    s.X, RX, RF, RC, RO, cells, edges, s.w, spent, E, refused = _compiled_steps(
-        s.X, s.V, s.PB, s.PF, s.PC, rep.X, rep.F, rep.cv, rep.order, rep.cells, rep.grid, s.w,
-        run.rng, s.pm, t0, t1, args, ev.violation, ev.cap - ev.n_evals, move, keep)
-    s.rep = Repository(RX, RF, RC, RO, cells, edges)
-    return spent, E if refused else None
+@njit(cache=True)
+def ask(s, t, u, z):
+    """The repository's overflow deleted (two spins each; the survivors keep their cells),
+    then iteration t + 1's leaders, flight and mutants (steps 1-4): what it evaluates (nothing
+    after the last iteration)."""
+    _, alpha, gamma, capacity, _ = s.keep
+    R, cells, edges = s.A, s.cells, s.edges
+    extra = R.F.shape[0] - capacity
+    if extra > 0:
+        R, cells, edges = grid.shrink(R, cells, edges, extra, grid.EXP, gamma, u[:2 * extra],
+                                      alpha, False)
+        u = u[2 * extra:]
+    if t == s.pm.shape[0]:
+        return State(s.X, s.V, s.PB, s.PF, s.PC, R, cells, edges, s.fired, s.M, s.coins, s.w,
+                     s.pm, s.move, s.keep), s.X[:0]
+    c1, c2, beta, lower, upper, reflect, in_place = s.move
+    X, fired, M = _move(s.X, s.V, s.PB, R.X, cells, s.w, c1, c2, beta, s.pm[t], lower, upper,
+                        reflect, u)
+    E = _to_evaluate(X, fired, M, in_place)
+    coins = u[spins(X.shape[0], X.shape[1])[1]:]
+    return State(X, s.V, s.PB, s.PF, s.PC, R, cells, edges, fired, M, coins, s.w, s.pm,
+                 s.move, s.keep), E
 
 
-def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
-    return s.rep.X, s.rep.F
-
-
-ALGORITHM = Algorithm("mopso", MopsoParams, PRESETS, start, step, output, steps, budget,
-                      compiled_steps)
+ALGORITHM = Algorithm("mopso", "MOPSO", MopsoParams, PRESETS, start, tell, ask, solve,
+                      capacity="repository_size", steps=steps, budget=budget,
+                      initial_evaluation=True)

@@ -21,16 +21,17 @@ Both variants fix the [bug] of 2.1: identical objective vectors keep their first
 Both spend exactly ``pop_size * iterations`` evaluations (section 8); the last move is never
 evaluated.
 
-The archive update, the counts, the deletions, the food and the chain move run in one numba
-kernel per iteration; every random number comes from the caller's ``rng``, one batch per
-iteration (sections 12.1 and 13), drawn in numpy by the Python step and in numba by the
-compiled loop: the same stream.
+The archive update (``tell``), then the counts, the deletions, the food and the chain move
+(``ask``) run in numba kernels; every random number comes from the caller's ``rng``, one batch per
+iteration (sections 12.1 and 13), drawn in numpy by the driver's Python loop and in numba by the
+compiled one: the same stream.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -38,7 +39,7 @@ from numba import njit
 from configmodel import param
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche
-from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
+from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.niche import NicheParams
 from planner.optimizers.driver import Algorithm, Run
 
@@ -92,61 +93,16 @@ def move_chain(X, food, c1, c2, c3, lower, upper, n_lead, canonical):
     return Xn
 
 
-@njit(cache=True)
-def _iteration(XA, FA, CA, order, X, F, C, u, c1, lower, upper, capacity, divisor, dup_mode,
-               refresh, canonical, n_lead):
-    """Section 4 steps 2-4 after the evaluation of step 1: archive (its members in f1 order:
-    ``order``, returned for the next merge), food, chain move."""
-    N, D = X.shape
-    XA, FA, CA, by_f1 = dominance.merge(XA, FA, CA, X, F, C, dup_mode, KEEP_EVERY_COPY, order)
-    n = FA.shape[0]
-    if n > capacity:
-        alive = niche.delete_by_spins(FA, n - capacity, u[:N], divisor, refresh, by_f1)
-        XA = XA[alive]
-        FA = FA[alive]
-        CA = CA[alive]
-        by_f1 = dominance.suborder(by_f1, alive)
-    food_idx = niche.leader(FA, divisor, refresh, u[N], by_f1)
-    m = n_lead * D
-    c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
-    c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
-    Xn = move_chain(X, XA[food_idx], c1, c2, c3, lower, upper, n_lead, canonical)
-    return XA, FA, CA, by_f1, Xn
-
-
-@njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, order, rng, n_spins, c1, t0, t1, args, violation, cap,
-                    fixed):
-    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
-    the same kernel and draws: the state after them, the evaluations spent, and whether an
-    evaluation was refused (then X is the chain it refused)."""
-    spent = 0
-    for t in range(t0, t1 + 1):
-        F, C, ok = compiled.evaluate(X, args, violation, spent, cap)
-        if not ok:
-            return X, XA, FA, CA, order, spent, True
-        spent += X.shape[0]
-        XA, FA, CA, order, X = _iteration(XA, FA, CA, order, X, F, C, rng.random(n_spins),
-                                          c1[t - 1], *fixed)
-    return X, XA, FA, CA, order, spent, False
-
-
-# ------------------------------------------------------------------------------------------
-
-
-@dataclass(slots=True)
-class State:
-    X: np.ndarray  # the salp chain, about to be evaluated
-    XA: np.ndarray  # the archive
-    FA: np.ndarray | None  # its objectives (None until the first evaluation)
-    CA: np.ndarray  # its violations (0 without constraint domination)
-    order: np.ndarray  # its members in f1 order (dominance.merge)
+class State(NamedTuple):
+    X: np.ndarray  # the salp chain as last evaluated
+    A: Archive
     c1: np.ndarray  # c1(t) for t = 1..T
     n_spins: int  # uniforms per iteration
-    fixed: tuple  # the kernel's arguments that stay fixed for the run
+    fixed: tuple  # the run's lower, upper, capacity, divisor, duplicate rule, refresh,
+    #               canonical step, leaders
 
 
-def start(run: Run, X: np.ndarray) -> State:
+def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
     p = run.params
     N, D = run.pop_size, len(run.lower)
     n_lead = n_leaders(N, p.leader_share)
@@ -157,33 +113,38 @@ def start(run: Run, X: np.ndarray) -> State:
              n_lead)
     T = run.iterations
     c1 = np.array([c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)])
-    return State(X, np.empty((0, D)), None, np.empty(0), np.empty(0, dtype=np.int64), c1,
-                 n_spins, fixed)
+    return State(X, dominance.empty(D), c1, n_spins, fixed), X
 
 
-def step(run: Run, s: State, t: int) -> None:
-    """Iteration t (section 4): evaluate the chain, then archive, food and move in one kernel."""
-    F, C = run.evaluate(s.X)
-    FA = np.empty((0, F.shape[1])) if s.FA is None else s.FA
-    u = run.rng.random(s.n_spins)
-    s.XA, s.FA, s.CA, s.order, s.X = _iteration(s.XA, FA, s.CA, s.order, s.X, F, C, u,
-                                                s.c1[t - 1], *s.fixed)
+@njit(cache=True)
+def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, compiled
+    return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-def compiled_steps(run: Run, s: State, t0: int, t1: int, args: tuple):
-    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
-    FA = np.empty((0, compiled.M)) if s.FA is None else s.FA
-    ev = run.evaluate
-    s.X, s.XA, FA, s.CA, s.order, spent, refused = _compiled_steps(
-        s.X, s.XA, FA, s.CA, s.order, run.rng, s.n_spins, s.c1, t0, t1, args, ev.violation,
-        ev.cap - ev.n_evals, s.fixed)
-    s.FA = FA if spent else s.FA
-    return spent, s.X if refused else None
+@njit(cache=True)
+def tell(s, t, X, F, C):
+    """Iteration t's evaluation (section 4 step 2): the archive; the iteration then draws one
+    batch of uniforms."""
+    A = dominance.merge(s.A, X, F, C, s.fixed[4], KEEP_EVERY_COPY)
+    return State(X, A, s.c1, s.n_spins, s.fixed), s.n_spins, 0
 
 
-def output(run: Run, s: State) -> tuple[np.ndarray, np.ndarray]:
-    return s.XA, s.FA
+@njit(cache=True)
+def ask(s, t, u, z):
+    """Iteration t's deletions on overflow, food and chain move (steps 2-4): the chain of
+    iteration t + 1 (the last iteration's goes unevaluated, as in the reference loop)."""
+    lower, upper, capacity, divisor, _, refresh, canonical, n_lead = s.fixed
+    N, D = s.X.shape
+    A = s.A
+    if A.F.shape[0] > capacity:
+        A = niche.shrink(A, A.F.shape[0] - capacity, u[:N], divisor, refresh)
+    food = niche.leader(A.F, divisor, refresh, u[N], A.order)
+    m = n_lead * D
+    c2 = u[N + 1:N + 1 + m].reshape((n_lead, D))
+    c3 = u[N + 1 + m:N + 1 + 2 * m].reshape((n_lead, D))
+    X = move_chain(s.X, A.X[food], s.c1[t - 1], c2, c3, lower, upper, n_lead, canonical)
+    return State(X, A, s.c1, s.n_spins, s.fixed), X
 
 
-ALGORITHM = Algorithm("mssa", MssaParams, PRESETS, start, step, output,
-                      compiled=compiled_steps)
+ALGORITHM = Algorithm("mssa", "MSSA", MssaParams, PRESETS, start, tell, ask, solve,
+                      capacity="archive_size")

@@ -23,14 +23,15 @@ the shared archive merge (planner.optimizers.archive.dominance.merge); off, ever
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from configmodel import param
 from planner.optimizers import compiled
-from planner.optimizers.archive import nondominated_mask
-from planner.optimizers.archive.dominance import DUPLICATES, ConstraintParams, merge
+from planner.optimizers.archive import dominance, nondominated_mask
+from planner.optimizers.archive.dominance import DUPLICATES, Archive, ConstraintParams
 from planner.optimizers.driver import Algorithm, Run
 
 RULES = ("first", "keep")  # "drop" (Mirjalili's bug) is no rule for a baseline
@@ -53,64 +54,36 @@ def archive_mask(F: np.ndarray, cv: np.ndarray | None, duplicates: str) -> np.nd
     return nondominated_mask(F, duplicates, cv)
 
 
+class State(NamedTuple):
+    A: Archive  # non-dominated among everything evaluated so far
+    lower: np.ndarray  # the box
+    upper: np.ndarray
+    T: int  # batches in all
+    dup_mode: int  # the duplicate rule's code (DUPLICATES)
+
+
+def start(run: Run, X0: np.ndarray) -> tuple[State, np.ndarray]:
+    return State(dominance.empty(X0.shape[1]), run.lower, run.upper, run.iterations,
+                 DUPLICATES.index(run.params.duplicates)), X0
+
+
 @njit(cache=True)
-def _compiled_steps(X, XA, FA, CA, order, rng, t0, t1, T, args, violation, cap, lower, upper,
-                    dup_mode):
-    """:func:`step` for t = t0..t1 against the waypoint kernel (planner.optimizers.compiled),
-    the same merge and draws: the state after them, the evaluations spent, and whether an
-    evaluation was refused (then X is the batch it refused)."""
-    spent = 0
-    for t in range(t0, t1 + 1):
-        F, cv, ok = compiled.evaluate(X, args, violation, spent, cap)
-        if not ok:
-            return X, XA, FA, CA, order, spent, True
-        spent += X.shape[0]
-        XA, FA, CA, order = merge(XA, FA, CA, X, F, cv, dup_mode, NO_TOLERANCE, order)
-        if t < T:  # the same draw layout as the driver's initial population
-            X = lower + rng.random((X.shape[0], X.shape[1])) * (upper - lower)
-    return X, XA, FA, CA, order, spent, False
+def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, compiled
+    return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@dataclass(slots=True)
-class State:
-    X: np.ndarray  # the batch about to be evaluated
-    XA: np.ndarray  # the archive: non-dominated among everything evaluated so far
-    FA: np.ndarray | None  # its objectives (None before the first batch)
-    CA: np.ndarray  # its violations (0 unless constraint domination is on)
-    order: np.ndarray  # its members in f1 order (merge)
+@njit(cache=True)
+def tell(s, t, X, F, C):
+    """Batch t merged into the archive; batch t + 1 draws N D uniforms (none after the last)."""
+    A = dominance.merge(s.A, X, F, C, s.dup_mode, NO_TOLERANCE)
+    return State(A, s.lower, s.upper, s.T, s.dup_mode), X.size if t < s.T else 0, 0
 
 
-def start(run: Run, X0: np.ndarray) -> State:
-    return State(X0, np.empty((0, X0.shape[1])), None, np.empty(0), np.empty(0, dtype=np.int64))
+@njit(cache=True)
+def ask(s, t, u, z):
+    """Batch t + 1: the same draw layout as the driver's initial population."""
+    D = s.lower.shape[0]
+    return s, s.lower + u.reshape((u.shape[0] // D, D)) * (s.upper - s.lower)
 
 
-def step(run: Run, state: State, t: int) -> None:
-    """Evaluate batch t, merge it into the archive, draw batch t + 1 (none after the last)."""
-    F, cv = run.evaluate(state.X)
-    FA = np.empty((0, F.shape[1])) if state.FA is None else state.FA
-    state.XA, state.FA, state.CA, state.order = merge(
-        state.XA, FA, state.CA, state.X, F, cv, DUPLICATES.index(run.params.duplicates),
-        NO_TOLERANCE, state.order)
-    if t < run.iterations:  # the same draw layout as the driver's initial population
-        state.X = run.lower + run.rng.random((run.pop_size, len(run.lower))) * (
-            run.upper - run.lower)
-
-
-def compiled_steps(run: Run, state: State, t0: int, t1: int, args: tuple):
-    """:func:`step` for t = t0..t1 in one compiled call (planner.optimizers.compiled)."""
-    FA = np.empty((0, compiled.M)) if state.FA is None else state.FA
-    ev = run.evaluate
-    state.X, state.XA, FA, state.CA, state.order, spent, refused = _compiled_steps(
-        state.X, state.XA, FA, state.CA, state.order, run.rng, t0, t1, run.iterations, args,
-        ev.violation, ev.cap - ev.n_evals, run.lower, run.upper,
-        DUPLICATES.index(run.params.duplicates))
-    state.FA = FA if spent else state.FA
-    return spent, state.X if refused else None
-
-
-def output(run: Run, state: State) -> tuple[np.ndarray, np.ndarray]:
-    return state.XA, state.FA
-
-
-ALGORITHM = Algorithm("random", RandomParams, PRESETS, start, step, output,
-                      compiled=compiled_steps)
+ALGORITHM = Algorithm("random", "random search", RandomParams, PRESETS, start, tell, ask, solve)

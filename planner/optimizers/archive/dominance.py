@@ -21,6 +21,7 @@ function here reduces to plain Pareto dominance, bit for bit.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -36,6 +37,21 @@ class ConstraintParams(Validated):
         False, doc="Deb's constraint domination in every archive and selection (section 2.5): "
         "less total violation wins, equal violation falls back to Pareto dominance; off, the "
         "optimizer sees the penalised objectives only, as the paper's codes do")
+
+
+class Archive(NamedTuple):
+    """An archive's parallel arrays, one row a member, as every kernel takes and gives them."""
+
+    X: np.ndarray  # (n, d) positions
+    F: np.ndarray  # (n, m) objectives
+    C: np.ndarray  # (n,) total violations (0 without constraint domination)
+    order: np.ndarray  # the members in f1 order (:func:`merge`); any other length: unknown
+
+
+def empty(d: int) -> Archive:
+    """The archive before the first merge: no member, and no objective column yet (the first
+    :func:`merge` takes the number of objectives from the points it is offered)."""
+    return Archive(np.empty((0, d)), np.empty((0, 0)), np.empty(0), np.empty(0, dtype=np.int64))
 
 
 DUPLICATES = ("keep", "first", "drop")  # a rule's position is its code in the kernels
@@ -113,6 +129,12 @@ def suborder(order, keep):
             out[k] = row[order[p]]
             k += 1
     return out[:k]
+
+
+@njit(cache=True)
+def select(A, keep):
+    """The members ``keep`` marks, their f1 order carried along (:func:`suborder`)."""
+    return Archive(A.X[keep], A.F[keep], A.C[keep], suborder(A.order, keep))
 
 
 @njit(cache=True)
@@ -265,43 +287,44 @@ def dedupe(F, tol):
 
 
 @njit(cache=True)
-def merge(XA, FA, CA, X, F, C, mode, tol, order=None):
-    """The archive after offering it ``(X, F)`` of violations ``C``: the rows of ``[FA; F]``
-    no other row constraint-dominates, under the duplicate rule ``mode``, then, when
-    ``tol >= 0``, without rows within ``tol`` of an earlier kept one.  Rows keep their order,
-    archive rows first, so existing members win; each keeps its violation for the next merge.
+def merge(A, X, F, C, mode, tol):
+    """The archive ``A`` after offering it ``(X, F)`` of violations ``C``: the rows of
+    ``[A.F; F]`` no other row constraint-dominates, under the duplicate rule ``mode``, then,
+    when ``tol >= 0``, without rows within ``tol`` of an earlier kept one.  Rows keep their
+    order, archive rows first, so existing members win; each keeps its violation for the next
+    merge.
 
-    Also returns the merged archive's rows in f1 order (for two objectives :func:`lex_order`'s
-    order: by f1, f2, then row), which the niche counts use and the next merge takes back as
-    ``order``: the archive's own rows in that order (what this function returned, carried past
-    deletions by :func:`suborder`).  With it only the new rows are sorted and the two orders
-    merged, in O(n); without it (None) the archive's order is sorted here.  Either way the
-    result is the same.  (Rows of different violations, or NaN objectives, take the general
-    path, which sorts the merged archive instead.)
+    The merged archive's ``order`` lists its rows in f1 order (for two objectives
+    :func:`lex_order`'s order: by f1, f2, then row), which the niche counts use and the next
+    merge takes back: what this function returned, carried past deletions by :func:`select`.
+    With it only the new rows are sorted and the two orders merged, in O(n); an ``order`` of
+    another length than the archive (unknown) is sorted here.  Either way the result is the
+    same.  (Rows of different violations, or NaN objectives, take the general path, which
+    sorts the merged archive instead.)
 
     An archive is always free of near copies, so the tolerance rule only ever removes new
     points (the reference codes' order of checks).
     """
-    Xc = np.concatenate((XA, X))
+    FA = A.F if A.F.shape[1] == F.shape[1] else np.empty((0, F.shape[1]))  # (dominance.empty)
+    Xc = np.concatenate((A.X, X))
     Fc = np.concatenate((FA, F))
-    Cc = np.concatenate((CA, C))
+    Cc = np.concatenate((A.C, C))
     if Fc.shape[1] == 2 and one_violation(Cc) and not _any_nan(Fc):  # the sweep, in O(n)
         nA = FA.shape[0]
-        if order is None or order.shape[0] != nA:
-            order = lex_order(FA)
+        order = A.order if A.order.shape[0] == nA else lex_order(FA)
         lex = _merged_order(Fc, order, lex_order(F) + nA)
         mask = _sweep(Fc, lex, mode)
         if tol >= 0.0:
             sel = np.flatnonzero(mask)
             mask[sel[~dedupe(Fc[sel], tol)]] = False
         sel = np.flatnonzero(mask)
-        return Xc[sel], Fc[sel], Cc[sel], suborder(lex, mask)
+        return Archive(Xc[sel], Fc[sel], Cc[sel], suborder(lex, mask))
     sel = np.flatnonzero(constrained_nondominated(Fc, Cc, mode))
     if tol >= 0.0:
         sel = sel[dedupe(Fc[sel], tol)]
     Fs = Fc[sel]
     by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else np.argsort(Fs[:, 0], kind="mergesort")
-    return Xc[sel], Fs, Cc[sel], by_f1
+    return Archive(Xc[sel], Fs, Cc[sel], by_f1)
 
 
 @njit(cache=True)

@@ -209,30 +209,26 @@ def delete(cells, n_remove, form, pressure, u):
 
 
 @njit(cache=True)
-def merge(XA, FA, CA, order, grid, X, F, C, tol, alpha, regrid):
-    """Archive and new points (violations ``CA``, ``C``) merged (copies kept, or dropped
-    within ``tol >= 0``; :func:`dominance.merge`, with the archive's members in f1 order,
-    ``order``) and indexed: on a grid rebuilt from the merged archive when ``regrid``, else on
-    ``grid`` as it is.  Returns the archive, its violations, its members in f1 order, its
-    cells and the grid."""
-    XA, FA, CA, order = dominance.merge(XA, FA, CA, X, F, C, 0, tol, order)
+def merge(A, grid, X, F, C, tol, alpha, regrid):
+    """The archive ``A`` (:class:`~.dominance.Archive`) and new points (violations ``C``)
+    merged (copies kept, or dropped within ``tol >= 0``; :func:`dominance.merge`) and indexed:
+    on a grid rebuilt from the merged archive when ``regrid``, else on ``grid`` as it is.
+    Returns the archive, its cells and the grid."""
+    A = dominance.merge(A, X, F, C, 0, tol)
     if regrid:
-        grid = edges(FA, grid.shape[1], alpha)
-    return XA, FA, CA, order, index(FA, grid), grid
+        grid = edges(A.F, grid.shape[1], alpha)
+    return A, index(A.F, grid), grid
 
 
 @njit(cache=True)
-def shrink(XA, FA, CA, order, cells, grid, n_remove, form, pressure, u, alpha, reindex):
-    """The archive after ``n_remove`` grid deletions, with a grid rebuilt from the survivors;
-    with ``reindex`` their cells are recomputed on it, otherwise they keep the old ones.  The
-    members' f1 ``order`` is carried to the survivors."""
+def shrink(A, cells, grid, n_remove, form, pressure, u, alpha, reindex):
+    """The archive after ``n_remove`` grid deletions (:func:`delete`, two spins each), with a
+    grid rebuilt from the survivors; with ``reindex`` their cells are recomputed on it,
+    otherwise they keep the old ones.  Returns the archive, its cells and the grid."""
     alive = delete(cells, n_remove, form, pressure, u)
-    XA = XA[alive]
-    FA = FA[alive]
-    CA = CA[alive]
-    order = dominance.suborder(order, alive)
+    A = dominance.select(A, alive)
     cells = cells[alive]
-    grid = edges(FA, grid.shape[1], alpha)
+    grid = edges(A.F, grid.shape[1], alpha)
     if reindex:
-        cells = index(FA, grid)
-    return XA, FA, CA, order, cells, grid
+        cells = index(A.F, grid)
+    return A, cells, grid

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
-from planner.optimizers.archive import wheels
+from planner.optimizers.archive import dominance, wheels
 from planner.optimizers.archive.dominance import DUPLICATES, ConstraintParams
 
 
@@ -269,3 +269,16 @@ def delete_by_keys(F, n_remove, log_u, divisor, by_f1=None):
             alive[i] = False
             rest -= 1
     return alive
+
+
+@njit(cache=True)
+def shrink(A, n_remove, u, divisor, refresh, keyed=False):
+    """The archive ``A`` (:class:`~.dominance.Archive`) after ``n_remove`` niche deletions:
+    one spin of ``u`` per removal (:func:`delete_by_spins`), or, ``keyed``, one uniform of
+    ``u`` per member whose ``log`` is its key (:func:`delete_by_keys`; numba's ``log``, the
+    same for both paths of a solve)."""
+    if keyed:
+        alive = delete_by_keys(A.F, n_remove, np.log(u[:A.F.shape[0]]), divisor, A.order)
+    else:
+        alive = delete_by_spins(A.F, n_remove, u, divisor, refresh, A.order)
+    return dominance.select(A, alive)
