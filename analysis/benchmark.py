@@ -30,6 +30,7 @@ A12 shows at least a small effect in the same direction; otherwise "no differenc
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,9 +38,13 @@ import numpy as np
 import pandas as pd
 from scipy.stats import rankdata
 
-from analysis import figures, paper
+from analysis import paper
 from analysis import stats as st
 from analysis.benchmark_power import Power, power
+from analysis.criteria import Criterion, criteria
+from analysis.painter import FigureFile, Job
+from analysis.plots import cd_groups as rank_groups
+from analysis.plots import plot_cd
 
 MIN_BLOCKS = 10  # fewer scenarios than this and no suite: no benchmark section
 INSTANCE = re.compile(r"^(?P<suite>[A-Za-z0-9_]+)-(?P<tier>[A-Za-z0-9_]+)-(?P<nn>\d+)$")
@@ -48,25 +53,14 @@ OVERALL = "all"
 FIGURE_PREFIX = "benchmark_cd_"
 # Vargha & Delaney (2000): |A12 - 0.5| below 0.06 negligible, 0.14 small, 0.21 medium
 A12_BOUNDS = ((0.06, "negligible"), (0.14, "small"), (0.21, "medium"))
-COLUMNS = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
-           "path_length_km", "straight_line_km", "flown_min_clearance_km", "planning_wall_s")
+_OUTCOMES = ("scenario", "algorithm", "run", "success", "reached_goal", "collisions_flown",
+             "path_length_km", "straight_line_km", "flown_min_clearance_km", "planning_wall_s")
 
 
-@dataclass(frozen=True)
-class Criterion:
-    key: str
-    label: str
-    higher_better: bool
-    unit: str = ""
-
-
-CRITERIA = (
-    Criterion("success", "success rate", True, "share of runs"),
-    Criterion("path_ratio", "path length over the straight line", False, "ratio"),
-    Criterion("clearance", "flown minimum clearance", True, "km"),
-)
-# wall clock on the machine that ran the store: a criterion only where every store shares it
-PLANNING = Criterion("planning", "planning time", False, "s (wall clock)")
+def mission_columns(tested: Sequence[Criterion]) -> tuple[str, ...]:
+    """The ``missions`` columns the outcomes and the criteria ``tested`` read (``ratio`` is
+    computed from two of them, :func:`with_ratio`)."""
+    return tuple(dict.fromkeys([*_OUTCOMES, *(c.column for c in tested if c.column != "ratio")]))
 
 
 def tier_of(scenario: str) -> str | None:
@@ -140,25 +134,26 @@ def tier_summary(missions: pd.DataFrame) -> pd.DataFrame:
 # ------------------------------------------------------------------------------ blocks
 
 
-def block_values(missions: pd.DataFrame, criteria=CRITERIA,
+def block_values(missions: pd.DataFrame, tested: Sequence[Criterion] | None = None,
                  algorithms: list[str] | None = None
                  ) -> tuple[dict[str, pd.DataFrame], pd.DataFrame]:
-    """Per criterion, the instances x algorithms table of per-instance means (NaN for a
-    path-ratio cell without a successful run), and which cells hold any mission at all.
-    Columns in ``algorithms`` order (default: the paper's)."""
+    """Per criterion (default: the benchmark's), the instances x algorithms table of
+    per-instance means of its column (over the successful runs only where the criterion says
+    so: NaN for a cell without one), and which cells hold any mission at all.  Columns in
+    ``algorithms`` order (default: the paper's)."""
+    tested = criteria("benchmark") if tested is None else tested
     m = with_ratio(missions)
     g = m.groupby(["scenario", "algorithm"])
-    means = {
-        "success": lambda: g["success"].mean().astype(float),
-        "path_ratio": lambda: m[m["success"]].groupby(["scenario", "algorithm"])["ratio"].mean(),
-        "clearance": lambda: g["flown_min_clearance_km"].mean(),
-        "planning": lambda: g["planning_wall_s"].mean(),
-    }
-    cells = pd.DataFrame({c.key: means[c.key]() for c in criteria}).reindex(g.size().index)
+
+    def mean(c: Criterion) -> pd.Series:
+        runs = m[m["success"]] if c.successful_only else m
+        return runs.groupby(["scenario", "algorithm"])[c.column].mean().astype(float)
+
+    cells = pd.DataFrame({c.key: mean(c) for c in tested}).reindex(g.size().index)
     algs = list(algorithms) if algorithms is not None else paper.ordered(m["algorithm"])
     flown = g.size().unstack("algorithm").reindex(columns=algs).notna()
     return ({c.key: cells[c.key].unstack("algorithm").reindex(index=flown.index, columns=algs)
-             for c in criteria}, flown)
+             for c in tested}, flown)
 
 
 def ranked_last(X: np.ndarray) -> tuple[np.ndarray, int]:
@@ -174,13 +169,14 @@ def ranked_last(X: np.ndarray) -> tuple[np.ndarray, int]:
 def tested_blocks(c: Criterion, table: pd.DataFrame, flown: pd.DataFrame
                 ) -> tuple[pd.DataFrame, tuple[str, ...], np.ndarray, int]:
     """The blocks a criterion is tested on (every algorithm flew there, and for a criterion
-    other than path ratio every value is known), the blocks left out, the values as "lower is
-    better" with cells lacking a success ranked last (:func:`ranked_last`), and how many."""
+    over every run every value is known), the blocks left out, the values as "lower is
+    better" with cells lacking a success ranked last (:func:`ranked_last`, for a criterion
+    over the successful runs only, such as path ratio), and how many."""
     keep = flown.all(axis=1).to_numpy().copy()
-    if c.key != "path_ratio":  # a value the store lacks (NULL clearance) drops its instance
+    if not c.successful_only:  # a value the store lacks (NULL clearance) drops its instance
         keep &= table.notna().all(axis=1).to_numpy()
     sub = table.loc[keep]
-    X, n_last = ranked_last(sub) if c.key == "path_ratio" else (sub.to_numpy(dtype=float), 0)
+    X, n_last = ranked_last(sub) if c.successful_only else (sub.to_numpy(dtype=float), 0)
     return sub, tuple(table.index[~keep]), (-X if c.higher_better else X), n_last
 
 
@@ -312,7 +308,7 @@ class BenchmarkResults:
     tests: dict[str, CriterionTests]  # by criterion key
     proposed: str | None  # analysis.paper.PROPOSED when it is in the study
     verdicts: tuple[Verdict, ...]
-    figures: list[figures.FigureFile]
+    figures: list[FigureFile]
     alpha: float
     power: Power | None  # the pairwise tests' power over the instances (analysis.benchmark_power)
 
@@ -322,17 +318,18 @@ def compute(missions: pd.DataFrame, alpha: float = paper.ALPHA) -> BenchmarkResu
     benchmark (:func:`applies`).  The CD diagrams are drawn from :func:`figure_jobs`."""
     if missions is None or missions.empty or not applies(missions["scenario"]):
         return None
-    m = missions.loc[:, list(COLUMNS)].copy()
+    tested = criteria("benchmark")
+    m = missions.loc[:, list(mission_columns(tested))].copy()
     m["success"] = m["success"].astype(bool)
     m["reached_goal"] = m["reached_goal"].astype(bool)
     algs = tuple(paper.ordered(m["algorithm"]))
     if len(algs) < 2:
         return None
-    tables, flown = block_values(m)
-    tests = {c.key: criterion_tests(c, tables[c.key], flown, alpha) for c in CRITERIA}
+    tables, flown = block_values(m, tested)
+    tests = {c.key: criterion_tests(c, tables[c.key], flown, alpha) for c in tested}
     proposed = paper.PROPOSED if paper.PROPOSED in algs else None
     verdicts = tuple(verdict(tests[c.key], proposed, peer, alpha)
-                     for c in CRITERIA if tests[c.key].friedman is not None and proposed
+                     for c in tested if tests[c.key].friedman is not None and proposed
                      for peer in algs if peer != proposed)
     n = max((len(t.instances) for t in tests.values() if t.friedman is not None), default=0)
     pairs = len(algs) * (len(algs) - 1) // 2
@@ -345,18 +342,18 @@ def compute(missions: pd.DataFrame, alpha: float = paper.ALPHA) -> BenchmarkResu
 
 def cd_groups(t: CriterionTests) -> list[tuple[int, int]]:
     """The Nemenyi groups of a criterion's CD diagram (index spans of the ascending ranks)."""
-    return figures.cd_groups(sorted(t.mean_ranks.values()), t.cd)
+    return rank_groups(sorted(t.mean_ranks.values()), t.cd)
 
 
-def figure_jobs(b: BenchmarkResults, out: Path) -> list[figures.Job]:
+def figure_jobs(b: BenchmarkResults, out: Path) -> list[Job]:
     """The critical-difference diagram of every tested criterion, as jobs drawing into out
     (files ``benchmark_cd_<criterion>.png``)."""
     jobs = []
     for key, t in b.tests.items():
         if t.friedman is None:
             continue
-        jobs.append(figures.Job(
-            figures.plot_cd, (t.mean_ranks, t.cd, out / f"{FIGURE_PREFIX}{key}.png",
+        jobs.append(Job(
+            plot_cd, (t.mean_ranks, t.cd, out / f"{FIGURE_PREFIX}{key}.png",
                               f"{t.criterion.label}: mean rank over {len(t.instances)} "
                               "instances (Nemenyi CD)"),
             f"Benchmark: critical-difference diagram, {t.criterion.label} "
@@ -365,6 +362,6 @@ def figure_jobs(b: BenchmarkResults, out: Path) -> list[figures.Job]:
     return jobs
 
 
-def is_figure(f: figures.FigureFile) -> bool:
+def is_figure(f: FigureFile) -> bool:
     """Whether a drawn figure is one of :func:`figure_jobs`'."""
     return f.path.name.startswith(FIGURE_PREFIX)

@@ -31,22 +31,22 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis import figures, paper
+from analysis import paper
 from analysis import stats as st
-from analysis.benchmark import (  # one definition of the criteria, cells and verdict rule
-    COLUMNS,
-    CRITERIA,
-    PLANNING,
-    Criterion,
+from analysis.benchmark import (  # one definition of the cells and the verdict rule
     block_values,
     magnitude,
+    mission_columns,
     outcome,
     outcome_row,
     tested_blocks,
     with_ratio,
 )
+from analysis.criteria import Criterion, criteria
+from analysis.painter import FigureFile
+from analysis.plots import plot_cd
 
-CRITERIA = (*CRITERIA, PLANNING)
+COLUMNS = mission_columns(criteria("compare"))  # what pipeline.compare reads of every store
 
 
 @dataclass(frozen=True)
@@ -133,7 +133,7 @@ class Comparison:
     summary: pd.DataFrame
     per_block: pd.DataFrame  # summary's columns per scenario (long)
     criteria: dict[str, CriterionComparison]
-    figures: list[figures.FigureFile]
+    figures: list[FigureFile]
     alpha: float
 
 
@@ -141,34 +141,35 @@ def compute(missions: pd.DataFrame, new: list[str], reference: list[str],
             source: dict[str, str], figures_dir: Path | None,
             alpha: float = paper.ALPHA) -> Comparison:
     """The comparison of ``new`` against ``reference`` from the pooled missions rows."""
-    m = missions.loc[:, list(COLUMNS)].copy()
+    tested = criteria("compare")
+    m = missions.loc[:, list(mission_columns(tested))].copy()
     m["success"] = m["success"].astype(bool)
     m["reached_goal"] = m["reached_goal"].astype(bool)
     reference = [a for a in paper.ordered(reference) if a not in new]
     algorithms = [*new, *reference]
-    tables, flown = block_values(m, CRITERIA, algorithms)
-    criteria = {c.key: compare_criterion(c, tables[c.key], list(new), reference, alpha, flown)
-                for c in CRITERIA}
+    tables, flown = block_values(m, tested, algorithms)
+    by_criterion = {c.key: compare_criterion(c, tables[c.key], list(new), reference, alpha,
+                                             flown) for c in tested}
     per_block = pd.concat([summary(g, algorithms).assign(scenario=s)
                            for s, g in m.groupby("scenario")], ignore_index=True)
-    figs = _cd_figures(criteria, figures_dir) if figures_dir is not None else []
+    figs = _cd_figures(by_criterion, figures_dir) if figures_dir is not None else []
     runs = int(m.groupby(["scenario", "algorithm"]).size().max()) if len(m) else 0
     return Comparison(tuple(new), tuple(reference), dict(source),
                       tuple(sorted(m["scenario"].unique())), runs, summary(m, algorithms),
-                      per_block, criteria, figs, alpha)
+                      per_block, by_criterion, figs, alpha)
 
 
 def _cd_figures(criteria: dict[str, CriterionComparison],
-                out: Path) -> list[figures.FigureFile]:
+                out: Path) -> list[FigureFile]:
     out.mkdir(parents=True, exist_ok=True)
     figs = []
     for key, t in criteria.items():
         if t.friedman is None:
             continue
-        path = figures.plot_cd(t.mean_ranks, t.cd, out / f"compare_cd_{key}.png",
+        path = plot_cd(t.mean_ranks, t.cd, out / f"compare_cd_{key}.png",
                                f"{t.criterion.label}: mean rank over {len(t.blocks)} blocks "
                                "(Nemenyi CD)")
-        figs.append(figures.FigureFile(path, f"Critical-difference diagram, "
+        figs.append(FigureFile(path, f"Critical-difference diagram, "
                                        f"{t.criterion.label} ({len(t.blocks)} blocks, rank 1 "
                                        "best; a bar joins algorithms the Nemenyi test does "
                                        "not separate)"))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import duckdb
 import pandas as pd
 
-from analysis.derive import FIRST_STEP
+from analysis.derived_tables import FIRST_STEP
 
 VIEW = "convergence"
 X_COLUMNS = ("iteration", "generation", "n_evals")  # the first one present is the x axis

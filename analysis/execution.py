@@ -78,7 +78,7 @@ def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from analysis.figures import _save, color
+    from analysis.plotting import color, save_figure
 
     t0 = float(p["start_wall_s"].min())
     lane = {k: i for i, k in enumerate(ex.lanes)}
@@ -97,7 +97,7 @@ def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
                  fontsize=9)
     ax.invert_yaxis()
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def execution_lines(ex: Execution) -> list[str]:

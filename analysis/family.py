@@ -22,8 +22,8 @@ from scipy import stats as sps
 
 from analysis import paper
 from analysis.claims import Claim, paper_claims
-from analysis.queries import try_sql
-from analysis.significance import RankAnalysis, front_analyses, mission_analyses
+from analysis.queries import criterion_frames, try_sql
+from analysis.significance import RankAnalysis, rank_analyses
 
 PAPER_STUDY = "paper"  # the text as written: the others are described by what they change
 QUERIES = ("table3_ms", "table4_hv", "table5_c", "table6_pl_et", "scores", "z_fluctuation")
@@ -54,8 +54,7 @@ class StudySummary:
 def summarize(name: str, manifest: Mapping, con: duckdb.DuckDBPyConnection) -> StudySummary:
     """Claims, path lengths and the path-length ranking of one study, from its catalog."""
     q, _ = try_sql(con, QUERIES)
-    analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"],
-                                                                  q["table4_hv"])}
+    analyses = rank_analyses(criterion_frames(con).means)
     missions = con.execute("SELECT * FROM missions ORDER BY scenario, algorithm, run").df()
     claims = paper_claims(q["table3_ms"], q["table4_hv"], q["table5_c"], q["table6_pl_et"],
                           q["z_fluctuation"], analyses, missions)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
 
-from analysis.derive import MissionKey
+from analysis.derived_tables import MissionKey
 from planner.plugin_ids import algorithm_id  # a plugin's spec -> its store id
 
 

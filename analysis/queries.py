@@ -1,7 +1,8 @@
 """The report's SQL: the files in analysis/sql/, run over a study's DuckDB views.
 
-The queries sort algorithms by the catalog's `algorithms` view (the paper's order, unknown
-ones last by id); the connection is opened by the caller.
+The queries sort algorithms by joining the catalog's `algorithms` view and ordering by its
+`position` (the paper's order, the study's other algorithms after it by id), the one place
+that order is written; the connection is opened by the caller.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from pathlib import Path
 
 import duckdb
 import pandas as pd
+
+from analysis import criteria
 
 SQL_DIR = Path(__file__).resolve().parent / "sql"
 
@@ -40,3 +43,27 @@ def try_sql(con: duckdb.DuckDBPyConnection, names: list[str] | tuple[str, ...],
             frames[name] = None
             failures.append(QueryFailure(name, str(e).strip().splitlines()[0]))
     return frames, failures
+
+
+@dataclass(frozen=True, eq=False)
+class CriterionFrames:
+    """The values the report's criteria are tested on, by view (analysis.criteria): the
+    per-scenario means and one row per mission; None where the view cannot be queried."""
+
+    means: dict[str, pd.DataFrame | None]
+    runs: dict[str, pd.DataFrame | None]
+
+
+def criterion_frames(con: duckdb.DuckDBPyConnection) -> CriterionFrames:
+    """:func:`analysis.criteria.means_sql` and :func:`~analysis.criteria.runs_sql` of every
+    view the report's criteria read.  A view a partial store lacks gives None; its queries are
+    not failures of their own (the tables over that view already name it)."""
+    def run(sql: str) -> pd.DataFrame | None:
+        try:
+            return con.execute(sql).df()
+        except duckdb.Error:
+            return None
+
+    shown = criteria.views("report")
+    return CriterionFrames({v: run(criteria.means_sql(v)) for v in shown},
+                           {v: run(criteria.runs_sql(v)) for v in shown})

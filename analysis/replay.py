@@ -20,7 +20,7 @@ import duckdb
 import numpy as np
 import pandas as pd
 
-from analysis.derive import FIRST_STEP, MissionKey
+from analysis.derived_tables import FIRST_STEP, MissionKey
 
 REPLAY_HZ = 1.0  # samples per second of the replayed trajectories
 # The mission row the viewer lists, in this order, those the store has.

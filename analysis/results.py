@@ -32,16 +32,18 @@ from analysis import benchmark, figures
 from analysis.agreement import Agreement, agreement
 from analysis.claims import paper_claims
 from analysis.convergence import Convergence, convergence
+from analysis.criteria import by_key
 from analysis.formatting import alg_order
 from analysis.inventory import Inventory
-from analysis.queries import QueryFailure, try_sql
+from analysis.painter import FigureFile, Job, Painter
+from analysis.plots import cd_groups
+from analysis.queries import QueryFailure, criterion_frames, try_sql
 from analysis.replay import Replay, replay
 from analysis.significance import (
     CriterionTests,
     RankAnalysis,
     all_criterion_tests,
-    front_analyses,
-    mission_analyses,
+    rank_analyses,
     run_levels,
 )
 from analysis.stopwatch import Stopwatch
@@ -58,7 +60,7 @@ class CdDiagram:
 
     mean_ranks: dict[str, float]
     cd: float
-    groups: list[tuple[int, int]]  # index spans of the ascending mean ranks (figures.cd_groups)
+    groups: list[tuple[int, int]]  # spans of the ascending mean ranks (analysis.plots.cd_groups)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,7 +73,7 @@ class Results:
     tables: list[Table]
     skipped: list[Skipped]  # tables not built
     findings: Findings
-    figures: list[figures.FigureFile]
+    figures: list[FigureFile]
     no_scenarios: bool  # no manifest: Figs. 4-9 and the animation are left out
     outcomes: pd.DataFrame | None  # successes and collisions per scenario x algorithm
     agreement: dict[str, Agreement]  # by table name
@@ -85,7 +87,7 @@ class Results:
 
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
-            gif_frames: int = 0, painter: figures.Painter | None = None,
+            gif_frames: int = 0, painter: Painter | None = None,
             watch: Stopwatch | None = None) -> Results:
     """Run the queries and every test on them, build the tables, findings and figures.
 
@@ -97,23 +99,23 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     watch = watch or Stopwatch()
     watch.restart()
     q, failures = try_sql(con, QUERIES)
-    analyses = {**mission_analyses(q["scores"]), **front_analyses(q["table3_ms"], q["table4_hv"])}
-    levels = run_levels(q["runs"], q["front_runs"])
+    frames = criterion_frames(con)
+    analyses = rank_analyses(frames.means)
+    levels = run_levels(frames.runs)
     tables, skipped = build_tables(q, analyses, inv.runs)
     missions = con.execute("SELECT * FROM missions ORDER BY scenario, algorithm, run").df()
     claims = paper_claims(q["table3_ms"], q["table4_hv"], q["table5_c"], q["table6_pl_et"],
                           q["z_fluctuation"], analyses, missions)
     scenarios = inv.scenarios()
-    cd = {key: CdDiagram(ra.mean_ranks(), ra.cd, figures.cd_groups(
-              sorted(ra.mean_ranks().values()), ra.cd))
-          for key in ("path_length", "elapsed_time", "flight_time", "hv", "ms")
-          if (ra := analyses[key]).result is not None}
+    cd = {key: CdDiagram(ra.mean_ranks(), ra.cd, cd_groups(sorted(ra.mean_ranks().values()),
+                                                             ra.cd))
+          for key, ra in analyses.items() if ra.result is not None}
     tests = all_criterion_tests(analyses, levels)
     found = findings(q, analyses, levels, claims, inv.partial)
     agreed = {t.name: agreement(t) for t in tables}
     bench = benchmark.compute(missions)
     watch.lap("statistics")
-    drawn = (painter or figures.Painter()).start(
+    drawn = (painter or Painter()).start(
         _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames)
         + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []))
     try:
@@ -132,7 +134,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
 
 def _figure_jobs(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
                  q: dict[str, pd.DataFrame | None], cd: dict[str, CdDiagram], out: Path,
-                 gif_frames: int) -> list[figures.Job]:
+                 gif_frames: int) -> list[Job]:
     """Figs. 3-10 and the animation from the query results and the rank analyses."""
     mc = q["mean_case"]
     mean_case = ({(s, a): int(r) for s, a, r in zip(mc["scenario"], mc["algorithm"], mc["run"],
@@ -146,5 +148,5 @@ def _figure_jobs(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
                              for a in alg_order(g["algorithm"])}
                          for s, g in q["runs"].groupby("scenario")}
     drawn = {key: (d.mean_ranks, d.cd) for key, d in cd.items()
-             if key in ("path_length", "elapsed_time")}
+             if by_key(key).paper_ff_lsd is not None}  # the criteria the paper ranks
     return figures.figure_jobs(con, scenarios, mean_case, runs, drawn, out, gif_frames)

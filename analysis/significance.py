@@ -8,7 +8,7 @@ then Holm-adjusted Mann-Whitney pairs with Vargha-Delaney A12.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,20 +16,18 @@ import pandas as pd
 
 from analysis import paper
 from analysis import stats as st
+from analysis.criteria import Criterion, by_key, criteria
 from analysis.formatting import alg_order
 
 ALPHA = paper.ALPHA
 
-# The keys of the paper's printed F_F and LSD (paper.CRITICAL_VALUES) for the criteria it tests.
-PAPER_FF_LSD = {"path_length": ("ff_path_length", "lsd_path_length"),
-                "elapsed_time": ("ff_travel_time", "lsd_travel_time")}
-
 
 def paper_ff_lsd(criterion: str) -> tuple[float | None, float | None]:
     """The paper's Iman-Davenport F_F and LSD for a criterion, (None, None) where it has none."""
-    if criterion not in PAPER_FF_LSD:
+    keys = by_key(criterion).paper_ff_lsd
+    if keys is None:
         return None, None
-    ff, lsd = PAPER_FF_LSD[criterion]
+    ff, lsd = keys
     return paper.CRITICAL_VALUES[ff], paper.CRITICAL_VALUES[lsd]
 
 
@@ -40,7 +38,7 @@ def paper_ff_lsd(criterion: str) -> tuple[float | None, float | None]:
 class RankAnalysis:
     """Friedman / Iman-Davenport with its post hoc tests on one criterion's mean scores."""
 
-    criterion: str  # path_length | elapsed_time | flight_time | hv | ms
+    criterion: str  # its key in analysis.criteria
     title: str
     algorithms: list[str]  # columns of X, the paper's order
     blocks: list[str]  # scenarios used (every algorithm with a finite mean)
@@ -84,71 +82,39 @@ class RankAnalysis:
         return st.holm_vs_control(self.X, self.index(control), ALPHA)
 
 
-def rank_analysis(df: pd.DataFrame | None, score: str, criterion: str,
-                  title: str) -> RankAnalysis:
-    """Friedman and post hoc tests on the scores `df[score]` (blocks = scenarios, lower is
+def rank_analysis(df: pd.DataFrame | None, c: Criterion) -> RankAnalysis:
+    """Friedman and post hoc tests on criterion c's means per scenario, the column ``c.key`` of
+    ``df`` (blocks = scenarios; a higher-is-better criterion is ranked negated, so lower is
     better); the ranks come from analysis.stats, the one place that ranks."""
     if df is None or df.empty:
-        return RankAnalysis(criterion, title, [], [], [], reason="no scores")
+        return RankAnalysis(c.key, c.name, [], [], [], reason="no scores")
     algs = alg_order(df["algorithm"])
-    wide = df.pivot(index="scenario", columns="algorithm", values=score).reindex(columns=algs)
+    wide = df.pivot(index="scenario", columns="algorithm", values=c.key).reindex(columns=algs)
+    if c.higher_better:
+        wide = -wide.astype(float)
     ok = wide.notna().all(axis=1) & np.isfinite(wide.to_numpy(dtype=float)).all(axis=1)
     blocks = sorted(wide.index[ok])
     dropped = [f"{s} (an algorithm has no finite mean there)" for s in sorted(wide.index[~ok])]
     if len(blocks) < 2 or len(algs) < 2:
-        return RankAnalysis(criterion, title, algs, blocks, dropped,
+        return RankAnalysis(c.key, c.name, algs, blocks, dropped,
                             reason=f"needs at least 2 complete scenarios and 2 algorithms, has "
                                    f"{len(blocks)} and {len(algs)}")
     X = wide.loc[blocks].to_numpy(dtype=float)
-    return RankAnalysis(criterion, title, algs, blocks, dropped, X, st.friedman(X, ALPHA),
+    return RankAnalysis(c.key, c.name, algs, blocks, dropped, X, st.friedman(X, ALPHA),
                         st.conover_p_values(X), st.nemenyi_p_values(X),
                         st.nemenyi_cd(len(algs), len(blocks), ALPHA))
 
 
-def mission_analyses(scores: pd.DataFrame | None) -> dict[str, RankAnalysis]:
-    """Path length (Table 7), ET (Table 8) and flight time, from the `scores` query."""
-    return {"path_length": rank_analysis(scores, "path_length", "path_length", "Path length"),
-            "elapsed_time": rank_analysis(scores, "elapsed_time", "elapsed_time",
-                                          "Elapsed time (ET = flight + planning)"),
-            "flight_time": rank_analysis(scores, "flight_time", "flight_time",
-                                         "Flight time (simulated, no wall clock)")}
-
-
-def _negated(df: pd.DataFrame | None, column: str) -> pd.DataFrame | None:
-    """Scores where lower is better, for a higher-is-better column (MS, HV)."""
-    if df is None:
-        return None
-    out = df[["scenario", "algorithm", "n"]].copy()
-    out["score"] = -df[column].astype(float)
-    return out
-
-
-def front_analyses(t3: pd.DataFrame | None, t4: pd.DataFrame | None,
-                   ) -> dict[str, RankAnalysis]:
-    """HV (Table 4's means) and MS (Table 3's), negated so that lower is better."""
-    return {"hv": rank_analysis(_negated(t4, "mean"), "score", "hv",
-                                "Hypervolume of the first-step front"),
-            "ms": rank_analysis(_negated(t3, "mean"), "score", "ms",
-                                "Maximum spread of the first-step front")}
+def rank_analyses(means: Mapping[str, pd.DataFrame | None],
+                  tested: Sequence[Criterion] | None = None) -> dict[str, RankAnalysis]:
+    """The rank analysis of every report criterion (or of ``tested``), keyed by criterion:
+    ``means[view]`` holds the per-scenario means of the criteria of that view
+    (analysis.criteria.means_sql; a view not given has no scores)."""
+    return {c.key: rank_analysis(means.get(c.view), c)
+            for c in (criteria("report") if tested is None else tested)}
 
 
 # =========================================================================== within a scenario
-
-
-@dataclass(frozen=True)
-class Quantity:
-    """A per-run column of the `runs` / `front_runs` queries and which way is better."""
-
-    column: str
-    label: str
-    higher_better: bool = False
-
-
-PATH_LENGTH = Quantity("path_length_km", "path length")
-ELAPSED = Quantity("mission_time_wall_s", "elapsed time (ET)")
-FLIGHT = Quantity("flight_time_s", "flight time")
-HV = Quantity("hv_ref_1_1", "HV", higher_better=True)
-MS = Quantity("ms_diagonal", "MS", higher_better=True)
 
 
 def _a12(res: st.RunLevelResult, a: str, b: str) -> tuple[st.PairComparison, float]:
@@ -161,7 +127,7 @@ def _a12(res: st.RunLevelResult, a: str, b: str) -> tuple[st.PairComparison, flo
 class RunLevel:
     """Per scenario, Kruskal-Wallis over the runs, then Holm-adjusted Mann-Whitney pairs."""
 
-    quantity: Quantity
+    quantity: Criterion
     results: dict[str, st.RunLevelResult]
     skipped: dict[str, str]
 
@@ -179,8 +145,9 @@ class RunLevel:
         return wins, losses, a12s
 
 
-def run_level(df: pd.DataFrame | None, q: Quantity) -> RunLevel:
-    """The run-level tests of quantity q in every scenario with two algorithms or more."""
+def run_level(df: pd.DataFrame | None, q: Criterion) -> RunLevel:
+    """The run-level tests of criterion q (its column per mission) in every scenario with two
+    algorithms or more."""
     out = RunLevel(q, {}, {})
     if df is None or df.empty:
         return out
@@ -201,14 +168,10 @@ def run_level(df: pd.DataFrame | None, q: Quantity) -> RunLevel:
     return out
 
 
-def run_levels(runs: pd.DataFrame | None, front_runs: pd.DataFrame | None,
-               ) -> dict[str, RunLevel]:
-    """The run-level tests of every criterion, keyed as the rank analyses are."""
-    return {"path_length": run_level(runs, PATH_LENGTH),
-            "elapsed_time": run_level(runs, ELAPSED),
-            "flight_time": run_level(runs, FLIGHT),
-            "hv": run_level(front_runs, HV),
-            "ms": run_level(front_runs, MS)}
+def run_levels(runs: Mapping[str, pd.DataFrame | None]) -> dict[str, RunLevel]:
+    """The run-level tests of every report criterion, keyed as the rank analyses are:
+    ``runs[view]`` holds one row per mission of that view (analysis.criteria.runs_sql)."""
+    return {c.key: run_level(runs.get(c.view), c) for c in criteria("report")}
 
 
 # =========================================================================== per criterion
@@ -271,10 +234,8 @@ def criterion_tests(key: str, ra: RankAnalysis, rl: RunLevel) -> CriterionTests:
     return CriterionTests(key, ra, rl, control, holm, best, others, tuple(scenarios))
 
 
-# The criteria of Section 4, in its order.
-CRITERIA = ("path_length", "elapsed_time", "flight_time", "hv", "ms")
-
-
 def all_criterion_tests(analyses: Mapping[str, RankAnalysis],
                         levels: Mapping[str, RunLevel]) -> tuple[CriterionTests, ...]:
-    return tuple(criterion_tests(k, analyses[k], levels[k]) for k in CRITERIA)
+    """Every test of every report criterion, in the criterion table's order (Section 4's)."""
+    return tuple(criterion_tests(c.key, analyses[c.key], levels[c.key])
+                 for c in criteria("report"))

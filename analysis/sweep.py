@@ -21,15 +21,9 @@ import pandas as pd
 
 from analysis import paper
 from analysis import stats as st
+from analysis.criteria import by_key, criteria
 from analysis.formatting import alg_order
 from analysis.metrics import first_step_hv
-
-QUANTITIES = {  # column: (title, lower is better)
-    "pl_over_line": ("path length over the straight line", True),
-    "infeasible_share": ("share of steps without a feasible member", True),
-    "success": ("success rate (goal reached, no flown collision)", False),
-    "hv_first": ("first-step hypervolume against the reference front", False),
-}
 
 
 def mission_values(missions: pd.DataFrame, steps: pd.DataFrame,
@@ -59,7 +53,7 @@ def curves(values: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
     rows = []
     for evals, df in sorted(values.items()):
         for (s, a), g in df.groupby(["scenario", "algorithm"]):
-            for q in QUANTITIES:
+            for q in (c.key for c in criteria("sweep")):
                 mean, lo, hi = st.bootstrap_mean_ci(g[q].to_numpy(dtype=float))
                 rows.append((evals, s, a, q, mean, lo, hi))
     return pd.DataFrame(rows, columns=["evals", "scenario", "algorithm", "quantity", "mean",
@@ -90,7 +84,7 @@ def budget_tests(values: Mapping[int, pd.DataFrame], quantity: str) -> list[Budg
     """Friedman / Iman-Davenport and Holm-adjusted pairwise Wilcoxon tests per budget on one
     quantity, the blocks being (scenario, run) cells where every algorithm has a value.
     Higher-is-better quantities are negated, so a lower score is always better."""
-    sign = 1.0 if QUANTITIES[quantity][1] else -1.0
+    sign = -1.0 if by_key(quantity).higher_better else 1.0
     out = []
     for evals, df in sorted(values.items()):
         algs = tuple(alg_order(df["algorithm"].unique()))

@@ -8,10 +8,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.figures import FigureFile, _save, color, plt
+from analysis.criteria import by_key, criteria
 from analysis.formatting import alg_order
+from analysis.painter import FigureFile
 from analysis.paper import label
-from analysis.sweep import QUANTITIES, curves
+from analysis.plotting import color, plt, save_figure
+from analysis.sweep import curves
 
 
 def plot_curves(c: pd.DataFrame, quantity: str, title: str, path: Path) -> Path:
@@ -30,11 +32,11 @@ def plot_curves(c: pd.DataFrame, quantity: str, title: str, path: Path) -> Path:
         ax.set_title(s)
         ax.set_xlabel("evaluations per step")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(QUANTITIES[quantity][0], fontsize=8)
+    axes[0][0].set_ylabel(by_key(quantity).name, fontsize=8)
     axes[0][-1].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def sweep_figures(values: Mapping[str, Mapping[int, pd.DataFrame]],
@@ -43,7 +45,7 @@ def sweep_figures(values: Mapping[str, Mapping[int, pd.DataFrame]],
     figs: dict[str, list[FigureFile]] = {}
     for reading, by_budget in values.items():
         c = curves(by_budget)
-        for q, (title, _) in QUANTITIES.items():
+        for q, title in ((c.key, c.name) for c in criteria("sweep")):
             caption = f"{reading}: {title} against the budget (95 % bootstrap intervals)"
             path = plot_curves(c, q, caption, out / f"{reading}_{q}.png")
             figs.setdefault(reading, []).append(FigureFile(path, caption))

@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
-import duckdb
 import pyarrow.parquet as pq
 
 from analysis import paper
+from analysis.connection import Connection, fetch, open_connection, opened, sql_literal
 from configmodel import ConfigError
 from pipeline import schema, store
 
@@ -37,13 +39,12 @@ CATALOG = "study.duckdb"
 HIVE = "hive_partitioning = true, hive_types = {'scenario': VARCHAR, 'algorithm': VARCHAR}"
 _DERIVED_FILE = re.compile(rf"tables/({'|'.join(schema.DERIVED_TABLES)})/scenario=[A-Za-z0-9_-]+"
                            r"/algorithm=[A-Za-z0-9_-]+/part\.parquet")
+_ALGORITHM_IN_PATH = re.compile(r"/algorithm=([A-Za-z0-9_-]+)/")
 # DuckDB splits file_search_path at commas and reads key=value folders as hive partitions
 UNSAFE_IN_ROOT = (",", "=")
 
 
-def literal(text: str) -> str:
-    """``text`` as a SQL string literal: quotes doubled, so a path can never end the string."""
-    return "'" + str(text).replace("'", "''") + "'"
+literal = sql_literal  # a path or a text in SQL: quotes doubled (analysis.connection)
 
 
 def ident(name: str) -> str:
@@ -98,7 +99,7 @@ def catalog_files(root: Path) -> dict[str, list[str]]:
     return out
 
 
-def _describe(con: duckdb.DuckDBPyConnection, database: str, view: str) -> None:
+def _describe(con: Connection, database: str, view: str) -> None:
     """The data dictionary as comments on the view and its columns (``duckdb_columns()``)."""
     target = f"{ident(database)}.{ident(view)}"
     if view in schema.TABLE_DOCS:
@@ -112,7 +113,7 @@ def _describe(con: duckdb.DuckDBPyConnection, database: str, view: str) -> None:
             con.execute(f"COMMENT ON COLUMN {target}.{ident(column)} IS {literal(note)}")
 
 
-def _views(con: duckdb.DuckDBPyConnection, database: str, files: dict[str, list[str]],
+def _views(con: Connection, database: str, files: dict[str, list[str]],
            base: str) -> None:
     """One view per table over its files (``base`` + relative path), plus ``algorithms``."""
     for name in sorted(files):
@@ -120,17 +121,21 @@ def _views(con: duckdb.DuckDBPyConnection, database: str, files: dict[str, list[
         con.execute(f"CREATE OR REPLACE VIEW {ident(database)}.{ident(name)} AS SELECT * FROM "
                     f"read_parquet([{listed}], {HIVE})")
         _describe(con, database, name)
-    _algorithms_view(con, database)
+    _algorithms_view(con, database, files)
 
 
-def _algorithms_view(con: duckdb.DuckDBPyConnection, database: str) -> None:
-    """`algorithms` (algorithm, position, label): the paper's order, for ORDER BY position.
+def _algorithms_view(con: Connection, database: str, files: dict[str, list[str]]) -> None:
+    """`algorithms` (algorithm, position, label): the order every query sorts algorithms by.
 
-    From analysis.paper; an algorithm the paper does not know has no row (its position is
-    NULL), so queries sort by `position NULLS LAST, algorithm`.
+    The paper's five in its column order (analysis.paper.ordered), then every other algorithm
+    of the study by id, so `JOIN algorithms USING (algorithm) ... ORDER BY position` is the
+    whole rule; the SQL never repeats it.
     """
+    present = {m[1] for rels in files.values() for rel in rels
+               if (m := _ALGORITHM_IN_PATH.search(rel))}
     rows = ", ".join(f"({literal(a)}, {i}, {literal(paper.label(a))})"
-                     for i, a in enumerate(paper.ALGORITHMS, start=1))
+                     for i, a in enumerate(paper.ordered([*paper.ALGORITHMS, *present]),
+                                           start=1))
     con.execute(f"CREATE OR REPLACE VIEW {ident(database)}.algorithms AS SELECT * FROM "
                 f"(VALUES {rows}) AS t(algorithm, position, label)")
     _describe(con, database, "algorithms")
@@ -144,61 +149,66 @@ def build_catalog(root: Path) -> Path:
     wal = tmp.with_name(tmp.name + ".wal")
     for leftover in (tmp, wal):  # this process's name; never write through a planted link
         leftover.unlink(missing_ok=True)
-    con = duckdb.connect()
-    try:
+
+    def write(con: Connection) -> None:
         con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")
-        con.execute(f"SET file_search_path = {literal(root.as_posix())}")
         _views(con, "s", catalog_files(root), base="")
         con.execute("DETACH s")
-        con.close()
+
+    try:
+        open_connection(write, search_path=root, defaults=()).close()  # closed if it fails
         os.replace(tmp, path)
     except BaseException:
-        con.close()
         for p in (tmp, wal):
             p.unlink(missing_ok=True)
         raise
     return path
 
 
-def connect(root: Path) -> duckdb.DuckDBPyConnection:
-    """The study's views, read-only, in a database that can read nothing but ``DIR/tables/``.
+def _locks(root: Path) -> tuple[str, ...]:
+    """The reader's lock-down, set after its views: nothing outside ``DIR/tables/``, no
+    extension, and no statement may change a setting again."""
+    tables = literal((root / "tables").as_posix() + "/")
+    return (f"SET allowed_directories = [{tables}]",
+            "SET enable_external_access = false",
+            "SET autoinstall_known_extensions = false",
+            "SET autoload_known_extensions = false",
+            "SET lock_configuration = true")
 
-    Raises FileNotFoundError for a folder without a manifest (no study, or a lost manifest
-    that ``run`` rebuilds).
-    """
+
+def _reader(root: Path) -> tuple[Callable[[Connection], None], tuple[str, ...]]:
+    """The set-up and the settings of :func:`connect` for the study at ``root``."""
     root = check_root(root)
     if store.read_manifest(root) is None:
         raise FileNotFoundError(f"{root / 'manifest.json'}: missing or unreadable; run "
                                 f"`python -m pipeline run CONFIG --out {root}` first")
-    con = duckdb.connect(":memory:")
-    try:
-        # One thread sums floats in one order, so averages come out the same to the last bit on
-        # every run; the store is small enough that a second thread buys nothing.
-        con.execute("SET threads = 1")
-        con.execute("SET enable_progress_bar = false")  # long reads drew one on the console
-        _views(con, "memory", catalog_files(root), base=root.as_posix() + "/")
-        tables = literal((root / "tables").as_posix() + "/")
-        for setting in (f"SET allowed_directories = [{tables}]",
-                        "SET enable_external_access = false",
-                        "SET autoinstall_known_extensions = false",
-                        "SET autoload_known_extensions = false",
-                        "SET lock_configuration = true"):
-            con.execute(setting)
-    except BaseException:
-        con.close()
-        raise
-    return con
+    files = catalog_files(root)
+    return (lambda con: _views(con, "memory", files, base=root.as_posix() + "/")), _locks(root)
+
+
+def connect(root: Path) -> Connection:
+    """The study's views, read-only, in a database that can read nothing but ``DIR/tables/``;
+    the caller closes it (:func:`reading` closes it for them).
+
+    Raises FileNotFoundError for a folder without a manifest (no study, or a lost manifest
+    that ``run`` rebuilds).
+    """
+    setup, locks = _reader(root)
+    return open_connection(setup, locks)
+
+
+@contextmanager
+def reading(root: Path) -> Iterator[Connection]:
+    """:func:`connect` as a ``with`` block: the connection is closed on every exit."""
+    setup, locks = _reader(root)
+    with opened(setup, locks) as con:
+        yield con
 
 
 def query(root: Path, sql: str) -> tuple[list[str], list[tuple]]:
     """One internal query (the project's own SQL); user SQL goes through pipeline.sqlguard."""
-    con = connect(root)
-    try:
-        cur = con.execute(sql)
-        cols = [d[0] for d in cur.description] if cur.description else []
-        return cols, cur.fetchall()
-    finally:
-        con.close()
+    with reading(root) as con:
+        return fetch(con, sql)
 
 
 def format_table(cols: list[str], rows: list[tuple], max_rows: int = 200,

@@ -2,7 +2,7 @@
 report.md and report.html, built from the store alone.
 
 This module reads and writes; analysis computes and renders. It derives the `metrics` and
-`coverage` tables (pipeline.derived, which also rebuilds the catalog), reads what the store
+`coverage` tables (pipeline.derived_writer, which also rebuilds the catalog), reads what the store
 holds (analysis.inventory.Inventory), opens the catalog for analysis.results, renders the one
 computed Results twice, with analysis.markdown (report.md) and analysis.html (report.html, one
 offline file with the mission viewer), and writes every table as CSV and Markdown under
@@ -30,17 +30,17 @@ import duckdb
 
 from analysis import execution
 from analysis.clean_study import CleanComparison, compare
-from analysis.figures import Painter
+from analysis.criteria import criteria, means_sql
 from analysis.html import report_html
 from analysis.inventory import Inventory, status_line
 from analysis.markdown import report_md, table_md
-from analysis.queries import run_sql
+from analysis.painter import Painter
 from analysis.results import Results, compute
-from analysis.significance import RankAnalysis, mission_analyses
+from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
 from pipeline import store
-from pipeline.catalog import connect
-from pipeline.derived import derive
+from pipeline.catalog import reading
+from pipeline.derived_writer import derive
 from pipeline.lock import locked
 from pipeline.store import complete_missions
 from planner.world import ConfigError
@@ -74,17 +74,17 @@ def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
     if clean == root.resolve() or not (clean / "manifest.json").exists():
         return None
     try:
-        con = connect(clean)
+        with reading(clean) as con:
+            scores = con.execute(means_sql("missions")).df()
     except FileNotFoundError:
         return "has no catalog; run it to the end"
-    try:
-        scores = run_sql(con, "scores")
-    except duckdb.Error as e:  # e.g. a catalog written before the `algorithms` view
+    except duckdb.Error as e:  # e.g. a store whose files cannot be read
         first = str(e).strip().splitlines()[0]
         return f"its catalog cannot be queried ({first}); run it again to rebuild the catalog"
-    finally:
-        con.close()
-    return compare(here, mission_analyses(scores), store.read_manifest(clean) or {})
+    # the criteria of the missions alone: the clean study's fronts are not compared
+    there = rank_analyses({"missions": scores},
+                          [c for c in criteria("report") if c.view == "missions"])
+    return compare(here, there, store.read_manifest(clean) or {})
 
 
 GIF_FRAMES = 96  # frames of the animation `--gif` draws
@@ -163,13 +163,10 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
     watch.lap("derive")
     ran = None  # the execution section (analysis.execution), from the provenance table
     if inv.present:
-        con = connect(root)
-        try:
+        with reading(root) as con:
             res = compute(con, inv, tmp / "figures", gif_frames,
                           painter=painter, watch=watch)
             provenance = execution.read(con)  # None for a store without one
-        finally:
-            con.close()
         if provenance is not None:
             ex = execution.summarize(provenance)
             ran = ex, execution.plot_timeline(provenance, ex,

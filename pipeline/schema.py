@@ -11,35 +11,20 @@ from the wall clock ends in ``_wall_s`` and stays out of ``content_sha256``.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import pyarrow as pa
 import pyarrow.compute as pc
 
-
-@dataclass(frozen=True)
-class Column:
-    name: str
-    type: pa.DataType
-    unit: str
-    doc: str
-
-
-def _c(name: str, type_: pa.DataType, unit: str, doc: str) -> Column:
-    return Column(name, type_, unit, doc)
-
-
-I32, I64, F64, F32, BOOL, STR = pa.int32(), pa.int64(), pa.float64(), pa.float32(), pa.bool_(), \
-    pa.string()
+from analysis import derived_columns
+from analysis.columns import BOOL, F32, F64, I32, I64, RUN, STR, Column
+from analysis.columns import column as _c
 
 # The partition columns every table has: they come from the file's path, not its content.
 PARTITIONS = (
     _c("scenario", STR, "", "scenario id (scenarios/<id>.toml), from the file's path"),
     _c("algorithm", STR, "", "algorithm id, from the file's path"),
 )
-RUN = _c("run", I32, "", "run number from 0; every random stream of the mission is keyed by "
-         "(study seed, scenario, algorithm, run)")
 
 STEPS = (
     RUN,
@@ -166,47 +151,13 @@ RUN_TABLES: dict[str, tuple[Column, ...]] = {
     "steps": STEPS, "fronts": FRONTS, "convergence": CONVERGENCE, "trajectories": TRAJECTORIES,
     "missions": MISSIONS,
 }
-# The derived tables `report` writes (analysis/derive.py computes them; tests/test_schema.py
-# checks that these declarations name its columns with its types). One file per scenario and
-# algorithm, rebuilt from the run tables, never hashed.
-_FRONT = "the first-step archive's front (feasible, unique, non-dominated; docs/analysis.md 1)"
-METRICS = (
-    RUN,
-    _c("front_size_raw", I32, "", "members of the first-step archive"),
-    _c("front_size_feasible", I32, "", "of which feasible"),
-    _c("front_size", I32, "", f"points of {_FRONT}"),
-    _c("ms_diagonal", F64, "", "maximum spread: the front's bounding-box diagonal, raw units "
-       "(Table 3)"),
-    _c("ms_zitzler", F64, "", "maximum spread as Zitzler defines it"),
-    _c("ms_normalized", F64, "", "maximum spread normalised by the scenario's reference front"),
-    _c("hv_ref_1_1", F64, "", "hypervolume of the normalised front, reference point (1.1, 1.1) "
-       "(Table 4)"),
-    _c("hv_ref_1_0", F64, "", "the same with reference point (1, 1)"),
-    _c("igd_plus", F64, "", "IGD+ to the scenario's pooled reference front, normalised; inf for "
-       "an empty front"),
-    _c("reference_size", I32, "", "points of the scenario's pooled reference front"),
-    _c("ideal_f1", F64, "km", "ideal point of the reference front, f1"),
-    _c("ideal_f2", F64, "rad", "ideal point of the reference front, f2"),
-    _c("nadir_f1", F64, "km", "nadir point of the reference front, f1"),
-    _c("nadir_f2", F64, "rad", "nadir point of the reference front, f2"),
-    _c("status", STR, "", "copied from missions"),
-    _c("reached_goal", BOOL, "", "copied from missions"),
-    _c("collisions_flown", I64, "", "copied from missions"),
-    _c("flown_min_clearance_km", F64, "km", "copied from missions"),
-    _c("path_length_km", F64, "km", "copied from missions"),
-    _c("flight_time_s", F64, "s", "copied from missions"),
-    _c("planning_wall_s", F64, "s", "copied from missions (measured)"),
-    _c("mission_time_wall_s", F64, "s", "copied from missions (measured)"),
-)
-COVERAGE = (
-    RUN,
-    _c("versus", STR, "", "algorithm B: the front covered; the path's algorithm is A"),
-    _c("c", F64, "", "C(A, B): the share of B's first-step front weakly dominated by A's "
-       "(Table 5); NULL when B's front is empty"),
-    _c("size", I32, "", "points of A's front"),
-    _c("versus_size", I32, "", "points of B's front"),
-)
-DERIVED_TABLES: dict[str, tuple[Column, ...]] = {"metrics": METRICS, "coverage": COVERAGE}
+# The derived tables `report` writes, declared beside the code that computes them
+# (analysis/derived_columns.py; analysis/derived_tables.py builds its Arrow tables from the
+# same declarations). One file per scenario and algorithm, rebuilt from the run tables, never
+# hashed.
+METRICS = derived_columns.METRICS
+COVERAGE = derived_columns.COVERAGE
+DERIVED_TABLES: dict[str, tuple[Column, ...]] = derived_columns.DERIVED
 
 # Where and when each mission ran (pipeline.worker): one file per mission beside its run tables,
 # written after them, never hashed (every time column is wall clock).  The epoch times of
@@ -230,11 +181,13 @@ PROVENANCE = (
 )
 RECORD_TABLES: dict[str, tuple[Column, ...]] = {"provenance": PROVENANCE}
 
-# The one view the catalog makes from code rather than files (analysis/paper.py).
+# The one view the catalog makes from code rather than files (analysis/paper.py and the
+# algorithms the study's files name).
 ALGORITHMS = (
     _c("algorithm", STR, "", "algorithm id, as in every table's algorithm column"),
-    _c("position", I32, "", "1-5, the paper's column order in Tables 3-6; queries sort other "
-       "algorithms after these, by id (ORDER BY position NULLS LAST, algorithm)"),
+    _c("position", I32, "", "the order queries sort algorithms by (JOIN algorithms USING "
+       "(algorithm) ... ORDER BY position): 1-5, the paper's column order in Tables 3-6, then "
+       "the study's other algorithms by id"),
     _c("label", STR, "", "the paper's name of the algorithm"),
 )
 TABLE_DOCS = {
@@ -244,8 +197,8 @@ TABLE_DOCS = {
     "trajectories": "the flown state at 10 Hz on the mission's time axis",
     "convergence": "the first step's anytime trace: the archive's HV and IGD+ after every "
                    "tenth of the solve",
-    "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py "
-                  "(no files, no partitions)",
+    "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py, "
+                  "then the study's other algorithms by id (no files, no partitions)",
     "metrics": "one row per mission: the first-step front's indicators (Tables 3 and 4) and "
                "the mission's outcome; written by report",
     "coverage": "one row per mission and rival algorithm: the C-metric of the first-step "

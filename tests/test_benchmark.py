@@ -22,6 +22,7 @@ from scipy import stats
 
 from analysis import benchmark as B
 from analysis import benchmark_power as P
+from analysis.criteria import by_key, criteria
 from pipeline.catalog import query
 from pipeline.config import load_config
 from pipeline.report import build_report
@@ -114,7 +115,7 @@ def test_block_values_and_tests_match_scipy_and_brute_force(seed, n, runs, p_fai
     res = B.compute(m)
     algs = list(res.algorithms)
     assert algs == ALGS
-    for c in B.CRITERIA:
+    for c in criteria("benchmark"):
         t = res.tests[c.key]
         table = brute_blocks(m, c.key).reindex(index=list(t.instances), columns=algs)
         X = table.to_numpy(dtype=float)
@@ -234,7 +235,7 @@ def test_a_significant_but_negligible_difference_is_no_difference_shown():
     table = pd.DataFrame({"momvo": base + 1e-4, "mssa": base},
                          index=[f"d-easy-{i:02d}" for i in range(40)])
     flown = table.notna()
-    t = B.criterion_tests(B.CRITERIA[1], table, flown)
+    t = B.criterion_tests(by_key("path_ratio"), table, flown)
     v = B.verdict(t, "momvo", "mssa")
     assert t.pair("momvo", "mssa").p_holm < 0.05
     assert v.outcome == "no difference shown" and v.effect == "negligible"

@@ -14,7 +14,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from analysis.compare import CRITERIA, Criterion, compare_criterion
+from analysis.compare import compare_criterion
+from analysis.criteria import by_key, criteria
 from pipeline import archive
 from pipeline.cli import main
 from pipeline.compare import compare_stores
@@ -143,7 +144,7 @@ def test_a_plugin_beside_the_reference_store_and_its_archive(stores, tmp_path):
     assert "momvo" not in done.new and "reproduces it digest for digest" in text
     assert done.html.exists() and "<section id=\"tests\">" in done.html.read_text()
     tests = pd.read_csv(tmp_path / "a" / "tables" / "tests.csv")
-    assert set(tests["criterion"]) == {c.key for c in CRITERIA}
+    assert set(tests["criterion"]) == {c.key for c in criteria("compare")}
     assert set(tests["reference"]) == {"momvo", "mssa"}
     packed = archive.pack(stores["ref"], tmp_path / "ref.zip")
     compare_stores(str(stores["mine"]), [str(packed.path)], tmp_path / "b")
@@ -172,7 +173,7 @@ def test_the_tests_match_scipy_and_holm_by_hand():
     blocks = [f"b{i:02d}" for i in range(12)]
     table = pd.DataFrame(rng.random((12, 4)), index=blocks, columns=["new", "r1", "r2", "r3"])
     table["new"] -= 0.4  # the new one is better (lower) on most blocks
-    c = Criterion("path_ratio", "path", False, "ratio")
+    c = by_key("path_ratio")
     t = compare_criterion(c, table, ["new"], ["r1", "r2", "r3"])
     raw = [stats.wilcoxon(table["new"] - table[r]).pvalue for r in ("r1", "r2", "r3")]
     order = np.argsort(raw)
@@ -198,5 +199,5 @@ def test_the_tests_match_scipy_and_holm_by_hand():
 def test_a_path_ratio_without_success_ranks_last():
     table = pd.DataFrame({"new": [np.nan, 1.2, 1.3], "r": [1.5, 1.4, 1.6]},
                          index=["a", "b", "c"])
-    t = compare_criterion(Criterion("path_ratio", "path", False, "ratio"), table, ["new"], ["r"])
+    t = compare_criterion(by_key("path_ratio"), table, ["new"], ["r"])
     assert t.ranked_last == 1 and (t.versus[0].better, t.versus[0].worse) == (2, 1)

@@ -1,5 +1,6 @@
-"""pipeline.derived (analysis.derive computing): the `metrics` and `coverage` tables against
-analysis.metrics, recomputed independently from the fronts Parquet of a tiny real study."""
+"""pipeline.derived_writer (analysis.derived_tables computing): the `metrics` and `coverage`
+tables against analysis.metrics, recomputed independently from the fronts Parquet of a tiny real
+study."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from analysis import metrics as M
 from pipeline import store
 from pipeline.catalog import query
 from pipeline.config import config_from_dict
-from pipeline.derived import derive
+from pipeline.derived_writer import derive
 from pipeline.runner import run_study
 from pipeline.store import complete_missions
 

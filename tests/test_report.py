@@ -19,10 +19,10 @@ from PIL import Image
 
 from analysis import paper
 from analysis import stats as st
-from analysis.figures import cd_groups
 from analysis.formatting import alg_order, names
 from analysis.inventory import compress_missing
-from analysis.markdown.store import status_lines
+from analysis.markdown.provenance import status_lines
+from analysis.plots import cd_groups
 from analysis.queries import SQL_DIR, run_sql
 from analysis.tables import scenario_ranks
 from analysis.verdict import widest_paper_gap

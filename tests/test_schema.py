@@ -5,7 +5,6 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -69,8 +68,10 @@ def test_an_undeclared_column_cannot_be_stored():
         schema.table("fronts", {**cols, "colour": [1]})
 
 
-def test_the_derived_tables_are_declared_as_analysis_computes_them():
-    from analysis.derive import SCHEMAS
+def test_the_derived_tables_copy_the_missions_columns_with_their_types():
+    # metrics copies columns of the missions row: declared once each side, they must agree
+    from analysis.derived_columns import COPIED
 
-    for name, cols in schema.DERIVED_TABLES.items():
-        assert pa.schema([(c.name, c.type) for c in cols]) == SCHEMAS[name], name
+    missions = {c.name: c for c in schema.MISSIONS}
+    for c in COPIED:
+        assert c.type == missions[c.name].type and c.unit == missions[c.name].unit, c.name

@@ -18,8 +18,8 @@ from analysis.inventory import Inventory
 from analysis.markdown import benchmark as md_benchmark
 from analysis.markdown.cells import quote
 from analysis.markdown.findings import verdict_lines
+from analysis.markdown.provenance import provenance_lines, status_lines
 from analysis.markdown.report import clean_lines, method_lines, notes, outcome_lines
-from analysis.markdown.store import provenance_lines, status_lines
 from analysis.results import Results
 
 ASSETS = Path(__file__).resolve().parent / "assets"

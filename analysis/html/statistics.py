@@ -10,11 +10,11 @@ import pandas as pd
 from analysis import benchmark, paper
 from analysis.benchmark import BenchmarkResults
 from analysis.convergence import Convergence
+from analysis.criteria import by_key
 from analysis.formatting import alg_order
 from analysis.html import encode
 from analysis.html.markup import blocks, esc, row, table, tag
 from analysis.markdown.statistics import (
-    SECTION_TITLES,
     friedman_lines,
     holm_line,
     run_level_caption,
@@ -44,7 +44,7 @@ def criterion_html(ct: CriterionTests) -> str:
                       name=f"runlevel_{ct.key}", caption=run_level_caption(ct))
     else:
         body += tag("p", "No run-level test could be run.")
-    return tag("section", tag("h3", esc(SECTION_TITLES[ct.key])) + body, class_="criterion")
+    return tag("section", tag("h3", esc(by_key(ct.key).section)) + body, class_="criterion")
 
 
 def tests_html(tests: Sequence[CriterionTests]) -> str:
@@ -70,7 +70,7 @@ def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
 
 def _cd(key: str, d: CdDiagram, title: str | None = None) -> dict:
     order = sorted(d.mean_ranks, key=lambda a: (d.mean_ranks[a], a))  # as cd_groups indexes
-    return {"key": key, "title": title or SECTION_TITLES[key], "cd": encode.number(d.cd),
+    return {"key": key, "title": title or by_key(key).section, "cd": encode.number(d.cd),
             "algorithms": [paper.label(a) for a in order],
             "ranks": [encode.number(d.mean_ranks[a]) for a in order],
             "groups": [list(g) for g in d.groups]}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from analysis import paper
+from analysis.criteria import by_key
 from analysis.formatting import names, p_fmt
 from analysis.markdown.cells import md_table
 from analysis.verdict import (
@@ -14,9 +15,6 @@ from analysis.verdict import (
     TimeReading,
 )
 
-# Where each criterion's numbers stand in the report.
-TABLES = {"path_length": "Tables 6, 7, 9", "elapsed_time": "Tables 6, 8, 10",
-          "flight_time": "Table 6, flight columns; Table 8, flight_rank"}
 LEVELS = {"none": "none (the omnibus test does not reject)"}
 
 
@@ -47,7 +45,7 @@ def _run_evidence(rs: RunSummary) -> str:
 
 def criterion_lines(f: CriterionFinding) -> list[str]:
     ra, q = f.analysis, f.run_level.quantity
-    head = f"**{ra.title}** ({TABLES[f.key]})."
+    head = f"**{ra.title}** ({by_key(f.key).tables})."
     if ra.result is None:
         return [f"{head} No Friedman test: {ra.reason}."]
     r = ra.result

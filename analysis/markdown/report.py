@@ -11,8 +11,8 @@ from analysis.markdown.benchmark import SECTION as BENCHMARK_SECTION
 from analysis.markdown.benchmark import benchmark_section, pointer
 from analysis.markdown.cells import md_table, quote
 from analysis.markdown.findings import findings_section
+from analysis.markdown.provenance import provenance_lines, status_lines
 from analysis.markdown.statistics import statistics_section
-from analysis.markdown.store import provenance_lines, status_lines
 from analysis.markdown.tables import section
 from analysis.results import Results
 

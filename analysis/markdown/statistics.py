@@ -5,12 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from analysis import paper
+from analysis.criteria import by_key
 from analysis.formatting import fmt, p_fmt
 from analysis.markdown.cells import md_table
 from analysis.significance import CriterionTests, RankAnalysis, paper_ff_lsd
-
-SECTION_TITLES = {"path_length": "Path length", "elapsed_time": "Elapsed time (ET)",
-                  "flight_time": "Flight time", "hv": "HV (ref 1.1)", "ms": "MS"}
 
 
 def friedman_lines(ra: RankAnalysis, paper_ff: float | None = None,
@@ -81,7 +79,7 @@ def statistics_section(tests: Sequence[CriterionTests]) -> list[str]:
     out = ["## 4. Statistics", ""]
     for ct in tests:
         ra, rl = ct.analysis, ct.run_level
-        out += [f"### {SECTION_TITLES[ct.key]}", "",
+        out += [f"### {by_key(ct.key).section}", "",
                 *[f"- {line}" for line in friedman_lines(ra, *paper_ff_lsd(ct.key))]]
         holm = holm_line(ct)
         if holm is not None:

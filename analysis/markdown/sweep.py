@@ -7,10 +7,11 @@ from collections.abc import Mapping
 
 import pandas as pd
 
-from analysis.figures import FigureFile
+from analysis.criteria import by_key, criteria
 from analysis.markdown.cells import md_table
+from analysis.painter import FigureFile
 from analysis.paper import label
-from analysis.sweep import QUANTITIES, BudgetTest, budget_tests
+from analysis.sweep import BudgetTest, budget_tests
 
 
 def _p(p: float) -> str:
@@ -27,7 +28,7 @@ def _best(t: BudgetTest) -> str:
 
 def _where(reading: str, q: str, tests: list[BudgetTest]) -> str:
     """One sentence: at which budgets the algorithms separate on quantity q."""
-    title = QUANTITIES[q][0]
+    title = by_key(q).name
     rejecting = [t for t in tests if t.friedman is not None and t.friedman.rejects_null]
     if not rejecting:
         return (f"`{reading}`, {title}: no budget separates the algorithms (Iman-Davenport "
@@ -57,8 +58,9 @@ def sweep_md(values: Mapping[str, Mapping[int, pd.DataFrame]],
            "`python -m pipeline sweep` from the stores alone; every budget is an ordinary "
            "study: " + "; ".join(f"[{n}]({n}/)" for r in readings for n in studies[r]) + ".",
            "", "## 1. Where the algorithms separate", ""]
-    tests = {(r, q): budget_tests(values[r], q) for r in readings for q in QUANTITIES}
-    out += [f"- {_where(r, q, tests[(r, q)])}" for r in readings for q in QUANTITIES]
+    quantities = [c.key for c in criteria("sweep")]
+    tests = {(r, q): budget_tests(values[r], q) for r in readings for q in quantities}
+    out += [f"- {_where(r, q, tests[(r, q)])}" for r in readings for q in quantities]
     out += ["", "Tests per budget: Friedman with the Iman-Davenport F over the (scenario, run) "
             "blocks where every algorithm has a value, and two-sided Wilcoxon signed-rank tests "
             "of every pair over the same blocks, Holm-adjusted; a pair counts as separated when "
@@ -70,10 +72,10 @@ def sweep_md(values: Mapping[str, Mapping[int, pd.DataFrame]],
     out += ["## 3. Tests per budget", ""]
     rows = []
     for r in readings:
-        for q in QUANTITIES:
+        for q in quantities:
             for t in tests[(r, q)]:
                 f = t.friedman
-                rows.append([r, QUANTITIES[q][0], str(t.evals), str(t.blocks),
+                rows.append([r, by_key(q).name, str(t.evals), str(t.blocks),
                              "–" if f is None else f"{f.iman_davenport:.2f}",
                              "–" if f is None else _p(f.iman_davenport_p), _best(t),
                              "; ".join(f"{label(a)}-{label(b)}" for a, b in t.separated())

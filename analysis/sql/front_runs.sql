@@ -8,7 +8,5 @@ SELECT
     ms_diagonal,
     hv_ref_1_1,
     igd_plus
-FROM metrics
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
-         algorithm, run;
+FROM metrics JOIN algorithms USING (algorithm)
+ORDER BY scenario, position, run;

@@ -6,9 +6,7 @@ WITH m AS (
     FROM missions
 )
 SELECT scenario, algorithm, run, path_length_km, mean_km
-FROM m
+FROM m JOIN algorithms USING (algorithm)
 QUALIFY row_number() OVER (PARTITION BY scenario, algorithm
                            ORDER BY abs(path_length_km - mean_km), run) = 1
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = m.algorithm) NULLS LAST,
-         algorithm;
+ORDER BY scenario, position;

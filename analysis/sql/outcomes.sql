@@ -11,8 +11,6 @@ SELECT
     count(*) FILTER (planned_min_clearance_km < 0) AS planned_collisions,
     sum(infeasible_steps) AS infeasible_steps,
     sum(fallback_steps) AS fallback_steps
-FROM missions
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
-         algorithm;
+FROM missions JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

@@ -8,7 +8,5 @@ SELECT
     flight_time_s,
     planning_wall_s,
     mission_time_wall_s
-FROM missions
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
-         algorithm, run;
+FROM missions JOIN algorithms USING (algorithm)
+ORDER BY scenario, position, run;

@@ -10,8 +10,6 @@ SELECT
     avg(path_length_km) AS path_length,
     avg(mission_time_wall_s) AS elapsed_time,
     avg(flight_time_s) AS flight_time
-FROM missions
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
-         algorithm;
+FROM missions JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

@@ -14,8 +14,6 @@ SELECT
     avg(ms_normalized) AS normalized_mean,
     avg(front_size) AS front_size_mean,
     count_if(front_size = 0) AS empty_fronts
-FROM metrics
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
-         algorithm;
+FROM metrics JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

@@ -17,8 +17,6 @@ SELECT
     stddev_samp(hv_ref_1_0) AS std_ref_1_0,
     avg(igd_plus) AS igd_plus_mean,
     count_if(front_size = 0) AS empty_fronts
-FROM metrics
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = metrics.algorithm) NULLS LAST,
-         algorithm;
+FROM metrics JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

@@ -4,7 +4,7 @@
 -- As the paper prints it, best = max and worst = min, whichever side that favours.
 SELECT
     scenario,
-    algorithm AS a,
+    coverage.algorithm AS a,
     versus AS b,
     count(*) AS n,
     count(c) AS n_valid,
@@ -13,9 +13,7 @@ SELECT
     min(c) AS worst,
     stddev_samp(c) AS std
 FROM coverage
-GROUP BY scenario, algorithm, versus
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = coverage.algorithm) NULLS LAST,
-         a,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = coverage.versus) NULLS LAST,
-         b;
+JOIN algorithms AS pa ON pa.algorithm = coverage.algorithm
+JOIN algorithms AS pb ON pb.algorithm = coverage.versus
+GROUP BY scenario, coverage.algorithm, versus, pa.position, pb.position
+ORDER BY scenario, pa.position, pb.position;

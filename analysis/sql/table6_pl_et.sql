@@ -28,8 +28,6 @@ SELECT
     avg(planning_wall_s) AS planning_mean,
     max(planning_wall_s) AS planning_worst,
     stddev_samp(planning_wall_s) AS planning_std
-FROM missions
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = missions.algorithm) NULLS LAST,
-         algorithm;
+FROM missions JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

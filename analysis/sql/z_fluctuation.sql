@@ -12,8 +12,6 @@ per_run AS (
     GROUP BY scenario, algorithm, run
 )
 SELECT scenario, algorithm, count(*) AS n, avg(z_travel_km) AS z_travel_km
-FROM per_run
-GROUP BY scenario, algorithm
-ORDER BY scenario,
-         (SELECT position FROM algorithms AS o WHERE o.algorithm = per_run.algorithm) NULLS LAST,
-         algorithm;
+FROM per_run JOIN algorithms USING (algorithm)
+GROUP BY scenario, algorithm, position
+ORDER BY scenario, position;

@@ -1,7 +1,7 @@
 """The derived tables `metrics` and `coverage` in the store (docs/design.md section 3.2).
 
 `derive(root)` reads the first-step archives (`fronts`) and the `missions` row of every
-complete mission straight from the Parquet files, has analysis.derive compute the front
+complete mission straight from the Parquet files, has analysis.derived_tables compute the front
 indicators and writes
 
     DIR/tables/metrics/scenario=<id>/algorithm=<id>/part.parquet    one row per run
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pyarrow as pa
 
-from analysis.derive import FRONT_COLUMNS, derived_tables
+from analysis.derived_tables import FRONT_COLUMNS, derived_tables
 from pipeline import store
 from pipeline.catalog import build_catalog
 

@@ -3,7 +3,7 @@
 `derived_tables(fronts, missions)` takes every complete mission's `fronts` rows (as read from
 its Parquet file) and its `missions` row, applies the preprocessing and the front indicators
 of docs/analysis.md section 1 and returns Arrow tables, one per table, scenario and
-algorithm; pipeline.derived writes them into the store and rebuilds the catalog. In
+algorithm; pipeline.derived_writer writes them into the store and rebuilds the catalog. In
 `coverage` the algorithm is A, the covering set, and `versus` is B.
 
 The tables are a pure function of the run tables (plus the wall-clock columns copied from
@@ -22,6 +22,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from analysis.derived_columns import HV_REFS, MISSION_COLUMNS, SCHEMAS
 from analysis.metrics import (
     ReferenceFront,
     coverage,
@@ -34,11 +35,6 @@ from analysis.metrics import (
 
 FIRST_STEP = 1  # Section 5: "Pareto fronts are considered at the first time-step"
 FRONT_COLUMNS = ("step", "f1", "f2", "feasible")  # what `first_step` reads of a `fronts` table
-HV_REFS = {"hv_ref_1_1": (1.1, 1.1), "hv_ref_1_0": (1.0, 1.0)}  # spec 1.2: default, paper scale
-# What the metrics table copies from the mission row, so SQL reaches indicators and outcomes
-# in one place. The wall-clock columns keep their `_wall_s` suffix (docs/design.md section 3.2).
-MISSION_COLUMNS = ("status", "reached_goal", "collisions_flown", "flown_min_clearance_km",
-                   "path_length_km", "flight_time_s", "planning_wall_s", "mission_time_wall_s")
 
 MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
 Groups = dict[tuple[str, str], pa.Table]  # (scenario, algorithm) -> that cell's rows, by run
@@ -135,21 +131,6 @@ def coverage_rows(fronts: Mapping[MissionKey, FirstStep]) -> dict[tuple[str, str
 
 
 # --------------------------------------------------------------------------- the tables
-
-_METRICS_SCHEMA = pa.schema(
-    [("run", pa.int32()), ("front_size_raw", pa.int32()), ("front_size_feasible", pa.int32()),
-     ("front_size", pa.int32())]
-    + [(c, pa.float64()) for c in ("ms_diagonal", "ms_zitzler", "ms_normalized", *HV_REFS,
-                                   "igd_plus")]
-    + [("reference_size", pa.int32())]
-    + [(c, pa.float64()) for c in ("ideal_f1", "ideal_f2", "nadir_f1", "nadir_f2")]
-    + [("status", pa.string()), ("reached_goal", pa.bool_()), ("collisions_flown", pa.int64())]
-    + [(c, pa.float64()) for c in ("flown_min_clearance_km", "path_length_km", "flight_time_s",
-                                   "planning_wall_s", "mission_time_wall_s")]
-)
-_COVERAGE_SCHEMA = pa.schema([("run", pa.int32()), ("versus", pa.string()), ("c", pa.float64()),
-                              ("size", pa.int32()), ("versus_size", pa.int32())])
-SCHEMAS = {"metrics": _METRICS_SCHEMA, "coverage": _COVERAGE_SCHEMA}
 
 
 def derived_tables(fronts: Mapping[MissionKey, pa.Table],
