@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from analysis import paper
-from pipeline.catalog import connect
+from pipeline.catalog import reading
 from pipeline.config import config_from_dict
 from pipeline.family import build_index
 from pipeline.runner import run_study
@@ -33,11 +33,8 @@ def family(tmp_path_factory):
 
 
 def _sql(study: Path, q: str):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         return con.execute(q).fetchall()
-    finally:
-        con.close()
 
 
 def test_every_study_is_a_column_and_says_what_it_changes(family):

@@ -10,7 +10,7 @@ import pytest
 from hostile import ENV, MISSION, ROOT, cli, config, one_line, snapshot
 
 from pipeline import sqlguard
-from pipeline.catalog import check_root, connect, literal
+from pipeline.catalog import check_root, literal, reading
 from pipeline.runner import run_study
 from pipeline.verify import verify
 from planner.world import ConfigError
@@ -54,11 +54,8 @@ def test_anything_but_one_query_is_refused_and_the_store_is_untouched(study, que
 def test_file_functions_reach_only_the_studys_tables(study, query):
     stmt = sqlguard.statement(query.format(root=study.resolve()))
     with pytest.raises(ConfigError, match="file system operations are disabled"):
-        con = connect(study)
-        try:
+        with reading(study) as con:
             sqlguard.run(con, stmt, 10)
-        finally:
-            con.close()
 
 
 def test_queries_describe_show_summarize_and_the_studys_own_files(study):
@@ -66,11 +63,8 @@ def test_queries_describe_show_summarize_and_the_studys_own_files(study):
                   "DESCRIBE missions", "SHOW TABLES", "SUMMARIZE steps", "FROM fronts LIMIT 1",
                   f"SELECT count(*) FROM read_parquet({literal(study.resolve())}"
                   "|| '/tables/steps/*/*/*.parquet')"):
-        con = connect(study)
-        try:
+        with reading(study) as con:
             res = sqlguard.run(con, sqlguard.statement(query), 5)
-        finally:
-            con.close()
         assert res.columns and res.rows, query
 
 

@@ -19,6 +19,7 @@ from PIL import Image
 
 from analysis import paper
 from analysis import stats as st
+from analysis.connection import opened
 from analysis.formatting import alg_order, names
 from analysis.inventory import compress_missing
 from analysis.markdown.provenance import status_lines
@@ -26,8 +27,8 @@ from analysis.plots import cd_groups
 from analysis.queries import SQL_DIR, run_sql
 from analysis.tables import scenario_ranks
 from analysis.verdict import widest_paper_gap
-from pipeline import store
-from pipeline.catalog import connect, query
+from pipeline import catalog, store
+from pipeline.catalog import query, reading
 from pipeline.config import load_config
 from pipeline.report import build_report, read_inventory
 from pipeline.runner import run_study
@@ -83,36 +84,39 @@ def _ends_with_order_by(sql: str) -> bool:
 def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(built, study):
     files = {p.stem: p for p in sorted(SQL_DIR.glob("*.sql"))}
     assert set(files) == set(EXPECTED_ROWS)
-    con = connect(study)
-    try:
+    with reading(study) as con:
         for name, path in files.items():
             assert _ends_with_order_by(path.read_text()), name
             df = run_sql(con, name)
             assert len(df) == EXPECTED_ROWS[name], name
             assert df.notna().any(axis=None), name
-    finally:
-        con.close()
 
 
 def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
-    for path in sorted(SQL_DIR.glob("*.sql")):  # no query types the order in
-        assert not any(f"'{a}'" in path.read_text() for a in paper.ALGORITHMS), path.name
-    con = connect(study)
-    try:
+    for path in sorted(SQL_DIR.glob("*.sql")):  # no query types the order in, or its rule
+        text = path.read_text()
+        assert not any(f"'{a}'" in text for a in paper.ALGORITHMS), path.name
+        assert "JOIN algorithms" in text and "NULLS LAST" not in text, path.name
+    with reading(study) as con:
         view = con.execute("SELECT * FROM algorithms ORDER BY position").fetchall()
-    finally:
-        con.close()
     assert view == [(a, i, paper.label(a)) for i, a in enumerate(paper.ALGORITHMS, start=1)]
 
 
+def test_the_algorithms_view_places_the_studys_other_algorithms_after_the_papers():
+    files = {t: [f"tables/{t}/scenario=s1/algorithm={a}/run=000.parquet" for a in algs]
+             for t, algs in (("missions", ["zz-new", "momvo", "aa_new"]), ("steps", ["b9"]))}
+    with opened(lambda con: catalog._algorithms_view(con, "memory", files)) as con:
+        view = con.execute("SELECT algorithm, position FROM algorithms ORDER BY 2").fetchall()
+    # the paper's column order, then the others by id: the old `NULLS LAST, algorithm` rule
+    expected = [*paper.ALGORITHMS, "aa_new", "b9", "zz-new"]
+    assert view == [(a, i) for i, a in enumerate(expected, start=1)]
+
+
 def test_report_ranks_are_analysis_stats_ranks_of_the_sql_means(built, study):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         scores = run_sql(con, "scores")
         missions = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m "
                                "FROM missions GROUP BY ALL ORDER BY ALL").df()
-    finally:
-        con.close()
     algs = alg_order(scores["algorithm"])
     X = scores.pivot(index="scenario", columns="algorithm", values="path_length")[algs]
     # Scores are the SQL means of the missions table.
@@ -205,12 +209,9 @@ def test_paper_values_sit_beside_ours(built):
 
 
 def test_verdict_names_the_best_algorithm_from_the_numbers(built, study):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         means = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m FROM missions "
                             "GROUP BY ALL ORDER BY ALL").df()
-    finally:
-        con.close()
     wide = means.pivot(index="scenario", columns="algorithm", values="m")
     algs = alg_order(wide.columns)
     res = st.friedman(wide[algs].to_numpy())
@@ -375,13 +376,10 @@ def test_each_reading_of_the_family_changes_one_factor_against_paper(name, facto
 
 def test_the_report_counts_successes_and_collisions_per_cell(built, study):
     """The outcomes table is the missions' own status, counted (issue 11: honest status)."""
-    con = connect(study)
-    try:
+    with reading(study) as con:
         rows = con.execute("SELECT scenario, algorithm, count(*) FILTER (success), "
                            "count(*) FILTER (status = 'collision') FROM missions "
                            "GROUP BY ALL").fetchall()
-    finally:
-        con.close()
     text = built.read_text()
     assert "### Outcomes" in text
     for s, a, ok, hit in rows:

@@ -21,7 +21,7 @@ import pytest
 
 from analysis.agreement import differs
 from analysis.html.encode import RES_M, track
-from pipeline.catalog import connect
+from pipeline.catalog import reading
 from pipeline.cli import build_parser
 from pipeline.config import load_config
 from pipeline.family import build_index
@@ -64,11 +64,8 @@ def html(study) -> Path:
 
 
 def store_query(study: Path, sql: str) -> list[tuple]:
-    con = connect(study)
-    try:
+    with reading(study) as con:
         return con.execute(sql).fetchall()
-    finally:
-        con.close()
 
 
 # ----------------------------------------------------------------------------- the file

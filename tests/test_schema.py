@@ -9,7 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline import schema, store
-from pipeline.catalog import connect
+from pipeline.catalog import reading
 from pipeline.config import load_config
 from pipeline.runner import run_study
 
@@ -35,12 +35,9 @@ def test_every_stored_file_has_exactly_the_declared_schema(study):
 
 
 def test_the_catalog_comments_every_column(study):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         rows = con.execute("SELECT table_name, column_name, comment FROM duckdb_columns() "
                            "WHERE NOT internal ORDER BY ALL").fetchall()
-    finally:
-        con.close()
     seen = {(t, c) for t, c, _ in rows}
     views = {t for t, _ in seen}  # no report has run: no derived tables yet
     assert views == {*schema.RUN_TABLES, *schema.RECORD_TABLES, "algorithms"}
