@@ -5,7 +5,7 @@ the flown trajectory resampled to REPLAY_HZ (the store logs 10 Hz; a page holdin
 of a 250-mission study must be smaller), the first-step archive with the member TOPSIS (or the
 fallback) chose, and each obstacle's closest approach measured on the full 10 Hz log, so the
 minimum the viewer marks is the log's, not the resampled curve's. Obstacles move as
-analysis.figures has them: c0 + v t + a t^2 / 2 on the mission's axis.
+analysis.plot_flight has them: c0 + v t + a t^2 / 2 on the mission's axis.
 
 Columns are read by name and the ones a store lacks are left out (newer stores add some, e.g.
 `missions.success`), so the viewer shows what there is.

@@ -5,12 +5,14 @@ Tables 3-10, the findings and the figures (drawn into the folder the caller give
 result is plain data; analysis.markdown writes it as Markdown.
 
 The pieces, one job each:
-  queries       running analysis/sql/*.sql
+  queries       running analysis/sql/*.sql and the criteria's queries
+  criteria      every criterion tested, declared once
   significance  Friedman and post hoc tests, run-level tests
   tables        Tables 3-10 as long frames, the paper's values beside ours
   claims        the paper's Section 5 claims checked against our numbers
   verdict       what the study finds
-  figures       the figures, drawn from the views
+  figures       the figures as jobs (figure_reads reads the views, plots and plot_flight
+                draw, painter runs the drawing)
   inventory     what the store holds (read by the caller)
   clean_study   the ranking beside the clean study's
   errata        the paper's errata and the checks on its own tables

@@ -127,7 +127,7 @@ def _a12(res: st.RunLevelResult, a: str, b: str) -> tuple[st.PairComparison, flo
 class RunLevel:
     """Per scenario, Kruskal-Wallis over the runs, then Holm-adjusted Mann-Whitney pairs."""
 
-    quantity: Criterion
+    criterion: Criterion
     results: dict[str, st.RunLevelResult]
     skipped: dict[str, str]
 
@@ -139,7 +139,7 @@ class RunLevel:
                 continue
             c, a12 = _a12(res, a, b)
             a12s.append(a12)
-            a_better = a12 > 0.5 if self.quantity.higher_better else a12 < 0.5
+            a_better = a12 > 0.5 if self.criterion.higher_better else a12 < 0.5
             if c.significant:
                 (wins if a_better else losses).append(s)
         return wins, losses, a12s

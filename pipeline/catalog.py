@@ -9,11 +9,12 @@ folder named like a table) is therefore never read: it cannot break a view or a 
 * ``study.duckdb`` (:func:`build_catalog`, under the writer's lock) holds the views with paths
   relative to the study folder, for the separate ``duckdb-cli`` (storage version v1.5.0);
   it is a build artefact, never hashed.
-* :func:`connect`, the project's own reader (``sql``, ``report``, ``verify``), builds the same
-  views in an in-memory database with absolute paths, then locks DuckDB down: no file outside
-  ``DIR/tables/`` (``enable_external_access = false`` with ``allowed_directories``), no
-  extension loading, and ``lock_configuration`` so no statement can undo it.  One thread, so
-  sums come out the same to the last bit.
+* :func:`connect` (and :func:`reading`, its ``with`` form), the project's own reader (``sql``,
+  ``report``, ``verify``), builds the same views in an in-memory database with absolute paths
+  (through analysis.connection, the one place a connection is opened), then locks DuckDB
+  down: no file outside ``DIR/tables/`` (``enable_external_access = false`` with
+  ``allowed_directories``), no extension loading, and ``lock_configuration`` so no statement
+  can undo it.  One thread, so sums come out the same to the last bit.
 
 Every statement that names a path or a text takes it through :func:`literal` (quotes doubled)
 and every identifier through :func:`ident`; nothing from a user or a folder name is pasted

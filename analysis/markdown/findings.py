@@ -44,7 +44,7 @@ def _run_evidence(rs: RunSummary) -> str:
 
 
 def criterion_lines(f: CriterionFinding) -> list[str]:
-    ra, q = f.analysis, f.run_level.quantity
+    ra, q = f.analysis, f.run_level.criterion
     head = f"**{ra.title}** ({by_key(f.key).tables})."
     if ra.result is None:
         return [f"{head} No Friedman test: {ra.reason}."]

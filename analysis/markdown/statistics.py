@@ -70,7 +70,7 @@ def run_level_caption(ct: CriterionTests) -> str:
     best = paper.label(ct.best)
     return (f"Run level, per scenario: Kruskal-Wallis, then Mann-Whitney of {best} against "
             f"each other algorithm (Holm over all pairs of the scenario); A12 = P({best} > "
-            f"other), {'above' if ct.run_level.quantity.higher_better else 'below'} 0.5 "
+            f"other), {'above' if ct.run_level.criterion.higher_better else 'below'} 0.5 "
             "favours it; * significant.")
 
 
