@@ -32,6 +32,11 @@ def sql_literal(text: str) -> str:
     return "'" + str(text).replace("'", "''") + "'"
 
 
+def sql_ident(name: str) -> str:
+    """``name`` as a quoted SQL identifier."""
+    return '"' + str(name).replace('"', '""') + '"'
+
+
 def open_connection(setup: Callable[[Connection], None] | None = None,
                     settings: Sequence[str] = (), *, database: str = ":memory:",
                     search_path: Path | None = None,

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import duckdb
 import pandas as pd
 
+from analysis.connection import sql_ident as _ident
+from analysis.connection import sql_literal as _literal
 from analysis.derived_tables import FIRST_STEP
 
 VIEW = "convergence"
@@ -28,14 +30,6 @@ class Convergence:
     # scenario, algorithm, snapshot, x (median over the runs), indicator, median, q25, q75,
     # runs (that reached the snapshot); sorted by scenario, algorithm, indicator, snapshot
     curves: pd.DataFrame
-
-
-def _ident(name: str) -> str:
-    return '"' + name.replace('"', '""') + '"'
-
-
-def _literal(text: str) -> str:
-    return "'" + text.replace("'", "''") + "'"
 
 
 def convergence(con: duckdb.DuckDBPyConnection) -> Convergence | None:

@@ -14,7 +14,8 @@ How each consumer reads an entry:
 * ``benchmark`` / ``compare``: the block value is the mean of ``column`` over a block's runs
   (over its successful runs only when ``successful_only``) of the ``missions`` rows; the
   column ``ratio`` is path length over the straight line (analysis.benchmark.with_ratio).
-* ``sweep``: ``column`` of analysis.sweep.mission_values, one value per mission.
+* ``sweep``: ``column`` of analysis.sweep.mission_values, one value per mission; its prose
+  names the criterion by :attr:`Criterion.phrase`.
 
 Lower-is-better is the tests' convention: a higher-is-better criterion is ranked negated.
 """
@@ -22,6 +23,8 @@ Lower-is-better is the tests' convention: a higher-is-better criterion is ranked
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from analysis.connection import sql_ident as _ident
 
 USES = ("report", "benchmark", "compare", "sweep")
 
@@ -37,6 +40,7 @@ class Criterion:
     column: str  # the per-mission column its values come from
     uses: tuple[str, ...]  # of USES: which analyses test it
     view: str = "missions"  # where `column` is: a study view (report) or a frame
+    definition: str = ""  # what the label means, where a sentence spells it out
     title: str = ""  # the heading of its analysis; "" gives the label, capitalised
     heading: str = ""  # report Section 4's sub-heading; "" gives the title
     tables: str = ""  # where the report's tables show it (Section 1 names them)
@@ -47,6 +51,11 @@ class Criterion:
     def name(self) -> str:
         """The title, or the label with a capital."""
         return self.title or self.label[:1].upper() + self.label[1:]
+
+    @property
+    def phrase(self) -> str:
+        """The label, with its definition in brackets when it has one."""
+        return f"{self.label} ({self.definition})" if self.definition else self.label
 
     @property
     def section(self) -> str:
@@ -75,14 +84,13 @@ TABLE: tuple[Criterion, ...] = (
     # the budget sweep (analysis.sweep.mission_values computes the columns); the order of
     # each use is the table's, so the sweep's own entries stand around the success rate
     Criterion("pl_over_line", "path length over the straight line", "", False, "pl_over_line",
-              ("sweep",), view="values", title="path length over the straight line"),
+              ("sweep",), view="values"),
     Criterion("infeasible_share", "share of steps without a feasible member", "", False,
-              "infeasible_share", ("sweep",), view="values",
-              title="share of steps without a feasible member"),
+              "infeasible_share", ("sweep",), view="values"),
     # the benchmark over instances and compare (docs/suite.md section 9); the sweep's success
     Criterion("success", "success rate", "share of runs", True, "success",
               ("benchmark", "compare", "sweep"),
-              title="success rate (goal reached, no flown collision)"),
+              definition="goal reached, no flown collision"),
     Criterion("path_ratio", "path length over the straight line", "ratio", False, "ratio",
               ("benchmark", "compare"), successful_only=True),
     Criterion("clearance", "flown minimum clearance", "km", True, "flown_min_clearance_km",
@@ -92,8 +100,7 @@ TABLE: tuple[Criterion, ...] = (
               ("compare",)),
     # the budget sweep, continued
     Criterion("hv_first", "first-step hypervolume against the reference front", "", True,
-              "hv_first", ("sweep",), view="values",
-              title="first-step hypervolume against the reference front"),
+              "hv_first", ("sweep",), view="values"),
 )
 
 
@@ -115,10 +122,6 @@ def by_key(key: str) -> Criterion:
 def views(use: str = "report") -> tuple[str, ...]:
     """The views the criteria of ``use`` read, in order of first appearance."""
     return tuple(dict.fromkeys(c.view for c in criteria(use)))
-
-
-def _ident(name: str) -> str:
-    return '"' + name.replace('"', '""') + '"'
 
 
 def means_sql(view: str, use: str = "report") -> str:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.criteria import by_key
 from analysis.figure_reads import (
     convergence_traces,
     first_step_fronts,
@@ -21,6 +22,7 @@ from analysis.paper import ALPHA, PROPOSED, label, ordered
 from analysis.plot_flight import animate_mission, plot_path_snapshots, plot_tracking
 from analysis.plots import plot_boxes, plot_cd, plot_convergence, plot_fronts
 
+BOXES = ("path_length", "flight_time")  # the criteria drawn as box plots of the runs
 # The paper's Figs. 5-9 in order: MOMVO, MSSA, MOGWO, NSGA-II, MOPSO.
 TRACKING_FIGURE = {"momvo": 5, "mssa": 6, "mogwo": 7, "nsga2": 8, "mopso": 9}
 
@@ -32,7 +34,7 @@ def figure_jobs(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[
     """Every figure of the report into `out`, as jobs with their data read from the store.
 
     mean_case[(scenario, alg)] is the mean-case run; runs[quantity][scenario][alg] the run
-    values for the box plots (quantity in {"path_length_km", "flight_time_s"});
+    values for the box plots (quantity: the column of a criterion in BOXES);
     cd[criterion] = (mean ranks by algorithm, Nemenyi CD).
     """
     from analysis.metrics import reference_front
@@ -74,8 +76,8 @@ def figure_jobs(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[
                 plot_tracking, (flight, out / f"fig{n}_tracking_{s}_{a}.png",
                                 f"Position tracking, {label(a)}, scenario {s}, mean-case run {r}"),
                 f"Fig. {n} analogue: x / y / z tracking, {label(a)} (scenario {s}, run {r})"))
-    quantities = {"path_length_km": "path length (km)", "flight_time_s": "flight time (s)"}
-    for q, ylabel in quantities.items():
+    for c in map(by_key, BOXES):
+        q, ylabel = c.column, f"{c.label} ({c.unit})"
         if runs.get(q):
             bound = {sid: float(np.linalg.norm(np.subtract(sc["goal_km"], sc["start_km"])))
                      for sid, sc in scenarios.items()} if q == "path_length_km" else None

@@ -145,7 +145,7 @@ def _figure_jobs(con: duckdb.DuckDBPyConnection, scenarios: dict[str, dict],
         mean_case = {}
     runs = {}
     if q["runs"] is not None:
-        for col in ("path_length_km", "flight_time_s"):
+        for col in (by_key(key).column for key in figures.BOXES):
             runs[col] = {s: {a: g.loc[g["algorithm"] == a, col].to_numpy(dtype=float)
                              for a in alg_order(g["algorithm"])}
                          for s, g in q["runs"].groupby("scenario")}

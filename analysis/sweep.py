@@ -53,9 +53,9 @@ def curves(values: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
     rows = []
     for evals, df in sorted(values.items()):
         for (s, a), g in df.groupby(["scenario", "algorithm"]):
-            for q in (c.key for c in criteria("sweep")):
-                mean, lo, hi = st.bootstrap_mean_ci(g[q].to_numpy(dtype=float))
-                rows.append((evals, s, a, q, mean, lo, hi))
+            for c in criteria("sweep"):
+                mean, lo, hi = st.bootstrap_mean_ci(g[c.column].to_numpy(dtype=float))
+                rows.append((evals, s, a, c.key, mean, lo, hi))
     return pd.DataFrame(rows, columns=["evals", "scenario", "algorithm", "quantity", "mean",
                                        "low", "high"])
 
@@ -84,11 +84,12 @@ def budget_tests(values: Mapping[int, pd.DataFrame], quantity: str) -> list[Budg
     """Friedman / Iman-Davenport and Holm-adjusted pairwise Wilcoxon tests per budget on one
     quantity, the blocks being (scenario, run) cells where every algorithm has a value.
     Higher-is-better quantities are negated, so a lower score is always better."""
-    sign = -1.0 if by_key(quantity).higher_better else 1.0
+    c = by_key(quantity)
+    sign = -1.0 if c.higher_better else 1.0
     out = []
     for evals, df in sorted(values.items()):
         algs = tuple(alg_order(df["algorithm"].unique()))
-        wide = df.pivot_table(index=["scenario", "run"], columns="algorithm", values=quantity)
+        wide = df.pivot_table(index=["scenario", "run"], columns="algorithm", values=c.column)
         X = sign * wide.reindex(columns=list(algs)).dropna().to_numpy(dtype=float)
         if X.shape[0] < 2 or X.shape[1] < 2:
             out.append(BudgetTest(evals, quantity, algs, X.shape[0], None, None))

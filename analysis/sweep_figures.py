@@ -32,7 +32,7 @@ def plot_curves(c: pd.DataFrame, quantity: str, title: str, path: Path) -> Path:
         ax.set_title(s)
         ax.set_xlabel("evaluations per step")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(by_key(quantity).name, fontsize=8)
+    axes[0][0].set_ylabel(by_key(quantity).phrase, fontsize=8)
     axes[0][-1].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -45,7 +45,7 @@ def sweep_figures(values: Mapping[str, Mapping[int, pd.DataFrame]],
     figs: dict[str, list[FigureFile]] = {}
     for reading, by_budget in values.items():
         c = curves(by_budget)
-        for q, title in ((c.key, c.name) for c in criteria("sweep")):
+        for q, title in ((c.key, c.phrase) for c in criteria("sweep")):
             caption = f"{reading}: {title} against the budget (95 % bootstrap intervals)"
             path = plot_curves(c, q, caption, out / f"{reading}_{q}.png")
             figs.setdefault(reading, []).append(FigureFile(path, caption))

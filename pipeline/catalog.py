@@ -32,7 +32,14 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from analysis import paper
-from analysis.connection import Connection, fetch, open_connection, opened, sql_literal
+from analysis.connection import (
+    Connection,
+    fetch,
+    open_connection,
+    opened,
+    sql_ident,
+    sql_literal,
+)
 from configmodel import ConfigError
 from pipeline import schema, store
 
@@ -45,12 +52,8 @@ _ALGORITHM_IN_PATH = re.compile(r"/algorithm=([A-Za-z0-9_-]+)/")
 UNSAFE_IN_ROOT = (",", "=")
 
 
-literal = sql_literal  # a path or a text in SQL: quotes doubled (analysis.connection)
-
-
-def ident(name: str) -> str:
-    """``name`` as a quoted SQL identifier."""
-    return '"' + str(name).replace('"', '""') + '"'
+# a path or a text in SQL (quotes doubled), an identifier (quoted): analysis.connection's
+literal, ident = sql_literal, sql_ident
 
 
 def check_root(root: Path) -> Path:

@@ -13,6 +13,7 @@ from analysis.connection import opened
 from analysis.criteria import Criterion
 from analysis.markdown.compare import compare_sections
 from analysis.markdown.statistics import statistics_section
+from analysis.markdown.sweep import sweep_md
 from analysis.queries import criterion_frames
 
 ALGS = ["momvo", "mssa", "nsga2"]
@@ -20,7 +21,7 @@ SCENARIOS = [f"s{i}" for i in range(1, 7)]
 RUNS = 4
 # the recipe's example entry: a missions column the store already has
 ENERGY = Criterion("energy", "rotor energy", "J", False, "energy_J",
-                   ("report", "benchmark", "compare"))
+                   ("report", "benchmark", "compare", "sweep"))
 
 
 def missions(seed: int = 3) -> pd.DataFrame:
@@ -126,6 +127,24 @@ def test_an_added_criterion_reaches_compare_and_the_benchmark(with_energy):
     assert any("rotor energy" in line for line in sections["verdict"])
     bench = benchmark.compute(m.assign(scenario=[f"d-easy-{s[1:]:0>2}" for s in m["scenario"]]))
     assert "energy" in bench.tests and bench.tests["energy"].friedman is not None
+
+
+def test_an_added_criterion_reaches_the_sweep(with_energy):
+    m = missions()
+    values = {e: m[["scenario", "algorithm", "run", "energy_J"]].assign(
+        pl_over_line=m["path_length_km"] / 9 - 1, infeasible_share=0.0,
+        success=m["success"].astype(float), hv_first=0.5) for e in (10, 20)}
+    c = sweep.curves(values)
+    energy = c[(c["quantity"] == "energy") & (c["evals"] == 10)]
+    means = m.groupby(["scenario", "algorithm"])["energy_J"].mean()
+    np.testing.assert_allclose(energy.set_index(["scenario", "algorithm"])["mean"]
+                               .reindex(means.index), means, rtol=1e-12)
+    (t, _) = sweep.budget_tests(values, "energy")
+    wide = m.pivot_table(index=["scenario", "run"], columns="algorithm", values="energy_J")
+    assert t.friedman.chi2 == pytest.approx(
+        stats.friedmanchisquare(*wide[list(t.algorithms)].to_numpy().T).statistic, rel=1e-12)
+    text = sweep_md({"r": values}, {}, {"r": ["r-10"]})
+    assert "`r`, rotor energy: the algorithms differ" in text
 
 
 def test_a_criterion_names_one_of_the_uses():

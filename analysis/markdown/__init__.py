@@ -6,7 +6,7 @@ All markup lives here; the modules below word and lay out one part each:
   tables     Tables 3-10
   statistics Section 4 and the Friedman lines under Tables 7 and 8
   findings   Section 1, what the study finds
-  store      the store's status and provenance
+  provenance the store's status and provenance
   report     report.md, the sections in order
 """
 

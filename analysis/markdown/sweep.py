@@ -28,7 +28,7 @@ def _best(t: BudgetTest) -> str:
 
 def _where(reading: str, q: str, tests: list[BudgetTest]) -> str:
     """One sentence: at which budgets the algorithms separate on quantity q."""
-    title = by_key(q).name
+    title = by_key(q).phrase
     rejecting = [t for t in tests if t.friedman is not None and t.friedman.rejects_null]
     if not rejecting:
         return (f"`{reading}`, {title}: no budget separates the algorithms (Iman-Davenport "
@@ -75,7 +75,7 @@ def sweep_md(values: Mapping[str, Mapping[int, pd.DataFrame]],
         for q in quantities:
             for t in tests[(r, q)]:
                 f = t.friedman
-                rows.append([r, by_key(q).name, str(t.evals), str(t.blocks),
+                rows.append([r, by_key(q).phrase, str(t.evals), str(t.blocks),
                              "–" if f is None else f"{f.iman_davenport:.2f}",
                              "–" if f is None else _p(f.iman_davenport_p), _best(t),
                              "; ".join(f"{label(a)}-{label(b)}" for a, b in t.separated())
