@@ -23,12 +23,14 @@ from analysis.markdown.statistics import (
 from analysis.results import CdDiagram, Results
 from analysis.significance import CriterionTests, paper_ff_lsd
 
-# Box plots: (query, column, label, lower is better).
-BOXES = (("runs", "path_length_km", "path length (km)", True),
-         ("runs", "flight_time_s", "flight time (s)", True),
-         ("runs", "mission_time_wall_s", "elapsed time ET (s)", True),
-         ("front_runs", "hv_ref_1_1", "first-step HV, reference (1.1, 1.1)", False),
-         ("front_runs", "ms_diagonal", "first-step MS (diagonal)", False))
+# Box plots: (criterion, axis label); its column and direction come from analysis.criteria.
+BOXES = (("path_length", "path length (km)"),
+         ("flight_time", "flight time (s)"),
+         ("elapsed_time", "elapsed time ET (s)"),
+         ("hv", "first-step HV, reference (1.1, 1.1)"),
+         ("ms", "first-step MS (diagonal)"))
+# the frame of Results holding each view's runs (analysis/sql/runs.sql, front_runs.sql)
+RUN_FRAMES = {"missions": "runs", "metrics": "front_runs"}
 
 
 def criterion_html(ct: CriterionTests) -> str:
@@ -53,8 +55,10 @@ def tests_html(tests: Sequence[CriterionTests]) -> str:
 
 def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
     out = []
-    for query, col, label, lower in BOXES:
-        df = frames.get(query)
+    for key, label in BOXES:
+        c = by_key(key)
+        col, lower = c.column, not c.higher_better
+        df = frames.get(RUN_FRAMES[c.view])
         if df is None or df.empty or col not in df:
             continue
         series = []
