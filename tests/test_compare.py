@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from analysis.compare import Criterion, compare_criterion
+from analysis.compare import compare_criterion
+from analysis.criteria import by_key
 
 
 def test_the_tests_match_scipy_and_holm_by_hand():
@@ -17,7 +18,7 @@ def test_the_tests_match_scipy_and_holm_by_hand():
     blocks = [f"b{i:02d}" for i in range(12)]
     table = pd.DataFrame(rng.random((12, 4)), index=blocks, columns=["new", "r1", "r2", "r3"])
     table["new"] -= 0.4  # the new one is better (lower) on most blocks
-    c = Criterion("path_ratio", "path", False, "ratio")
+    c = by_key("path_ratio")
     t = compare_criterion(c, table, ["new"], ["r1", "r2", "r3"])
     raw = [stats.wilcoxon(table["new"] - table[r]).pvalue for r in ("r1", "r2", "r3")]
     order = np.argsort(raw)
@@ -43,5 +44,5 @@ def test_the_tests_match_scipy_and_holm_by_hand():
 def test_a_path_ratio_without_success_ranks_last():
     table = pd.DataFrame({"new": [np.nan, 1.2, 1.3], "r": [1.5, 1.4, 1.6]},
                          index=["a", "b", "c"])
-    t = compare_criterion(Criterion("path_ratio", "path", False, "ratio"), table, ["new"], ["r"])
+    t = compare_criterion(by_key("path_ratio"), table, ["new"], ["r"])
     assert t.ranked_last == 1 and (t.versus[0].better, t.versus[0].worse) == (2, 1)

@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 
 from analysis import paper
-from analysis.figures import cd_groups
 from analysis.inventory import compress_missing
+from analysis.plots import cd_groups
 from analysis.tables import scenario_ranks
 from pipeline.config import load_config
 
@@ -64,3 +64,24 @@ def test_each_reading_of_the_family_changes_one_factor_against_paper(name, facto
     assert cfg.name == name and changes(cfg.to_dict(), base.to_dict()) == [factor]
     assert (cfg.scenarios, cfg.algorithms, cfg.runs) == (base.scenarios, base.algorithms,
                                                          base.runs)
+
+
+def test_the_sql_files_take_the_algorithm_order_from_the_algorithms_view():
+    from analysis.queries import SQL_DIR
+
+    for path in sorted(SQL_DIR.glob("*.sql")):  # none repeats the order's rule
+        text = path.read_text()
+        assert "JOIN algorithms" in text and "NULLS LAST" not in text, path.name
+
+
+def test_the_algorithms_view_places_the_studys_other_algorithms_after_the_papers():
+    from analysis.connection import opened
+    from pipeline import catalog
+
+    files = {t: [f"tables/{t}/scenario=s1/algorithm={a}/run=000.parquet" for a in algs]
+             for t, algs in (("missions", ["zz-new", "momvo", "aa_new"]), ("steps", ["b9"]))}
+    with opened(lambda con: catalog._algorithms_view(con, "memory", files)) as con:
+        view = con.execute("SELECT algorithm, position FROM algorithms ORDER BY 2").fetchall()
+    # the paper's column order, then the others by id: the old `NULLS LAST, algorithm` rule
+    expected = [*paper.ALGORITHMS, "aa_new", "b9", "zz-new"]
+    assert view == [(a, i) for i, a in enumerate(expected, start=1)]

@@ -10,11 +10,11 @@ import pandas as pd
 from analysis import benchmark, paper
 from analysis.benchmark import BenchmarkResults
 from analysis.convergence import Convergence
+from analysis.criteria import by_key
 from analysis.formatting import alg_order
 from analysis.html import encode
 from analysis.html.markup import blocks, esc, row, table, tag
 from analysis.markdown.statistics import (
-    SECTION_TITLES,
     friedman_lines,
     holm_line,
     run_level_caption,
@@ -23,12 +23,14 @@ from analysis.markdown.statistics import (
 from analysis.results import CdDiagram, Results
 from analysis.significance import CriterionTests, paper_ff_lsd
 
-# Box plots: (query, column, label, lower is better).
-BOXES = (("runs", "path_length_km", "path length (km)", True),
-         ("runs", "flight_time_s", "flight time (s)", True),
-         ("runs", "mission_time_wall_s", "elapsed time ET (s)", True),
-         ("front_runs", "hv_ref_1_1", "first-step HV, reference (1.1, 1.1)", False),
-         ("front_runs", "ms_diagonal", "first-step MS (diagonal)", False))
+# Box plots: (criterion, axis label); its column and direction come from analysis.criteria.
+BOXES = (("path_length", "path length (km)"),
+         ("flight_time", "flight time (s)"),
+         ("elapsed_time", "elapsed time ET (s)"),
+         ("hv", "first-step HV, reference (1.1, 1.1)"),
+         ("ms", "first-step MS (diagonal)"))
+# the frame of Results holding each view's runs (analysis/sql/runs.sql, front_runs.sql)
+RUN_FRAMES = {"missions": "runs", "metrics": "front_runs"}
 
 
 def criterion_html(ct: CriterionTests) -> str:
@@ -44,7 +46,7 @@ def criterion_html(ct: CriterionTests) -> str:
                       name=f"runlevel_{ct.key}", caption=run_level_caption(ct))
     else:
         body += tag("p", "No run-level test could be run.")
-    return tag("section", tag("h3", esc(SECTION_TITLES[ct.key])) + body, class_="criterion")
+    return tag("section", tag("h3", esc(by_key(ct.key).section)) + body, class_="criterion")
 
 
 def tests_html(tests: Sequence[CriterionTests]) -> str:
@@ -53,8 +55,10 @@ def tests_html(tests: Sequence[CriterionTests]) -> str:
 
 def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
     out = []
-    for query, col, label, lower in BOXES:
-        df = frames.get(query)
+    for key, label in BOXES:
+        c = by_key(key)
+        col, lower = c.column, not c.higher_better
+        df = frames.get(RUN_FRAMES[c.view])
         if df is None or df.empty or col not in df:
             continue
         series = []
@@ -70,7 +74,7 @@ def _boxes(frames: dict[str, pd.DataFrame | None]) -> list[dict]:
 
 def _cd(key: str, d: CdDiagram, title: str | None = None) -> dict:
     order = sorted(d.mean_ranks, key=lambda a: (d.mean_ranks[a], a))  # as cd_groups indexes
-    return {"key": key, "title": title or SECTION_TITLES[key], "cd": encode.number(d.cd),
+    return {"key": key, "title": title or by_key(key).section, "cd": encode.number(d.cd),
             "algorithms": [paper.label(a) for a in order],
             "ranks": [encode.number(d.mean_ranks[a]) for a in order],
             "groups": [list(g) for g in d.groups]}

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis.compare import CRITERIA
+from analysis.criteria import criteria
 from pipeline import bundle as archive
 from pipeline.cli import main
 from pipeline.compare import compare_stores
@@ -142,7 +142,7 @@ def test_a_plugin_beside_the_reference_store_and_its_archive(stores, tmp_path):
     assert "momvo" not in done.new and "reproduces it digest for digest" in text
     assert done.html.exists() and "<section id=\"tests\">" in done.html.read_text()
     tests = pd.read_csv(tmp_path / "a" / "tables" / "tests.csv")
-    assert set(tests["criterion"]) == {c.key for c in CRITERIA}
+    assert set(tests["criterion"]) == {c.key for c in criteria("compare")}
     assert set(tests["reference"]) == {"momvo", "mssa"}
     packed = archive.pack(stores["ref"], tmp_path / "ref.zip")
     compare_stores(str(stores["mine"]), [str(packed.path)], tmp_path / "b")

@@ -20,11 +20,11 @@ from PIL import Image
 from analysis import paper
 from analysis import stats as st
 from analysis.formatting import alg_order, names
-from analysis.markdown.store import status_lines
+from analysis.markdown.provenance import status_lines
 from analysis.queries import SQL_DIR, run_sql
 from analysis.verdict import widest_paper_gap
 from pipeline import store
-from pipeline.catalog import connect, query
+from pipeline.catalog import query, reading
 from pipeline.config import load_config
 from pipeline.report import build_report, read_inventory
 from pipeline.runner import run_study
@@ -79,36 +79,27 @@ def _ends_with_order_by(sql: str) -> bool:
 def test_every_sql_file_runs_ends_with_order_by_and_returns_the_expected_rows(built, study):
     files = {p.stem: p for p in sorted(SQL_DIR.glob("*.sql"))}
     assert set(files) == set(EXPECTED_ROWS)
-    con = connect(study)
-    try:
+    with reading(study) as con:
         for name, path in files.items():
             assert _ends_with_order_by(path.read_text()), name
             df = run_sql(con, name)
             assert len(df) == EXPECTED_ROWS[name], name
             assert df.notna().any(axis=None), name
-    finally:
-        con.close()
 
 
 def test_sql_takes_the_algorithm_order_from_the_algorithms_view(built, study):
     for path in sorted(SQL_DIR.glob("*.sql")):  # no query types the order in
         assert not any(f"'{a}'" in path.read_text() for a in paper.ALGORITHMS), path.name
-    con = connect(study)
-    try:
+    with reading(study) as con:
         view = con.execute("SELECT * FROM algorithms ORDER BY position").fetchall()
-    finally:
-        con.close()
     assert view == [(a, i, paper.label(a)) for i, a in enumerate(paper.ALGORITHMS, start=1)]
 
 
 def test_report_ranks_are_analysis_stats_ranks_of_the_sql_means(built, study):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         scores = run_sql(con, "scores")
         missions = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m "
                                "FROM missions GROUP BY ALL ORDER BY ALL").df()
-    finally:
-        con.close()
     algs = alg_order(scores["algorithm"])
     X = scores.pivot(index="scenario", columns="algorithm", values="path_length")[algs]
     # Scores are the SQL means of the missions table.
@@ -190,12 +181,9 @@ def test_paper_values_sit_beside_ours(built):
 
 
 def test_verdict_names_the_best_algorithm_from_the_numbers(built, study):
-    con = connect(study)
-    try:
+    with reading(study) as con:
         means = con.execute("SELECT scenario, algorithm, avg(path_length_km) AS m FROM missions "
                             "GROUP BY ALL ORDER BY ALL").df()
-    finally:
-        con.close()
     wide = means.pivot(index="scenario", columns="algorithm", values="m")
     algs = alg_order(wide.columns)
     res = st.friedman(wide[algs].to_numpy())
@@ -325,13 +313,10 @@ def test_several_reports_in_one_command_are_each_report_alone(study, tmp_path):
 
 def test_the_report_counts_successes_and_collisions_per_cell(built, study):
     """The outcomes table is the missions' own status, counted (issue 11: honest status)."""
-    con = connect(study)
-    try:
+    with reading(study) as con:
         rows = con.execute("SELECT scenario, algorithm, count(*) FILTER (success), "
                            "count(*) FILTER (status = 'collision') FROM missions "
                            "GROUP BY ALL").fetchall()
-    finally:
-        con.close()
     text = built.read_text()
     assert "### Outcomes" in text
     for s, a, ok, hit in rows:

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from pipeline.catalog import connect
+from pipeline.catalog import reading
 from pipeline.config import load_config
 from pipeline.family import build_index
 from pipeline.report import build_report
@@ -60,11 +60,8 @@ def html(study) -> Path:
 
 
 def store_query(study: Path, sql: str) -> list[tuple]:
-    con = connect(study)
-    try:
+    with reading(study) as con:
         return con.execute(sql).fetchall()
-    finally:
-        con.close()
 
 
 # ----------------------------------------------------------------------------- the file
