@@ -16,13 +16,13 @@ How each figure is measured:
   time through the algorithms' Python steps, which call the same kernels, and every kernel
   they call is wrapped by a timer (:data:`PHASES` maps each to a phase; a phase's time is
   exclusive of the phases it calls).  Only the library's own functions are timed, never a copy:
-  a kernel that does two phases in one call (MOMVO's move deletes from the archive first, MSSA's
-  iteration merges, deletes and moves) is its own phase, "archive + move".  Bookkeeping is
+  the evaluator, and each algorithm's ask/tell pair as its registry entry carries it
+  (``tell`` absorbs an evaluation: "tell (archive)"; ``ask`` proposes the next candidates,
+  deletions that share the move's draws included: "ask (selection + move)").  Bookkeeping is
   the compiled solves' time outside their compiled calls (the driver's Python: parameters,
   checks, start, output); the time inside them (the draws included) is split among
-  evaluation, archive and selection + move in the proportions of the Python pass (where each
-  kernel call also pays its entry from Python, a few microseconds, which blurs the
-  proportions a little).
+  evaluation, tell and ask in the proportions of the Python pass (where each kernel call also
+  pays its entry from Python, a few microseconds, which blurs the proportions a little).
 * **flight phases**: the kernel's own cycle counters (``dynamics.sim.profile_kernel``, the same
   source built with a read of the CPU's cycle counter around each phase; the normal build has
   none), scaled to the kernel's CPU time measured without them; "wrapper" is ``fly`` outside
@@ -51,22 +51,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # (module, attribute) -> phase, for the kernels the algorithms' Python steps call (a profiled
 # solve runs the Python steps: inside a compiled solve nothing can be wrapped).
-PHASES = {
-    ("planner.optimizers.driver", "Evaluator.__call__"): "evaluation",
-    ("planner.optimizers.momvo", "_archive"): "archive",
-    ("planner.optimizers.momvo", "_move"): "archive + move",
-    ("planner.optimizers.mssa", "_iteration"): "archive + move",
-    ("planner.optimizers.mogwo", "_hunt"): "selection + move",
-    ("planner.optimizers.mogwo", "update_archive"): "archive",
-    ("planner.optimizers.mopso", "_move"): "selection + move",
-    ("planner.optimizers.mopso", "_to_evaluate"): "selection + move",
-    ("planner.optimizers.mopso", "_after_evaluation"): "archive",
-    ("planner.optimizers.archive.grid", "shrink"): "archive",
-    ("planner.optimizers.nsga2", "_make_offspring"): "selection + move",
-    ("planner.optimizers.nsga2", "_next_population"): "archive",
-    ("planner.optimizers.random_search", "merge"): "archive",
-}
-OPT_PHASES = ("evaluation", "archive", "selection + move", "archive + move", "bookkeeping")
+PHASES = {("planner.optimizers.driver", "Evaluator.__call__"): "evaluation"}
+TELL, ASK = "tell (archive)", "ask (selection + move)"  # each algorithm's pair (REGISTRY)
+OPT_PHASES = ("evaluation", TELL, ASK, "bookkeeping")
 FLIGHT_PHASES = ("dynamics", "controller", "reference", "metrics", "logging")
 
 
@@ -189,7 +176,9 @@ def optimizer_phases(specs) -> dict[str, tuple[float, dict[str, float]]]:
                 plan_for(spec)
                 per_mission.append(spent["solves"] - before)
             mission_mod.minimize = minimize
-            REGISTRY[algorithm] = dataclasses.replace(original, compiled=None)
+            REGISTRY[algorithm] = dataclasses.replace(
+                original, compiled=None, tell=timer.wrap(original.tell, TELL),
+                ask=timer.wrap(original.ask, ASK))
             undo = _patch(timer)
             try:
                 for spec in group:
@@ -275,14 +264,15 @@ def main() -> None:
           + ", ".join(f"{k} {v:.0f}" for k, v in reference_ms.items()))
 
     print("\nplanning per algorithm, CPU ms per mission: the whole planning (median), its 19 "
-          "solves, and how the solves split (\"archive + move\": one kernel doing both)")
+          "solves, and how the solves split")
     print(f"{'algorithm':<10}{'planning':>9}{'solves':>9}"
-          + "".join(f"{p:>17}" for p in OPT_PHASES))
+          + "".join(f"{p:>24}" for p in OPT_PHASES))
     planning = defaultdict(list)
     for (spec, _), t in zip(plans, phases["planning"], strict=True):
         planning[spec.algorithm].append(t)
     for algorithm, (solves, share) in optimizers.items():
-        cells = "".join(f"{ms(solves * share[p])} ({100 * share[p]:2.0f}%)" for p in OPT_PHASES)
+        cells = "".join(f"{ms(solves * share[p])} ({100 * share[p]:2.0f}%)".rjust(24)
+                        for p in OPT_PHASES)
         print(f"{algorithm:<10}{ms(_median(planning[algorithm]))}{ms(solves)}{cells}")
 
     share = cycles / cycles.sum()

@@ -55,11 +55,15 @@ class Size:
 
 
 def _capacity(cfg, algorithm: str) -> int:
-    """The most members a step's final archive can hold."""
-    from planner.optimizers import parameters
+    """The most members a step's final archive can hold: the parameter its registry entry
+    names as the capacity (a plugin's ``archive_size`` or ``repository_size``, if it has one),
+    else the population."""
+    from planner.optimizers import REGISTRY, parameters
 
     p = values(parameters(algorithm, cfg.variant, cfg.params(algorithm)))
-    return int(p.get("archive_size") or p.get("repository_size") or cfg.pop_size)
+    entry = REGISTRY.get(algorithm)
+    names = (entry.capacity,) if entry is not None else ("archive_size", "repository_size")
+    return int(next((p[n] for n in names if n and p.get(n)), cfg.pop_size))
 
 
 def _flight(cfg, scenario) -> tuple[float, float]:

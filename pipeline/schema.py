@@ -175,7 +175,7 @@ PROVENANCE = (
     _c("start_wall_s", F64, "s", "when the worker started it (Unix epoch)"),
     _c("end_wall_s", F64, "s", "when its run-table files were on disk (Unix epoch)"),
     _c("plan_wall_s", F64, "s", "planning, seconds (0: the mission flew a plan made for a "
-       "mission of another study of the same run, pipeline.runner.PlanShare)"),
+       "mission of another study of the same run, pipeline.landing.PlanShare)"),
     _c("fly_wall_s", F64, "s", "flight and the tables built from it, seconds"),
     _c("write_wall_s", F64, "s", "writing the run-table files, seconds"),
 )
