@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from analysis.execution import read  # noqa: E402
-from pipeline.catalog import connect  # noqa: E402
+from pipeline.catalog import reading  # noqa: E402
 from pipeline.fanout import IN_FLIGHT_PER_CPU  # noqa: E402
 
 SIZES = (1, 2, 8, 64, 512)
@@ -47,11 +47,8 @@ DRIVER_MS = 0.5  # per result; replaced by --driver-ms (bench_ingest's figure)
 
 def measured(root: Path) -> dict:
     """The store's missions in submission order, its run's execution record and its gaps."""
-    con = connect(root)
-    try:
+    with reading(root) as con:
         p = read(con)
-    finally:
-        con.close()
     if p is None:
         raise SystemExit(f"{root}: no provenance table (a store written before it)")
     order = np.lexsort((p["run"], p["algorithm"], p["scenario"]))

@@ -164,7 +164,7 @@ def _run(o: RunOptions) -> int:
 def _sql(o: SqlOptions) -> int:
     from pipeline import sqlguard
     from pipeline.bundle import study_folder
-    from pipeline.catalog import connect, format_table
+    from pipeline.catalog import format_table, reading
     from pipeline.signals import RECEIVED
 
     stmt = sqlguard.statement(o.query)  # refused before the study is even opened
@@ -172,12 +172,9 @@ def _sql(o: SqlOptions) -> int:
     if not (root / "manifest.json").is_file():
         raise ConfigError(f"{root}: no study here (no manifest.json); run `python -m pipeline "
                           "run CONFIG --out DIR` first")
-    con = connect(root)
-    try:
+    with reading(root) as con:
         res = sqlguard.run(con, stmt, o.max_rows, o.timeout,
                            lambda: RECEIVED[-1] if RECEIVED else None)
-    finally:
-        con.close()
     print(format_table(res.columns, res.rows, o.max_rows, res.more))
     return 0
 
@@ -230,7 +227,7 @@ def _archive(o: ArchiveOptions) -> int:
 
 def _schema(o: SchemaOptions) -> int:
     from pipeline import schema
-    from pipeline.catalog import connect
+    from pipeline.catalog import reading
 
     if o.dir is None:
         if o.markdown:
@@ -244,13 +241,10 @@ def _schema(o: SchemaOptions) -> int:
         root = study_folder(o.dir)
         if not (root / "study.duckdb").exists():
             raise ConfigError(f"{root}: no study here (no study.duckdb)")
-        con = connect(root)
-        try:
+        with reading(root) as con:
             rows = con.execute("SELECT table_name, column_name, data_type, coalesce(comment, '') "
                                "FROM duckdb_columns() WHERE NOT internal "
                                "ORDER BY table_name, column_index").fetchall()
-        finally:
-            con.close()
         views: dict[str, list] = {}
         for view, column, kind, note in rows:
             views.setdefault(view, []).append((column, kind, note))

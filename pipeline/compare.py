@@ -27,7 +27,7 @@ from analysis import paper
 from analysis.html.compare import compare_html
 from analysis.markdown.compare import Source, compare_md
 from pipeline import atomic, bundle, store
-from pipeline.catalog import connect
+from pipeline.catalog import reading
 from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
 
@@ -110,12 +110,9 @@ def _plugins(m: dict) -> tuple[str, ...]:
 
 
 def _missions(s: Store) -> pd.DataFrame:
-    con = connect(s.root)
-    try:
-        cols = ", ".join(cmp_mod.COLUMNS)
+    cols = ", ".join(cmp_mod.COLUMNS)
+    with reading(s.root) as con:
         return con.execute(f"SELECT {cols} FROM missions ORDER BY scenario, algorithm, run").df()
-    finally:
-        con.close()
 
 
 @dataclass(frozen=True)

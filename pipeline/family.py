@@ -16,7 +16,7 @@ from analysis.html import family_html
 from analysis.markdown.family import family_md
 from pipeline import store
 from pipeline.atomic import write_text_atomic
-from pipeline.catalog import CATALOG, connect
+from pipeline.catalog import CATALOG, reading
 from planner.world import ConfigError
 
 INDEX = "README.md"
@@ -40,11 +40,8 @@ def build_index(root: Path) -> tuple[Path, FamilyIndex]:
                           f"{CATALOG}); run `make study` first")
     summaries = []
     for path in found:
-        con = connect(path)
-        try:
+        with reading(path) as con:
             summaries.append(summarize(path.name, store.read_manifest(path) or {}, con))
-        finally:
-            con.close()
     ix = family_index(summaries)
     out = root / INDEX
     write_text_atomic(out, family_md(ix))

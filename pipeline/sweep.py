@@ -18,9 +18,8 @@ import pandas as pd
 from analysis.markdown.sweep import sweep_md
 from analysis.sweep import mission_values
 from analysis.sweep_figures import sweep_figures
-from pipeline import store
+from pipeline import catalog, store
 from pipeline.atomic import write_text_atomic
-from pipeline.catalog import connect
 from pipeline.config import StudyConfig, load_config
 from pipeline.ray_session import RaySession
 from pipeline.runner import run_study
@@ -71,15 +70,12 @@ def study_values(root: Path, cfg: StudyConfig) -> pd.DataFrame:
     manifest = store.read_manifest(root) or {}
     scenarios = {sid: scenario_from_resolved(d) for sid, d in manifest["scenarios"].items()}
     reference = {sid: first_step_front(sc, _envelope(cfg, sc)) for sid, sc in scenarios.items()}
-    con = connect(root)
-    try:
+    with catalog.reading(root) as con:
         missions = con.execute("SELECT * FROM missions ORDER BY ALL").df()
         steps = con.execute("SELECT scenario, algorithm, run, forced, feasible FROM steps "
                             "ORDER BY ALL").df()
         fronts = con.execute("SELECT scenario, algorithm, run, f1, f2 FROM fronts WHERE step = 1"
                              " AND feasible ORDER BY ALL").df()
-    finally:
-        con.close()
     first = {k: g[["f1", "f2"]].to_numpy(dtype=float)
              for k, g in fronts.groupby(["scenario", "algorithm", "run"])}
     return mission_values(missions, steps, first, reference)
