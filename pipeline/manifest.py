@@ -14,7 +14,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-from pipeline import fingerprint, store
+from pipeline import fingerprint, machine, store
 from pipeline.config import StudyConfig
 from pipeline.tasks import MissionSpec
 from planner.optimizers import REGISTRY, plugins
@@ -69,6 +69,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "missions": len(specs),
         "complete": complete,
         "versions": versions(),
+        "machine": machine.facts(),  # not hashed: what could have moved a last bit
         "git_commit": git_commit(),
         "plugins": plugins.records(cfg.algorithms, REGISTRY),  # spec, source hash (provenance)
         "files": dict(sorted(digests.items())),
