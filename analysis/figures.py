@@ -17,7 +17,7 @@ from analysis.figure_reads import (
     read_flight,
     read_waypoints,
 )
-from analysis.painter import FigureFile, Job, Painter
+from analysis.painter import Job
 from analysis.paper import ALPHA, PROPOSED, label, ordered
 from analysis.plot_flight import animate_mission, plot_path_snapshots, plot_tracking
 from analysis.plots import plot_boxes, plot_cd, plot_convergence, plot_fronts
@@ -100,10 +100,3 @@ def figure_jobs(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[
             f"Critical-difference diagram, {criterion.replace('_', ' ')}"))
     return figs
 
-
-def build_figures(con, scenarios: Mapping[str, Mapping], mean_case: Mapping[tuple[str, str], int],
-                  runs: Mapping[str, Mapping[str, Mapping[str, np.ndarray]]],
-                  cd: Mapping[str, tuple[Mapping[str, float], float]], out: Path,
-                  gif_frames: int = 96) -> list[FigureFile]:
-    """Every figure of the report into `out`, drawn here; returns the files with captions."""
-    return Painter().start(figure_jobs(con, scenarios, mean_case, runs, cd, out, gif_frames))()

@@ -42,10 +42,6 @@ _EPOCH = (1980, 1, 1, 0, 0, 0)  # the earliest time a zip can hold: no clock in 
 _CHUNK = 1 << 20
 
 
-def _sha256_bytes(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
 def file_sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as fh:

@@ -208,12 +208,6 @@ TABLE_DOCS = {
 }
 
 
-def arrow_schema(name: str) -> pa.Schema:
-    """The Arrow schema of run (or record) table ``name`` (no metadata: the hash covers values
-    only)."""
-    return pa.schema([(c.name, c.type) for c in {**RUN_TABLES, **RECORD_TABLES}[name]])
-
-
 def table(name: str, columns: Mapping[str, Any]) -> pa.Table:
     """Run table ``name`` from its columns, typed and ordered by the declaration.
 

@@ -318,12 +318,6 @@ def run_files(root: Path) -> list[Path]:
     return sorted(files, key=lambda p: p.relative_to(root).as_posix())
 
 
-def is_provenance_file(rel: str) -> bool:
-    """``rel`` names a provenance file of the layout (its columns are checked by the reader)."""
-    rest = rel.removeprefix(f"tables/{PROVENANCE}/")
-    return rest != rel and bool(_RUN_FILE.fullmatch(rest))
-
-
 def is_run_file(rel: str) -> bool:
     """``rel`` (relative to the study folder) names a run-table file of the layout."""
     table, _, rest = rel.removeprefix("tables/").partition("/")

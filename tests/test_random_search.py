@@ -14,7 +14,7 @@ from zdt_baseline import ZDT1_FRONT, random_search_igd_plus
 
 from analysis.metrics import igd_plus
 from planner.optimizers import minimize
-from planner.optimizers.random_search import archive_mask
+from planner.optimizers.archive import nondominated_mask
 from planner.zdt import zdt1
 
 
@@ -102,9 +102,9 @@ def test_constraint_domination_matches_its_definition(seed, n, duplicates):
     rng = np.random.default_rng(seed)
     F = rng.integers(0, 4, size=(n, 2)).astype(float)
     cv = rng.choice([0.0, 0.0, 0.5, 1.0], size=n)
-    np.testing.assert_array_equal(archive_mask(F, cv, duplicates),
+    np.testing.assert_array_equal(nondominated_mask(F, duplicates, cv),
                                   constrained_brute(F, cv, duplicates))
-    np.testing.assert_array_equal(archive_mask(F, None, duplicates),
+    np.testing.assert_array_equal(nondominated_mask(F, duplicates, None),
                                   O.nondominated_brute(F, duplicates))
 
 

@@ -30,7 +30,7 @@ from numba import njit
 
 from configmodel import param
 from planner.optimizers import compiled
-from planner.optimizers.archive import dominance, nondominated_mask
+from planner.optimizers.archive import dominance
 from planner.optimizers.archive.dominance import DUPLICATES, Archive, ConstraintParams
 from planner.optimizers.driver import Algorithm, Run
 
@@ -46,12 +46,6 @@ class RandomParams(ConstraintParams):
 
 
 PRESETS = {"reference": RandomParams(), "clean": RandomParams(constraint_domination=True)}
-
-
-def archive_mask(F: np.ndarray, cv: np.ndarray | None, duplicates: str) -> np.ndarray:
-    """Rows of F no other row dominates, under ``duplicates``; with violations ``cv``, under
-    constraint domination (less violation wins, equal violation falls back to Pareto)."""
-    return nondominated_mask(F, duplicates, cv)
 
 
 class State(NamedTuple):

@@ -10,6 +10,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
+from analysis.columns import arrow_schema
 from pipeline import schema, store
 from pipeline.catalog import reading
 from pipeline.config import load_config
@@ -29,7 +30,8 @@ def study(tmp_path_factory):
 def test_every_stored_file_has_exactly_the_declared_schema(study):
     for name in (*schema.RUN_TABLES, *schema.RECORD_TABLES):
         path = store.mission_path(study, name, "s1", "momvo", 0)
-        assert pq.read_schema(path).remove_metadata() == schema.arrow_schema(name), name
+        assert pq.read_schema(path).remove_metadata() == arrow_schema(
+            {**schema.RUN_TABLES, **schema.RECORD_TABLES}[name]), name
 
 
 def test_the_catalog_comments_every_column(study):
