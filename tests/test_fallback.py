@@ -18,10 +18,11 @@ from planner.world import scenario_from_dict
 N, T = 10, 10
 
 
-def blocked(**world):
+def blocked(speed=(0.0, 5.0, 0.0), **world):
+    """A sphere over the whole first leg's box (moving at ``speed``, m/s) with ``world`` set."""
     return scenario_from_dict({
         "id": "blocked", "start_km": [0.0, 0.0, 0.3], "goal_km": [4.0, 0.0, 0.3],
-        "obstacles": {"center_km": [[2.0, 0.0, 0.3]], "speed": [[0.0, 5.0, 0.0]],
+        "obstacles": {"center_km": [[2.0, 0.0, 0.3]], "speed": [list(speed)],
                       "radius_km": [1.0]},
         "world": {"n_waypoints": 3, "box_margin_km": 0.3, "z_range_km": [0.005, 0.6],
                   **world},

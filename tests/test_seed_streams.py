@@ -6,27 +6,21 @@ The oracle is numpy's own ``SeedSequence`` with the spawn keys the design names.
 """
 
 import numpy as np
+from test_fallback import blocked as fallback_scenario
 
 from pipeline.seeds import mission_entropy, step_rng
 from planner.mission import plan_mission
 from planner.optimizers import minimize
 from planner.problem import WaypointProblem
-from planner.world import scenario_from_dict
 
 ENTROPY = mission_entropy(20260101, "s1", "momvo", 0)
 N, T = 10, 6
 
 
 def blocked(**world):
-    """A sphere that covers the whole first leg's box: no solve of step 1 is feasible, so the
-    resolve fallback runs all its re-solves."""
-    return scenario_from_dict({
-        "id": "blocked", "start_km": [0.0, 0.0, 0.3], "goal_km": [4.0, 0.0, 0.3],
-        "obstacles": {"center_km": [[2.0, 0.0, 0.3]], "speed": [[0.0, 0.0, 0.0]],
-                      "radius_km": [1.0]},
-        "world": {"n_waypoints": 3, "box_margin_km": 0.3, "z_range_km": [0.005, 0.6],
-                  **world},
-    }, "blocked.toml")
+    """A sphere that covers the whole first leg's box and stands still: no solve of step 1 is
+    feasible, so the resolve fallback runs all its re-solves."""
+    return fallback_scenario(speed=(0.0, 0.0, 0.0), **world)
 
 
 def first_draws(rng: np.random.Generator, n: int = 8) -> np.ndarray:
