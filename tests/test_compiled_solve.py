@@ -1,6 +1,7 @@
-"""A solve against the waypoint kernel runs compiled (planner.optimizers.compiled); the oracle is
-the same algorithm stepped from Python, which must give the very same run: archive, objectives,
-evaluations, the generator's state after it, what an observer sees, and the errors."""
+"""A solve runs compiled (planner.optimizers.compiled), against the waypoint kernel or calling a
+Python objective back; the oracle is the same algorithm stepped from Python, which must give the
+very same run: archive, objectives, evaluations, the generator's state after it, what an
+observer sees, and the errors."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from planner.optimizers import REGISTRY, VARIANTS, minimize
 from planner.optimizers.driver import BudgetExceeded
 from planner.problem import SpeedEnvelope, WaypointProblem
 from planner.world import find_scenario
+from planner.zdt import zdt1
 
 EVERY = [(name, variant) for name in REGISTRY for variant in VARIANTS]
 
@@ -35,13 +37,21 @@ def problems() -> dict[str, WaypointProblem]:
 PROBLEMS = problems()
 
 
-def solve(name, variant, pb, seed, python: bool, observe=None, iterations=40, **params):
+def solve(name, variant, pb, seed, python: bool, observe=None, iterations=40, fun=None,
+          box=None, **params):
+    """One run of ``pb`` (or of the Python objective ``fun`` in ``box``), compiled or by the
+    algorithm's kernels stepped from Python (``python``: its registry entry without
+    ``compiled``)."""
     rng = np.random.default_rng(seed)
     original = REGISTRY[name]
+    if fun is None:
+        fun, lower, upper = pb, pb.lower, pb.upper
+    else:
+        lower, upper = box if box is not None else (np.zeros(2), np.ones(2))
     if python:
         REGISTRY[name] = dataclasses.replace(original, compiled=None)
     try:
-        res = minimize(name, pb, pb.lower, pb.upper, pop_size=20, iterations=iterations,
+        res = minimize(name, fun, lower, upper, pop_size=20, iterations=iterations,
                        rng=rng, variant=variant, observe=observe, **params)
     finally:
         REGISTRY[name] = original
@@ -103,3 +113,70 @@ def test_a_non_finite_objective_raises_as_the_python_steps_do(name):
             solve(name, "reference", pb, 0, python=python)
         messages.append(str(e.value))
     assert messages[0] == messages[1] and "NaN or infinite" in messages[0]
+
+
+def three_objectives(X):
+    """A Python objective (no ``compiled_args``) with a violation: the compiled loop calls it
+    back; the clean variants see the violation (constraint domination)."""
+    X = np.clip(X, 0.0, 1.0)  # NSGA-II's reference mutants may leave the box
+    F = np.column_stack([X[:, 0], 1.0 - np.sqrt(X[:, 0]) + X[:, 1], (X[:, 1] - 0.5) ** 2])
+    return F, np.maximum(X[:, 0] + X[:, 1] - 1.5, 0.0)
+
+
+@pytest.mark.parametrize("name, variant", EVERY)
+@pytest.mark.parametrize("fun", [zdt1, three_objectives], ids=["zdt1", "three"])
+def test_a_python_objective_called_back_from_the_compiled_loop_is_the_python_steps(
+        name, variant, fun):
+    box = (np.zeros(3), np.ones(3))
+
+    class Counted:  # not a WaypointProblem: no compiled_args
+        def __init__(self):
+            self.calls = 0
+
+        def __call__(self, X):
+            self.calls += 1
+            return fun(X)
+
+    for seed in (0, 1):
+        got, state = solve(name, variant, None, seed, python=False, box=box, fun=Counted())
+        want, want_state = solve(name, variant, None, seed, python=True, box=box, fun=fun)
+        assert got.n_evals == want.n_evals
+        assert np.array_equal(got.X, want.X) and np.array_equal(got.F, want.F)
+        assert state == want_state
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_a_python_objective_raises_through_the_compiled_loop_unchanged(name, monkeypatch):
+    from planner.optimizers import driver
+
+    class Refused(Exception):
+        pass
+
+    def refuse_late(X):
+        if refuse_late.calls == 3:
+            raise Refused("the objective's own error")
+        refuse_late.calls += 1
+        return zdt1(X)
+
+    refuse_late.calls = 0
+    with pytest.raises(Refused, match="the objective's own error"):
+        solve(name, "reference", None, 0, python=False, fun=refuse_late)
+    monkeypatch.setattr(driver, "budget_cap", lambda *a: 150)  # the Evaluator's cap holds too
+    with pytest.raises(BudgetExceeded, match="exceed the cap 150"):
+        solve(name, "reference", None, 0, python=False, fun=zdt1)
+
+
+def test_an_objective_may_run_an_optimizer_itself():
+    """The compiled loop calls back the innermost run's Evaluator: a nested run inside an
+    objective neither sees nor disturbs the outer one's."""
+    def inner_mean(X):
+        res = minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=6, iterations=3,
+                       rng=np.random.default_rng(9))
+        return zdt1(X) + res.F.mean()
+
+    shift = minimize("mssa", zdt1, np.zeros(2), np.ones(2), pop_size=6, iterations=3,
+                     rng=np.random.default_rng(9)).F.mean()
+    got, _ = solve("momvo", "clean", None, 2, python=False, fun=inner_mean, iterations=5)
+    want, _ = solve("momvo", "clean", None, 2, python=True,
+                    fun=lambda X: zdt1(X) + shift, iterations=5)
+    assert np.array_equal(got.X, want.X) and np.array_equal(got.F, want.F)

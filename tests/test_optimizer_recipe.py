@@ -131,7 +131,7 @@ def test_the_toy_on_a_python_objective_is_its_numpy_oracle(toy, variant):
     lower, upper = np.zeros(3), np.ones(3)
     res, state = run_toy(zdt1, lower, upper, variant, seed=4)
     X, F, want_state = oracle(zdt1, lower, upper, 12, 15, 4, PRESETS[variant].spread)
-    assert toy == []  # a Python objective takes the Python loop
+    assert toy == [(1, 15)]  # the compiled loop calls the Python objective back
     assert np.array_equal(res.X, X) and np.array_equal(res.F, F)
     assert res.n_evals == 12 * 15 and state == want_state
     assert res.params == {"spread": PRESETS[variant].spread}

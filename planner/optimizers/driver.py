@@ -13,8 +13,10 @@ evaluations a run spends, its state and two kernels, which the driver's one loop
 
 ``tell`` and ``ask`` are numba kernels of plain arguments (the state is a NamedTuple of
 arrays and numbers), so the same two functions serve this loop and its compiled twin,
-:func:`planner.optimizers.compiled.loop`, which the driver runs instead when the objective
-carries ``compiled_args`` (the waypoint kernel), through the algorithm's ``compiled`` entry.
+:func:`planner.optimizers.compiled.loop`, which the driver runs instead through the
+algorithm's ``compiled`` entry: against the waypoint kernel inside numba when the objective
+carries ``compiled_args``, else calling the Python objective back once a step (Python to numba
+and back twice a step, for ``tell`` and ``ask``, would cost more than their arithmetic).
 A step ends with its ``ask``: the archive a step leaves, after deletions that share their
 draws with the next move (MOMVO, MSSA, MOPSO), is what an observer sees and the output; the
 ``ask`` of the last step proposes nothing more than it must (an empty set, except where the
@@ -38,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from configmodel import ConfigError, build, describe, values
+from planner.optimizers import compiled
 
 # X (n, d) -> F (n, m), or -> (F, cv) with cv (n,) >= 0 the total constraint violation
 Objective = Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]]
@@ -243,13 +246,13 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
     ctx = Run(lower, upper, pop_size, iterations, params, evaluate, rng)
     state, X = algorithm.start(ctx, initial_population(rng, lower, upper, pop_size, x0))
     n_steps = algorithm.steps(params, pop_size, iterations)
-    args = getattr(fun, "compiled_args", None) if algorithm.compiled else None
+    args = getattr(fun, "compiled_args", None)  # None: a Python objective, called back
     wants = getattr(observe, "wants", lambda t, steps: True)
     tell, ask = algorithm.tell, algorithm.ask
     t = 0 if algorithm.initial_evaluation else 1
     while t <= n_steps:
         last = t
-        if args is None:
+        if algorithm.compiled is None:
             F, C = evaluate(X)
             state, n_u, n_z = tell(state, t, X, F, C)
             state, X = ask(state, t, rng.random(n_u),
@@ -257,10 +260,12 @@ def run(algorithm: Algorithm, fun: Objective, lower, upper, *, pop_size: int, it
         else:  # on to the next step the observer wants to see (step 0 it never sees)
             while last < n_steps and (last < 1 or observe is None or not wants(last, n_steps)):
                 last += 1
-            state, X, spent, done = algorithm.compiled(state, X, t, last, rng, args,
-                                                       evaluate.violation,
-                                                       evaluate.cap - evaluate.n_evals)
-            evaluate.n_evals += spent
+            with compiled.evaluating(evaluate):
+                state, X, spent, done = algorithm.compiled(state, X, t, last, rng, args,
+                                                           evaluate.violation,
+                                                           evaluate.cap - evaluate.n_evals)
+            if args is not None:  # (a Python objective's Evaluator counted its own calls)
+                evaluate.n_evals += spent
             if not done:  # raises what the Python loop would have raised
                 evaluate(X)
                 raise AssertionError(f"{algorithm.name}: the compiled run stopped before an "
