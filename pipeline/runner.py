@@ -37,7 +37,7 @@ from importlib import metadata
 from pathlib import Path
 
 from configmodel import first_line
-from pipeline import budget, fanout, fingerprint, rayproc, store, warm, worker
+from pipeline import budget, fanout, fingerprint, machine, rayproc, store, warm, worker
 from pipeline.catalog import build_catalog, check_root
 from pipeline.config import StudyConfig
 from pipeline.lock import StudyLock
@@ -424,6 +424,7 @@ def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],
         "missions": len(specs),
         "complete": complete,
         "versions": versions(),
+        "machine": machine.facts(),  # not hashed: what could have moved a last bit
         "git_commit": _git_commit(),
         "plugins": plugins.records(cfg.algorithms, REGISTRY),  # spec, source hash (provenance)
         "files": dict(sorted(digests.items())),
