@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
+
 from .jit import maybe_njit
 from .params import (
     G_ATT_INT_CLAMP,
@@ -131,7 +133,8 @@ def desired_attitude(fx, fy, fz, psi):
         theta_d = atan2(ux cos psi + uy sin psi, uz),
     free of the square root of a possibly negative number and of the division by cos(phi_d).
     """
-    return desired_attitude_sc(fx, fy, fz, math.sin(psi), math.cos(psi))
+    sp, cp = fpmath.sincos(psi)
+    return desired_attitude_sc(fx, fy, fz, sp, cp)
 
 
 @maybe_njit(inline="always")
@@ -143,7 +146,7 @@ def desired_attitude_sc(fx, fy, fz, sp, cp):
     ux, uy, uz = fx / n, fy / n, fz / n
     a = ux * sp - uy * cp
     b = ux * cp + uy * sp
-    return math.atan2(a, math.sqrt(b * b + uz * uz)), math.atan2(b, uz)
+    return fpmath.atan2(a, math.sqrt(b * b + uz * uz)), fpmath.atan2(b, uz)
 
 
 @maybe_njit
@@ -153,12 +156,12 @@ def desired_attitude_literal(ux, uy, psi):
     The radicand is 1 - (ux sin psi - uy cos psi)^2 = cos^2(phi_d); it is clamped at a tiny
     positive value and the arcsin argument to [-1, 1] so rounding cannot make NaN.
     """
-    sp, cp = math.sin(psi), math.cos(psi)
+    sp, cp = fpmath.sincos(psi)
     rad = 1.0 - ux * ux * sp * sp + 2.0 * ux * uy * cp * sp + uy * uy * sp * sp - uy * uy
     den = math.sqrt(max(rad, 1e-300))
-    phi_d = math.atan((ux * sp - uy * cp) / den)
+    phi_d = fpmath.atan((ux * sp - uy * cp) / den)
     s = (ux * cp + uy * sp) / den
-    theta_d = math.asin(min(max(s, -1.0), 1.0))
+    theta_d = fpmath.asin(min(max(s, -1.0), 1.0))
     return phi_d, theta_d
 
 

@@ -13,7 +13,7 @@ The paper gives no relation between the Euler rates and (p, q, r).  ``zyx`` uses
 
 from __future__ import annotations
 
-import math
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
 
 from .jit import maybe_njit
 from .mixer import forces_from_omega
@@ -58,9 +58,10 @@ def attitude_trig(X):
     """(sin, cos) of phi, theta and psi (X[6:9]) as one tuple of six: the first stage of a
     step needs them, and the kernel computes them once for the controller, the tilt metric
     and that stage."""
-    phi, theta, psi = X[6], X[7], X[8]
-    return (math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.sin(psi),
-            math.cos(psi))
+    sp, cp = fpmath.sincos(X[6])
+    st, ct = fpmath.sincos(X[7])
+    ss, cs = fpmath.sincos(X[8])
+    return sp, cp, st, ct, ss, cs
 
 
 @maybe_njit(inline="always")
@@ -168,9 +169,9 @@ def _euler(X, W, P, dt, work, trig):
     _deriv_trig(X, trig, u1, u2, u3, u4, wr, P, k)
     for i in (3, 4, 5, 9, 10, 11):
         X[i] += dt * k[i]
-    phi, theta = X[6], X[7]
-    _euler_rates(P, math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), X[9],
-                 X[10], X[11], k)
+    sp, cp = fpmath.sincos(X[6])
+    st, ct = fpmath.sincos(X[7])
+    _euler_rates(P, sp, cp, st, ct, X[9], X[10], X[11], k)
     for i in range(3):
         X[i] += dt * X[3 + i]
         X[6 + i] += dt * k[6 + i]

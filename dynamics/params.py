@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from configmodel import Validated, param
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
 
 # ---------------------------------------------------------------------------------------------
 # QuadParams layout
@@ -168,7 +169,7 @@ class Gains(Validated):
         a[G_FF] = 1.0 if self.feedforward else 0.0
         a[G_RATE_LIMITED] = 1.0 if self.rate_limited else 0.0
         # values the kernel would otherwise compute at every step (the same rounding)
-        a[G_TAN_TILT_MAX] = math.tan(a[G_TILT_MAX])
+        a[G_TAN_TILT_MAX] = fpmath.tan(a[G_TILT_MAX])
         a[G_KP_KD_XY], a[G_KP_KD_Z] = self.kp_xy / self.kd_xy, self.kp_z / self.kd_z
         a[G_KP_KD_ATT], a[G_KP_KD_YAW] = self.kp_att / self.kd_att, self.kp_yaw / self.kd_yaw
         return a

@@ -23,6 +23,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
+
 from .jit import maybe_njit
 from .params import (
     R_ACCEL,
@@ -64,7 +66,8 @@ def prepare_waypoints(
     keep = [0]
     holds = [float(hold_s[0])]
     for i in range(1, wp.shape[0]):
-        if np.linalg.norm(wp[i] - wp[keep[-1]]) > 1e-9:
+        step = wp[i] - wp[keep[-1]]
+        if math.sqrt(float(np.sum(step * step))) > 1e-9:
             keep.append(i)
             holds.append(float(hold_s[i]))
         elif depart is None:
@@ -95,19 +98,20 @@ def segment_speed_limits(
     """
     mg = quad.mass_kg * quad.g_mps2
     kap = np.asarray(quad.kappa_trans, dtype=np.float64)
-    tan_b = math.tan(ref.feas_margin * math.radians(gains.tilt_max_deg))
-    t_max = ref.feas_margin * gains.thrust_frac * 4.0 * quad.b * quad.omega_max_radps**2
+    tan_b = fpmath.tan(ref.feas_margin * math.radians(gains.tilt_max_deg))
+    t_max = ref.feas_margin * gains.thrust_frac * 4.0 * quad.b * (quad.omega_max_radps
+                                                                  * quad.omega_max_radps)
     out = np.empty(segdir.shape[0])
     for i, t in enumerate(segdir):
         k = kap * t  # T(v) = (0, 0, mg) + v k
         v = ref.cruise_mps
         if k[2] < 0.0:  # descending: vertical thrust would fall below the floor
             v = min(v, (1.0 - ref.tz_min_frac) * mg / -k[2])
-        h = math.hypot(k[0], k[1])
+        h = math.sqrt(k[0] * k[0] + k[1] * k[1])
         den = h - tan_b * k[2]
         if den > 0.0:  # tilt
             v = min(v, tan_b * mg / den)
-        a, b, c = float(k @ k), mg * k[2], mg * mg - t_max * t_max
+        a, b, c = float(np.sum(k * k)), mg * k[2], mg * mg - t_max * t_max  # (no BLAS dot)
         disc = b * b - a * c
         if c >= 0.0 or disc < 0.0:
             v = 0.0  # cannot even hover within the margin
@@ -126,8 +130,8 @@ def vertex_speed_limits(
     n = segdir.shape[0] + 1
     out = np.zeros(n)
     for j in range(1, n - 1):
-        c = float(np.clip(segdir[j - 1] @ segdir[j], -1.0, 1.0))
-        half = math.sin(0.5 * math.acos(c))
+        c = min(max(float(np.sum(segdir[j - 1] * segdir[j])), -1.0), 1.0)
+        half = fpmath.sin(0.5 * fpmath.acos(c))
         v = ref.cruise_mps if half <= 1e-12 else min(ref.cruise_mps, ref.corner_dv_mps / (2 * half))
         out[j] = 0.0 if hold[j] > 0.0 else min(v, vseg[j - 1], vseg[j])
     return out

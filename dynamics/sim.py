@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
+
 from .control import (
     FF_NONE,
     FF_REFERENCE,
@@ -101,11 +103,12 @@ def _source_fingerprint() -> int:
     """Hash of every dynamics source file.
 
     numba's on-disk cache is keyed by the kernel's own file only, so an edit to model.py or
-    control.py would otherwise reload a stale compiled kernel.  The index key does include the
+    control.py (or to planner/fpmath.py, whose functions the kernel calls) would otherwise
+    reload a stale compiled kernel.  The index key does include the
     values a function closes over, so the kernel is built in a closure that captures this hash.
     """
     h = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
+    for path in sorted(Path(__file__).parent.glob("*.py")) + [Path(fpmath.__file__)]:
         h.update(path.read_bytes())
     return int.from_bytes(h.digest()[:7], "little")
 
@@ -360,7 +363,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             # 1e-9 has an angle smaller by 1e-9, millions of times libm's rounding (within an
             # ulp, 4e-16 rad): a step that cannot raise the maximum skips the acos
             if ctilt_c < tilt_cos + 1e-9:
-                tilt = math.acos(ctilt_c)
+                tilt = fpmath.acos(ctilt_c)
                 if tilt > met[M_TILT]:
                     met[M_TILT] = tilt
                     tilt_cos = ctilt_c

@@ -5,9 +5,10 @@ Three modes (docs/design.md section 2):
 * ``swept`` (default): the closest approach between the drone moving uniformly along the segment
   ``w_i -> w_{i+1}`` during ``[t_i, t_{i+1}]`` and each sphere moving as ``c0 + v t + a t^2 / 2``.
   Exact: with ``a = 0`` the relative motion is linear and the minimiser is the clamped root of a
-  linear equation; with ``a != 0`` the squared distance is a quartic in the segment parameter and
-  its minimum over ``[0, 1]`` is taken over the end points and the real parts of the three roots of
-  its derivative (batched companion-matrix eigenvalues), so it is exact to root precision.
+  linear equation; with ``a != 0`` the squared distance is a quartic in the segment parameter
+  whose minimum over ``[0, 1]`` comes from the compiled root bracketing of
+  :func:`planner.swept_kernel.min_dist2_accelerating`, exact to root precision (not LAPACK's
+  eigenvalues of a companion matrix, whose last bits depend on the BLAS kernels the CPU gets).
 * ``segment``: the obstacle frozen at ``t_i``, distance from its centre to the segment.
 * ``paper``: Eq. 13 as printed, the discriminant ``B^2 - 4AC`` of the infinite line through the
   segment against the sphere at ``t_i`` (positive means the line meets the sphere).
@@ -18,6 +19,9 @@ All functions are vectorised over a population of ``n`` candidate segments and `
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
+
+from planner.swept_kernel import min_dist2_accelerating
 
 
 def closest_approach(p0: np.ndarray, p1: np.ndarray, t0: float | np.ndarray,
@@ -56,29 +60,22 @@ def closest_approach(p0: np.ndarray, p1: np.ndarray, t0: float | np.ndarray,
         r = r0 + w * s_lin[..., None]
         return np.sqrt(np.einsum("nmk,nmk->nm", r, r))
     q = -0.5 * a[None] * dt**2
-    candidates = [np.zeros_like(ww), np.ones_like(ww), s_lin]
-    qq = np.einsum("nmk,nmk->nm", q, q)
-    curved = qq > 1e-300
-    if curved.any():
-        # d/ds |r(s)|^2 / 2 = 2 qq s^3 + 3 wq s^2 + (ww + 2 r0q) s + rw, made monic.
-        wq = np.einsum("nmk,nmk->nm", w, q)[curved]
-        r0q = np.einsum("nmk,nmk->nm", r0, q)[curved]
-        lead = 2.0 * qq[curved]
-        b, c, d = 3.0 * wq / lead, (ww[curved] + 2.0 * r0q) / lead, rw[curved] / lead
-        comp = np.zeros((b.size, 3, 3))
-        comp[:, 0, 0], comp[:, 0, 1], comp[:, 0, 2] = -b, -c, -d
-        comp[:, 1, 0] = comp[:, 2, 1] = 1.0
-        roots = np.clip(np.linalg.eigvals(comp).real, 0.0, 1.0)  # (k, 3)
-        for i in range(3):
-            s = s_lin.copy()
-            s[curved] = roots[:, i]
-            candidates.append(s)
-    best = np.full(ww.shape, np.inf)
-    for s in candidates:
-        s3 = s[..., None]
-        r = r0 + w * s3 + q * s3**2
-        best = np.minimum(best, np.einsum("nmk,nmk->nm", r, r))
-    return np.sqrt(best)
+    return np.sqrt(_min_dist2_pairs(np.ascontiguousarray(r0), np.ascontiguousarray(w),
+                                    np.ascontiguousarray(np.broadcast_to(q, r0.shape))))
+
+
+@njit(cache=True)
+def _min_dist2_pairs(r0, w, q):
+    """:func:`planner.swept_kernel.min_dist2_accelerating` for every (segment, sphere) pair of
+    the (n, m, 3) relative motions ``r0 + w s + q s^2``, shape (n, m)."""
+    n, m = r0.shape[0], r0.shape[1]
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            out[i, j] = min_dist2_accelerating(r0[i, j, 0], r0[i, j, 1], r0[i, j, 2],
+                                               w[i, j, 0], w[i, j, 1], w[i, j, 2],
+                                               q[i, j, 0], q[i, j, 1], q[i, j, 2])
+    return out
 
 
 def segment_distance(p0: np.ndarray, p1: np.ndarray, centers_km: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.fpmath import acos
 from planner.swept_kernel import min_dist2_accelerating
 
 # The constraint modes (``World.constraint``): the kernels take the mode as an integer, so the
@@ -289,7 +290,7 @@ def _evaluate(U, lo, hi, x_next, current, heading, t_s, goal, c0, v, a, safe, en
         cos = 1.0
         if leg1 > 0.0 and hn > 0.0:
             cos = (sx * heading[0] + sy * heading[1] + sz * heading[2]) / (leg1 * hn)
-        f[i, 1] = math.acos(min(max(cos, -1.0), 1.0))  # turning angle
+        f[i, 1] = acos(min(max(cos, -1.0), 1.0))  # turning angle (libm's acos is per CPU)
         t_next[i] = t_s + leg1 / _leg_speed(sz, leg1, env_sine, env_speed)
         if check_goal_leg:
             t_goal[i] = t_next[i] + leg2 / _leg_speed(gz, leg2, env_sine, env_speed)

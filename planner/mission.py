@@ -20,12 +20,14 @@ step also constrains that forced leg, so the planned polyline is checked end to 
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from planner import fpmath
 from planner.collision import closest_approach, polyline_clearance
 from planner.optimizers import minimize
 from planner.problem import KM_PER_M, Evaluation, SpeedEnvelope, WaypointProblem
@@ -309,15 +311,17 @@ def _forced_leg(scenario: Scenario, point: np.ndarray, heading: np.ndarray,
     """The last segment, from the last free waypoint to the goal (no optimizer chooses it)."""
     w = scenario.world
     leg = scenario.goal_km - point
-    length = float(np.linalg.norm(leg))
-    cos = float(leg @ heading / (length * np.linalg.norm(heading))) if length > 0 else 1.0
+    # sums of products in numpy, not BLAS's dot (its kernels differ by CPU in the last bit)
+    length = math.sqrt(float(np.sum(leg * leg)))
+    cos = (float(np.sum(leg * heading)) / (length * math.sqrt(float(np.sum(heading * heading))))
+           if length > 0 else 1.0)
     speed_kmps = float(envelope.leg_speed_kmps(leg)[0])
     t_goal = t_depart + length / speed_kmps
     d = closest_approach(point, scenario.goal_km[None], t_depart, t_goal, scenario.center_km,
                          scenario.velocity_kmps, scenario.accel_kmps2)[0]
     safe = scenario.radius_km + w.margin_km
     g = float(np.max((safe**2 - d**2) / safe**2))
-    f = np.array([length, np.arccos(np.clip(cos, -1.0, 1.0))])
+    f = np.array([length, fpmath.acos(min(max(cos, -1.0), 1.0))])  # the kernel's turning angle
     return Step(w.n_waypoints - 1, t_goal, np.array(scenario.goal_km), f, g, float("nan"),
                 g <= 0.0, True, np.empty((0, 3)), np.empty((0, 2)), np.empty(0), -1, 0, 0.0,
                 speed_mps=speed_kmps / KM_PER_M)

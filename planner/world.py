@@ -109,7 +109,7 @@ class Scenario:
 
     def centers_at(self, t_s: float) -> np.ndarray:
         """Obstacle centres at time ``t_s`` (exact kinematics; docs/design.md 5, erratum 2)."""
-        return self.center_km + self.velocity_kmps * t_s + 0.5 * self.accel_kmps2 * t_s**2
+        return self.center_km + self.velocity_kmps * t_s + 0.5 * self.accel_kmps2 * (t_s * t_s)
 
     def waypoint_x(self) -> np.ndarray:
         """x of the n waypoints: start to goal in n - 1 equal steps (Section 2)."""
@@ -132,7 +132,8 @@ class Scenario:
 
     def straight_line_km(self) -> float:
         """The straight start-goal distance: a hard lower bound on any path length."""
-        return float(np.linalg.norm(self.goal_km - self.start_km))
+        d = self.goal_km - self.start_km
+        return float(np.sqrt(np.sum(d * d)))  # not BLAS's dot: the same bits on every CPU
 
     def obstacles(self) -> dict[str, np.ndarray]:
         """Obstacle states as plain arrays (what ``dynamics.fly`` and the manifest take)."""

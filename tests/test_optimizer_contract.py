@@ -388,12 +388,14 @@ def test_clean_archives_hold_the_least_violation_seen(name, seed, pop, iters, ca
 
 
 # sha256 of X, F and n_evals of each reference run of test_reference_variants_ignore_the_violation,
-# made on main 89dcf72 (before constraint domination) with the penalised objective banded(X)[0]
+# made on main 89dcf72 (before constraint domination) with the penalised objective banded(X)[0];
+# momvo, mssa and mopso again by "CPU-independent mission arithmetic" (issue 26): their
+# schedules take planner.fpmath's pow and exp (the same bits on every CPU), not the C library's
 BANDED_REFERENCE = {
-    "momvo": "f5c85f3f3bec17815e0d059759a872a8bab6aa95ab024e16c37db0048a407c62",
-    "mssa": "ee149e0356d02177a6066142f82737e876b74de66fe8e7a55f267fed9ff5cb4c",
+    "momvo": "3ecb2943377587e10f372e1f62e699c545699799f72eb88292b289f91b9513e7",
+    "mssa": "47e5b75a86acd47381aa898412447b4fc0566b40999fd10cd03abfd1ad733c9c",
     "mogwo": "5755daf2056dddee7e5fa164100f0a075ebbe06c0e62aecac60116a09fd71235",
-    "mopso": "17381075b0c9e5ff3a3501883a934849c39cf813748f90f48962122155f1f298",
+    "mopso": "4da6ebf18135eba490d69e66202d10d5f404d9b5fea9ebe05a6c079d8fcf9f59",
     "nsga2": "ee24248e9a67886aa0cc3b967c6efbb29e48080c6cd455da760e2387e8f00db0",
     # made on i13-bench 01de011, whose random search knew no violation
     "random": "2409dd54fb2f26815bb65d888507281d42a9c6f73d76161dbc44746001781e37",

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner import fpmath
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
@@ -55,7 +56,7 @@ def wep(t: int, T: int, wep_min: float = 0.2, wep_max: float = 1.0) -> float:
 
 def tdr(t: int, T: int, p: float = 6.0) -> float:
     """Travelling distance rate, Eq. 18 as corrected: ``1 - t^(1/p) / T^(1/p)``."""
-    return 1.0 - t ** (1.0 / p) / T ** (1.0 / p)
+    return 1.0 - fpmath.pow(t, 1.0 / p) / fpmath.pow(T, 1.0 / p)  # (libm's pow is per CPU)
 
 
 @njit(cache=True)
@@ -159,8 +160,8 @@ def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, W
 
     ``u``: the iteration's uniforms (:func:`spins`): the deletions' spins, the leader's spin,
     then r1 (hole), r2, r3, r4 (wormhole) and the white-hole spin, (N - 1, D) each.  The keys'
-    logs are numba's: they may differ from numpy's vectorised log in the last bit, which cannot
-    reorder two keys short of a tie within one unit in the last place.
+    logs are planner.fpmath's: the same bits on every CPU, which neither numpy's vectorised log
+    nor the C library's gives.
     """
     extra = FA.shape[0] - capacity
     if extra > 0:
@@ -168,7 +169,10 @@ def _move(U, S, weights, NI, XA, FA, CA, by_f1, u, capacity, refresh, divisor, W
             alive = niche.delete_by_spins(FA, extra, u[:extra], divisor, True, by_f1)
             u = u[extra:]
         else:
-            alive = niche.delete_by_keys(FA, extra, np.log(u[:FA.shape[0]]), divisor, by_f1)
+            logs = np.empty(FA.shape[0])
+            for i in range(FA.shape[0]):
+                logs[i] = fpmath.log(u[i])  # libm's log is per CPU
+            alive = niche.delete_by_keys(FA, extra, logs, divisor, by_f1)
             u = u[FA.shape[0]:]
         XA, FA, CA, by_f1 = XA[alive], FA[alive], CA[alive], dominance.suborder(by_f1, alive)
     best = XA[niche.leader(FA, divisor, refresh, u[0], by_f1)]

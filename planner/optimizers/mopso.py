@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner import fpmath
 from planner.optimizers import compiled
 from planner.optimizers.archive import grid
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, constrained_dominates
@@ -80,7 +81,7 @@ def mutation_probability(t: int, T: int, mu: float = 0.1) -> float:
     """
     if T <= 1:
         return 1.0
-    return (1.0 - (t - 1) / (T - 1)) ** (1.0 / mu)
+    return fpmath.pow(1.0 - (t - 1) / (T - 1), 1.0 / mu)  # (libm's pow is per CPU)
 
 
 def expected_mutants(pop_size: int, iterations: int, mu: float = 0.1) -> float:

@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner import fpmath
 from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY
@@ -63,7 +64,8 @@ PRESETS = {"reference": MssaParams(),
 
 def c1_schedule(t: int, T: int, scale: float = 2.0, decay: float = 4.0) -> float:
     """Leader step coefficient ``c1(t) = 2 exp(-(4t/T)^2)`` (section 4; t is 1-based)."""
-    return scale * math.exp(-((decay * t / T) ** 2))
+    x = decay * t / T
+    return scale * fpmath.exp(-(x * x))  # (libm's exp is per CPU)
 
 
 def n_leaders(pop_size: int, share: float = 0.5) -> int:

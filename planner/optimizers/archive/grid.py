@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner import fpmath
 from planner.optimizers.archive import dominance, wheels
 
 
@@ -146,7 +147,8 @@ def weights(n_max, form, pressure):
     ``exp(pressure n)`` (``form == EXP``) or ``n ** pressure`` (``form == POWER``)."""
     table = np.zeros(n_max + 1)
     for n in range(1, n_max + 1):
-        table[n] = np.exp(pressure * n) if form == EXP else float(n) ** pressure
+        # libm's exp and pow are per CPU
+        table[n] = fpmath.exp(pressure * n) if form == EXP else fpmath.pow(float(n), pressure)
     return table
 
 
