@@ -13,8 +13,8 @@ import pytest
 from pipeline.config import load_config
 from pipeline.runner import run_study
 
-ROOT = Path(__file__).resolve().parent.parent
-TABLE = tomllib.loads((Path(__file__).parent / "data" / "golden_hashes.toml").read_text())
+ROOT = Path(__file__).resolve().parents[2]
+TABLE = tomllib.loads((ROOT / "tests" / "data" / "golden_hashes.toml").read_text())
 
 
 def test_the_table_names_the_commit_that_set_it():
