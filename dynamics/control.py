@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from planner import fpmath  # CPU-independent sin, cos, atan2... (libm's are per CPU)
+
 from .jit import maybe_njit
 from .params import (
     G_ATT_INT_CLAMP,
@@ -131,7 +133,8 @@ def desired_attitude(fx, fy, fz, psi):
         theta_d = atan2(ux cos psi + uy sin psi, uz),
     free of the square root of a possibly negative number and of the division by cos(phi_d).
     """
-    return desired_attitude_sc(fx, fy, fz, math.sin(psi), math.cos(psi))
+    sp, cp = fpmath.sincos(psi)
+    return desired_attitude_sc(fx, fy, fz, sp, cp)
 
 
 @maybe_njit(inline="always")
@@ -143,7 +146,7 @@ def desired_attitude_sc(fx, fy, fz, sp, cp):
     ux, uy, uz = fx / n, fy / n, fz / n
     a = ux * sp - uy * cp
     b = ux * cp + uy * sp
-    return math.atan2(a, math.sqrt(b * b + uz * uz)), math.atan2(b, uz)
+    return fpmath.atan2(a, math.sqrt(b * b + uz * uz)), fpmath.atan2(b, uz)
 
 
 @maybe_njit(inline="always")

@@ -1,12 +1,11 @@
 """The machine a study ran on, for its manifest: what could move a result's last bit.
 
-None of it enters ``content_sha256``.  Today a mission's arithmetic still calls functions
-whose last bit depends on the CPU (glibc's libm variants chosen by CPU feature, OpenBLAS's
-kernel core, numpy's AVX-512 loops; docs/reproducibility.md lists each call), so two machines
-that differ here may give different hashes; the facts say which machine it was when a
-comparison is needed: the CPU model, the SIMD features numpy found (and any it was told to
-ignore), the BLAS library and the kernel core it chose, numba's target CPU, the C library and
-the dispatch settings in the environment.
+None of it enters ``content_sha256``: the missions compute with CPU-independent arithmetic
+(planner.fpmath; no BLAS, LAPACK or CPU-dispatched numpy function on a mission's path,
+docs/reproducibility.md), so two machines that differ here give the same hash.  The facts say
+which machine it was when a comparison is needed: the CPU model, the SIMD features numpy found
+(and any it was told to ignore), the BLAS library and the kernel core it chose, numba's target
+CPU, the C library and the dispatch settings in the environment.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Elementary functions with the same bits on every CPU (docs/reproducibility.md, issue 26).
 
-Not yet on a mission's path: routing the mission through these is the one hash-changing commit
-of issue 26 (docs/reproducibility.md section 3).  What follows is why they exist.
+Every elementary function a mission computes with (the planner's kernel, the optimizers'
+schedules and grids, the flight) comes from here.  What follows is why.
 
 The system's ``libm`` picks its code by CPU: glibc runs an FMA build of ``sin``, ``exp``,
 ``atan2``... where the CPU has FMA and a plain one where it does not, and other C libraries (macOS,

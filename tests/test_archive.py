@@ -368,8 +368,11 @@ def test_grid_deletion_thins_crowded_cells():
 
 
 def test_weights():
-    np.testing.assert_array_equal(grid.weights(3, grid.POWER, 2.0), [0.0, 1.0, 4.0, 9.0])
-    np.testing.assert_allclose(grid.weights(2, grid.EXP, -2.0), [0.0, np.exp(-2), np.exp(-4)])
+    # planner.fpmath's exp and pow (the same bits on every CPU) are within an ulp or two of
+    # the C library's, not correctly rounded: 3.0 ** 2 comes out 1 ulp above 9
+    np.testing.assert_array_max_ulp(grid.weights(3, grid.POWER, 2.0), [0.0, 1.0, 4.0, 9.0], 2)
+    np.testing.assert_array_max_ulp(grid.weights(2, grid.EXP, -2.0),
+                                    [0.0, np.exp(-2), np.exp(-4)], 2)
 
 
 @settings(max_examples=150, deadline=None)

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from configmodel import param
+from planner import fpmath
 from planner.optimizers.archive import dominance, wheels
 from planner.optimizers.archive.dominance import DUPLICATES, ConstraintParams
 
@@ -233,8 +234,8 @@ def delete_by_keys(F, n_remove, log_u, divisor, by_f1=None):
     Spirakis' weighted sampling without replacement, the same distribution as one spin per
     removal).  Members of count 0 go only once the others are exhausted, in archive order.
 
-    ``log_u`` holds ``numpy.log`` of one uniform per member, taken by the caller in numpy
-    (numba's ``log`` may differ from numpy's in the last bit).
+    ``log_u`` holds the ``log`` of one uniform per member, taken by the caller
+    (:func:`shrink`: planner.fpmath's).
     """
     n = F.shape[0]
     c = counts(F, divisor, False, by_f1)
@@ -275,10 +276,15 @@ def delete_by_keys(F, n_remove, log_u, divisor, by_f1=None):
 def shrink(A, n_remove, u, divisor, refresh, keyed=False):
     """The archive ``A`` (:class:`~.dominance.Archive`) after ``n_remove`` niche deletions:
     one spin of ``u`` per removal (:func:`delete_by_spins`), or, ``keyed``, one uniform of
-    ``u`` per member whose ``log`` is its key (:func:`delete_by_keys`; numba's ``log``, the
-    same for both paths of a solve)."""
+    ``u`` per member whose ``log`` is its key (:func:`delete_by_keys`; planner.fpmath's
+    ``log``, the same bits on every CPU, which neither numpy's vectorised log nor the C
+    library's gives)."""
     if keyed:
-        alive = delete_by_keys(A.F, n_remove, np.log(u[:A.F.shape[0]]), divisor, A.order)
+        n = A.F.shape[0]
+        log_u = np.empty(n)
+        for i in range(n):
+            log_u[i] = fpmath.log(u[i])
+        alive = delete_by_keys(A.F, n_remove, log_u, divisor, A.order)
     else:
         alive = delete_by_spins(A.F, n_remove, u, divisor, refresh, A.order)
     return dominance.select(A, alive)
