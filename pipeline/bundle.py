@@ -29,6 +29,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from configmodel.readfile import parse_json
 from pipeline import atomic, store
 from pipeline.catalog import CATALOG, build_catalog
 from planner.optimizers.plugins import one_line
@@ -120,7 +121,7 @@ def read_index(path: Path) -> dict:
         raise ConfigError(f"{path}: neither a study folder nor a study archive (not a zip)")
     try:
         with zipfile.ZipFile(path) as z:
-            index = json.loads(z.read(INDEX))
+            index = parse_json(z.read(INDEX), f"{path}: {INDEX}")  # one line if too deep
     except KeyError:
         raise ConfigError(f"{path}: a zip but not a study archive (no {INDEX})") from None
     except (zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError) as e:

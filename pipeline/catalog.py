@@ -48,8 +48,9 @@ HIVE = "hive_partitioning = true, hive_types = {'scenario': VARCHAR, 'algorithm'
 _DERIVED_FILE = re.compile(rf"tables/({'|'.join(schema.DERIVED_TABLES)})/scenario=[A-Za-z0-9_-]+"
                            r"/algorithm=[A-Za-z0-9_-]+/part\.parquet")
 _ALGORITHM_IN_PATH = re.compile(r"/algorithm=([A-Za-z0-9_-]+)/")
-# DuckDB splits file_search_path at commas and reads key=value folders as hive partitions
-UNSAFE_IN_ROOT = (",", "=")
+# DuckDB splits file_search_path at commas, reads key=value folders as hive partitions and
+# expands glob patterns (a backslash escapes one) in every file name it is given
+UNSAFE_IN_ROOT = (",", "=", "*", "?", "[", "]", "{", "}", "\\")
 
 
 # a path or a text in SQL (quotes doubled), an identifier (quoted): analysis.connection's
@@ -61,8 +62,9 @@ def check_root(root: Path) -> Path:
     path = Path(root).resolve()
     bad = [c for c in UNSAFE_IN_ROOT if c in path.as_posix()]
     if bad:
-        raise ConfigError(f"{path}: a study folder's path may not contain {' or '.join(bad)!r} "
-                          "(DuckDB reads ',' as a list and 'key=value' folders as columns)")
+        raise ConfigError(f"{path}: a study folder's path may not contain "
+                          f"{' or '.join(map(repr, bad))} (DuckDB reads ',' as a list, "
+                          "'key=value' folders as columns and * ? [ ] { } \\ as a pattern)")
     return path
 
 

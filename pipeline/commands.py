@@ -129,6 +129,7 @@ class ArchiveOptions(Validated):
 
 
 def _run(o: RunOptions) -> int:
+    from pipeline.catalog import check_root
     from pipeline.config import load_config
     from pipeline.runner import run_studies
 
@@ -140,6 +141,7 @@ def _run(o: RunOptions) -> int:
                for cfg in configs]
     seen: dict[Path, str] = {}
     for (cfg, out), path in zip(studies, o.config, strict=True):
+        check_root(out)  # a folder DuckDB would misread: refused before any study runs
         if out in seen:
             raise ConfigError(f"{path}: names the study {cfg.name!r} as {seen[out]} does "
                               f"(both would write {out}/); run them one at a time with --out")
@@ -293,8 +295,10 @@ def _report(o: ReportOptions) -> int:
     for root in paths:
         if root.is_file():  # an archive: the report goes beside it, in a working copy
             from pipeline.bundle import SUFFIX, working_copy
+            from pipeline.catalog import check_root
 
             out = Path(o.out) if o.out else root.with_name(root.name.removesuffix(SUFFIX))
+            check_root(out)  # a folder DuckDB would misread: refused before a file is copied
             root = working_copy(root, out)
         roots.append(root)
     # an empty folder, or one that holds no study, raises ConfigError

@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from configmodel import ConfigError, Validated, build, param, values
-from dynamics.flight import FlightOptions
+from dynamics.flight import FlightOptions, speed_envelope
+from dynamics.params import RefConfig
 from planner.optimizers import REGISTRY, VARIANTS, parameters, plugins
 from planner.plugin_ids import algorithm_id
 from planner.world import SCENARIO_DIR, Scenario, check_id, find_scenario, read_toml, scenario_files
@@ -141,6 +142,26 @@ def _check_flight(cfg: StudyConfig, scenarios: list[Scenario], where: str) -> No
                 f"{where}: flight.cruise_speed_mps: {speed} differs from the world's "
                 f"{sc.world.cruise_speed_mps} m/s (scenario {sc.id}); the drone flies at the "
                 "speed the planner times, so set world.cruise_speed_mps only")
+    _check_envelope(cfg, scenarios, where)
+
+
+def _check_envelope(cfg: StudyConfig, scenarios: list[Scenario], where: str) -> None:
+    """Every mission times its legs with dynamics.speed_envelope, which derives a reference
+    running ``catch_up`` times the cruise speed: a cruise speed inside its own domain can
+    give one outside the reference's (1000 m/s x 1.25), and every mission would fail on it.
+    Computed here once per distinct speed (milliseconds, no kernel), so it is refused at load."""
+    seen = set()
+    for sc in scenarios:
+        if sc.world.cruise_speed_mps in seen:
+            continue
+        seen.add(sc.world.cruise_speed_mps)
+        try:
+            speed_envelope(**cfg.flight_options(sc))
+        except ConfigError as e:
+            raise ConfigError(
+                f"{where}: world.cruise_speed_mps: {sc.world.cruise_speed_mps} m/s (scenario "
+                f"{sc.id}) is more than the flight can be timed with: the schedule reference "
+                f"may run {RefConfig().catch_up} times the cruise speed, and then {e}") from None
 
 
 def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
@@ -155,9 +176,10 @@ def config_from_dict(data: dict[str, Any], where: str) -> StudyConfig:
 
 
 def load_config(path: str | Path) -> StudyConfig:
+    """The study config at ``path``: read through the bounded reader (a regular file of at most
+    ``MAX_TOML_BYTES``; a folder, device or FIFO is refused before it is opened), validated,
+    and its plugins imported and checked."""
     path = Path(path)
-    if path.is_dir():
-        raise ConfigError(f"{path}: is a folder, not a config file")
     cfg = config_from_dict(read_toml(path, "config"), str(path))
     check_plugins(cfg, str(path))
     return cfg

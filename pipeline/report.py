@@ -17,7 +17,6 @@ table built from fewer runs than the config asks for says so ("n = 7 of 10 runs"
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
@@ -37,6 +36,7 @@ from analysis.painter import Painter
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
+from configmodel.readfile import load_json
 from pipeline import atomic, store
 from pipeline.catalog import reading
 from pipeline.derived_writer import derive
@@ -59,7 +59,7 @@ def read_inventory(root: Path) -> Inventory:
     if manifest is None and not present:
         raise ConfigError(f"{root}: not a study folder (no manifest.json and no missions)")
     failed = root / "failed"
-    failures = ([json.loads(p.read_text(encoding="utf-8")) for p in sorted(failed.glob("*.json"))]
+    failures = ([load_json(p, "failure record") for p in sorted(failed.glob("*.json"))]
                 if failed.is_dir() else [])
     content = store.combine(store.content_digests(root)) if present else None
     return Inventory(root, manifest, present, failures, content)

@@ -65,12 +65,28 @@ def _generate(args: argparse.Namespace) -> int:
     source = out if (out / suite_files.CHECK_FILE).exists() else home
     checks = suite_files.read_checks(source / suite_files.CHECK_FILE)
     files = suite_files.render_suite(entries, spec, seed, n, accepted, checks)
+    _check_unique(out, [e.id for e in entries])
     suite_files.write_folder(out, files, spec.name)
     tiers = ", ".join(f"{sum(e.tier == t.name for e in entries)} {t.name}" for t in spec.tiers)
     print(f"suite {spec.name}: {len(entries)} instances ({tiers}) from {n} candidates "
           f"({accepted} accepted), seed {seed}, in {time.perf_counter() - t0:.1f} s; "
           f"wrote {len(files)} files to {out}/")
     return 0
+
+
+def _check_unique(out: Path, ids: list[str]) -> None:
+    """Refuse a suite folder under scenarios/ whose ids another scenario file there has (a
+    second copy of a suite, ``--out scenarios/<x>``): every later load would find an id twice
+    and refuse every study.  A folder elsewhere is never read by a study and may hold any."""
+    out = out.resolve()
+    if out.parent != SCENARIO_DIR.resolve() and out != SCENARIO_DIR.resolve():
+        return
+    others = {sid: p for sid, p in scenario_files().items() if p.resolve().parent != out}
+    clash = sorted(set(ids) & set(others))
+    if clash:
+        raise ConfigError(f"--out {out}: the suite's id {clash[0]!r} is also {others[clash[0]]}"
+                          f" ({len(clash)} id(s) in common); scenario ids must be unique under "
+                          f"{SCENARIO_DIR}, so write this suite outside it")
 
 
 def _progress(done: int, total: int) -> None:

@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from configmodel import ConfigError
+from configmodel.readfile import load_json
 from pipeline.tasks import RUN_TABLES
 
 TMP_MARK = ".tmp."
@@ -389,9 +390,9 @@ def read_manifest(root: Path) -> dict | None:
     p = Path(root) / "manifest.json"
     if not p.is_file():
         return None
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError):
+    try:  # bounded, and never a FIFO or a device swapped in since is_file (configmodel.readfile)
+        data = load_json(p, "manifest")
+    except ConfigError:
         return None
     return data if isinstance(data, dict) else None
 

@@ -19,11 +19,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from configmodel import ConfigError
+from configmodel.readfile import read_text
 from planner.difficulty import CORRIDOR_KM, Features
 from planner.suite import Entry, SuiteSpec
 from planner.world import SCENARIO_DIR
 
 CHECK_FILE = "solvability.csv"  # written by benchmarks/check_suite.py, kept by `generate`
+MAX_CHECK_BYTES = 16 * 2**20  # a row per instance, about 150 bytes each
 CHECK_FIELDS = ("id", "sha256", "budget", "fallback", "algorithm", "reached_goal",
                 "collisions_flown", "flown_min_clearance_km", "solvable")
 
@@ -129,14 +131,20 @@ class CheckRow:
 
 
 def read_checks(path: Path) -> dict[str, CheckRow]:
+    """The solvability record at ``path`` ({} if there is none); a file that is not one (a
+    FIFO, a runaway size, other columns) is one ConfigError line naming it."""
     if not path.exists():
         return {}
-    with path.open(encoding="utf-8", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    return {r["id"]: CheckRow(r["id"], r["sha256"], r["budget"], r["fallback"], r["algorithm"],
-                              r["reached_goal"] == "yes", int(r["collisions_flown"]),
-                              float(r["flown_min_clearance_km"]), r["solvable"] == "yes")
-            for r in rows}
+    text = read_text(path, "solvability record", MAX_CHECK_BYTES)
+    try:
+        return {r["id"]: CheckRow(r["id"], r["sha256"], r["budget"], r["fallback"],
+                                  r["algorithm"], r["reached_goal"] == "yes",
+                                  int(r["collisions_flown"]), float(r["flown_min_clearance_km"]),
+                                  r["solvable"] == "yes")
+                for r in csv.DictReader(io.StringIO(text, newline=""))}
+    except (KeyError, TypeError, ValueError, csv.Error) as e:
+        raise ConfigError(f"{path}: not a solvability record with the columns "
+                          f"{','.join(CHECK_FIELDS)} ({type(e).__name__}: {e})") from None
 
 
 def render_checks(rows: dict[str, CheckRow]) -> str:

@@ -29,6 +29,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from configmodel import ConfigError
+from configmodel.readfile import load_json
 from pipeline import fingerprint, store
 from pipeline.config import StudyConfig, load_config
 from pipeline.tasks import MissionSpec, run_mission
@@ -124,7 +125,7 @@ def _write(data: dict) -> None:
 def _read() -> dict:
     path = _stamp_path()
     try:
-        data = json.loads(path.read_text()) if path is not None else {}
+        data = load_json(path, "kernel stamp") if path is not None else {}  # bounded
     except (OSError, ValueError):
         return {}
     return data if isinstance(data, dict) else {}

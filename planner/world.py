@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from configmodel import ConfigError, Validated, build, param, values
+from configmodel.readfile import read_text
 
 __all__ = ["ConfigError", "ObstacleTable", "Scenario", "ScenarioFile", "World", "check_id",
            "find_scenario", "load_scenario", "read_toml", "resolve_world", "scenario_files",
@@ -267,26 +268,16 @@ def scenario_from_dict(data: dict[str, Any], where: str,
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing, unreadable, oversized or malformed ``what`` file is one
-    ConfigError line naming the path."""
+    """Parse a TOML file; a missing, unreadable, non-regular (a device, a FIFO), oversized or
+    malformed ``what`` file is one ConfigError line naming the path (configmodel.readfile)."""
     path = Path(path)
+    text = read_text(path, what, MAX_TOML_BYTES)
     try:
-        if path.is_dir():
-            raise ConfigError(f"{path}: is a folder, not a {what} file")
-        if path.stat().st_size > MAX_TOML_BYTES:
-            raise ConfigError(f"{path}: {path.stat().st_size} bytes; a {what} file holds at "
-                              f"most {MAX_TOML_BYTES} bytes")
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such {what} file") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML ({e})") from None
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested too deeply to be a {what} file") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read the {what} file ({e.strerror})") from None
 
 
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
