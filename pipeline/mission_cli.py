@@ -42,11 +42,13 @@ def mission(o: MissionOptions) -> int:
     """Plan (and fly) the mission; print its summary."""
     from pipeline import budget
     from pipeline.config import load_config
+    from pipeline.environment import check_kernel_cache
     from pipeline.tasks import MissionSpec, plan_for
     from planner.optimizers import REGISTRY, plugins
     from planner.plugin_ids import algorithm_id
 
     cfg = load_config(o.config)
+    check_kernel_cache()  # else numba silently caches beside the sources instead
     from planner.world import check_id
 
     problem = check_id(o.scenario)  # an id, never a path to some other file

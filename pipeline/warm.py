@@ -32,6 +32,7 @@ from configmodel import ConfigError
 from configmodel.readfile import load_json
 from pipeline import fingerprint, store
 from pipeline.config import StudyConfig, load_config
+from pipeline.environment import check_kernel_cache
 from pipeline.tasks import MissionSpec, run_mission
 
 STAMP = "quadmvo-warm.json"
@@ -96,6 +97,7 @@ def fresh_cache() -> bool:
     the code it was compiled with for the kernels it calls from other files, so after an
     edit (a ``git pull``) it could compute what the old code computed, or fail.  Returns
     whether anything was removed; only numba's own files (and the stamp) are touched."""
+    check_kernel_cache()  # a NUMBA_CACHE_DIR that cannot be a folder: one line naming it
     path = _stamp_path()
     if path is None:  # numba caches beside the sources: nothing of ours to manage
         return False

@@ -15,6 +15,7 @@ import pipeline.scenarios_cli as scenarios_cli
 from configmodel import ConfigError
 from dynamics import speed_envelope
 from pipeline.catalog import check_root
+from pipeline.environment import check_kernel_cache
 from pipeline.family import check_ours
 
 
@@ -71,3 +72,18 @@ def test_index_replaces_only_its_own_pages(tmp_path):
     os.mkfifo(page)  # not a page at all: refused without waiting on it
     with pytest.raises(ConfigError, match="was not written by"):
         check_ours(page, text)
+
+
+def test_a_kernel_cache_that_cannot_be_a_folder_names_numba_cache_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "/proc/nope")
+    with pytest.raises(ConfigError, match=r"^NUMBA_CACHE_DIR=/proc/nope: cannot make the kernel "
+                                          r"cache folder \(No such file or directory\)"):
+        check_kernel_cache()
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "file"))
+    with pytest.raises(ConfigError, match=f"^NUMBA_CACHE_DIR={tmp_path}/file: not a folder"):
+        check_kernel_cache()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "new" / "cache"))
+    assert check_kernel_cache() == tmp_path / "new" / "cache" and (tmp_path / "new").is_dir()
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert check_kernel_cache() is None

@@ -9,7 +9,7 @@ import os
 import resource
 
 import pytest
-from hostile import cli, one_line
+from hostile import ENV, cli, one_line
 
 GIB = 2**30
 
@@ -17,7 +17,7 @@ GIB = 2**30
 def _capped() -> None:
     """The child's address space is capped, so a read without bound fails in seconds with a
     MemoryError instead of filling the machine's memory (the old `run /dev/zero`: 22 GB)."""
-    resource.setrlimit(resource.RLIMIT_AS, (8 * GIB, 8 * GIB))
+    resource.setrlimit(resource.RLIMIT_AS, (3 * GIB, 3 * GIB))
 
 
 @pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
@@ -40,3 +40,22 @@ def test_run_refuses_a_config_over_the_bound(tmp_path):
     big.write_bytes(b"# " + b"x" * (5 * 2**20) + b"\n")
     one_line(cli("run", big, "--out", tmp_path / "o", timeout=120),
              f"error: {big}: larger than 4194304 bytes; a config file holds at most")
+
+
+@pytest.mark.parametrize("command", [["run", "tests/data/tiny.toml", "--executor", "serial"],
+                                     ["mission", "s1", "momvo", "--config",
+                                      "tests/data/tiny.toml", "--no-flight"]])
+def test_a_kernel_cache_that_cannot_be_made_is_one_line_naming_the_variable(command, tmp_path):
+    env = {**ENV, "NUMBA_CACHE_DIR": "/proc/nope"}
+    out = ["--out", tmp_path / "o"] if command[0] == "run" else []
+    r = cli(*command, *out, env=env, timeout=300)
+    one_line(r, "error: NUMBA_CACHE_DIR=/proc/nope: cannot make the kernel cache folder")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name", ["out[1]", "o*", "what?", "a{b}", "back\\slash"])
+def test_an_out_duckdb_would_read_as_a_pattern_is_refused_before_any_work(name, tmp_path):
+    r = cli("run", "tests/data/tiny.toml", "--out", tmp_path / name, "--executor", "serial",
+            timeout=300)
+    one_line(r, "a study folder's path may not contain")
+    assert not (tmp_path / name).exists()  # not a mission computed, not a folder made
