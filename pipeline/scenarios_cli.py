@@ -57,6 +57,7 @@ def _generate(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seed/--candidates: another suite than the committed {spec.name}; "
                           "write it elsewhere with --out DIR")
     out = Path(args.out) if args.out else home
+    _check_unique(out, spec.name)  # before the pool is generated
     t0 = time.perf_counter()
     pool = generate_pool(spec, n, seed, _progress if sys.stderr.isatty() else None)
     entries = select(pool, spec)
@@ -65,7 +66,6 @@ def _generate(args: argparse.Namespace) -> int:
     source = out if (out / suite_files.CHECK_FILE).exists() else home
     checks = suite_files.read_checks(source / suite_files.CHECK_FILE)
     files = suite_files.render_suite(entries, spec, seed, n, accepted, checks)
-    _check_unique(out, [e.id for e in entries])
     suite_files.write_folder(out, files, spec.name)
     tiers = ", ".join(f"{sum(e.tier == t.name for e in entries)} {t.name}" for t in spec.tiers)
     print(f"suite {spec.name}: {len(entries)} instances ({tiers}) from {n} candidates "
@@ -74,19 +74,21 @@ def _generate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_unique(out: Path, ids: list[str]) -> None:
-    """Refuse a suite folder under scenarios/ whose ids another scenario file there has (a
-    second copy of a suite, ``--out scenarios/<x>``): every later load would find an id twice
-    and refuse every study.  A folder elsewhere is never read by a study and may hold any."""
-    out = out.resolve()
-    if out.parent != SCENARIO_DIR.resolve() and out != SCENARIO_DIR.resolve():
+def _check_unique(out: Path, suite: str) -> None:
+    """Refuse a suite folder under scenarios/ while another scenario file there has one of
+    its ids, ``<suite>-...`` (a second copy of a suite, ``--out scenarios/<x>``): every later
+    load would find the id twice and refuse every study.  A folder elsewhere is never read
+    by a study and may hold any ids."""
+    out, home = out.resolve(), SCENARIO_DIR.resolve()
+    if out.parent != home and out != home:
         return
-    others = {sid: p for sid, p in scenario_files().items() if p.resolve().parent != out}
-    clash = sorted(set(ids) & set(others))
+    clash = sorted((sid, p) for sid, p in scenario_files().items()
+                   if sid.startswith(f"{suite}-") and p.resolve().parent != out)
     if clash:
-        raise ConfigError(f"--out {out}: the suite's id {clash[0]!r} is also {others[clash[0]]}"
-                          f" ({len(clash)} id(s) in common); scenario ids must be unique under "
-                          f"{SCENARIO_DIR}, so write this suite outside it")
+        raise ConfigError(f"--out {out}: the suite's ids ({suite}-...) are also in "
+                          f"{clash[0][1].parent} ({len(clash)} files, first {clash[0][1].name});"
+                          f" scenario ids must be unique under {SCENARIO_DIR}, so write this "
+                          "suite outside it")
 
 
 def _progress(done: int, total: int) -> None:

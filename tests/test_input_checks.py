@@ -42,12 +42,13 @@ def test_a_study_folder_duckdb_would_read_as_a_pattern_is_refused(tmp_path, char
 
 def test_a_suite_written_beside_itself_under_scenarios_is_refused(scenario_dir, monkeypatch):
     monkeypatch.setattr(scenarios_cli, "SCENARIO_DIR", scenario_dir)
-    ids = sorted(p.stem for p in (scenario_dir / "dyn3d").glob("*.toml"))
-    with pytest.raises(ConfigError, match=r"--out .*copy: the suite's id 'dyn3d-easy-01' is "
-                                          r"also .*dyn3d-easy-01.toml \(60 id\(s\) in common\)"):
-        scenarios_cli._check_unique(scenario_dir / "copy", ids)
-    scenarios_cli._check_unique(scenario_dir / "dyn3d", ids)  # the suite's own folder
-    scenarios_cli._check_unique(scenario_dir.parent / "elsewhere", ids)  # never read by a run
+    with pytest.raises(ConfigError, match=r"--out .*copy: the suite's ids \(dyn3d-...\) are "
+                                          r"also in .*dyn3d \(60 files, first "
+                                          r"dyn3d-easy-01.toml\)"):
+        scenarios_cli._check_unique(scenario_dir / "copy", "dyn3d")
+    scenarios_cli._check_unique(scenario_dir / "dyn3d", "dyn3d")  # the suite's own folder
+    scenarios_cli._check_unique(scenario_dir.parent / "elsewhere", "dyn3d")  # never read
+    scenarios_cli._check_unique(scenario_dir / "other", "other")  # no id in common
 
 
 def test_colliding_ids_under_scenarios_are_one_line_at_load(scenario_dir):

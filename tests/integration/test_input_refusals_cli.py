@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import os
 import resource
+import shutil
 
 import pytest
-from hostile import ENV, cli, one_line
+from hostile import ENV, ROOT, cli, one_line, tiny, write_config
 
 GIB = 2**30
 
@@ -59,3 +60,23 @@ def test_an_out_duckdb_would_read_as_a_pattern_is_refused_before_any_work(name, 
             timeout=300)
     one_line(r, "a study folder's path may not contain")
     assert not (tmp_path / name).exists()  # not a mission computed, not a folder made
+
+
+def test_generating_a_second_copy_of_a_suite_under_scenarios_is_refused_at_once():
+    copy = ROOT / "scenarios" / "inputs-test-copy"
+    try:
+        r = cli("scenarios", "generate", "--out", copy, timeout=120)
+        one_line(r, f"error: --out {copy}: the suite's ids (dyn3d-...) are also in")
+        assert not copy.exists()
+    finally:  # a regression would break every study of this checkout
+        shutil.rmtree(copy, ignore_errors=True)
+
+
+def test_a_cruise_speed_past_the_references_is_refused_and_the_fastest_flies(tmp_path):
+    fast = write_config(tmp_path / "fast.toml", tiny(runs=1, world={"cruise_speed_mps": 1000.0}))
+    one_line(cli("run", fast, "--out", tmp_path / "o", timeout=300),
+             f"error: {fast}: world.cruise_speed_mps: 1000.0 m/s (scenario s1) is more than the "
+             "flight can be timed with")
+    edge = write_config(tmp_path / "edge.toml", tiny(runs=1, world={"cruise_speed_mps": 800.0}))
+    r = cli("run", edge, "--out", tmp_path / "o", "--executor", "serial", timeout=600)
+    assert r.returncode == 0 and "1 run, 0 skipped, 0 failed" in r.stdout, r.stderr
