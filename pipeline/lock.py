@@ -42,7 +42,7 @@ def _read(fd: int) -> dict[str, Any]:
     try:
         os.lseek(fd, 0, os.SEEK_SET)
         data = json.loads(os.read(fd, 1 << 16).decode("utf-8", "replace") or "{}")
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):  # 64 KiB of brackets overflow the parser
         return {}
     return data if isinstance(data, dict) else {}
 

@@ -131,3 +131,11 @@ def test_a_solvability_record_that_is_a_fifo_or_not_one_is_one_line(tmp_path):
     record.write_text("id,sha256\ns1,abc\n")
     with pytest.raises(ConfigError, match="not a solvability record with the columns"):
         suite_files.read_checks(record)
+
+
+def test_a_lock_record_nested_too_deeply_reads_as_no_record(tmp_path):
+    from pipeline.lock import LOCK, StudyLock
+
+    (tmp_path / LOCK).write_text("[" * 65536)  # the most the lock's reader reads
+    with StudyLock(tmp_path, "run") as lock:
+        assert lock.previous == {}
