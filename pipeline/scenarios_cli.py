@@ -57,6 +57,7 @@ def _generate(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seed/--candidates: another suite than the committed {spec.name}; "
                           "write it elsewhere with --out DIR")
     out = Path(args.out) if args.out else home
+    _check_unique(out, spec.name)  # before the pool is generated
     t0 = time.perf_counter()
     pool = generate_pool(spec, n, seed, _progress if sys.stderr.isatty() else None)
     entries = select(pool, spec)
@@ -71,6 +72,23 @@ def _generate(args: argparse.Namespace) -> int:
           f"({accepted} accepted), seed {seed}, in {time.perf_counter() - t0:.1f} s; "
           f"wrote {len(files)} files to {out}/")
     return 0
+
+
+def _check_unique(out: Path, suite: str) -> None:
+    """Refuse a suite folder under scenarios/ while another scenario file there has one of
+    its ids, ``<suite>-...`` (a second copy of a suite, ``--out scenarios/<x>``): every later
+    load would find the id twice and refuse every study.  A folder elsewhere is never read
+    by a study and may hold any ids."""
+    out, home = out.resolve(), SCENARIO_DIR.resolve()
+    if out.parent != home and out != home:
+        return
+    clash = sorted((sid, p) for sid, p in scenario_files().items()
+                   if sid.startswith(f"{suite}-") and p.resolve().parent != out)
+    if clash:
+        raise ConfigError(f"--out {out}: the suite's ids ({suite}-...) are also in "
+                          f"{clash[0][1].parent} ({len(clash)} files, first {clash[0][1].name});"
+                          f" scenario ids must be unique under {SCENARIO_DIR}, so write this "
+                          "suite outside it")
 
 
 def _progress(done: int, total: int) -> None:
