@@ -13,7 +13,8 @@ folder named like a table) is therefore never read: it cannot break a view or a 
   ``report``, ``verify``), builds the same views in an in-memory database with absolute paths
   (through analysis.connection, the one place a connection is opened), then locks DuckDB
   down: no file outside ``DIR/tables/`` (``enable_external_access = false`` with
-  ``allowed_directories``), no extension loading, and ``lock_configuration`` so no statement
+  ``allowed_directories``, the real path of a ``tables/`` holding no symbolic link, and a
+  private temp directory), no extension loading, and ``lock_configuration`` so no statement
   can undo it.  One thread, so sums come out the same to the last bit.
 
 Every statement that names a path or a text takes it through :func:`literal` (quotes doubled)
@@ -25,6 +26,9 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
+import tempfile
+import weakref
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -169,44 +173,92 @@ def build_catalog(root: Path) -> Path:
     return path
 
 
-def _locks(root: Path) -> tuple[str, ...]:
-    """The reader's lock-down, set after its views: nothing outside ``DIR/tables/``, no
-    extension, and no statement may change a setting again."""
-    tables = literal((root / "tables").as_posix() + "/")
-    return (f"SET allowed_directories = [{tables}]",
+def link_under(folder: Path) -> Path | None:
+    """The first symbolic link found under ``folder`` (itself excepted), or None."""
+    stack = [os.fspath(folder)]
+    while stack:
+        with os.scandir(stack.pop()) as entries:
+            for e in entries:
+                if e.is_symlink():
+                    return Path(e.path)
+                if e.is_dir(follow_symlinks=False):
+                    stack.append(e.path)
+    return None
+
+
+def _tables(root: Path) -> Path:
+    """``DIR/tables`` by its real path, refused (one line) when it or anything under it is a
+    symbolic link: DuckDB allows a directory by its name, and the system would follow a link
+    out of it (``tables -> /`` read /etc/passwd)."""
+    tables = root / "tables"
+    if tables.is_symlink():
+        raise ConfigError(f"{tables}: is a symbolic link; a study's tables/ must be a folder "
+                          "of its own")
+    link = link_under(tables) if tables.is_dir() else None
+    if link is not None:
+        raise ConfigError(f"{link}: a symbolic link inside the study's tables/; queries may "
+                          "read only the study's own files: move it away")
+    return Path(os.path.realpath(tables))
+
+
+def _locks(root: Path, scratch: Path) -> tuple[str, ...]:
+    """The reader's lock-down, set after its views: DuckDB's temp directory a private folder
+    (``scratch``, set first: DuckDB allows its temp directory, by default ``<cwd>/.tmp``, which
+    anyone could link to /etc), nothing else outside ``DIR/tables/``, no extension, and no
+    statement may change a setting again."""
+    tables = literal(_tables(root).as_posix() + "/")
+    return (f"SET temp_directory = {literal(Path(scratch).as_posix())}",
+            f"SET allowed_directories = [{tables}]",
             "SET enable_external_access = false",
             "SET autoinstall_known_extensions = false",
             "SET autoload_known_extensions = false",
             "SET lock_configuration = true")
 
 
-def _reader(root: Path) -> tuple[Callable[[Connection], None], tuple[str, ...]]:
+def _reader(root: Path, scratch: Path) -> tuple[Callable[[Connection], None], tuple[str, ...]]:
     """The set-up and the settings of :func:`connect` for the study at ``root``."""
     root = check_root(root)
     if store.read_manifest(root) is None:
         raise FileNotFoundError(f"{root / 'manifest.json'}: missing or unreadable; run "
                                 f"`python -m pipeline run CONFIG --out {root}` first")
+    locks = _locks(root, scratch)  # the tables/ checks before any view reads a file
     files = catalog_files(root)
-    return (lambda con: _views(con, "memory", files, base=root.as_posix() + "/")), _locks(root)
+    return (lambda con: _views(con, "memory", files, base=root.as_posix() + "/")), locks
+
+
+def _scratch() -> Path:
+    """A new private folder (mode 0700) for DuckDB's temp files."""
+    return Path(tempfile.mkdtemp(prefix="quadmvo-duckdb-"))
 
 
 def connect(root: Path) -> Connection:
-    """The study's views, read-only, in a database that can read nothing but ``DIR/tables/``;
-    the caller closes it (:func:`reading` closes it for them).
+    """The study's views, read-only, in a database that can read nothing but ``DIR/tables/``
+    (and its own private temp folder, removed when the connection is collected); the caller
+    closes it (:func:`reading` closes it for them).
 
     Raises FileNotFoundError for a folder without a manifest (no study, or a lost manifest
     that ``run`` rebuilds).
     """
-    setup, locks = _reader(root)
-    return open_connection(setup, locks)
+    scratch = _scratch()
+    try:
+        con = open_connection(*_reader(root, scratch))
+    except BaseException:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
+    weakref.finalize(con, shutil.rmtree, scratch, True)
+    return con
 
 
 @contextmanager
 def reading(root: Path) -> Iterator[Connection]:
-    """:func:`connect` as a ``with`` block: the connection is closed on every exit."""
-    setup, locks = _reader(root)
-    with opened(setup, locks) as con:
-        yield con
+    """:func:`connect` as a ``with`` block: the connection is closed, and its temp folder
+    removed, on every exit."""
+    scratch = _scratch()
+    try:
+        with opened(*_reader(root, scratch)) as con:
+            yield con
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def query(root: Path, sql: str) -> tuple[list[str], list[tuple]]:

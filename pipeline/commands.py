@@ -193,9 +193,10 @@ def _verify(o: VerifyOptions) -> int:
     for line in problems:
         print(line)
     if problems:
-        redo = ("pack it again from a sound study folder" if path.is_file() else
-                f"`python -m pipeline run CONFIG --out {o.dir}` redoes the damaged missions "
-                "and records the unrecorded ones")
+        from pipeline.verify import hint
+
+        redo = "pack it again from a sound study folder" if path.is_file() else \
+            hint(problems, o.dir)
         print(f"verify: {len(problems)} problem(s) in {o.dir}; {redo}", file=sys.stderr)
         return 1
     from pipeline.verify import outcomes

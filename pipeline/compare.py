@@ -10,13 +10,23 @@ algorithm two stores ran is taken from the first reference that has it, and the 
 whether the two stores' files agree digest for digest (the same code gives the same bits).
 
 Writes ``OUT/compare.md``, ``OUT/compare.html``, ``OUT/tables/*.csv`` and ``OUT/figures/``
-(the CD diagrams), into a temporary folder swapped in whole.
+(the CD diagrams), into a private temporary folder swapped in whole, and ``OUT/.quadmvo-compare``,
+the marker that proves the folder is compare's: replacing OUT deletes it, so an existing OUT
+without the marker (a study, a folder of someone's files) is refused, and so is an OUT equal
+to, above or inside an input store (MINE's own ``compare/``, the default, excepted).  A lock
+beside OUT (``.OUT.lock/``, pipeline.lock) makes concurrent compares into one OUT take turns:
+the second is refused in one line instead of swapping a folder under the first.  Every input's
+run files are checked against the digests its manifest records before they are read.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -28,6 +38,8 @@ from analysis.html.compare import compare_html
 from analysis.markdown.compare import Source, compare_md
 from pipeline import atomic, bundle, store
 from pipeline.catalog import reading
+from pipeline.lock import StudyLock
+from pipeline.verify import manifest_problems
 from planner.plugin_ids import algorithm_id
 from planner.world import ConfigError
 
@@ -35,6 +47,8 @@ from planner.world import ConfigError
 # tables are what may differ); the scenarios are compared by their resolved definitions.
 PROTOCOL = ("pop_size", "iterations", "runs", "seed", "variant", "flight")
 VERSIONS = ("python", "numpy", "scipy", "numba")  # what the numbers can depend on
+MARKER = ".quadmvo-compare"  # in OUT: compare wrote this folder and may replace it whole
+MARKER_TEXT = "written by `python -m pipeline compare`, which replaces this folder whole\n"
 _FILE = re.compile(r"^tables/[^/]+/scenario=[^/]+/algorithm=([^/]+)/run=\d+\.parquet$")
 
 
@@ -68,6 +82,18 @@ def open_store(arg: str) -> Store:
         raise ConfigError(f"{arg}: the study is not complete ({done} of {manifest.get('missions')}"
                           " missions); run it to the end before comparing")
     return Store(arg, root, manifest, sha)
+
+
+def check_files(s: Store) -> None:
+    """Refuse a store whose run files are not the ones its manifest records (an altered
+    reference would change the comparison silently).  An archive's extraction was checked
+    when it was opened (pipeline.bundle)."""
+    if s.archive_sha256 is not None:
+        return
+    problems = manifest_problems(s.root, s.manifest)
+    if problems:
+        raise ConfigError(f"compare: {s.label}: {problems[0]} ({len(problems)} problem(s); "
+                          f"`python -m pipeline verify {s.label}`)")
 
 
 def protocol_of(s: Store) -> dict:
@@ -133,6 +159,16 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
     mine = open_store(mine_arg)
     refs = [open_store(a) for a in ref_args]
     check_protocol(mine, refs)
+    out = Path(out) if out else _default_out(mine_arg)
+    check_out(out, [mine, *refs], _default_out(mine_arg))
+    with _out_lock(out):
+        check_out(out, [mine, *refs], _default_out(mine_arg))  # again, now that it is ours
+        for s in [mine, *refs]:
+            check_files(s)
+        return _compare(mine, refs, out)
+
+
+def _compare(mine: Store, refs: list[Store], out: Path) -> Compared:
     taken: dict[str, Store] = {}
     notes: dict[str, list[str]] = {s.label: [] for s in [mine, *refs]}
     for ref in refs:
@@ -153,7 +189,7 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
                 + ("reproduces it digest for digest" if same else
                    "**differs** from it: another code version or protocol detail"))
     if not new:
-        raise ConfigError(f"compare: every algorithm of {mine_arg} is also in a reference "
+        raise ConfigError(f"compare: every algorithm of {mine.label} is also in a reference "
                           "store; nothing new to compare")
     frames = [_missions(mine).pipe(lambda d: d[d["algorithm"].isin(new)])]
     frames += [_missions(r).pipe(lambda d, r=r: d[d["algorithm"].isin(
@@ -161,9 +197,14 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
     missions = pd.concat(frames, ignore_index=True)
     source = {a: mine.label for a in new} | {a: s.label for a, s in taken.items()}
 
-    out = Path(out) if out else _default_out(mine_arg)
-    tmp = atomic.new_sibling(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # a folder of this call's own (mkdtemp: a new name, mode 0700), named with the store's temp
+    # mark and this pid, so pipeline.store.sweep_tmp recognises a dead compare's leftovers
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=f"{store.TMP_MARK}{os.getpid()}",
+                                dir=out.parent))
     try:
+        tmp.chmod(0o755)  # the report is for reading
+        (tmp / MARKER).write_text(MARKER_TEXT, encoding="utf-8")
         result = cmp_mod.compute(missions, new, list(taken), source, tmp / "figures")
         sources = [_source(mine, "new", new, notes)] + [
             _source(r, "reference", [a for a, s in taken.items() if s is r], notes)
@@ -178,6 +219,7 @@ def compare_stores(mine_arg: str, ref_args: list[str], out: Path | None = None) 
         (tmp / "compare.md").write_text(compare_md(result, sources, protocol), encoding="utf-8")
         (tmp / "compare.html").write_text(compare_html(result, sources, protocol),
                                           encoding="utf-8")
+        _check_replaceable(out)  # what is replaced is still compare's own
         atomic.swap_folder(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -197,3 +239,72 @@ def _default_out(mine_arg: str) -> Path:
     if path.is_file():
         return path.with_name(path.name.removesuffix(bundle.SUFFIX) + "-compare")
     return path / "compare"
+
+
+def _written_by_compare(out: Path) -> bool:
+    marker = out / MARKER
+    if marker.is_symlink() or not marker.is_file():
+        return False
+    try:
+        with open(marker, encoding="utf-8") as fh:
+            return fh.read(len(MARKER_TEXT) + 1) == MARKER_TEXT
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _places(s: Store) -> list[Path]:
+    """Where a store lives: the argument (folder or archive file) and the folder read."""
+    return [Path(s.label).resolve(), s.root.resolve()]
+
+
+def check_out(out: Path, stores: list[Store], default: Path) -> None:
+    """Refuse, in one line naming ``--out``, an OUT whose replacement would delete anything but
+    an earlier comparison: an input store (OUT equal to or above it), a store's files (OUT
+    inside it, ``default`` excepted: MINE's own ``compare/``), or a folder compare did not
+    write (no marker; an empty folder loses nothing)."""
+    if out.is_symlink():
+        raise ConfigError(f"--out {out}: is a symbolic link; name a folder of its own")
+    real = out.resolve()
+    for s in stores:
+        for place in _places(s):
+            if place == real or place.is_relative_to(real):
+                raise ConfigError(f"--out {out}: holds the store {s.label}, which replacing "
+                                  "it would delete; name a folder outside every store")
+            if real.is_relative_to(place) and real != default.resolve():
+                raise ConfigError(f"--out {out}: is inside the store {s.label}; name a "
+                                  "folder outside every store")
+    _check_replaceable(out)
+
+
+def _check_replaceable(out: Path) -> None:
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder; name another")
+    if not _written_by_compare(out) and any(out.iterdir()):
+        raise ConfigError(f"--out {out}: exists and was not written by compare (no {MARKER}); "
+                          "compare replaces its folder whole: name another, or empty it")
+
+
+def lock_of(out: Path) -> Path:
+    """The folder whose lock guards OUT (beside it: OUT is replaced whole)."""
+    return out.parent / f".{out.name}.lock"
+
+
+@contextmanager
+def _out_lock(out: Path) -> Iterator[None]:
+    """Hold OUT's lock, in a folder of its own beside it (``.OUT.lock/.lock``): OUT itself is
+    replaced whole, and a lock file must never be deleted (pipeline.lock)."""
+    folder = lock_of(out)
+    if folder.is_symlink():
+        raise ConfigError(f"--out {out}: {folder} is a symbolic link; remove it")
+    folder.mkdir(parents=True, exist_ok=True)
+    lock = StudyLock(folder, "compare")
+    try:
+        lock.__enter__()
+    except ConfigError as e:  # another compare writes this OUT now
+        raise ConfigError(f"--out {out}: {e}") from None
+    try:
+        yield
+    finally:
+        lock.__exit__(None, None, None)

@@ -3,6 +3,9 @@
 * Exactly one statement, of the type DuckDB's own parser gives SELECT: ``SELECT``, ``WITH ...
   SELECT``, ``VALUES``, ``FROM ...``, ``DESCRIBE``, ``SHOW`` and ``SUMMARIZE`` all parse as SELECT;
   COPY, ATTACH, SET, PRAGMA, CALL, INSTALL/LOAD, EXPORT, EXPLAIN ANALYZE and every write do not.
+  ``PIVOT ... ON col IN (...)`` and ``UNPIVOT`` are queries; a PIVOT without ``IN`` is not: DuckDB
+  runs it as two statements, the first creating an ENUM type of the column's values, and such
+  a statement can wrap a COPY as well as a query, so it is refused with the form to use.
   The statement DuckDB parsed is the one executed, so no second reading of the text can differ.
 * It runs on :func:`pipeline.catalog.connect`'s connection, which reads nothing outside the
   study's ``tables/`` and whose settings are locked.
@@ -45,6 +48,14 @@ def statement(sql: str) -> duckdb.Statement:
     if len(found) != 1:
         raise ConfigError(f"sql: exactly one statement, please (got {len(found)})")
     kind = found[0].type
+    if kind == duckdb.StatementType.LOAD:  # INSTALL parses as LOAD too
+        raise ConfigError("sql: extensions are not allowed here (INSTALL and LOAD): the "
+                          "query reads the study's views with DuckDB's built-in functions")
+    if kind == duckdb.StatementType.MULTI:  # what DuckDB makes of a PIVOT without IN
+        raise ConfigError("sql: a PIVOT must list its columns here, e.g. PIVOT missions ON "
+                          "algorithm IN ('momvo', 'mssa') USING avg(path_length_km): without "
+                          "IN, DuckDB first creates a type, a second statement that is not a "
+                          "query")
     if kind not in ALLOWED:
         raise ConfigError(f"sql: only queries run here (SELECT, WITH ... SELECT, DESCRIBE, SHOW, "
                           f"SUMMARIZE), not {kind.name}")

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +31,9 @@ from pipeline.tasks import RUN_TABLES
 # At 10 Hz the drone moves at most ~3 m between log rows, so the minimum over the log can exceed
 # the simulation-rate minimum by up to about half of that; it can never be smaller.
 FLOWN_TOLERANCE_KM = 0.005
+# the endings of verify's lines about files, which :func:`hint` tells apart
+FOREIGN = "not a file of this study (queries ignore it; move it away)"
+UNRECORDED = "not in the manifest (an interrupted run wrote it; `run` records it)"
 
 
 @dataclass
@@ -213,16 +218,71 @@ def verify(root: Path) -> list[str]:
         fp = fingerprints.get(spec.label)
         chk = check_mission(root, spec.key, spec.scenario, fp, fp, known)
         problems += chk.problems
-        problems += [f"{rel}: not in the manifest (an interrupted run wrote it; `run` records "
-                     "it)" for rel in chk.unrecorded]
+        problems += [f"{rel}: {UNRECORDED}" for rel in chk.unrecorded]
         digests.update(chk.digests)
-    problems += [f"{rel}: not a file of this study (queries ignore it; move it away)"
-                 for rel in foreign(root, [s.key for s in specs])]
+    problems += [f"{rel}: {FOREIGN}" for rel in foreign(root, [s.key for s in specs])]
     if not problems:
         content = store.combine(digests)
         if content != manifest.get("content_sha256"):
             problems.append(f"content_sha256 {content} does not match the manifest's "
                             f"{manifest.get('content_sha256')}")
+    return problems
+
+
+def hint(problems: list[str], where: str) -> str:
+    """What to do about ``problems`` (from :func:`verify`), saying only what is true: ``run``
+    redoes damaged missions and records unrecorded files; it leaves foreign files alone."""
+    foreign_ = [p for p in problems if p.endswith(FOREIGN)]
+    unrecorded = [p for p in problems if p.endswith(UNRECORDED)]
+    damaged = len(problems) - len(foreign_) - len(unrecorded)
+    run = f"`python -m pipeline run CONFIG --out {where}`"
+    out = []
+    if damaged and unrecorded:
+        out.append(f"{run} redoes the damaged missions and records the unrecorded files")
+    elif damaged:
+        out.append(f"{run} redoes the damaged missions")
+    elif unrecorded:
+        out.append(f"{run} records the unrecorded files")
+    if foreign_:
+        out.append(f"move the {len(foreign_)} file(s) that are not the study's out of "
+                   f"{where}/tables/ (`run` leaves them where they are)")
+    return "; ".join(out)
+
+
+def manifest_problems(root: Path, manifest: dict) -> list[str]:
+    """The quick check of a store another command is about to trust (``compare``'s inputs, an
+    archive's extraction): every run file the manifest lists present and holding the content
+    its digest records, and ``content_sha256`` the combination of those digests; one line per
+    problem, naming the file.  :func:`verify` is the full check (fingerprints, clearances,
+    foreign files)."""
+    root = Path(root)
+    files = manifest.get("files")
+    if not isinstance(files, dict) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in files.items()):
+        return [f"{root / 'manifest.json'}: its `files` are not a table of digests"]
+    listed = sorted(files)
+    problems = [f"{root / rel}: listed in the manifest but not a run file of the layout"
+                for rel in listed if not store.is_run_file(rel)]
+    if problems:
+        return problems
+
+    def digest(rel: str) -> str:
+        path = root / rel
+        if path.is_symlink() or not path.is_file():
+            return f"{path}: listed in the manifest but missing"
+        try:
+            got = store.file_digest(path)
+        except Exception as e:  # truncated, not Parquet
+            return f"{path}: unreadable ({type(e).__name__}: {first_line(e)})"
+        return "" if got == files[rel] else (f"{path}: content does not match its digest in "
+                                             "the manifest (altered)")
+
+    # pyarrow's decoding and hashlib release the GIL (as store.content_digests)
+    with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:
+        problems = [p for p in pool.map(digest, listed) if p]
+    if not problems and store.combine(files) != manifest.get("content_sha256"):
+        problems.append(f"{root / 'manifest.json'}: content_sha256 is not the combination of "
+                        "its files' digests (altered)")
     return problems
 
 

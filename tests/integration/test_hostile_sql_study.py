@@ -31,7 +31,7 @@ def study(tmp_path_factory):
     ("SELECT 1; COPY (SELECT 1 AS run) TO '{target}'", "sql: exactly one statement, please "
                                                        "(got 2)"),
     ("ATTACH '{target}.db' AS x", "not ATTACH"),
-    ("INSTALL httpfs", "not LOAD"),
+    ("INSTALL httpfs", "sql: extensions are not allowed here (INSTALL and LOAD)"),
     ("SET enable_external_access = true", "not SET"),
     ("CREATE TABLE t AS SELECT 1", "not CREATE"),
     ("", "sql: the query is empty"),
