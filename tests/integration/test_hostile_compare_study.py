@@ -16,7 +16,8 @@ import pytest
 from hostile import ENV, ROOT, cli
 
 from pipeline import bundle
-from pipeline.compare import MARKER, compare_stores, lock_of
+from pipeline import compare as cmp
+from pipeline.compare import compare_stores
 from pipeline.config import config_from_dict
 from pipeline.lock import StudyLock
 from pipeline.runner import run_study
@@ -86,7 +87,7 @@ def test_the_default_out_beside_an_archive_is_replaced_only_when_compare_wrote_i
     assert (beside / "notes.txt").read_text() == "mine"
     (beside / "notes.txt").unlink()  # empty: nothing to lose, so compare may write it
     done = compare_stores(str(packed.path), [str(stores["ref"])])
-    assert done.path == beside / "compare.md" and (beside / MARKER).is_file()
+    assert done.path == beside / "compare.md" and (beside / cmp.MARKER).is_file()
     again = compare_stores(str(packed.path), [str(stores["ref"])])  # its own: replaced
     assert again.path.read_text() == done.path.read_text()
 
@@ -94,7 +95,8 @@ def test_the_default_out_beside_an_archive_is_replaced_only_when_compare_wrote_i
 def test_a_held_out_lock_refuses_a_second_compare(stores, tmp_path):
     """Before: no lock; a compare went ahead while another wrote the same OUT."""
     out = tmp_path / "cmp"
-    with StudyLock(lock_of(out), "compare"):
+    cmp.lock_of(out).mkdir()
+    with StudyLock(cmp.lock_of(out), "compare"):
         r = cli("compare", stores["mine"], stores["ref"], "--out", out)
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
     assert f"--out {out}" in r.stderr and "in use by `compare`" in r.stderr
