@@ -33,6 +33,7 @@ import os
 import shutil
 import stat
 import zipfile
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -191,7 +192,7 @@ def check_layout(path: Path, index: dict) -> dict:
     with zipfile.ZipFile(path) as z:
         infos = z.infolist()
         names = [i.filename for i in infos]
-        dup = next((n for n in names if names.count(n) > 1), None)
+        dup = next((n for n, k in Counter(names).items() if k > 1), None)
         if dup is not None:
             raise ConfigError(f"{path}: {dup}: appears twice in the zip")
         want = set(index["members"]) | {INDEX}
@@ -250,8 +251,8 @@ def check_members(path: Path, index: dict | None = None) -> list[str]:
     want = index["members"]
     problems = []
     with zipfile.ZipFile(path) as z:
-        names = [n for n in z.namelist() if n != INDEX]
-        for name in sorted(set(names) - set(want)):
+        names = {n for n in z.namelist() if n != INDEX}  # a set: thousands of members
+        for name in sorted(names - set(want)):
             problems.append(f"{path}: {name}: not in the index")
         for name in sorted(want):
             if name not in names:

@@ -116,7 +116,8 @@ class CompareOptions(Validated):
 
     mine: str = arg(doc="study folder or archive of the new algorithm(s)", positional=True)
     reference: tuple[str, ...] = arg(doc="reference study folders or archives", positional=True)
-    out: str | None = arg(None, doc="report folder (default MINE/compare, or beside an archive)")
+    out: str | None = arg(None, doc="report folder (default MINE/compare, or beside an archive); "
+                          "an existing one only if compare wrote it")
 
 
 @dataclass(frozen=True)
