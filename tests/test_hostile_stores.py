@@ -125,3 +125,21 @@ def test_verify_hint_says_what_run_does_and_does_not():
     both = hint(damaged + unrecorded + foreign, "D")
     assert "redoes the damaged missions and records the unrecorded files" in both
     assert "move the 1 file(s)" in both
+
+
+def test_a_deeply_nested_or_deflated_index_is_one_line(tmp_path):
+    """Before: a 200,000-deep nested ARCHIVE.json gave a RecursionError traceback, and a
+    deflated one was inflated into memory whatever its size."""
+    import zipfile
+
+    from pipeline import bundle
+
+    deep, deflated = tmp_path / "deep.zip", tmp_path / "deflated.zip"
+    with zipfile.ZipFile(deep, "w") as z:
+        z.writestr(bundle.INDEX, "[" * 200_000 + "]" * 200_000)
+    with zipfile.ZipFile(deflated, "w") as z:
+        z.writestr(bundle.INDEX, " " * 1000 + "{}", zipfile.ZIP_DEFLATED)
+    with pytest.raises(ConfigError, match=r"ARCHIVE\.json: not readable JSON \(RecursionError"):
+        bundle.read_index(deep)
+    with pytest.raises(ConfigError, match=r"ARCHIVE\.json: not a stored member"):
+        bundle.read_index(deflated)
