@@ -14,8 +14,9 @@ Writes ``OUT/compare.md``, ``OUT/compare.html``, ``OUT/tables/*.csv`` and ``OUT/
 the marker that proves the folder is compare's: replacing OUT deletes it, so an existing OUT
 without the marker (a study, a folder of someone's files) is refused, and so is an OUT equal
 to, above or inside an input store (MINE's own ``compare/``, the default, excepted).  A lock
-beside OUT (``.OUT.lock/``, pipeline.lock) makes concurrent compares into one OUT take turns:
-the second is refused in one line instead of swapping a folder under the first.  Every input's
+(pipeline.lock: MINE's own for ``MINE/compare``, else ``.OUT.lock/`` beside OUT) makes
+concurrent compares into one OUT take turns: the second is refused in one line instead of
+swapping a folder under the first.  Every input's
 run files are checked against the digests its manifest records before they are read.
 """
 
@@ -287,14 +288,17 @@ def _check_replaceable(out: Path) -> None:
 
 
 def lock_of(out: Path) -> Path:
-    """The folder whose lock guards OUT (beside it: OUT is replaced whole)."""
+    """The folder whose lock guards OUT: the study's own when OUT is in a study folder (MINE's
+    ``compare/``: a ``run`` there would sweep compare's temp folder as a dead writer's), else a
+    folder beside OUT (OUT itself is replaced whole)."""
+    if (out.parent / "manifest.json").is_file():
+        return out.parent
     return out.parent / f".{out.name}.lock"
 
 
 @contextmanager
 def _out_lock(out: Path) -> Iterator[None]:
-    """Hold OUT's lock, in a folder of its own beside it (``.OUT.lock/.lock``): OUT itself is
-    replaced whole, and a lock file must never be deleted (pipeline.lock)."""
+    """Hold OUT's lock (:func:`lock_of`); a lock file is never deleted (pipeline.lock)."""
     folder = lock_of(out)
     if folder.is_symlink():
         raise ConfigError(f"--out {out}: {folder} is a symbolic link; remove it")

@@ -103,6 +103,15 @@ def test_a_held_out_lock_refuses_a_second_compare(stores, tmp_path):
     assert not out.exists()
 
 
+def test_a_compare_into_a_study_being_run_is_refused(stores):
+    """MINE/compare is written under MINE's own lock: a run there would sweep compare's temp
+    folder as a dead writer's."""
+    with StudyLock(stores["mine"], "run"):
+        r = cli("compare", stores["mine"], stores["ref"])
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+    assert "in use by `run`" in r.stderr
+
+
 def test_concurrent_compares_each_succeed_or_are_refused(stores, tmp_path):
     """Before: three concurrent compares failed in 4 of 6 trials, two reported success while
     one result survived."""
