@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pipeline import atomic, store
-from pipeline.catalog import CATALOG, build_catalog
+from pipeline.catalog import CATALOG, build_catalog, link_under
 from pipeline.verify import manifest_problems
 from planner.optimizers.plugins import one_line
 from planner.world import ConfigError
@@ -344,15 +344,12 @@ def _check_cached(path: Path, final: Path, index: dict) -> None:
         raise refuse(f"{final}: not a folder")
     if final.stat().st_uid != os.getuid():
         raise refuse(f"{final}: belongs to another user")
+    link = link_under(final)
+    if link is not None:
+        raise refuse(f"{link}: a symbolic link")
     want = set(index["members"]) | {CATALOG}
-    found = set()
-    for folder, dirs, files in os.walk(final):
-        for name in dirs + files:
-            p = Path(folder) / name
-            if p.is_symlink():
-                raise refuse(f"{p}: a symbolic link")
-            if name in files:
-                found.add(p.relative_to(final).as_posix())
+    found = {(Path(folder) / name).relative_to(final).as_posix()
+             for folder, _, files in os.walk(final) for name in files}
     for rel in sorted(found ^ want):
         raise refuse(f"{final / rel}: {'not a member' if rel in found else 'missing'}")
     for rel, digest in sorted(index["members"].items()):
