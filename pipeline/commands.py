@@ -116,7 +116,8 @@ class CompareOptions(Validated):
 
     mine: str = arg(doc="study folder or archive of the new algorithm(s)", positional=True)
     reference: tuple[str, ...] = arg(doc="reference study folders or archives", positional=True)
-    out: str | None = arg(None, doc="report folder (default MINE/compare, or beside an archive)")
+    out: str | None = arg(None, doc="report folder (default MINE/compare, or beside an archive); "
+                          "an existing one only if compare wrote it")
 
 
 @dataclass(frozen=True)
@@ -195,9 +196,10 @@ def _verify(o: VerifyOptions) -> int:
     for line in problems:
         print(line)
     if problems:
-        redo = ("pack it again from a sound study folder" if path.is_file() else
-                f"`python -m pipeline run CONFIG --out {o.dir}` redoes the damaged missions "
-                "and records the unrecorded ones")
+        from pipeline.verify import hint
+
+        redo = "pack it again from a sound study folder" if path.is_file() else \
+            hint(problems, o.dir)
         print(f"verify: {len(problems)} problem(s) in {o.dir}; {redo}", file=sys.stderr)
         return 1
     from pipeline.verify import outcomes
