@@ -87,8 +87,10 @@ def not_a_plugin(fun, lower):
 
 
 def with_params(fun, lower, upper, *, pop_size, iterations, rng, scale=1.0):
+    """Returns the first 1 / scale of its points (with their own F: the contract)."""
     X, F = _random(fun, lower, upper, pop_size, iterations, rng)
-    return SimpleNamespace(X=X, F=F * scale, n_evals=len(X))
+    k = int(len(X) / scale)
+    return SimpleNamespace(X=X[:k], F=F[:k], n_evals=len(X))
 
 
 def moves_the_box(fun, lower, upper, *, pop_size, iterations, rng):

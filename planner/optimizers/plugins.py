@@ -19,9 +19,15 @@ import functools
 import hashlib
 import importlib
 import inspect
+import os
+import site
+import sys
+import sysconfig
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -32,6 +38,7 @@ from planner.plugin_ids import algorithm_id, is_spec, spec_of, spec_problem
 GROUP = "quadmvo.optimizers"
 VIOLATION_FLAG = "wants_violation"  # fn.wants_violation = True: fun answers (F, cv)
 CALL = ("fun", "lower", "upper", "*", "pop_size", "iterations", "rng")
+MAX_ID_BYTES = 255  # a store id is a folder name (algorithm=<id>): most filesystems' limit
 
 
 class PluginError(ValueError):
@@ -46,8 +53,12 @@ class Plugin:
     spec: str  # "module:function"; for an entry point, the value it points to
     fn: Callable = field(repr=False)
     entry_point: str | None = None  # the entry-point name it was named by
-    distribution: str | None = None  # "name version" of the package declaring the entry point
-    source_sha256: str | None = None  # of the defining module's file (helpers not included)
+    distribution: str | None = None  # "name version" of the installed package it comes from
+    source_sha256: str | None = None  # of the defining module's file
+    # every module of the user's own (not the stdlib's, not an installed package's) the plugin
+    # loaded or refers to: its file as shown on the import path -> the file's SHA-256
+    sources: dict[str, str] = field(default_factory=dict)
+    record_sha256: str | None = None  # of the installed distribution's RECORD (its files)
 
     @property
     def wants_violation(self) -> bool:
@@ -61,17 +72,23 @@ class Plugin:
         """What the manifest keeps of the plugin (provenance, not a check)."""
         return {"spec": self.spec, "entry_point": self.entry_point,
                 "distribution": self.distribution, "source_sha256": self.source_sha256,
+                "sources": self.sources, "record_sha256": self.record_sha256,
                 "wants_violation": self.wants_violation}
 
 
 @dataclass(frozen=True)
 class PluginParams:
     """A plugin's parameters as ``planner.optimizers.parameters`` gives them: the table the
-    config gave, and what the function is (so a changed plugin is a changed protocol)."""
+    config gave, and what the function is: its module's hash, every user module it loaded
+    (``sources``) and the installed distribution it comes from with its RECORD's hash, so
+    that a changed plugin, or a changed helper of it, is a changed protocol."""
 
     spec: str
     source_sha256: str | None
     given: dict
+    sources: dict = field(default_factory=dict)
+    distribution: str | None = None
+    record_sha256: str | None = None
 
 
 def entry_points() -> dict[str, metadata.EntryPoint]:
@@ -105,24 +122,124 @@ def check_name(name: str, builtin: Mapping[str, Any]) -> str | None:
     return spec_problem(name)
 
 
+def _file_sha256(path: str | Path) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
 def _source_sha256(fn: Callable) -> str | None:
     try:
         path = inspect.getsourcefile(inspect.unwrap(fn))
     except TypeError:  # a builtin or a C extension
         return None
-    if not path:
+    return _file_sha256(path) if path else None
+
+
+@functools.cache
+def _installed_roots() -> tuple[Path, ...]:
+    """Where the stdlib and the installed packages live: modules there are versioned by the
+    Python version and by their distribution, not hashed file by file."""
+    paths = sysconfig.get_paths()
+    roots = {paths.get(k) for k in ("stdlib", "platstdlib", "purelib", "platlib")}
+    roots |= set(site.getsitepackages()) | {site.getusersitepackages()}
+    return tuple(Path(r).resolve() for r in roots if r)
+
+
+def _user_file(module: ModuleType | None) -> Path | None:
+    """The file of a module of the user's own (outside the stdlib and the installed
+    packages), or None."""
+    file = getattr(module, "__file__", None)
+    if not isinstance(file, str):
         return None
-    with open(path, "rb") as fh:
-        return hashlib.sha256(fh.read()).hexdigest()
+    path = Path(file).resolve()
+    if not path.is_file() or any(path.is_relative_to(r) for r in _installed_roots()):
+        return None
+    return path
 
 
-def _import(spec: str, shown: str) -> Callable:
+def _shown(path: Path) -> str:
+    """A module's file relative to the import path's entry it was found under (the same on
+    every machine that has the package at another place), else as it is."""
+    entries = sorted({Path(p or ".").resolve() for p in sys.path}, key=lambda e: -len(e.parts))
+    for entry in entries:
+        if path.is_relative_to(entry):
+            return path.relative_to(entry).as_posix()
+    return path.as_posix()
+
+
+def _referred(module: ModuleType) -> set[str]:
+    """The modules ``module``'s namespace holds or takes names from (``import helper``,
+    ``from helper import f``), with their parent packages: what it uses even when another
+    plugin's import loaded it first."""
+    names = set()
+    for value in list(vars(module).values()):
+        try:
+            name = value.__name__ if isinstance(value, ModuleType) else value.__module__
+        except Exception:  # no __module__ (most values), or a proxy that raises on access
+            continue
+        if isinstance(name, str):
+            names.update(".".join(name.split(".")[:i]) for i in range(1, name.count(".") + 2))
+    return names
+
+
+def _sources(fn: Callable, loaded: set[str]) -> dict[str, str]:
+    """Shown file -> SHA-256 of every user module the plugin loaded (``loaded``: the modules
+    that appeared while its module was imported) or that its module refers to, transitively
+    through user modules."""
+    module = inspect.getmodule(inspect.unwrap(fn))
+    seen: set[str] = set()
+    frontier = sorted(loaded) + ([module.__name__] if module is not None else [])
+    while frontier:
+        name = frontier.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        mod = sys.modules.get(name)
+        if _user_file(mod) is not None:
+            frontier.extend(_referred(mod) - seen)
+    files = {_user_file(sys.modules.get(n)) for n in seen} - {None}
+    return dict(sorted((_shown(f), _file_sha256(f)) for f in files))
+
+
+def _distribution(fn: Callable, ep: metadata.EntryPoint | None) -> metadata.Distribution | None:
+    """The installed distribution the plugin comes from: its entry point's, else the one that
+    installed its defining module's top-level package into site-packages, else None."""
+    if ep is not None and ep.dist is not None:
+        return ep.dist
+    module = inspect.getmodule(inspect.unwrap(fn))
+    file = getattr(module, "__file__", None)
+    if module is None or not isinstance(file, str) or _user_file(module) is not None:
+        return None
+    top = module.__name__.partition(".")[0]
+    names = metadata.packages_distributions().get(top) or []
+    return metadata.distribution(names[0]) if len(names) == 1 else None
+
+
+def _record_sha256(dist: metadata.Distribution | None) -> str | None:
+    text = dist.read_text("RECORD") if dist is not None else None
+    return hashlib.sha256(text.encode()).hexdigest() if text is not None else None
+
+
+_LOADED: dict[str, frozenset[str]] = {}  # module -> the modules that appeared importing it
+
+
+def _import(spec: str, shown: str) -> tuple[Callable, set[str]]:
+    """The function a spec names, and the modules that appeared in ``sys.modules`` while its
+    module was imported (here or by an earlier plugin of the same module)."""
     module_name, _, attr = spec.partition(":")
+    pid, before = os.getpid(), set(sys.modules)
     try:
         obj: Any = importlib.import_module(module_name)
     except Exception as e:  # ImportError, or the module's own code failing
+        _exit_if_forked(pid)
         raise PluginError(f"{shown}: cannot import {module_name!r} ({type(e).__name__}: "
                           f"{one_line(e)})") from None
+    except (SystemExit, GeneratorExit) as e:  # the module's top level ends the interpreter
+        _exit_if_forked(pid)
+        raise PluginError(f"{shown}: importing {module_name!r} raised {type(e).__name__}"
+                          + (f": {one_line(e)}" if str(e) else "")) from None
+    _exit_if_forked(pid)
+    loaded = _LOADED.setdefault(module_name, frozenset(set(sys.modules) - before))
     for part in attr.split("."):
         if not hasattr(obj, part):
             raise PluginError(f"{shown}: {module_name!r} has no attribute {attr!r}")
@@ -134,30 +251,46 @@ def _import(spec: str, shown: str) -> Callable:
     except TypeError:
         raise PluginError(f"{shown}: {attr!r} does not take (fun, lower, upper, *, pop_size, "
                           "iterations, rng, **params)") from None
-    except ValueError:  # no signature to read (some builtins): trust the call
-        pass
-    return obj
+    except ValueError:  # no signature to check (a builtin such as breakpoint)
+        raise PluginError(f"{shown}: {attr!r} has no signature to check (a builtin?); a "
+                          "plugin is a Python function taking (fun, lower, upper, *, pop_size, "
+                          "iterations, rng, **params)") from None
+    return obj, set(loaded)
+
+
+def _exit_if_forked(pid: int) -> None:
+    """A plugin that forked: the copy ends at once, before it can go on as another driver or
+    worker and finish the study a second time (docs/plugins.md section 3)."""
+    if os.getpid() != pid:
+        os._exit(0)
 
 
 @functools.cache
 def resolve(name: str) -> Plugin:
     """The plugin a config name or a store id names; imported once per process."""
     spec = spec_of(name) or (name if is_spec(name) else None)
+    ep = None
     if spec is not None:
         problem = spec_problem(spec)
         if problem:
             raise PluginError(problem)
-        fn = _import(spec, f"plugin {spec}")
-        return Plugin(algorithm_id(spec), spec, fn, source_sha256=_source_sha256(fn))
-    ep = entry_points().get(name)
-    if ep is None:
-        raise PluginError(f"unknown algorithm {name!r} ({known_names()})")
-    if spec_problem(name) or spec_problem(ep.value):
-        raise PluginError(f"entry point {name!r} of {GROUP}: "
-                          f"{spec_problem(name) or spec_problem(ep.value)}")
-    fn = _import(ep.value, f"entry point {name!r} of {GROUP}")
-    dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist is not None else None
-    return Plugin(name, ep.value, fn, name, dist, _source_sha256(fn))
+        shown, aid, entry = f"plugin {spec}", algorithm_id(spec), None
+    else:
+        ep = entry_points().get(name)
+        if ep is None:
+            raise PluginError(f"unknown algorithm {name!r} ({known_names()})")
+        if spec_problem(name) or spec_problem(ep.value):
+            raise PluginError(f"entry point {name!r} of {GROUP}: "
+                              f"{spec_problem(name) or spec_problem(ep.value)}")
+        spec, shown, aid, entry = ep.value, f"entry point {name!r} of {GROUP}", name, name
+    if len(aid.encode()) > MAX_ID_BYTES:  # its store folder could not be created
+        raise PluginError(f"{shown}: its store id is {len(aid.encode())} bytes long; at most "
+                          f"{MAX_ID_BYTES} (a folder name)")
+    fn, loaded = _import(spec, shown)
+    dist = _distribution(fn, ep)
+    return Plugin(aid, spec, fn, entry,
+                  f"{dist.name} {dist.version}" if dist is not None else None,
+                  _source_sha256(fn), _sources(fn, loaded), _record_sha256(dist))
 
 
 def records(names, builtin: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
@@ -188,7 +321,8 @@ def parameters(name: str, given: Mapping[str, Any], where: str = "") -> PluginPa
             prefix = f"{where}: algorithm.{name}." if where else f"{plugin.label}: "
             raise PluginError(f"{prefix}{key}: unknown parameter (the plugin takes: "
                               f"{', '.join(takes) or 'none'})")
-    return PluginParams(plugin.spec, plugin.source_sha256, given)
+    return PluginParams(plugin.spec, plugin.source_sha256, given, plugin.sources,
+                        plugin.distribution, plugin.record_sha256)
 
 
 def one_line(e: BaseException) -> str:
@@ -197,10 +331,14 @@ def one_line(e: BaseException) -> str:
 
 
 class _Guard:
-    """The objective a plugin sees: our counted :class:`~planner.optimizers.driver.Evaluator`
-    (same cap, same row count) behind checks of what the plugin asks it to evaluate.
+    """What stands between a plugin and our objective: our counted
+    :class:`~planner.optimizers.driver.Evaluator` (same cap, same row count) behind checks of
+    what the plugin asks it to evaluate, and a copy of every row it evaluated with its F, so
+    that only evaluated rows, with their true F, are accepted back (:func:`_checked`).
 
-    The first breach is kept, so a plugin that catches the exception still fails its run.
+    The plugin never gets this object: it gets :func:`_objective`'s function, which exposes
+    nothing but the call (the counter, the cap and the raw objective stay here).  The first
+    breach is kept, so a plugin that catches the exception still fails its run.
     """
 
     def __init__(self, fun: driver.Objective, cap: int, lower: np.ndarray, upper: np.ndarray,
@@ -209,6 +347,7 @@ class _Guard:
         self.lower, self.upper, self.violation = lower, upper, violation
         self.failure: str | None = None
         self.m: int | None = None  # objectives per point, once something was evaluated
+        self.rows: list[tuple[np.ndarray, np.ndarray]] = []  # (X, F) of every evaluation
 
     def fail(self, message: str) -> None:
         self.failure = self.failure or message
@@ -216,7 +355,7 @@ class _Guard:
 
     def __call__(self, X):
         try:
-            X = np.asarray(X, dtype=np.float64)
+            X = np.array(X, dtype=np.float64)  # a copy: the plugin may write into its array
         except (TypeError, ValueError):
             self.fail("asked to evaluate something that is not an array of numbers")
         d = len(self.lower)
@@ -230,7 +369,22 @@ class _Guard:
         except driver.BudgetExceeded as e:
             self.fail(f"overspent: {e}")
         self.m = F.shape[1]
+        self.rows.append((X, F.copy()))
         return (F, cv) if self.violation else F
+
+    def evaluated(self) -> tuple[dict[bytes, int], np.ndarray]:
+        """Every evaluated row's bytes (-0.0 as 0.0) -> its index in the stacked F."""
+        X = np.vstack([x for x, _ in self.rows]) + 0.0
+        F = np.vstack([f for _, f in self.rows])
+        return {row.tobytes(): i for i, row in enumerate(X)}, F
+
+
+def _objective(guard: _Guard) -> Callable[[Any], Any]:
+    """The function a plugin gets as ``fun``: a plain closure over the guard, no attributes
+    of its own to change (``fun.evaluate.cap = ...`` is an AttributeError)."""
+    def fun(X):
+        return guard(X)
+    return fun
 
 
 def outside(guard: _Guard, X: np.ndarray, what: str) -> None:
@@ -248,7 +402,8 @@ def _field(out: Any, name: str) -> Any:
 
 
 def _checked(guard: _Guard, out: Any) -> tuple[np.ndarray, np.ndarray, int]:
-    """The result's X, F and n_evals, or the first way it breaks the contract."""
+    """The result's X, the evaluated F of its rows, and n_evals, or the first way it breaks
+    the contract."""
     if any(_field(out, k) is None for k in ("X", "F", "n_evals")):
         guard.fail(f"returned {type(out).__name__}; expected an object or mapping with X, F "
                    "and n_evals")
@@ -269,10 +424,23 @@ def _checked(guard: _Guard, out: Any) -> tuple[np.ndarray, np.ndarray, int]:
         guard.fail("returned X or F with values that are not finite")
     outside(guard, X, "returned")
     n = _field(out, "n_evals")
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) \
-            or int(n) != guard.evaluate.n_evals:
-        guard.fail(f"reports n_evals = {n!r}; the evaluator counted {guard.evaluate.n_evals}")
-    return np.ascontiguousarray(X), np.ascontiguousarray(F), int(n)
+    counted = guard.evaluate.n_evals
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or int(n) != counted \
+            or counted != sum(len(x) for x, _ in guard.rows):
+        guard.fail(f"reports n_evals = {n!r}; the evaluator counted "
+                   f"{sum(len(x) for x, _ in guard.rows)}")
+    index, evaluated = guard.evaluated()
+    rows = [index.get(row.tobytes()) for row in X + 0.0]
+    if None in rows:
+        k = rows.index(None)
+        guard.fail(f"returned a point it did not evaluate: row {k} = {X[k].tolist()}")
+    true_f = evaluated[rows]
+    differs = np.flatnonzero(np.any(true_f != F, axis=1))
+    if differs.size:
+        k = differs[0]
+        guard.fail(f"returned F that is not the evaluated F: row {k} = {F[k].tolist()} "
+                   f"(evaluated {true_f[k].tolist()})")
+    return np.ascontiguousarray(X), np.ascontiguousarray(true_f), int(n)
 
 
 def run(name: str, fun: driver.Objective, lower, upper, *, pop_size: int, iterations: int,
@@ -294,15 +462,23 @@ def run(name: str, fun: driver.Objective, lower, upper, *, pop_size: int, iterat
                    plugin.wants_violation)
     try:
         # copies: a plugin that writes into its box must not move ours
-        out = plugin.fn(guard, lower.copy(), upper.copy(), pop_size=pop_size,
-                        iterations=iterations, rng=rng, **given)
+        pid = os.getpid()
+        try:
+            out = plugin.fn(_objective(guard), lower.copy(), upper.copy(), pop_size=pop_size,
+                            iterations=iterations, rng=rng, **given)
+        finally:
+            _exit_if_forked(pid)
         X, F, n_evals = _checked(guard, out)
     except PluginError as e:
         raise PluginError(f"{plugin.label}: {guard.failure or e}") from None
-    except Exception as e:  # the plugin's own failure: one line, and the mission fails
+    except (Exception, SystemExit, GeneratorExit) as e:
+        # the plugin's own failure, or its attempt to end the process (sys.exit): one line,
+        # and the mission fails; a KeyboardInterrupt is the user's and goes on up
         if guard.failure:
             raise PluginError(f"{plugin.label}: {guard.failure}") from None
-        raise PluginError(f"{plugin.label} raised {type(e).__name__}: {one_line(e)}") from e
+        text = one_line(e)
+        raise PluginError(f"{plugin.label} raised {type(e).__name__}"
+                          + (f": {text}" if text else "")) from e
     if guard.failure:  # caught by the plugin, and it went on
         raise PluginError(f"{plugin.label}: {guard.failure}")
     if observe is not None:
