@@ -43,6 +43,10 @@ class RunOptions(Validated):
                      "scenarios or code); without it such a DIR is refused")
     force: bool = arg(False, doc="run a study larger than the stated bounds "
                       "(pipeline/budget.py)")
+    mission_timeout: float | None = arg(None, positive=True, range=(0.0, 1e7), unit="s",
+                                        doc="seconds a plugin's mission may run before it is "
+                                            "failed (built-in missions are bounded by their "
+                                            "budget)")
 
 
 @dataclass(frozen=True)
@@ -157,7 +161,8 @@ def _run(o: RunOptions) -> int:
     # several configs share one Ray session: its start and the workers' kernels, once
     summaries = run_studies(studies, executor=o.executor, workers=o.workers,
                             ray_address=o.ray_address, redo=o.redo, force=o.force,
-                            shared_store=o.shared_store, done=done)
+                            shared_store=o.shared_store, done=done,
+                            mission_timeout=o.mission_timeout)
     return 1 if any(s.failed for s in summaries) else 0
 
 

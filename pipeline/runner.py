@@ -30,7 +30,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from pipeline import fanout, rayproc, store, warm, worker
@@ -60,11 +60,12 @@ class RunSummary:
 
 
 def _run_serial(todo: list[MissionSpec], study: Study, progress: Progress,
-                sig: Interruptible) -> list:
+                sig: Interruptible, timeout_s: float | None = None) -> list:
     failed = []
     for spec in todo:
+        order = replace(study.order(spec, "serial", False), timeout_s=timeout_s)
         try:  # run_mission through this module, so a test can stand a failing one in
-            result = worker.execute(study.order(spec, "serial", False), run_mission)
+            result = worker.execute(order, run_mission)
         except Exception as e:  # a failed mission must not stop the study
             if sig.requested:  # an interrupt that landed in a compiled kernel, re-raised as
                 raise Interrupted(sig.signum) from e  # something else: stop the study
@@ -77,7 +78,7 @@ def _run_serial(todo: list[MissionSpec], study: Study, progress: Progress,
 
 def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session: RaySession,
              own: bool, sig: Interruptible, lock: StudyLock,
-             shared_store: bool = False) -> tuple[list, float]:
+             shared_store: bool = False, timeout_s: float | None = None) -> tuple[list, float]:
     """Fan the missions out with a bounded number in flight (pipeline.fanout); workers write
     their own files on one machine or with ``shared_store``, else the driver writes them.
     The session is closed at the end when the study ``own``s it.  Returns the failures and
@@ -98,7 +99,8 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
         # rewritten whole: every file is renamed into place complete)
         remote = ray.remote(max_retries=TASK_RETRIES, num_cpus=1)(worker.execute_many)
         limit = fanout.in_flight_limit(ray)
-        orders = ((spec, study.order(spec, executor, workers_write)) for spec in todo)
+        orders = ((spec, replace(study.order(spec, executor, workers_write),
+                                 timeout_s=timeout_s)) for spec in todo)
         for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
             failed += study.land([(spec, value, None if error is None else task_error(error))
                                   for spec, value, error in batch])
@@ -115,7 +117,8 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
               ray_address: str | None = None, stream=sys.stderr, redo: bool = False,
               force: bool = False, shared_store: bool = False,
-              session: RaySession | None = None, plans: PlanShare | None = None) -> RunSummary:
+              session: RaySession | None = None, plans: PlanShare | None = None,
+              mission_timeout: float | None = None) -> RunSummary:
     """Run every mission of ``cfg`` that is not complete in ``out``; return a summary.
 
     ``redo`` recomputes missions whose files were computed from other inputs (otherwise such a
@@ -124,7 +127,8 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
     workers write their missions' files themselves.  ``session``: the Ray session of several
     studies (:func:`run_studies`), which then gives the workers and the address; without it
     the study starts its own and stops it at the end.  ``plans``: the plans this study has in
-    common with the other studies of the run (:class:`PlanShare`).
+    common with the other studies of the run (:class:`PlanShare`).  ``mission_timeout``:
+    seconds a plugin's mission may run (pipeline.isolated) before it fails.
     """
     if session is not None:
         workers, ray_address = session.workers, session.address
@@ -167,11 +171,11 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         with Interruptible() as sig:
             try:
                 if todo and executor == "serial":
-                    failed += _run_serial(todo, study, progress, sig)
+                    failed += _run_serial(todo, study, progress, sig, mission_timeout)
                 elif todo:
                     ray_failed, compile_s = _run_ray(
                         todo, study, progress, session or RaySession(workers, ray_address),
-                        session is None, sig, lock, shared_store)
+                        session is None, sig, lock, shared_store, mission_timeout)
                     failed += ray_failed
             except BaseException as e:
                 with sig.closing():  # an interrupted or failed study still says what it holds
@@ -204,7 +208,7 @@ def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
                 workers: int = 2, ray_address: str | None = None, stream=sys.stderr,
                 redo: bool = False, force: bool = False, shared_store: bool = False,
                 done: Callable[[StudyConfig, Path, RunSummary], None] | None = None,
-                ) -> list[RunSummary]:
+                mission_timeout: float | None = None) -> list[RunSummary]:
     """:func:`run_study` for each (config, folder) in order, the Ray executor's in one
     :class:`RaySession`, missions that plan alike in different studies planned once
     (:class:`PlanShare`); ``done`` is called after each study with its summary.  A study whose
@@ -218,7 +222,7 @@ def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
             summaries.append(run_study(cfg, out, executor, stream=stream, redo=redo,
                                        force=force, shared_store=shared_store,
                                        session=session if executor == "ray" else None,
-                                       plans=plans))
+                                       plans=plans, mission_timeout=mission_timeout))
             if done is not None:
                 done(cfg, out, summaries[-1])
     return summaries

@@ -29,14 +29,18 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from configmodel import ConfigError
-from pipeline import fingerprint, store
+from pipeline import fingerprint, isolated, store
 from pipeline.config import StudyConfig, load_config
 from pipeline.tasks import MissionSpec, run_mission
+from planner.optimizers import REGISTRY
 
 STAMP = "quadmvo-warm.json"
 PROJECT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = PROJECT / "configs" / "smoke.toml"
 CACHE_SUFFIXES = (".nbi", ".nbc")  # numba's index and data files
+# a plugin's tiny mission may compile every kernel of a cold cache (minutes); past this it is
+# ended, and the study's own missions of the plugin say what it does
+PLUGIN_WARM_TIMEOUT_S = 900.0
 
 
 def _stamp_path() -> Path | None:
@@ -137,10 +141,15 @@ def is_warm(cfg: StudyConfig) -> bool:
 
 
 def _fly_tiny(cfg: StudyConfig, algorithm: str) -> str:
+    """One tiny mission of ``algorithm``; a plugin's in a process of its own (pipeline.isolated:
+    it may exit, crash or hang), so the pool and this driver run built-in code only."""
     tiny = replace(cfg, pop_size=4, iterations=2, runs=1)
-    scenario = cfg.scenario(sorted(cfg.scenarios)[0])
+    spec = MissionSpec(tiny, cfg.scenario(sorted(cfg.scenarios)[0]), algorithm, 0)
     try:
-        run_mission(MissionSpec(tiny, scenario, algorithm, 0))
+        if algorithm in REGISTRY:
+            run_mission(spec)
+        else:
+            isolated.run(algorithm, (run_mission, (spec,)), PLUGIN_WARM_TIMEOUT_S)
     except Exception as e:  # a tiny budget may fail a mission: its kernels are compiled anyway
         return f"{algorithm}: {type(e).__name__}"
     return algorithm
@@ -164,13 +173,17 @@ def warm_studies(cfgs: list[StudyConfig], processes: int | None = None) -> float
         return 0.0
     t0 = time.perf_counter()
     jobs = [(cfg, a) for cfg in kinds.values() for a in sorted(cfg.algorithms)]
-    n = max(1, min(processes or os.cpu_count() or 1, len(jobs)))
+    ours = [(cfg, a) for cfg, a in jobs if a in REGISTRY]
+    n = max(1, min(processes or os.cpu_count() or 1, len(ours)))
     if n == 1:
-        for cfg, a in jobs:
+        for cfg, a in ours:
             _fly_tiny(cfg, a)
     else:  # spawn: a fresh interpreter, not a fork of a driver that holds threads and locks
         with ProcessPoolExecutor(n, mp_context=get_context("spawn")) as pool:
-            list(pool.map(_fly_tiny, *zip(*jobs, strict=True)))
+            list(pool.map(_fly_tiny, *zip(*ours, strict=True)))
+    for cfg, a in jobs:  # the plugins' after ours: each in its own process, one at a time
+        if a not in REGISTRY:
+            _fly_tiny(cfg, a)
     if _stamp_path() is not None:
         data = _read()
         studies = data.get("studies", []) if data.get("code") == _stamp() else []

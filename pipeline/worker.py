@@ -21,9 +21,10 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from pipeline import fingerprint, schema, store
+from pipeline import fingerprint, isolated, schema, store
 from pipeline.tasks import MissionSpec, maybe_die, plan_for, run_mission
 from planner.mission import MissionPlan
+from planner.optimizers import REGISTRY
 
 
 class OtherCode(RuntimeError):
@@ -43,6 +44,7 @@ class Order:
     queued_wall_s: float  # when the driver submitted it (epoch)
     plan: MissionPlan | None = None  # its plan, made for a mission of an earlier study alike
     share: bool = False  # send the plan back: a later study's mission flies it too
+    timeout_s: float | None = None  # a plugin mission's limit (--mission-timeout)
 
 
 @dataclass(frozen=True)
@@ -82,10 +84,13 @@ def execute(order: Order, run: Callable[..., dict] = run_mission) -> Landed:
     if source != order.source:
         raise OtherCode(f"its worker runs other code (source {source[:12]}) than the driver "
                         f"({order.source[:12]}); install the same tree on every node")
-    plan = order.plan
-    if plan is None and order.share:  # planned here, so that it can go back to the driver
-        plan = plan_for(order.spec)
-    tables = run(order.spec) if plan is None else run(order.spec, plan)
+    if order.spec.algorithm not in REGISTRY and run is run_mission:
+        # a plugin's mission: in a process of its own, which runs nothing else (isolated)
+        tables, plan = isolated.run(order.spec.algorithm,
+                                    (mission, (order.spec, order.plan, order.share)),
+                                    order.timeout_s)
+    else:
+        tables, plan = mission(order.spec, order.plan, order.share, run)
     computed = time.time()
     digests = {name: store.table_digest(t) for name, t in tables.items()}
     node, attempt = _where()
@@ -102,6 +107,16 @@ def execute(order: Order, run: Callable[..., dict] = run_mission) -> Landed:
     prov = write_files(Path(order.root), order.spec.key, tables, order.fingerprint,
                        order.inputs, digests, prov, computed)
     return Landed(digests, tables["missions"].to_pylist()[0], prov, None, shared)
+
+
+def mission(spec: MissionSpec, plan: MissionPlan | None, share: bool,
+            run: Callable[..., dict] = run_mission) -> tuple[dict[str, pa.Table],
+                                                             MissionPlan | None]:
+    """The mission's tables and the plan it flew (planned here when ``share`` asks for it,
+    so that it can go back to the driver; else the brought one, or None)."""
+    if plan is None and share:
+        plan = plan_for(spec)
+    return (run(spec) if plan is None else run(spec, plan)), plan
 
 
 def write_files(root: Path, key: store.MissionKey, tables: dict[str, pa.Table],
