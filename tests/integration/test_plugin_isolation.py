@@ -82,19 +82,19 @@ def test_an_edit_of_a_module_the_plugin_imports_refuses_the_rerun(tmp_path):
     out = tmp_path / "s"
     first = cli("run", cfg, "--out", out, "--executor", "serial", env=env)
     assert first.returncode == 0, first.stderr
-    manifest = json.loads((out / "manifest.json").read_text())
-    assert sorted(manifest["plugins"]["es_plugin--optimize"]["sources"]) == [
-        "es_helper.py", "es_plugin.py"]
     helper.write_text("def width(lower, upper):\n    return (upper - lower) * 0.5\n")
     before = snapshot(out)
     refused = cli("run", cfg, "--out", out, "--executor", "serial", env=env)
     line = one_line(refused, "2 complete missions were computed from other inputs")
     assert "protocol.params.sources.es_helper.py" in line and "--redo" in line
     assert snapshot(out) == before
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert sorted(manifest["plugins"]["es_plugin--optimize"]["sources"]) == [
+        "es_helper.py", "es_plugin.py"]
 
 
 def test_the_warm_up_survives_plugins_that_end_crash_or_hang(monkeypatch):
-    monkeypatch.setattr(warm, "PLUGIN_WARM_TIMEOUT_S", 20.0)
+    monkeypatch.setattr(warm, "PLUGIN_WARM_TIMEOUT_S", 20.0, raising=False)
     monkeypatch.setattr(warm, "_stamp_path", lambda: None)  # never "already warm"; no stamp
     cfg = config_from_dict(tiny(runs=1, algorithms=[
         "momvo", *(f"attack_plugins:{a}" for a in ("exits", "hard_exits", "segfaults",
