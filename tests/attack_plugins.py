@@ -36,6 +36,9 @@ def sleeps(fun, lower, upper, *, pop_size, iterations, rng):
     time.sleep(3600)
 
 
+sleeps_too = sleeps  # a second algorithm that hangs (two warm-up jobs)
+
+
 def forks(fun, lower, upper, *, pop_size, iterations, rng):
     """Forks, and both copies go on: only the one the mission started may answer."""
     os.fork()
