@@ -6,6 +6,7 @@ every built-in's (``attack_plugins--...`` < ``momvo``), so in a study they run f
 import ctypes
 import os
 import sys
+import threading
 import time
 
 import numpy as np
@@ -42,6 +43,13 @@ sleeps_too = sleeps  # a second algorithm that hangs (two warm-up jobs)
 def forks(fun, lower, upper, *, pop_size, iterations, rng):
     """Forks, and both copies go on: only the one the mission started may answer."""
     os.fork()
+    return random_search(fun, lower, upper, pop_size=pop_size, iterations=iterations, rng=rng)
+
+
+def leaves_a_thread(fun, lower, upper, *, pop_size, iterations, rng):
+    """Keeps the contract, and leaves a thread that never ends (not a daemon): an interpreter
+    that waits for its threads at exit would never exit."""
+    threading.Thread(target=time.sleep, args=(3600,)).start()
     return random_search(fun, lower, upper, pop_size=pop_size, iterations=iterations, rng=rng)
 
 

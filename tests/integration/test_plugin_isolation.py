@@ -19,7 +19,7 @@ from pipeline.config import config_from_dict
 
 TESTS = ROOT / "tests"
 ATTACKS = ["exits", "hard_exits", "segfaults", "generator_exit", "forks", "patches_norm",
-           "raises_its_own"]
+           "raises_its_own", "leaves_a_thread"]
 
 
 def _env(*paths: Path) -> dict:
@@ -37,7 +37,8 @@ def test_a_plugin_that_ends_crashes_forks_or_patches_its_process_fails_alone(tmp
                                                        algorithms=algorithms))
     ref = write_config(tmp_path / "ref.toml", tiny(runs=1, pop_size=4, iterations=2))
     env = _env(TESTS)
-    r = cli("run", cfg, "--out", tmp_path / "s", "--executor", "serial", env=env)
+    r = cli("run", cfg, "--out", tmp_path / "s", "--executor", "serial", env=env,
+            timeout=900)  # a thread the plugin left in the driver would keep it from exiting
     assert "Traceback" not in r.stderr, r.stderr
     assert r.returncode == 1, (r.returncode, r.stdout, r.stderr)
     summaries = [ln for ln in (r.stdout + r.stderr).splitlines() if "skipped" in ln]
