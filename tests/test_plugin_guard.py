@@ -84,3 +84,27 @@ def test_a_plugins_helper_modules_are_in_its_parameters(tmp_path, monkeypatch):
         assert plugins.resolve("uses_helper:optimize").record()["sources"] == p.sources
     finally:
         plugins.resolve.cache_clear()
+
+
+def test_an_installed_plugins_distribution_and_record_are_in_its_parameters(tmp_path,
+                                                                            monkeypatch):
+    """An entry point's distribution: its name, version and RECORD's hash (a reinstall of
+    other files is another protocol)."""
+    import hashlib
+
+    dist = tmp_path / "my_es-1.2.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-es\nVersion: 1.2\n")
+    (dist / "entry_points.txt").write_text(
+        f"[{plugins.GROUP}]\nmy-es = examples.plugins.mu_lambda:optimize\n")
+    record = "my_es/__init__.py,sha256=abc,10\n"
+    (dist / "RECORD").write_text(record)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    plugins.resolve.cache_clear()
+    try:
+        p = parameters("my-es", "reference", {})
+        assert p.distribution == "my-es 1.2"
+        assert p.record_sha256 == hashlib.sha256(record.encode()).hexdigest()
+        assert "examples/plugins/mu_lambda.py" in p.sources
+    finally:
+        plugins.resolve.cache_clear()
