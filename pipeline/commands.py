@@ -133,9 +133,12 @@ class ArchiveOptions(Validated):
 
 
 def _run(o: RunOptions) -> int:
+    from pipeline import isolated
     from pipeline.config import load_config
     from pipeline.runner import run_studies
+    from planner.optimizers import plugins
 
+    plugins.describe_elsewhere(isolated.describe)  # no plugin's code runs in this driver
     configs = [load_config(c) for c in o.config]  # every config checked before any runs
     if o.out and len(configs) > 1:
         raise ConfigError("--out: one folder for one config; several configs each go to "

@@ -25,9 +25,10 @@ import sys
 import time
 from typing import Any
 
-from planner.plugin_ids import spec_of
+from planner.plugin_ids import algorithm_id, spec_of
 
 PROJECT_PACKAGES = ("analysis", "configmodel", "dynamics", "pipeline", "planner")
+DESCRIBE_TIMEOUT_S = 300.0  # importing a plugin (a large package) takes seconds, not minutes
 
 
 class PluginMissionError(RuntimeError):
@@ -48,13 +49,16 @@ def _ended(code: int) -> str:
     return f"ended its process (exit code {code}) without returning"
 
 
-def run(algorithm: str, call: tuple, timeout_s: float | None = None) -> Any:
+def run(algorithm: str, call: tuple, timeout_s: float | None = None,
+        what: str = "the mission", hint: str = " (--mission-timeout)") -> Any:
     """``call`` = (function, args) run in a fresh interpreter; its return value, or the
     exception it raised (ours, re-raised here), or :class:`PluginMissionError` naming the
     plugin ``algorithm`` (a store id) when the process ends without an answer or runs past
-    ``timeout_s``.  A signal that stops the caller kills the child first."""
+    ``timeout_s`` (``what`` ran past it, ``hint`` says what sets it).  A signal that stops
+    the caller kills the child first."""
     # the call is unpickled after the path is set: the plugin's module may be on it only
-    payload = pickle.dumps((list(sys.path), pickle.dumps(call, protocol=5)), protocol=5)
+    payload = pickle.dumps((list(sys.path), algorithm, pickle.dumps(call, protocol=5)),
+                           protocol=5)
     read, write = os.pipe()  # the answer's own pipe: whatever the plugin prints goes to stderr
     try:
         child = subprocess.Popen([sys.executable, "-m", "pipeline.isolated", str(write),
@@ -81,8 +85,8 @@ def run(algorithm: str, call: tuple, timeout_s: float | None = None) -> Any:
             elif data == b"":
                 break  # the child closed the pipe: answered, or died
             if end is not None and time.monotonic() >= end:
-                raise PluginMissionError(f"{label(algorithm)}: the mission ran past its "
-                                         f"timeout of {timeout_s:g} s (--mission-timeout)")
+                raise PluginMissionError(f"{label(algorithm)}: {what} ran past its timeout "
+                                         f"of {timeout_s:g} s{hint}")
         code = _exit_code(child)
     except BrokenPipeError:  # the child died before it read the mission
         code = _exit_code(child)
@@ -117,7 +121,21 @@ def _kill_group(child: subprocess.Popen) -> None:
     child.wait()
 
 
-def _portable(e: BaseException, algorithm: str | None) -> BaseException:
+def describe(name: str) -> Any:
+    """The plugin ``name`` (a config name) resolved in a process of its own and sent back
+    without its function (planner.optimizers.plugins.description): its module's top level
+    never runs in the driver.  A plugin whose import ends or crashes that process, or hangs,
+    is one PluginError line, as any other that does not load."""
+    from planner.optimizers import plugins
+
+    try:
+        return run(algorithm_id(name), (plugins.description, (name,)), DESCRIBE_TIMEOUT_S,
+                   "its import", "")
+    except PluginMissionError as e:
+        raise plugins.PluginError(str(e)) from None
+
+
+def _portable(e: BaseException, algorithm: str) -> BaseException:
     """The exception as the parent can unpickle it without importing the plugin: ours and
     Python's as they are, any other (a class of the plugin's) as one line naming it."""
     top = type(e).__module__.partition(".")[0]
@@ -129,8 +147,7 @@ def _portable(e: BaseException, algorithm: str | None) -> BaseException:
             pass
     from planner.optimizers.plugins import one_line
 
-    who = label(algorithm) if algorithm else "the mission"
-    return PluginMissionError(f"{who} raised {type(e).__name__}: {one_line(e)}")
+    return PluginMissionError(f"{label(algorithm)} raised {type(e).__name__}: {one_line(e)}")
 
 
 def _die_with(parent: int) -> None:
@@ -151,14 +168,14 @@ def _main(fd: int, parent: int) -> None:
     _die_with(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driver decides; it kills this process
     out = os.fdopen(fd, "wb")
-    path, call = pickle.loads(sys.stdin.buffer.read())
+    path, algorithm, call = pickle.loads(sys.stdin.buffer.read())
     sys.path[:] = path  # the driver's import path: its plugins (a test's folder) import here
     fn, args = pickle.loads(call)
     pid = os.getpid()
     try:
         answer = (True, fn(*args))
     except BaseException as e:  # noqa: BLE001 - every way out becomes the mission's one line
-        answer = (False, _portable(e, getattr(args[0], "algorithm", None) if args else None))
+        answer = (False, _portable(e, algorithm))
     if os.getpid() != pid:  # a fork of the plugin's that came back here: not its answer
         os._exit(0)
     out.write(pickle.dumps(answer, protocol=5))

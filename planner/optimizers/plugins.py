@@ -24,7 +24,7 @@ import site
 import sys
 import sysconfig
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import metadata
 from pathlib import Path
 from types import ModuleType
@@ -51,7 +51,7 @@ class Plugin:
 
     id: str
     spec: str  # "module:function"; for an entry point, the value it points to
-    fn: Callable = field(repr=False)
+    fn: Callable | None = field(repr=False)  # None in a description (:func:`described`)
     entry_point: str | None = None  # the entry-point name it was named by
     distribution: str | None = None  # "name version" of the installed package it comes from
     source_sha256: str | None = None  # of the defining module's file
@@ -59,10 +59,9 @@ class Plugin:
     # loaded or refers to: its file as shown on the import path -> the file's SHA-256
     sources: dict[str, str] = field(default_factory=dict)
     record_sha256: str | None = None  # of the installed distribution's RECORD (its files)
-
-    @property
-    def wants_violation(self) -> bool:
-        return bool(getattr(self.fn, VIOLATION_FLAG, False))
+    wants_violation: bool = False  # fn.wants_violation, read when it was imported
+    takes: tuple[str, ...] = ()  # its keyword parameters besides the call's
+    takes_any: bool = False  # it takes **params
 
     @property
     def label(self) -> str:
@@ -288,9 +287,43 @@ def resolve(name: str) -> Plugin:
                           f"{MAX_ID_BYTES} (a folder name)")
     fn, loaded = _import(spec, shown)
     dist = _distribution(fn, ep)
+    params = inspect.signature(fn).parameters
+    takes = tuple(n for n, p in params.items()
+                  if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and n not in CALL)
     return Plugin(aid, spec, fn, entry,
                   f"{dist.name} {dist.version}" if dist is not None else None,
-                  _source_sha256(fn), _sources(fn, loaded), _record_sha256(dist))
+                  _source_sha256(fn), _sources(fn, loaded), _record_sha256(dist),
+                  bool(getattr(fn, VIOLATION_FLAG, False)), takes,
+                  any(p.kind is p.VAR_KEYWORD for p in params.values()))
+
+
+# Where a driver has the plugins described in another process (pipeline.isolated), so that
+# their modules' top level never runs in the process that runs our missions; None: here.
+_DESCRIBE: Callable[[str], Plugin] | None = None
+_DESCRIPTIONS: dict[str, Plugin] = {}
+
+
+def describe_elsewhere(describe: Callable[[str], Plugin] | None) -> None:
+    """Have :func:`described` ask ``describe(name)`` (a :func:`description` made in another
+    process) instead of importing the plugin here; None: import here again."""
+    global _DESCRIBE
+    _DESCRIBE = describe
+    _DESCRIPTIONS.clear()
+
+
+def description(name: str) -> Plugin:
+    """The resolved plugin without its function: what another process sends back."""
+    return replace(resolve(name), fn=None)
+
+
+def described(name: str) -> Plugin:
+    """The plugin ``name`` names, for its parameters and its record: resolved here, or
+    described by the process :func:`describe_elsewhere` named (once per name)."""
+    if _DESCRIBE is None:
+        return resolve(name)
+    if name not in _DESCRIPTIONS:
+        _DESCRIPTIONS[name] = _DESCRIBE(name)
+    return _DESCRIPTIONS[name]
 
 
 def records(names, builtin: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
@@ -301,7 +334,7 @@ def records(names, builtin: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         if name in builtin:
             continue
         try:
-            out[algorithm_id(name)] = resolve(name).record()
+            out[algorithm_id(name)] = described(name).record()
         except PluginError as e:
             out[algorithm_id(name)] = {"spec": name, "error": str(e)}
     return out
@@ -310,14 +343,11 @@ def records(names, builtin: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 def parameters(name: str, given: Mapping[str, Any], where: str = "") -> PluginParams:
     """The plugin's parameters, checked against its signature: an unknown name is one line,
     ``"<where>: algorithm.<name>.<p>: unknown parameter (the plugin takes: ...)"``."""
-    plugin = resolve(name)
+    plugin = described(name)
     given = dict(given)
-    params = inspect.signature(plugin.fn).parameters
-    takes_any = any(p.kind is p.VAR_KEYWORD for p in params.values())
-    takes = [n for n, p in params.items() if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
-             and n not in CALL]
+    takes = plugin.takes
     for key in given:
-        if key in CALL or (not takes_any and key not in takes):
+        if key in CALL or (not plugin.takes_any and key not in takes):
             prefix = f"{where}: algorithm.{name}." if where else f"{plugin.label}: "
             raise PluginError(f"{prefix}{key}: unknown parameter (the plugin takes: "
                               f"{', '.join(takes) or 'none'})")

@@ -139,3 +139,19 @@ def test_on_ray_a_plugin_that_exits_crashes_or_patches_fails_alone(tmp_path):
     alone = cli("run", ref, "--out", tmp_path / "ref", "--executor", "serial", env=env)
     assert alone.returncode == 0, alone.stderr
     assert _lengths(tmp_path / "s") == _lengths(tmp_path / "ref")
+
+
+def test_a_plugin_module_patching_at_import_does_not_reach_the_driver(tmp_path):
+    """`run` has its plugins imported (checked, fingerprinted) in a process of their own."""
+    cfg = write_config(tmp_path / "imports.toml", tiny(runs=1, pop_size=4, iterations=2,
+                                                       algorithms=["momvo",
+                                                                   "attack_at_import:optimize"]))
+    ref = write_config(tmp_path / "ref.toml", tiny(runs=1, pop_size=4, iterations=2))
+    env = _env(TESTS)
+    r = cli("run", cfg, "--out", tmp_path / "s", "--executor", "serial", env=env)
+    assert r.returncode == 0, r.stderr
+    alone = cli("run", ref, "--out", tmp_path / "ref", "--executor", "serial", env=env)
+    assert alone.returncode == 0, alone.stderr
+    assert _lengths(tmp_path / "s") == _lengths(tmp_path / "ref")
+    manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
+    assert "attack_at_import.py" in manifest["plugins"]["attack_at_import--optimize"]["sources"]
