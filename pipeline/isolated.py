@@ -25,9 +25,9 @@ import sys
 import time
 from typing import Any
 
+from pipeline.fingerprint import PACKAGES
 from planner.plugin_ids import algorithm_id, spec_of
 
-PROJECT_PACKAGES = ("analysis", "configmodel", "dynamics", "pipeline", "planner")
 DESCRIBE_TIMEOUT_S = 300.0  # importing a plugin (a large package) takes seconds, not minutes
 
 
@@ -59,7 +59,7 @@ def run(algorithm: str, call: tuple, timeout_s: float | None = None,
     # the call is unpickled after the path is set: the plugin's module may be on it only
     payload = pickle.dumps((list(sys.path), algorithm, pickle.dumps(call, protocol=5)),
                            protocol=5)
-    read, write = os.pipe()  # the answer's own pipe: whatever the plugin prints goes to stderr
+    read, write = os.pipe()  # the answer's own pipe: what the plugin prints goes where ours does
     try:
         child = subprocess.Popen([sys.executable, "-m", "pipeline.isolated", str(write),
                                   str(os.getpid())],
@@ -93,10 +93,10 @@ def run(algorithm: str, call: tuple, timeout_s: float | None = None,
     finally:
         os.close(read)
         _kill_group(child)
-    blob = b"".join(chunks)
-    if not blob:
-        raise PluginMissionError(f"{label(algorithm)} {_ended(code)}")
-    ok, value = pickle.loads(blob)
+    try:
+        ok, value = pickle.loads(b"".join(chunks))
+    except Exception:  # nothing, or a partial answer: the process ended while answering
+        raise PluginMissionError(f"{label(algorithm)} {_ended(code)}") from None
     if ok:
         return value
     raise value
@@ -139,7 +139,7 @@ def _portable(e: BaseException, algorithm: str) -> BaseException:
     """The exception as the parent can unpickle it without importing the plugin: ours and
     Python's as they are, any other (a class of the plugin's) as one line naming it."""
     top = type(e).__module__.partition(".")[0]
-    if top in ("builtins", *PROJECT_PACKAGES):
+    if top in ("builtins", *PACKAGES):
         try:
             pickle.loads(pickle.dumps(e))
             return e
