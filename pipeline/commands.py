@@ -43,6 +43,10 @@ class RunOptions(Validated):
                      "scenarios or code); without it such a DIR is refused")
     force: bool = arg(False, doc="run a study larger than the stated bounds "
                       "(pipeline/budget.py)")
+    mission_timeout: float | None = arg(None, positive=True, range=(0.0, 1e7), unit="s",
+                                        doc="seconds a plugin's mission may run before it is "
+                                            "failed (built-in missions are bounded by their "
+                                            "budget)")
 
 
 @dataclass(frozen=True)
@@ -130,10 +134,13 @@ class ArchiveOptions(Validated):
 
 
 def _run(o: RunOptions) -> int:
+    from pipeline import isolated
     from pipeline.catalog import check_root
     from pipeline.config import load_config
     from pipeline.runner import run_studies
+    from planner.optimizers import plugins
 
+    plugins.describe_elsewhere(isolated.describe)  # no plugin's code runs in this driver
     configs = [load_config(c) for c in o.config]  # every config checked before any runs
     if o.out and len(configs) > 1:
         raise ConfigError("--out: one folder for one config; several configs each go to "
@@ -160,7 +167,8 @@ def _run(o: RunOptions) -> int:
     # several configs share one Ray session: its start and the workers' kernels, once
     summaries = run_studies(studies, executor=o.executor, workers=o.workers,
                             ray_address=o.ray_address, redo=o.redo, force=o.force,
-                            shared_store=o.shared_store, done=done)
+                            shared_store=o.shared_store, done=done,
+                            mission_timeout=o.mission_timeout)
     return 1 if any(s.failed for s in summaries) else 0
 
 
