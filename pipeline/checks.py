@@ -17,6 +17,7 @@ from pipeline import budget, fingerprint, store
 from pipeline.catalog import check_root
 from pipeline.config import StudyConfig
 from pipeline.ray_session import check_ray_address
+from pipeline.signals import Interruptible
 from pipeline.tasks import MissionSpec
 from pipeline.verify import check_mission, foreign
 from planner.world import ConfigError
@@ -37,11 +38,14 @@ def check_before_lock(cfg: StudyConfig, specs: list[MissionSpec], root: Path, ex
 
 
 def check_complete(root: Path, specs: list[MissionSpec], inputs: dict, redo: bool,
-                   stream: TextIO) -> tuple[dict[str, str], list[str]]:
+                   stream: TextIO, sig: Interruptible | None = None,
+                   ) -> tuple[dict[str, str], list[str]]:
     """Check every complete mission of ``specs`` in ``root`` against ``inputs``
     (pipeline.manifest.study_inputs).  Returns the digests of the sound missions' files and
     the notes to print; damaged missions are removed (a line each on ``stream``), missions of
-    other inputs refuse the run (ConfigError), or are removed too with ``redo``."""
+    other inputs refuse the run (ConfigError), or are removed too with ``redo``.  ``sig``: the
+    run's handlers; a signal they noted stops the run before anything is removed (a Ctrl-C
+    that pyarrow took in while it read a file must not pass for damage)."""
     manifest = store.read_manifest(root) or {}
     recorded = manifest.get("fingerprints")
     recorded = recorded if isinstance(recorded, dict) else {}
@@ -61,6 +65,8 @@ def check_complete(root: Path, specs: list[MissionSpec], inputs: dict, redo: boo
             stale.append((spec, chk.inputs))
         else:
             damaged.append((spec, chk.problems[0]))
+    if sig is not None:
+        sig.check()
     if stale and not redo:
         raise ConfigError(_refusal(root, stale, inputs, manifest))
     for spec, why in damaged:

@@ -165,10 +165,12 @@ def _sql(o: SqlOptions) -> int:
     from pipeline import sqlguard
     from pipeline.bundle import study_folder
     from pipeline.catalog import format_table, reading
+    from pipeline.lock import refuse_if_held
     from pipeline.signals import RECEIVED
 
     stmt = sqlguard.statement(o.query)  # refused before the study is even opened
     root = study_folder(o.dir)
+    refuse_if_held(root, "sql")  # a run mid-way: its store is not yet what it will hold
     if not (root / "manifest.json").is_file():
         raise ConfigError(f"{root}: no study here (no manifest.json); run `python -m pipeline "
                           "run CONFIG --out DIR` first")
@@ -189,6 +191,9 @@ def _verify(o: VerifyOptions) -> int:
         problems, root, sha = verify_archive(path)
         what = f"archive sha256 {sha}; members, "
     else:
+        from pipeline.lock import refuse_if_held
+
+        refuse_if_held(path, "verify")
         problems, root, what = verify(path), path, ""
     for line in problems:
         print(line)
@@ -237,8 +242,10 @@ def _schema(o: SchemaOptions) -> int:
                         for c in cols] for name, cols in schema.dictionary().items()}
     else:
         from pipeline.bundle import study_folder
+        from pipeline.lock import refuse_if_held
 
         root = study_folder(o.dir)
+        refuse_if_held(root, "schema")
         if not (root / "study.duckdb").exists():
             raise ConfigError(f"{root}: no study here (no study.duckdb)")
         with reading(root) as con:

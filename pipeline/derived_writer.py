@@ -9,21 +9,25 @@ indicators and writes
 
 then rebuilds the DuckDB catalog so both are views. The files sit one per scenario x algorithm
 because the catalog reads every table with the same two hive partitions (pipeline.catalog.HIVE).
-They are rebuilt on every call and never hashed.
+They are rebuilt on every call and never hashed.  A run that is about to change the study's
+missions removes them and the report (:func:`forget_derived`): numbers derived from the
+missions before it must not be read as the study's.
 """
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import pyarrow as pa
 
 from analysis.derived_tables import FRONT_COLUMNS, derived_tables
-from pipeline import store
+from pipeline import schema, store
 from pipeline.catalog import build_catalog
 
 PART = "part.parquet"
+REPORT = "report"  # DIR/report/, which pipeline.report builds from the derived tables
 
 
 def derived_path(root: Path, table: str, scenario: str, algorithm: str) -> Path:
@@ -43,6 +47,9 @@ def _write(root: Path, table: str, groups: dict[tuple[str, str], pa.Table]) -> s
 def _prune(root: Path, table: str, keep: set[Path]) -> None:
     """Drop files of an earlier derivation that this one did not rewrite, and empty folders."""
     folder = Path(root) / "tables" / table
+    if folder.is_symlink():  # never delete through a link: what it points at is not ours
+        folder.unlink()
+        return
     if not folder.exists():
         return
     for path in folder.rglob("*"):
@@ -76,3 +83,30 @@ def derive(root: Path) -> DeriveSummary:
     build_catalog(root)
     rows = {name: sum(t.num_rows for t in groups.values()) for name, groups in tables.items()}
     return DeriveSummary(len(keys), rows["metrics"], rows["coverage"])
+
+
+def forget_derived(root: Path) -> bool:
+    """Remove the derived tables and ``DIR/report/`` (the writer holds the lock), then rebuild
+    the catalog without them; returns whether there was anything to remove.  The report is
+    renamed to its temp name first, so a kill half way leaves what ``sweep_tmp`` removes, not
+    half a report."""
+    root = Path(root)
+    found = False
+    for name in schema.DERIVED_TABLES:
+        folder = root / "tables" / name
+        if folder.is_symlink() or folder.exists():
+            _prune(root, name, set())
+            found = True
+    report = root / REPORT
+    if report.is_symlink():
+        report.unlink()
+        found = True
+    elif report.is_dir():
+        gone = store.tmp_path(root / f".{REPORT}")  # as pipeline.atomic names a new one
+        shutil.rmtree(gone, ignore_errors=True)
+        report.rename(gone)
+        shutil.rmtree(gone)
+        found = True
+    if found:
+        build_catalog(root)
+    return found

@@ -120,6 +120,40 @@ class StudyLock:
         self.fd = None
 
 
+def refuse_if_held(root: Path, reader: str) -> None:
+    """Refuse, in one line, to read a study folder while another process writes it (a ``run``
+    or a ``report`` holding its lock): mid-run its manifest, catalog and tables are not yet
+    what the study will hold, and the reader's own error would mislead.  The holder's record
+    says who; a record left by a holder that died (its pid alive again by chance) is told
+    apart by taking the lock shared for an instant, which only a live holder prevents."""
+    root = Path(root).resolve()
+    if root in _HELD:  # this process is the writer (report reads what it derives)
+        return
+    try:
+        fd = os.open(root / LOCK, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError:  # never locked: nobody has written here
+        return
+    try:
+        holder = _read(fd)
+        pid = holder.get("pid")
+        if not isinstance(pid, int) or holder.get("host") != socket.gethostname() \
+                or not pid_alive(pid):
+            return  # an empty record (released) or a dead holder's
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pass  # held: refused below
+        except OSError:
+            pass  # no flock on this filesystem: the live record decides
+        else:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            return
+    finally:
+        os.close(fd)
+    raise ConfigError(f"{root}: a {holder.get('command', 'writer')} (pid {pid}) holds this "
+                      f"folder; run `{reader}` again when it has finished")
+
+
 def locked(command: str):
     """Decorate ``fn(root, ...)`` so that it runs holding ``root``'s lock (a missing folder is
     left to ``fn``, which says so in its own words)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import socket
+from contextlib import contextmanager
 
 from configmodel import first_line
 from pipeline import rayproc, worker
@@ -78,18 +79,74 @@ def _ray_init(address: str | None, workers: int):
     what = f"connecting to Ray at {address}" if address else "starting a local Ray instance"
     message = (f"--ray-address {address}: no Ray cluster answered within {limit:g} s"
                if address else f"the local Ray instance did not start within {limit:g} s")
+    before = {pid for pid, _ in rayproc.descendants(os.getpid())}
     try:
-        with hard_deadline(limit, what, message):
+        with hard_deadline(limit, what, message, _reap_new(before)), _our_sigterm(ray):
             if address:
                 ray.init(address=address, include_dashboard=False, log_to_driver=False)
             else:
                 ray.init(address="local", num_cpus=workers, include_dashboard=False,
                          log_to_driver=False, object_store_memory=512 * 2**20)
-    except SystemExit as e:  # ray.init's own SIGTERM handler exits
+    except SystemExit as e:  # a Ray whose own SIGTERM handler still got in
+        _reap_new(before)()
         raise Interrupted(signal.SIGTERM) from e
-    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
+    except Exception as e:  # e.g. "The current node timed out during startup" (a bare
+        _reap_new(before)()  # Exception), a full disk under Ray's session folder
         raise ConfigError(f"ray: {what} failed ({error_line(e)})") from None
     return ray
+
+
+def _abandon(ray) -> None:
+    """Give up a Ray instance whose GCS or raylet died without calling ``ray.shutdown``
+    (placeholder, refined below)."""
+    import atexit
+
+    atexit.unregister(ray.shutdown)
+
+
+def _reap_new(before: set[int]):
+    """A call that terminates this process's descendants not in ``before``: what a failed or
+    abandoned ``ray.init`` had started (twice: it may start one more while we look)."""
+    def reap() -> None:
+        for _ in range(2):
+            rayproc.reap([r for r in rayproc.descendants(os.getpid()) if r[0] not in before],
+                         grace_s=1.0)
+    return reap
+
+
+@contextmanager
+def _our_sigterm(ray):
+    """Keep this process's SIGTERM handler through ``ray.init``.  Ray puts in its own, which
+    raises SystemExit wherever the driver happens to be: half way through making its core
+    worker, which then aborted the process at exit (rc 134 and a C++ stack dump).  Ours, while
+    Ray starts, only notes the signal (the caller holds it, pipeline.signals); the study stops
+    once ``ray.init`` is back, or at the hard deadline's 2 s."""
+    utils = getattr(getattr(ray, "_private", None), "utils", None)
+    original = getattr(utils, "set_sigterm_handler", None)
+    if original is None:
+        yield
+        return
+    utils.set_sigterm_handler = lambda handler: None
+    try:
+        yield
+    finally:
+        utils.set_sigterm_handler = original
+
+
+# The local instance's processes without which it is gone: the driver's tasks then fail one
+# after another and, 60 s on, Ray's core worker ends the driver from inside ("Failed to connect
+# to GCS within 60 seconds"), so the study stops at the first sign instead.
+VITAL = ("gcs_server", "raylet")
+
+
+class RayGone(ConfigError):
+    """The local Ray instance died under the study (killed from outside, by the kernel's
+    out-of-memory killer, ...).  The runner adds what is complete (``summary``)."""
+
+    def __init__(self, why: str) -> None:
+        super().__init__(why)
+        self.why = why
+        self.summary = None
 
 
 class RaySession:
@@ -104,23 +161,46 @@ class RaySession:
         self.procs: list = []  # the local instance's processes, for the study's lock record
         self._ray = None
         self._guardian = None
+        self._vital: list[tuple[str, list[int]]] = []  # VITAL's processes of a local instance
+        self.gone: str | None = None  # why the instance is gone, once it is
 
     def ray(self, sig: Interruptible):
-        """The ``ray`` module, initialised; ``sig``'s handlers put back in place."""
-        if self._ray is None:
-            if self.address is None:
-                for k, v in LOCAL_RAY_ENV.items():
-                    os.environ.setdefault(k, v)
-            self._ray = _ray_init(self.address, self.workers)
-            if self.address is None:
-                self.procs = rayproc.descendants(os.getpid())
-                self._guardian = rayproc.Guardian(self.procs)
-        sig.install()  # ray.init put its own SIGTERM handler in place of ours
+        """The ``ray`` module, initialised; ``sig``'s handlers put back in place.  A signal
+        while Ray starts is held until it has started (or ended by the hard deadline,
+        pipeline.signals) and then stops the study: raised half way through ``ray.init`` it
+        left a half-made core worker that aborted the process."""
+        sig.install()
+        with sig.closing():
+            if self._ray is None:
+                if self.address is None:
+                    for k, v in LOCAL_RAY_ENV.items():
+                        os.environ.setdefault(k, v)
+                self._ray = _ray_init(self.address, self.workers)
+                if self.address is None:
+                    self.procs = rayproc.descendants(os.getpid())
+                    self._guardian = rayproc.Guardian(self.procs)
+                    self._vital = rayproc.named(self.procs, VITAL)
+        sig.install()  # in case a Ray put its own SIGTERM handler in place of ours
+        sig.check()
         return self._ray
+
+    def lost(self) -> str | None:
+        """Why the local instance is gone (one of VITAL has exited), or None while it runs;
+        also kept in :attr:`gone`.  Reading two /proc files: cheap enough for every batch."""
+        if self.gone is None and self._vital:
+            dead = sorted({name for name, r in self._vital if not rayproc.running(r)})
+            if dead:
+                self.gone = (f"the local Ray instance is gone (its {' and '.join(dead)} "
+                             "process exited: killed from outside, or by the kernel's "
+                             "out-of-memory killer)")
+        return self.gone
 
     def close(self) -> None:
         if self._ray is not None:
-            self._ray.shutdown()
+            if self.lost() is None:
+                self._ray.shutdown()
+            else:  # its shutdown would wait on the dead GCS: the guardian reaps the rest
+                _abandon(self._ray)
             self._ray = None
         if self._guardian is not None:
             self._guardian.close()

@@ -58,6 +58,24 @@ def _same(record: Record) -> bool:
     return st is not None and int(st[19]) == record[1] and st[0] != "Z"
 
 
+def running(record: Record) -> bool:
+    """The listed process still runs (its pid and start time match, and it is no zombie)."""
+    return _same(record)
+
+
+def named(records: list[Record], names: tuple[str, ...]) -> list[tuple[str, Record]]:
+    """The listed processes whose executable is one of ``names`` (``/proc/PID/comm``)."""
+    out = []
+    for r in records:
+        try:
+            comm = Path(f"/proc/{r[0]}/comm").read_text().strip()
+        except OSError:
+            continue
+        if comm in names:
+            out.append((comm, r))
+    return out
+
+
 def reap(records: list[Record], grace_s: float = 3.0) -> int:
     """Terminate the listed processes that still run (SIGTERM, then SIGKILL after
     ``grace_s``); returns how many were running."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -39,12 +40,11 @@ from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
 from pipeline import atomic, store
 from pipeline.catalog import reading
-from pipeline.derived_writer import derive
+from pipeline.derived_writer import REPORT, derive
 from pipeline.lock import locked
 from pipeline.store import complete_missions
 from planner.world import ConfigError
 
-REPORT = "report"
 CLEAN = "clean"  # the clean study beside this one, DIR/../clean (configs/clean.toml)
 
 
@@ -154,6 +154,18 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
            painter: Painter) -> Built:
     final = root / REPORT
     tmp = atomic.new_sibling(final)  # .report.tmp.<pid>
+    try:
+        _fill(root, inv, gif_frames, watch, painter, tmp)
+        atomic.swap_folder(tmp, final)
+    except BaseException:  # a full disk, an interrupt: the old report stays, no half new one
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return Built(final / "report.md", status_line(inv), watch)
+
+
+def _fill(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch, painter: Painter,
+          tmp: Path) -> None:
+    """Derive, compute and write the report's files into the folder ``tmp``."""
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
@@ -182,5 +194,3 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
         report_html(inv, res, clean, (execution.execution_lines(ran[0]), ran[1]) if ran else None),
         encoding="utf-8")
     watch.lap("html")
-    atomic.swap_folder(tmp, final)
-    return Built(final / "report.md", status_line(inv), watch)

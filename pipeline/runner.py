@@ -37,10 +37,11 @@ from pipeline import fanout, rayproc, store, warm, worker
 from pipeline.catalog import build_catalog
 from pipeline.checks import check_before_lock, check_complete
 from pipeline.config import StudyConfig
+from pipeline.derived_writer import forget_derived
 from pipeline.landing import PlanShare, Progress, Study
 from pipeline.lock import StudyLock
 from pipeline.manifest import study_inputs, write_manifest
-from pipeline.ray_session import RaySession, task_error
+from pipeline.ray_session import RayGone, RaySession, task_error
 from pipeline.signals import Interrupted, Interruptible
 from pipeline.tasks import MissionSpec, mission_specs, run_mission
 
@@ -63,6 +64,7 @@ def _run_serial(todo: list[MissionSpec], study: Study, progress: Progress,
                 sig: Interruptible) -> list:
     failed = []
     for spec in todo:
+        sig.check()  # a signal a mission's code took in still stops the study
         try:  # run_mission through this module, so a test can stand a failing one in
             result = worker.execute(study.order(spec, "serial", False), run_mission)
         except Exception as e:  # a failed mission must not stop the study
@@ -100,6 +102,8 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
         limit = fanout.in_flight_limit(ray)
         orders = ((spec, study.order(spec, executor, workers_write)) for spec in todo)
         for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
+            if any(error is not None for _, _, error in batch) and session.lost():
+                raise RayGone(session.gone)  # Ray's failures, not the missions': not booked
             failed += study.land([(spec, value, None if error is None else task_error(error))
                                   for spec, value, error in batch])
             for spec, _, _ in batch:
@@ -130,71 +134,98 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         workers, ray_address = session.workers, session.address
     t0 = time.perf_counter()
     root = Path(out)
-    specs = mission_specs(cfg)
-    check_before_lock(cfg, specs, root, executor, ray_address, force)
-    with StudyLock(root, "run") as lock:
-        notes = []
-        left = lock.previous.get("ray") if isinstance(lock.previous, dict) else None
-        if left and (reaped := rayproc.reap(left)):
-            notes.append(f"reaped {reaped} Ray processes that a killed run (pid "
-                         f"{lock.previous.get('pid')}) left behind")
-        store.check_layout(root, [s.key for s in specs])
-        swept = store.sweep_tmp(root, locked=True)
-        inputs = study_inputs(cfg, specs)
-        digests, found = check_complete(root, specs, inputs, redo, stream)
-        notes += found
-        todo = [s for s in specs if not store.is_complete(root, s.key)]
-        for spec in todo:  # partial files of an unfinished mission are rewritten anyway
-            store.remove_mission(root, spec.key)
-        skipped = len(specs) - len(todo)
-        where = f", {workers} workers" if executor == "ray" and not ray_address else ""
-        print(f"study {cfg.name}: {len(specs)} missions, {skipped} already complete, "
-              f"{len(todo)} to run ({executor}{where})"
-              + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
-        for line in notes:
-            print(line, file=stream)
-        study = Study(root, inputs["stamps"], inputs["inputs_of"], inputs["code"]["source"],
-                       digests, plans=plans)
-        write_manifest(cfg, root, specs, study.digests, inputs)  # the record before any work
-        failed = []
-        blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
-        for spec in [s for s in todo if blocked[s.label]]:
-            error = f"{blocked[spec.label]}: a folder where the mission's file belongs; move it"
-            failed += study.land([(spec, None, error)])
-        todo = [s for s in todo if not blocked[s.label]]
-        progress = Progress(len(todo), stream)
-        compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
-        with Interruptible() as sig:
+    # the handlers are in place from the first check on: a Ctrl-C that a library takes in
+    # while the checks run (pyarrow, numba) is still noted, and stops the run at sig.check()
+    with Interruptible() as sig:
+        specs = mission_specs(cfg)
+        check_before_lock(cfg, specs, root, executor, ray_address, force)
+        sig.check()
+        with StudyLock(root, "run") as lock:
+            return _locked_run(cfg, root, specs, lock, sig, t0, executor, workers, ray_address,
+                               stream, redo, shared_store, session, plans)
+
+
+def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: StudyLock,
+                sig: Interruptible, t0: float, executor: str, workers: int,
+                ray_address: str | None, stream, redo: bool, shared_store: bool,
+                session: RaySession | None, plans: PlanShare | None) -> RunSummary:
+    """:func:`run_study` once it holds the study's lock: the checks of the store, then the
+    missions to run, then the manifest and the catalog (in any case)."""
+    notes = []
+    left = lock.previous.get("ray") if isinstance(lock.previous, dict) else None
+    if left and (reaped := rayproc.reap(left)):
+        notes.append(f"reaped {reaped} Ray processes that a killed run (pid "
+                     f"{lock.previous.get('pid')}) left behind")
+    store.check_layout(root, [s.key for s in specs])
+    swept = store.sweep_tmp(root, locked=True)
+    inputs = study_inputs(cfg, specs)
+    digests, found = check_complete(root, specs, inputs, redo, stream, sig)
+    notes += found
+    todo = [s for s in specs if not store.is_complete(root, s.key)]
+    sig.check()  # the last moment before anything is removed or written
+    for spec in todo:  # partial files of an unfinished mission are rewritten anyway
+        store.remove_mission(root, spec.key)
+    if todo and forget_derived(root):  # they would show numbers without the new missions
+        notes.append("removed the derived tables and report/ of the missions before this run; "
+                     f"`python -m pipeline report {root}` builds them again")
+    skipped = len(specs) - len(todo)
+    where = f", {workers} workers" if executor == "ray" and not ray_address else ""
+    print(f"study {cfg.name}: {len(specs)} missions, {skipped} already complete, "
+          f"{len(todo)} to run ({executor}{where})"
+          + (f"; swept {swept} stray temp files" if swept else ""), file=stream)
+    for line in notes:
+        print(line, file=stream)
+    study = Study(root, inputs["stamps"], inputs["inputs_of"], inputs["code"]["source"],
+                  digests, plans=plans)
+    write_manifest(cfg, root, specs, study.digests, inputs)  # the record before any work
+    sig.check()
+    failed = []
+    blocked = {s.label: store.blocked_path(root, s.key) for s in todo}
+    for spec in [s for s in todo if blocked[s.label]]:
+        error = f"{blocked[spec.label]}: a folder where the mission's file belongs; move it"
+        failed += study.land([(spec, None, error)])
+    todo = [s for s in todo if not blocked[s.label]]
+    progress = Progress(len(todo), stream)
+    compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
+    ray_session = session or RaySession(workers, ray_address)  # started only if it is used
+    try:
+        if todo and executor == "serial":
+            failed += _run_serial(todo, study, progress, sig)
+        elif todo:
+            ray_failed, compile_s = _run_ray(todo, study, progress, ray_session,
+                                             session is None, sig, lock, shared_store)
+            failed += ray_failed
+    except BaseException as e:
+        if isinstance(e, KeyboardInterrupt) and ray_session.gone:  # the watch stopped it
+            e = RayGone(ray_session.gone)
+        with sig.closing():  # an interrupted or failed study still says what it holds
             try:
-                if todo and executor == "serial":
-                    failed += _run_serial(todo, study, progress, sig)
-                elif todo:
-                    ray_failed, compile_s = _run_ray(
-                        todo, study, progress, session or RaySession(workers, ray_address),
-                        session is None, sig, lock, shared_store)
-                    failed += ray_failed
-            except BaseException as e:
-                with sig.closing():  # an interrupted or failed study still says what it holds
-                    try:
-                        content = write_manifest(cfg, root, specs, study.digests, inputs)
-                        build_catalog(root)
-                    except Exception:  # e.g. the full disk that stopped the study: report that
-                        content = ""
-                if not isinstance(e, KeyboardInterrupt):
-                    raise
-                # Ray's wait re-raises a plain KeyboardInterrupt; the handler knows the signal
-                stop = e if isinstance(e, Interrupted) else Interrupted(sig.signum or signal.SIGINT)
-                stop.summary = RunSummary(len(specs), skipped, progress.done - len(failed),
-                                          failed, time.perf_counter() - t0, content, notes=notes)
-                raise stop from (None if stop is e else e)
-            with sig.closing():
-                content = write_manifest(cfg, root, specs, study.digests, inputs, {
-                    "executor": executor, "workers": workers, "ray_address": ray_address,
-                    "shared_store": shared_store, "missions_run": len(todo),
-                    "wall_s": time.perf_counter() - t0,  # this run's, not the study's
-                    "missions_wall_s": progress.t_last - progress.t0,
-                    "compile_wall_s": compile_s})  # 0 with a warm kernel cache
+                content = write_manifest(cfg, root, specs, study.digests, inputs)
                 build_catalog(root)
+            except Exception:  # e.g. the full disk that stopped the study: report that
+                content = ""
+        summary = RunSummary(len(specs), skipped, progress.done - len(failed), failed,
+                             time.perf_counter() - t0, content, notes=notes)
+        if isinstance(e, RayGone):
+            n = summary.skipped + summary.done
+            gone = RayGone(f"{e.why}; {n} of {summary.total} missions complete, the manifest "
+                           "says which; run again to resume")
+            gone.summary = summary
+            raise gone from None
+        if not isinstance(e, KeyboardInterrupt):
+            raise
+        # Ray's wait re-raises a plain KeyboardInterrupt; the handler knows the signal
+        stop = e if isinstance(e, Interrupted) else Interrupted(sig.signum or signal.SIGINT)
+        stop.summary = summary
+        raise stop from (None if stop is e else e)
+    with sig.closing():
+        content = write_manifest(cfg, root, specs, study.digests, inputs, {
+            "executor": executor, "workers": workers, "ray_address": ray_address,
+            "shared_store": shared_store, "missions_run": len(todo),
+            "wall_s": time.perf_counter() - t0,  # this run's, not the study's
+            "missions_wall_s": progress.t_last - progress.t0,
+            "compile_wall_s": compile_s})  # 0 with a warm kernel cache
+        build_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
                       progress.t_last - progress.t0, notes)
@@ -209,16 +240,18 @@ def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
     :class:`RaySession`, missions that plan alike in different studies planned once
     (:class:`PlanShare`); ``done`` is called after each study with its summary.  A study whose
     missions fail does not stop the next; a refusal (ConfigError) or an interruption does."""
-    warm.fresh_cache()  # no stale kernels, whichever executor runs them
     summaries = []
-    plans = (PlanShare(s for cfg, _ in studies for s in mission_specs(cfg))
-             if len(studies) > 1 else None)
-    with RaySession(workers, ray_address) as session:
-        for cfg, out in studies:
-            summaries.append(run_study(cfg, out, executor, stream=stream, redo=redo,
-                                       force=force, shared_store=shared_store,
-                                       session=session if executor == "ray" else None,
-                                       plans=plans))
-            if done is not None:
-                done(cfg, out, summaries[-1])
+    with Interruptible() as sig:  # each study installs its own; this one covers the gaps
+        warm.fresh_cache()  # no stale kernels, whichever executor runs them
+        plans = (PlanShare(s for cfg, _ in studies for s in mission_specs(cfg))
+                 if len(studies) > 1 else None)
+        with RaySession(workers, ray_address) as session:
+            for cfg, out in studies:
+                sig.check()
+                summaries.append(run_study(cfg, out, executor, stream=stream, redo=redo,
+                                           force=force, shared_store=shared_store,
+                                           session=session if executor == "ray" else None,
+                                           plans=plans))
+                if done is not None:
+                    done(cfg, out, summaries[-1])
     return summaries

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Callable
 from contextlib import contextmanager
 
 HANDLED = (signal.SIGINT, signal.SIGTERM)
@@ -64,6 +65,13 @@ class Interruptible:
         if first and not self._closing:
             raise Interrupted(signum)
 
+    def check(self) -> None:
+        """Raise :class:`Interrupted` if a signal came and whatever ran when it landed took the
+        exception in (a C extension, a library's broad ``except``): the run stops all the same
+        instead of finishing as if nobody had asked it to."""
+        if self.signum is not None and not self._closing:
+            raise Interrupted(self.signum)
+
     def install(self) -> None:
         """(Re)install the handlers: ``ray.init`` replaces SIGTERM's with its own."""
         if threading.current_thread() is not threading.main_thread():
@@ -92,13 +100,16 @@ class Interruptible:
 
 
 @contextmanager
-def hard_deadline(seconds: float, what: str, message: str):
+def hard_deadline(seconds: float, what: str, message: str,
+                  before_exit: Callable[[], object] | None = None):
     """Run the body, a call that may block inside C code (``ray.init`` waiting for a cluster
     that never answers), under a hard deadline: past ``seconds``, or at a SIGINT or SIGTERM
     that the blocked main thread cannot handle within 2 s, print ``error: <message>`` (or
     ``interrupted by <signal> while <what>``) as one line and exit at once (2, or 128 + the
     signal).  The study's lock dies
-    with the process; nothing is being written while the body runs."""
+    with the process; nothing is being written while the body runs.  ``before_exit`` runs
+    first (the local Ray instance's processes started so far are reaped: the guardian that
+    would stop them starts only once ``ray.init`` returns)."""
     import os
     import select
     import socket
@@ -114,13 +125,20 @@ def hard_deadline(seconds: float, what: str, message: str):
     old = signal.set_wakeup_fd(w.fileno())
     done = threading.Event()
 
+    def end_now(code: int) -> None:
+        try:
+            if before_exit is not None:
+                before_exit()
+        finally:
+            os._exit(code)
+
     def watch() -> None:
         end = time.monotonic() + seconds
         while not done.is_set():
             left = end - time.monotonic()
             if left <= 0:
                 print(f"error: {message}", file=sys.stderr, flush=True)
-                os._exit(2)
+                end_now(2)
             ready, _, _ = select.select([r], [], [], min(left, 0.5))
             if ready and not done.is_set():
                 got = r.recv(64)
@@ -130,7 +148,7 @@ def hard_deadline(seconds: float, what: str, message: str):
                     except ValueError:
                         name = f"signal {got[-1]}"
                     print(f"interrupted by {name} while {what}", file=sys.stderr, flush=True)
-                    os._exit(128 + got[-1])
+                    end_now(128 + got[-1])
 
     watcher = threading.Thread(target=watch, name="deadline", daemon=True)
     watcher.start()

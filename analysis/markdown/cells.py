@@ -41,6 +41,14 @@ def stat_label(stat: str) -> str:
     return stat.upper() if stat == "std" else stat.capitalize()
 
 
+def code(text) -> str:
+    """Text from outside the project (a plugin's exception, a failure record) as one inline
+    code span: Markdown reads nothing inside one (no emphasis, link, heading or raw HTML), and
+    the HTML report (analysis.html.markup.inline) escapes it as code.  Its line breaks become
+    spaces and its backticks, which would end the span, quotes."""
+    return "`" + " ".join(str(text).replace("`", "'").split()) + "`"
+
+
 def quote(lines: Iterable[str]) -> list[str]:
     """Block-quoted lines (the report's notes and caveats)."""
     return [f"> {line}" for line in lines]

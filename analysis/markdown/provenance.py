@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 from analysis.inventory import Inventory, compress_missing, inferred_missing
+from analysis.markdown.cells import code
 
 
 def status_lines(inv: Inventory) -> list[str]:
@@ -38,7 +39,7 @@ def status_lines(inv: Inventory) -> list[str]:
         lines.append(f"{len(inv.extra)} missions in the store are not in the config (left in "
                      "the tables): " + "; ".join(compress_missing(inv.extra)) + ".")
     for f in inv.failures:
-        lines.append(f"Failed mission `{f.get('mission')}`: {f.get('error')}")
+        lines.append(f"Failed mission {code(f.get('mission'))}: {code(f.get('error'))}")
     return lines
 
 
