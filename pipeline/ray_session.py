@@ -8,9 +8,11 @@ before anything waits on it, its start bounded in time, and its errors as one li
 
 from __future__ import annotations
 
+import _thread
 import os
 import signal
 import socket
+import threading
 from contextlib import contextmanager
 
 from configmodel import first_line
@@ -96,12 +98,16 @@ def _ray_init(address: str | None, workers: int):
     return ray
 
 
-def _abandon(ray) -> None:
-    """Give up a Ray instance whose GCS or raylet died without calling ``ray.shutdown``
-    (placeholder, refined below)."""
-    import atexit
-
-    atexit.unregister(ray.shutdown)
+def _quiet(ray) -> None:
+    """Stop the driver's thread that prints the errors Ray's processes publish: once the
+    instance is gone they are its agents' dumps of the dead raylet's log (20 lines and more
+    on stdout) after the study's own line.  ``ray.shutdown`` stops the thread as well; this
+    only does it first (a private attribute: a Ray without it keeps printing)."""
+    worker = getattr(getattr(getattr(ray, "_private", None), "worker", None), "global_worker",
+                     None)
+    stopped = getattr(worker, "threads_stopped", None)
+    if stopped is not None:
+        stopped.set()
 
 
 def _reap_new(before: set[int]):
@@ -137,6 +143,7 @@ def _our_sigterm(ray):
 # after another and, 60 s on, Ray's core worker ends the driver from inside ("Failed to connect
 # to GCS within 60 seconds"), so the study stops at the first sign instead.
 VITAL = ("gcs_server", "raylet")
+WATCH_S = 1.0  # how often RaySession.watching looks
 
 
 class RayGone(ConfigError):
@@ -195,12 +202,39 @@ class RaySession:
                              "out-of-memory killer)")
         return self.gone
 
+    @contextmanager
+    def watching(self, every_s: float = WATCH_S):
+        """While the body runs, look every ``every_s`` whether the local instance is gone and
+        if so interrupt the main thread (a wait on Ray hears it, as it hears Ctrl-C): a GCS
+        that died fails no task at once, yet takes the driver down 60 s later, and a study of
+        long missions may not see a result for longer than that."""
+        if not self._vital:
+            yield
+            return
+        stop = threading.Event()
+
+        def watch() -> None:
+            while not stop.wait(every_s):
+                if self.lost() is not None:
+                    _thread.interrupt_main()  # the runner reads self.gone and says so
+                    return
+
+        watcher = threading.Thread(target=watch, name="ray-watch", daemon=True)
+        watcher.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            watcher.join(timeout=5.0)
+
     def close(self) -> None:
         if self._ray is not None:
-            if self.lost() is None:
-                self._ray.shutdown()
-            else:  # its shutdown would wait on the dead GCS: the guardian reaps the rest
-                _abandon(self._ray)
+            if self.lost() is not None:
+                _quiet(self._ray)
+            # also after a death: skipped, the exiting interpreter crashed (rc -11) in the
+            # threads of a core worker left running; it takes seconds then, the guardian
+            # reaps what is left
+            self._ray.shutdown()
             self._ray = None
         if self._guardian is not None:
             self._guardian.close()

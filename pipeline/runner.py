@@ -101,13 +101,15 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
         remote = ray.remote(max_retries=TASK_RETRIES, num_cpus=1)(worker.execute_many)
         limit = fanout.in_flight_limit(ray)
         orders = ((spec, study.order(spec, executor, workers_write)) for spec in todo)
-        for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
-            if any(error is not None for _, _, error in batch) and session.lost():
-                raise RayGone(session.gone)  # Ray's failures, not the missions': not booked
-            failed += study.land([(spec, value, None if error is None else task_error(error))
-                                  for spec, value, error in batch])
-            for spec, _, _ in batch:
-                progress.step(spec.label)
+        with session.watching():
+            for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
+                if any(error is not None for _, _, error in batch) and session.lost():
+                    raise RayGone(session.gone)  # Ray's failures, not the missions': unbooked
+                failed += study.land([(spec, value,
+                                       None if error is None else task_error(error))
+                                      for spec, value, error in batch])
+                for spec, _, _ in batch:
+                    progress.step(spec.label)
     finally:
         with sig.closing():
             if own:
