@@ -76,6 +76,7 @@ def _ray_init(address: str | None, workers: int):
         os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     import ray
 
+    _no_failure_handler()
     where = "remote" if address else "local"
     limit = RAY_INIT_TIMEOUT_S[where]
     what = f"connecting to Ray at {address}" if address else "starting a local Ray instance"
@@ -118,6 +119,19 @@ def _reap_new(before: set[int]):
             rayproc.reap([r for r in rayproc.descendants(os.getpid()) if r[0] not in before],
                          grace_s=1.0)
     return reap
+
+
+def _no_failure_handler() -> None:
+    """Keep Ray's C++ failure signal handler out of this driver (the setting behind
+    ``RAY_DISABLE_FAILURE_SIGNAL_HANDLER``, read when ``ray.init`` makes the core worker, in
+    this process only: its workers keep theirs).  It takes SIGTERM too: a SIGTERM in the
+    second after Ray started printed a C++ stack dump and aborted the driver (rc 134) instead
+    of stopping the study as SIGTERM does (128 + 15)."""
+    try:
+        from ray._private import ray_constants
+    except ImportError:  # a Ray laid out otherwise: its handler stays
+        return
+    ray_constants.RAY_DISABLE_FAILURE_SIGNAL_HANDLER = True
 
 
 @contextmanager
