@@ -16,6 +16,7 @@ missions before it must not be read as the study's.
 
 from __future__ import annotations
 
+import errno
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ import pyarrow as pa
 
 from analysis.derived_tables import FRONT_COLUMNS, derived_tables
 from pipeline import schema, store
-from pipeline.catalog import build_catalog
+from pipeline.catalog import CATALOG, build_catalog
 
 PART = "part.parquet"
 REPORT = "report"  # DIR/report/, which pipeline.report builds from the derived tables
@@ -62,6 +63,21 @@ def _prune(root: Path, table: str, keep: set[Path]) -> None:
         folder.rmdir()
 
 
+def rebuild_catalog(root: Path) -> Path:
+    """:func:`pipeline.catalog.build_catalog`, its DuckDB write error (a full disk, a file size
+    limit: "CHECKPOINT during DETACH failed ... Original error: Could not write file ...") as
+    an OSError naming the catalog with DuckDB's reason, which the command line prints as one
+    line (it was a 29-line traceback)."""
+    import duckdb
+
+    try:
+        return build_catalog(root)
+    except duckdb.IOException as e:
+        reason = " ".join(str(e).split()).rpartition("Original error:")[2].strip()
+        raise OSError(errno.EIO, f"the catalog could not be written ({reason})",
+                      str(Path(root) / CATALOG)) from None
+
+
 @dataclass(frozen=True)
 class DeriveSummary:
     missions: int  # complete missions the tables were derived from
@@ -80,7 +96,7 @@ def derive(root: Path) -> DeriveSummary:
     tables = derived_tables(fronts, missions)
     for name, groups in tables.items():
         _prune(root, name, _write(root, name, groups))
-    build_catalog(root)
+    rebuild_catalog(root)
     rows = {name: sum(t.num_rows for t in groups.values()) for name, groups in tables.items()}
     return DeriveSummary(len(keys), rows["metrics"], rows["coverage"])
 
@@ -108,5 +124,5 @@ def forget_derived(root: Path) -> bool:
         shutil.rmtree(gone)
         found = True
     if found:
-        build_catalog(root)
+        rebuild_catalog(root)
     return found

@@ -38,6 +38,7 @@ from analysis.painter import Painter
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
+from configmodel import first_line
 from pipeline import atomic, store
 from pipeline.catalog import reading
 from pipeline.derived_writer import REPORT, derive
@@ -61,8 +62,27 @@ def read_inventory(root: Path) -> Inventory:
     failed = root / "failed"
     failures = ([json.loads(p.read_text(encoding="utf-8")) for p in sorted(failed.glob("*.json"))]
                 if failed.is_dir() else [])
-    content = store.combine(store.content_digests(root)) if present else None
+    try:
+        content = store.combine(store.content_digests(root)) if present else None
+    except (OSError, ValueError) as e:  # pyarrow's errors are both; a truncated file is one
+        raise ConfigError(_unreadable(root, e)) from None
     return Inventory(root, manifest, present, failures, content)
+
+
+def _unreadable(root: Path, e: BaseException) -> str:
+    """One line naming the run file that cannot be read (the digests' error does not say which:
+    "Parquet magic bytes not found in footer" was all a truncated file gave)."""
+    for path in store.run_files(root):
+        try:
+            store.file_digest(path)
+        except (OSError, ValueError) as err:
+            e = err
+            where = path
+            break
+    else:
+        where = root
+    return (f"{where}: cannot be read ({first_line(e)}); `python -m pipeline verify {root}` "
+            "lists what is damaged and `run` redoes it")
 
 
 def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],

@@ -34,10 +34,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pipeline import fanout, rayproc, store, warm, worker
-from pipeline.catalog import build_catalog
 from pipeline.checks import check_before_lock, check_complete
 from pipeline.config import StudyConfig
-from pipeline.derived_writer import forget_derived
+from pipeline.derived_writer import forget_derived, rebuild_catalog
 from pipeline.landing import PlanShare, Progress, Study
 from pipeline.lock import StudyLock
 from pipeline.manifest import study_inputs, write_manifest
@@ -203,7 +202,7 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
         with sig.closing():  # an interrupted or failed study still says what it holds
             try:
                 content = write_manifest(cfg, root, specs, study.digests, inputs)
-                build_catalog(root)
+                rebuild_catalog(root)
             except Exception:  # e.g. the full disk that stopped the study: report that
                 content = ""
         summary = RunSummary(len(specs), skipped, progress.done - len(failed), failed,
@@ -227,7 +226,7 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
             "wall_s": time.perf_counter() - t0,  # this run's, not the study's
             "missions_wall_s": progress.t_last - progress.t0,
             "compile_wall_s": compile_s})  # 0 with a warm kernel cache
-        build_catalog(root)
+        rebuild_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
                       progress.t_last - progress.t0, notes)
