@@ -20,8 +20,12 @@ first mission runs the driver
    killed run leaves a record of what its files must carry (pipeline.manifest).
 
 A mission that raises is recorded under ``DIR/failed/`` with its error and the others go on.
-SIGINT and SIGTERM stop the study in both executors (pipeline.signals); the manifest and the
-catalog are written in any case.
+SIGINT and SIGTERM stop the study in both executors (pipeline.signals), from the first check to
+the last write; the manifest and the catalog are written in any case.  A local Ray instance
+that dies under the study (its GCS or raylet gone) stops it with one line (RayGone), the
+missions it took down not booked as failed, so a rerun resumes them.  A run that is about to
+change the study's missions first removes the derived tables and the report built from the
+missions before it (pipeline.derived_writer.forget_derived).
 """
 
 from __future__ import annotations
@@ -228,8 +232,13 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
             "compile_wall_s": compile_s})  # 0 with a warm kernel cache
         rebuild_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
-    return RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
-                      progress.t_last - progress.t0, notes)
+    summary = RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,
+                         progress.t_last - progress.t0, notes)
+    if sig.requested and not ray_session.gone:  # a signal during the clean-up: the study is
+        stop = Interrupted(sig.signum)  # written whole, and ends as a stopped one does
+        stop.summary = summary
+        raise stop
+    return summary
 
 
 def run_studies(studies: list[tuple[StudyConfig, Path]], executor: str = "ray",
