@@ -105,3 +105,17 @@ def test_a_ctrl_c_a_library_takes_in_during_the_checks_stops_the_run(tmp_path, m
         run_study(config(), out, executor="serial")
     assert e.value.signum == signal.SIGINT
     assert sorted(p.relative_to(out) for p in (out / "tables").rglob("*.parquet")) == before
+
+
+def test_ray_that_cannot_start_under_a_file_size_limit_is_one_line(tmp_path):
+    """It was: `ulimit -f 200` gave a 38-line traceback ending in Ray's bare Exception "The
+    current node timed out during startup" (its object store's file cannot be made)."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200 * 1024, resource.RLIM_INFINITY))
+
+    r = subprocess.run([sys.executable, "-m", "pipeline", "run", str(TINY), "--out",
+                        str(tmp_path / "o")], cwd=ROOT, env=ENV, capture_output=True, text=True,
+                       preexec_fn=limit, timeout=300)
+    last_line(r, "error: ray: starting a local Ray instance failed (", 2)
