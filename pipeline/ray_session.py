@@ -99,18 +99,6 @@ def _ray_init(address: str | None, workers: int):
     return ray
 
 
-def _quiet(ray) -> None:
-    """Stop the driver's thread that prints the errors Ray's processes publish: once the
-    instance is gone they are its agents' dumps of the dead raylet's log (20 lines and more
-    on stdout) after the study's own line.  ``ray.shutdown`` stops the thread as well; this
-    only does it first (a private attribute: a Ray without it keeps printing)."""
-    worker = getattr(getattr(getattr(ray, "_private", None), "worker", None), "global_worker",
-                     None)
-    stopped = getattr(worker, "threads_stopped", None)
-    if stopped is not None:
-        stopped.set()
-
-
 def _reap_new(before: set[int]):
     """A call that terminates this process's descendants not in ``before``: what a failed or
     abandoned ``ray.init`` had started (twice: it may start one more while we look)."""
@@ -243,11 +231,9 @@ class RaySession:
 
     def close(self) -> None:
         if self._ray is not None:
-            if self.lost() is not None:
-                _quiet(self._ray)
-            # also after a death: skipped, the exiting interpreter crashed (rc -11) in the
-            # threads of a core worker left running; it takes seconds then, the guardian
-            # reaps what is left
+            # also after the instance died (RayGone): skipped, the exiting interpreter crashed
+            # (rc -11) in the threads of the core worker left running; it takes seconds then,
+            # and the guardian reaps what is left
             self._ray.shutdown()
             self._ray = None
         if self._guardian is not None:
