@@ -18,6 +18,7 @@ table built from fewer runs than the config asks for says so ("n = 7 of 10 runs"
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -36,15 +37,15 @@ from analysis.painter import Painter
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
+from configmodel import first_line
 from configmodel.readfile import load_json
 from pipeline import atomic, store
 from pipeline.catalog import reading
-from pipeline.derived_writer import derive
+from pipeline.derived_writer import REPORT, derive
 from pipeline.lock import locked
 from pipeline.store import complete_missions
 from planner.world import ConfigError
 
-REPORT = "report"
 CLEAN = "clean"  # the clean study beside this one, DIR/../clean (configs/clean.toml)
 
 
@@ -61,8 +62,27 @@ def read_inventory(root: Path) -> Inventory:
     failed = root / "failed"
     failures = ([load_json(p, "failure record") for p in sorted(failed.glob("*.json"))]
                 if failed.is_dir() else [])
-    content = store.combine(store.content_digests(root)) if present else None
+    try:
+        content = store.combine(store.content_digests(root)) if present else None
+    except (OSError, ValueError) as e:  # pyarrow's errors are both; a truncated file is one
+        raise ConfigError(_unreadable(root, e)) from None
     return Inventory(root, manifest, present, failures, content)
+
+
+def _unreadable(root: Path, e: BaseException) -> str:
+    """One line naming the run file that cannot be read (the digests' error does not say which:
+    "Parquet magic bytes not found in footer" was all a truncated file gave)."""
+    for path in store.run_files(root):
+        try:
+            store.file_digest(path)
+        except (OSError, ValueError) as err:
+            e = err
+            where = path
+            break
+    else:
+        where = root
+    return (f"{where}: cannot be read ({first_line(e)}); `python -m pipeline verify {root}` "
+            "lists what is damaged and `run` redoes it")
 
 
 def clean_comparison(root: Path, here: Mapping[str, RankAnalysis],
@@ -154,6 +174,18 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
            painter: Painter) -> Built:
     final = root / REPORT
     tmp = atomic.new_sibling(final)  # .report.tmp.<pid>
+    try:
+        _fill(root, inv, gif_frames, watch, painter, tmp)
+        atomic.swap_folder(tmp, final)
+    except BaseException:  # a full disk, an interrupt: the old report stays, no half new one
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return Built(final / "report.md", status_line(inv), watch)
+
+
+def _fill(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch, painter: Painter,
+          tmp: Path) -> None:
+    """Derive, compute and write the report's files into the folder ``tmp``."""
     res: Results | None = None
     clean = None
     derive(root)  # also with no mission: drops derived tables an earlier store left behind
@@ -182,5 +214,3 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
         report_html(inv, res, clean, (execution.execution_lines(ran[0]), ran[1]) if ran else None),
         encoding="utf-8")
     watch.lap("html")
-    atomic.swap_folder(tmp, final)
-    return Built(final / "report.md", status_line(inv), watch)
