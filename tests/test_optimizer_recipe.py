@@ -53,13 +53,13 @@ def start(run: Run, X0: np.ndarray) -> tuple[State, np.ndarray]:
                  run.iterations), X0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, X, F, C):
     A = dominance.merge(s.A, X, F, C, FIRST, KEEP_EVERY_COPY)
     return State(A, s.lower, s.upper, s.spread, s.T), X.size if t < s.T else 0, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     D = s.lower.shape[0]
     best = s.A.X[s.A.order[0]]  # the least f1 (then f2, then the earliest)

@@ -309,7 +309,7 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, X, F, C):
     """The archive update of sweep t (step 0: the initial archive, on a current grid); update
     t + 1 then draws its uniforms, unless t was the last."""
@@ -319,7 +319,7 @@ def tell(s, t, X, F, C):
     return State(X, A, cells, edges, s.u, s.a, s.fixed, s.hunt), n, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """Update t + 1's leaders and moves (section 5): the pack to evaluate; nothing after the
     last update."""

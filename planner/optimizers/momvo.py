@@ -221,7 +221,7 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, U, I, C):
     """Iteration t's evaluation (section 3.3 steps 2-3): elitism and the archive; the iteration
     then draws :func:`spins` uniforms."""
@@ -231,7 +231,7 @@ def tell(s, t, U, I, C):
     return State(U, S, weights, NI, A, s.WEP, s.TDR, s.archiving, s.moving), n, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """Iteration t's deletions, leader and moves (steps 4-6): the universes of iteration t + 1
     (the last iteration's go unevaluated, as in the reference loop)."""

@@ -266,7 +266,7 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, E, FF, CC):
     """Iteration t's evaluations (section 6 steps 5-7): with separate mutants (rows N.. of
     ``E``) each against its particle, pbest, then the repository merged and re-gridded, its
@@ -294,7 +294,7 @@ def tell(s, t, E, FF, CC):
                  s.move, s.keep), n, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """The repository's overflow deleted (two spins each; the survivors keep their cells),
     then iteration t + 1's leaders, flight and mutants (steps 1-4): what it evaluates (nothing

@@ -123,7 +123,7 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, X, F, C):
     """Iteration t's evaluation (section 4 step 2): the archive; the iteration then draws one
     batch of uniforms."""
@@ -131,7 +131,7 @@ def tell(s, t, X, F, C):
     return State(X, A, s.c1, s.n_spins, s.fixed), s.n_spins, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """Iteration t's deletions on overflow, food and chain move (steps 2-4): the chain of
     iteration t + 1 (the last iteration's goes unevaluated, as in the reference loop)."""

@@ -218,7 +218,7 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, Y, FY, CY):
     """Generation t's offspring merged with the parents, sorted and truncated (step 0: the
     initial population sorted); generation t + 1 then draws its uniforms and normals."""
@@ -235,7 +235,7 @@ def tell(s, t, Y, FY, CY):
                  s.tol), n_u, n_z
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """Generation t + 1's crossover children and mutants (section 7): what it evaluates
     (nothing after the last generation)."""

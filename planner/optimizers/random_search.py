@@ -66,14 +66,14 @@ def solve(state, X, t0, t1, rng, args, violation, cap):  # the driver's loop, co
     return compiled.loop(tell, ask, state, X, t0, t1, rng, args, violation, cap)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tell(s, t, X, F, C):
     """Batch t merged into the archive; batch t + 1 draws N D uniforms (none after the last)."""
     A = dominance.merge(s.A, X, F, C, s.dup_mode, NO_TOLERANCE)
     return State(A, s.lower, s.upper, s.T, s.dup_mode), X.size if t < s.T else 0, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ask(s, t, u, z):
     """Batch t + 1: the same draw layout as the driver's initial population."""
     D = s.lower.shape[0]
