@@ -6,9 +6,10 @@ Prints, for both variants of every algorithm, the median CPU time (``process_tim
 time of one solve of scenario 5's first waypoint at 50 x 100, its evaluations and archive, and
 the same run on a zero-cost objective (the algorithm's own cost); then the planning of paper
 missions (``--missions`` runs of every scenario x algorithm, in one process, warm): CPU ms per
-mission by algorithm and over all.  Targets (issue 15): every algorithm <= 2 ms a solve and
-planning <= 40 ms per paper mission, both medians of CPU time.  Wall time is printed beside it
-with the load average: on a shared machine it includes other processes' turns.
+mission by algorithm and over all.  Targets (issue 27; issue 15's were 2 and 40 ms): every
+algorithm <= 1 ms a solve and planning <= 20 ms per paper mission, both medians of CPU time.
+Wall time is printed beside it with the load average: on a shared machine it includes other
+processes' turns.
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ from planner.problem import first_step_problem
 from planner.world import find_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
-SOLVE_TARGET_MS = 2.0
-MISSION_TARGET_MS = 40.0
+SOLVE_TARGET_MS = 1.0
+MISSION_TARGET_MS = 20.0
 
 
 def zero_cost(U: np.ndarray) -> np.ndarray:

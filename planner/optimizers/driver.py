@@ -33,6 +33,7 @@ for every point and the algorithm sees F alone, as the reference codes do.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -167,6 +168,22 @@ def one_population_per_iteration(params: Any, pop_size: int, iterations: int) ->
     return Budget(pop_size * iterations)
 
 
+@functools.lru_cache(maxsize=64)
+def schedule(fn: Callable[..., float], T: int, *args: float) -> np.ndarray:
+    """``[fn(t, T, *args) for t = 1..T]`` as an array, computed once per process for each
+    ``(fn, T, args)``: an algorithm's per-iteration coefficients (Eq. 17-18, c1(t), pm(t),
+    a(t)), which a mission's every solve would otherwise recompute, T calls from Python each
+    (a tenth of a solve's time).  The array is shared between runs: kernels only read it."""
+    return np.array([fn(t, T, *args) for t in range(1, T + 1)])
+
+
+@functools.lru_cache(maxsize=256)
+def _preset_with(Params: type, base: Any, given: tuple, where: str, prefix: str) -> Any:
+    """:func:`configmodel.build` of ``given`` (its items) over ``base``, once per process for
+    each set of values: every solve of a study asks for the same few (Params are frozen)."""
+    return build(Params, dict(given), where, base=base, prefix=prefix, kind="parameter")
+
+
 def archive_output(state: Any) -> tuple[np.ndarray, np.ndarray]:
     """``output`` of an algorithm whose result is its archive, the state's ``A``."""
     return state.A.X, state.A.F
@@ -197,9 +214,13 @@ class Algorithm:
         if variant not in self.presets:
             raise ValueError(f"unknown variant {variant!r} (known: {', '.join(self.presets)})")
         where = where or self.name
+        base = self.presets[variant]
         try:
-            return build(self.Params, given, where, base=self.presets[variant], prefix=prefix,
-                         kind="parameter")
+            try:
+                return _preset_with(self.Params, base, tuple(given.items()), where, prefix)
+            except TypeError:  # an unhashable value: built uncached, which names the mistake
+                return build(self.Params, given, where, base=base, prefix=prefix,
+                             kind="parameter")
         except ConfigError as e:  # name the domain where the message does not ("nan is not
             message = str(e)      # finite", "must be > 0"), so that one line says it all
             name = message[len(f"{where}: {prefix}"):].split(":")[0]

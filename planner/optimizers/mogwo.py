@@ -53,7 +53,7 @@ from planner.optimizers import compiled
 from planner.optimizers.archive import dominance, grid, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.grid import GridParams
-from planner.optimizers.driver import Algorithm, Budget, Run
+from planner.optimizers.driver import Algorithm, Budget, Run, schedule
 
 
 @dataclass(frozen=True)
@@ -288,7 +288,7 @@ def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
     p = run.params
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
     updates = steps(p, run.pop_size, run.iterations)
-    a = np.array([a_schedule(t, updates) for t in range(1, updates + 1)])
+    a = schedule(a_schedule, updates)
     return State(X, dominance.empty(X.shape[1]), np.empty(0, dtype=np.int64),
                  np.empty((0, p.n_grid - 1)), run.rng.random(2 * run.pop_size), a,
                  (p.archive_size, p.alpha, p.gamma, tol),

@@ -28,7 +28,7 @@ from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche, wheels
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.niche import NicheParams
-from planner.optimizers.driver import Algorithm, Run
+from planner.optimizers.driver import Algorithm, Run, schedule
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ def normalized_inflation(I, by_f1=None):
             for i in range(n):
                 I_sorted[i, 0] = I[by_f1[i], 0]
         else:
-            I_sorted[:, k] = np.sort(I[:, k])
+            I_sorted[:, k] = I[dominance.stable_argsort(I[:, k]), k]
     NI = np.zeros(n)
     for i in range(n):
         sq = 0.0
@@ -127,7 +127,7 @@ def _archive(U, I, C, A, dup_mode, by_violation):
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
     moves with it (the reference's X/F mismatch is a [bug], fixed).
     """
-    by_f1 = np.argsort(I[:, 0], kind="mergesort")
+    by_f1 = dominance.stable_argsort(I[:, 0])
     S = U[by_f1]
     I_sorted, NI = normalized_inflation(I, by_f1)
     elite = 0
@@ -212,8 +212,8 @@ def start(run: Run, U: np.ndarray) -> tuple[State, np.ndarray]:
               p.step_form == "canonical", p.minus_at_half)
     none = np.empty(0)
     return State(U, U, none, none, dominance.empty(len(run.lower)),
-                 np.array([wep(t, T, p.wep_min, p.wep_max) for t in range(1, T + 1)]),
-                 np.array([tdr(t, T, p.p) for t in range(1, T + 1)]), archiving, moving), U
+                 schedule(wep, T, p.wep_min, p.wep_max), schedule(tdr, T, p.p), archiving,
+                 moving), U
 
 
 @njit(cache=True)

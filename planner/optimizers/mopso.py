@@ -46,7 +46,7 @@ from planner.optimizers import compiled
 from planner.optimizers.archive import dominance, grid
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive, constrained_dominates
 from planner.optimizers.archive.grid import GridParams
-from planner.optimizers.driver import Algorithm, Budget, Run
+from planner.optimizers.driver import Algorithm, Budget, Run, schedule
 
 
 @dataclass(frozen=True)
@@ -249,7 +249,7 @@ def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
     repository will start."""
     p = run.params
     T = steps(p, run.pop_size, run.iterations)
-    pm = np.array([mutation_probability(t, T, p.mu) for t in range(1, T + 1)])
+    pm = schedule(mutation_probability, T, p.mu)
     D = X.shape[1]
     tol = KEEP_EVERY_COPY if p.dedupe_tol is None else p.dedupe_tol
     none = np.empty(0)

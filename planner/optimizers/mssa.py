@@ -42,7 +42,7 @@ from planner.optimizers import compiled
 from planner.optimizers.archive import DUPLICATES, dominance, niche
 from planner.optimizers.archive.dominance import KEEP_EVERY_COPY, Archive
 from planner.optimizers.archive.niche import NicheParams
-from planner.optimizers.driver import Algorithm, Run
+from planner.optimizers.driver import Algorithm, Run, schedule
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,7 @@ def start(run: Run, X: np.ndarray) -> tuple[State, np.ndarray]:
              DUPLICATES.index(p.duplicates), p.refresh_counts, p.step_form == "canonical",
              n_lead)
     T = run.iterations
-    c1 = np.array([c1_schedule(t, T, p.c1_scale, p.c1_decay) for t in range(1, T + 1)])
+    c1 = schedule(c1_schedule, T, p.c1_scale, p.c1_decay)
     return State(X, dominance.empty(D), c1, n_spins, fixed), X
 
 
