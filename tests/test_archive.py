@@ -85,18 +85,6 @@ def test_merge_matches_the_oracle(FA, F, duplicates, tol):
     np.testing.assert_array_equal(XM, XO)
 
 
-@settings(max_examples=300, deadline=None)
-@given(arrays(np.float64, st.integers(0, 200),
-              elements=st.sampled_from([0.0, -0.0, 0.5, 1.0, 2.0, -1.0, np.inf, -np.inf, np.nan]))
-       | arrays(np.float64, st.integers(0, 200), elements=st.floats(-1e3, 1e3)))
-def test_stable_argsort_is_numpys_mergesort(a):
-    """The same permutation as numpy's stable sort: ties (signed zeros among them) in index
-    order, across the insertion-sorted runs and the merges; NaN handed to numpy."""
-    assert np.array_equal(dominance.stable_argsort(a), np.argsort(a, kind="mergesort"))
-    ints = np.floor(np.nan_to_num(a, posinf=9, neginf=-9)).astype(np.int64)
-    assert np.array_equal(dominance.stable_argsort(ints), np.argsort(ints, kind="mergesort"))
-
-
 @settings(max_examples=200, deadline=None)
 @given(arrays(np.float64, st.tuples(st.integers(0, 60), st.just(2)),
               elements=st.sampled_from([0.0, 0.5, 1.0, 2.0, np.nan, -0.0, np.inf])))

@@ -77,7 +77,7 @@ def normalized_inflation(I, by_f1=None):
             for i in range(n):
                 I_sorted[i, 0] = I[by_f1[i], 0]
         else:
-            I_sorted[:, k] = I[dominance.stable_argsort(I[:, k]), k]
+            I_sorted[:, k] = np.sort(I[:, k])
     NI = np.zeros(n)
     for i in range(n):
         sq = 0.0
@@ -127,7 +127,7 @@ def _archive(U, I, C, A, dup_mode, by_violation):
     domination the least violating one, then the minimum f1 (section 2.5).  Its inflation row
     moves with it (the reference's X/F mismatch is a [bug], fixed).
     """
-    by_f1 = dominance.stable_argsort(I[:, 0])
+    by_f1 = np.argsort(I[:, 0], kind="mergesort")
     S = U[by_f1]
     I_sorted, NI = normalized_inflation(I, by_f1)
     elite = 0

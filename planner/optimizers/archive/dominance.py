@@ -82,54 +82,13 @@ def constrained_dominates(a, ca, b, cb):
     return dominates(a, b)
 
 
-SORTED_RUN = 32  # runs an insertion sort orders before they are merged (cheaper below this)
-
-
-@njit(cache=True)
-def stable_argsort(a):
-    """``np.argsort(a, kind="mergesort")`` of a 1-D array, the same permutation (a stable
-    sort's is unique): runs of :data:`SORTED_RUN` items sorted by insertion, then merged
-    bottom-up.  At an archive's sizes numba's recursive mergesort spends more on its calls,
-    slices and workspace than on comparisons, and an archive merge sorts twice.  An array
-    that holds a NaN is left to numpy's sort, whose place for NaNs this one does not copy."""
-    n = a.shape[0]
-    for i in range(n):
-        if np.isnan(a[i]):
-            return np.argsort(a, kind="mergesort")
-    o = np.empty(n, dtype=np.int64)
-    for lo in range(0, n, SORTED_RUN):
-        for p in range(lo, min(lo + SORTED_RUN, n)):
-            x = a[p]
-            q = p
-            while q > lo and x < a[o[q - 1]]:
-                o[q] = o[q - 1]
-                q -= 1
-            o[q] = p
-    other = np.empty(n, dtype=np.int64) if n > SORTED_RUN else o
-    width = SORTED_RUN
-    while width < n:  # merge pairs of sorted runs; of equal values the left one goes first
-        for lo in range(0, n, 2 * width):
-            mid, hi = min(lo + width, n), min(lo + 2 * width, n)
-            i, j = lo, mid
-            for k in range(lo, hi):
-                if j < hi and (i == mid or a[o[j]] < a[o[i]]):
-                    other[k] = o[j]
-                    j += 1
-                else:
-                    other[k] = o[i]
-                    i += 1
-        o, other = other, o
-        width *= 2
-    return o
-
-
 @njit(cache=True)
 def lex_order(F):
     """Row order by (f1, f2), ties by index: a stable sort by f1, then each run of equal f1
     (short: copies, mostly) re-sorted stably by f2.  (A NaN f1 equals nothing, so NaN
     rows stay in index order at the end instead of in f2 order.)"""
     n = F.shape[0]
-    o = stable_argsort(F[:, 0])
+    o = np.argsort(F[:, 0], kind="mergesort")
     p = 0
     while p < n:
         q = p + 1
@@ -302,7 +261,7 @@ def dedupe(F, tol):
     keep = np.ones(n, dtype=np.bool_)
     if n < 2:
         return keep
-    o = stable_argsort(F[:, 0])
+    o = np.argsort(F[:, 0], kind="mergesort")
     where = np.empty(n, dtype=np.int64)
     for p in range(n):
         where[o[p]] = p
@@ -364,7 +323,7 @@ def merge(A, X, F, C, mode, tol):
     if tol >= 0.0:
         sel = sel[dedupe(Fc[sel], tol)]
     Fs = Fc[sel]
-    by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else stable_argsort(Fs[:, 0])
+    by_f1 = lex_order(Fs) if Fs.shape[1] == 2 else np.argsort(Fs[:, 0], kind="mergesort")
     return Archive(Xc[sel], Fs, Cc[sel], by_f1)
 
 

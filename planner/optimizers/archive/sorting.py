@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planner.optimizers.archive.dominance import lex_order, one_violation, stable_argsort
+from planner.optimizers.archive.dominance import lex_order, one_violation
 
 _SMALL = 32  # below this many items an insertion sort beats np.argsort's call and allocation
 
@@ -26,7 +26,7 @@ def _stable_argsort(vals, out):
     """Stable argsort of ``vals`` into ``out`` (an insertion sort for small inputs)."""
     size = len(vals)
     if size > _SMALL:
-        out[:] = stable_argsort(vals)
+        out[:] = np.argsort(vals, kind="mergesort")
         return
     for p in range(size):
         v = vals[p]
