@@ -409,3 +409,29 @@ def test_reference_variants_ignore_the_violation(name):
     res = run(name, "reference", banded, pop=30, iters=40, seed=2)
     digest = hashlib.sha256(res.X.tobytes() + res.F.tobytes() + str(res.n_evals).encode())
     assert digest.hexdigest() == BANDED_REFERENCE[name]
+
+
+def test_parameters_are_built_once_per_set_of_values_and_still_checked():
+    """Algorithm.parameters keeps what it built (a frozen instance) for the next solve with
+    the same values; a mistake is refused every time, an unhashable value built uncached."""
+    momvo = REGISTRY["momvo"]
+    first = momvo.parameters("clean", {"p": 3.0})
+    assert momvo.parameters("clean", {"p": 3.0}) is first and first.p == 3.0
+    assert momvo.parameters("reference", {"p": 3.0}) != first  # the variant is in the key
+    for _ in range(2):
+        with pytest.raises(ConfigError, match="p"):
+            momvo.parameters("clean", {"p": -1.0})
+    with pytest.raises(ConfigError):
+        momvo.parameters("clean", {"p": [3.0]})
+
+
+def test_schedules_are_the_per_iteration_calls():
+    """driver.schedule is fn(t, T, *args) for t = 1..T, the same bits, kept per (fn, T, args)."""
+    from planner.optimizers import momvo, mopso
+    from planner.optimizers.driver import schedule
+
+    expected = np.array([momvo.tdr(t, 100, 6.0) for t in range(1, 101)])
+    assert schedule(momvo.tdr, 100, 6.0).tobytes() == expected.tobytes()
+    assert schedule(momvo.tdr, 100, 6.0) is schedule(momvo.tdr, 100, 6.0)
+    assert schedule(mopso.mutation_probability, 1, 0.1).tolist() == [1.0]
+    assert schedule(mopso.mutation_probability, 0, 0.1).shape == (0,)
