@@ -207,15 +207,15 @@ def _make_kernel(fingerprint: int, profile: bool = False):
 
     @maybe_njit(_nrt=False)
     def kernel(wp, seglen, segdir, vseg, vvert, hold, arrive, obst, P, G, R, S, X, log, met,
-               clear, passed, small, work, per_wp, mid, prof):
+               clear, passed, small, work, per_wp, mid, ob_skip, prof):
         """Fly until done, timeout or divergence; returns (log rows written, status).
 
         ``arrive`` holds the planned arrival at each waypoint (departure = arrival + hold);
         ``passed`` receives the time the drone passed each waypoint: it crossed the plane
         through the waypoint normal to the leg that ends there, or came within the done
         radius of it.  ``obst`` holds the obstacles by column (N_OBST_COLS, m).  ``small``,
-        ``work``, ``per_wp`` and ``mid`` are the working arrays of :func:`_kernel_scratch`,
-        overwritten.
+        ``work``, ``per_wp``, ``mid`` and ``ob_skip`` are the working arrays of
+        :func:`_kernel_scratch`, overwritten.
         """
         n = wp.shape[0]
         n_obst = obst.shape[1]
@@ -269,8 +269,14 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             passed[j] = NOT_PASSED
         passed[0] = 0.0
         next_wp = 1
+        # the clearance's skip test (see the clearance below): per obstacle the bound K on
+        # odo + |v| t + |a| t^2/2 below which it cannot reach its minimum so far, and |v|, |a|
+        odo = 0.0  # an upper bound on the path flown: the sum of each step's |dx|+|dy|+|dz|
         for j in range(n_obst):
             clear[j] = math.inf
+            ob_skip[0, j] = -math.inf  # measured at the first step
+            ob_skip[1, j] = math.sqrt(obst[3, j] ** 2 + obst[4, j] ** 2 + obst[5, j] ** 2)
+            ob_skip[2, j] = math.sqrt(obst[6, j] ** 2 + obst[7, j] ** 2 + obst[8, j] ** 2)
         for j in range(met.shape[0]):
             met[j] = 0.0
         met[M_MIN_Z] = math.inf
@@ -290,6 +296,9 @@ def _make_kernel(fingerprint: int, profile: bool = False):
         log_wait = 0  # steps to the next log row
         if fingerprint < 0:  # never true: keeps the source hash in the cache key (see above)
             status = STATUS_DIVERGED
+        # |v| at the step's start: the previous step's end speed (the same expression of the
+        # same state), so each step takes one square root of it, not two
+        speed = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
         clock = cycle_counter() if profile else 0
         while status == STATUS_RUNNING:
             t = k * dt
@@ -368,16 +377,26 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                     met[M_TILT] = tilt
                     tilt_cos = ctilt_c
             # clearance: the closest squared centre distance so far (the root and the
-            # radius, both monotone, are applied once at the end: the same minimum)
+            # radius, both monotone, are applied once at the end: the same minimum).
+            # Most obstacles are far from their minimum so far, and a distance cannot fall
+            # faster than the drone and the obstacle move: between two steps by at most the
+            # drone's |dx|+|dy|+|dz| plus |v| dt + |a| d(t^2/2).  So an obstacle measured at
+            # distance d, slack = d - (its minimum (1 + 1e-9) + 1 mm) above it, is measured
+            # again only once odo + |v| t + |a| t^2/2 has grown by that slack since: until then
+            # its distance exceeds the minimum by far more than any rounding (about 1e-12 m of
+            # the km coordinates, 1e-6 m summed over a flight) and the minimum would not move.
             h = 0.5 * t * t
-            # (obst is by column and the minimum a select, so LLVM runs the obstacles in SIMD
-            # lanes, each with the same operations as one at a time)
             for j in range(n_obst):
+                reach = odo + ob_skip[1, j] * t + ob_skip[2, j] * h
+                if reach < ob_skip[0, j]:
+                    continue
                 cx = obst[0, j] + obst[3, j] * t + obst[6, j] * h
                 cy = obst[1, j] + obst[4, j] * t + obst[7, j] * h
                 cz = obst[2, j] + obst[5, j] * t + obst[8, j] * h
                 d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
                 clear[j] = min(clear[j], d2)
+                slack = math.sqrt(d2) - (math.sqrt(clear[j]) * (1.0 + 1e-9) + 1e-3)
+                ob_skip[0, j] = reach + slack
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
@@ -390,7 +409,6 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             if profile:
                 clock = _lap(prof, PR_LOGGING, clock)
             # ---- termination --------------------------------------------------------------
-            speed = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             lag = math.sqrt(ex * ex + ey * ey + ez * ez)
             dgx, dgy, dgz = x - wp[n - 1, 0], y - wp[n - 1, 1], z - wp[n - 1, 2]
             if (ref_done and math.sqrt(dgx * dgx + dgy * dgy + dgz * dgz) < R[R_DONE_POS]
@@ -422,6 +440,8 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             integrate(scheme, X, W, P, dt, work, trig)
             speed1 = math.sqrt(X[3] * X[3] + X[4] * X[4] + X[5] * X[5])
             met[M_PATH] += 0.5 * (speed + speed1) * dt  # trapezoid of |v|
+            speed = speed1
+            odo += abs(X[0] - x) + abs(X[1] - y) + abs(X[2] - z)  # >= the step's |dx|
             k += 1
             pos_wait = npos - 1 if pos_due else pos_wait - 1
             log_wait = nlog - 1 if log_due else log_wait - 1
@@ -455,13 +475,14 @@ _SM_INTEG, _SM_AINT, _SM_ANCHOR = 13 + ST_SIZE, 16 + ST_SIZE, 19 + ST_SIZE
 _SM_SIZE = 24 + ST_SIZE
 
 
-def _kernel_scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The kernel's working arrays for a polyline of ``n`` points: the small vector (_SM_*),
-    the integrator's stages (5, N_STATE), per waypoint the departure, cumulative length and
-    hold timer, and per segment the half length and cross-track bound (5, n; a segment's rows
-    use n - 1), and the segments' midpoints (n - 1, 3)."""
+def _kernel_scratch(n: int, n_obst: int) -> tuple[np.ndarray, ...]:
+    """The kernel's working arrays for a polyline of ``n`` points and ``n_obst`` obstacles:
+    the small vector (_SM_*), the integrator's stages (5, N_STATE), per waypoint the
+    departure, cumulative length and hold timer, and per segment the half length and
+    cross-track bound (5, n; a segment's rows use n - 1), the segments' midpoints (n - 1, 3),
+    and per obstacle the clearance's skip bound, |v| and |a| (3, n_obst)."""
     return (np.empty(_SM_SIZE), np.empty((5, N_STATE)), np.empty((5, n)),
-            np.empty((n - 1, 3)))
+            np.empty((n - 1, 3)), np.empty((3, n_obst)))
 
 
 _kernel = _make_kernel(_source_fingerprint())
@@ -563,7 +584,8 @@ def simulate(
     rows, status = _kernel(wp, seglen, segdir, vseg, vvert, holds, arrive,
                            np.ascontiguousarray(obst.T),
                            quad.as_array(), gains.as_array(), limits.as_array(), S, X, log, met,
-                           clear, passed, *_kernel_scratch(wp.shape[0]), _NO_PROFILE)
+                           clear, passed, *_kernel_scratch(wp.shape[0], obst.shape[0]),
+                           _NO_PROFILE)
     logd = {name: log[j, :rows].copy() for j, name in enumerate(LOG_COLUMNS)}
     logd["saturated"] = logd["saturated"] > 0.5
     metrics = _summarise(met, int(status), wp, seglen)
