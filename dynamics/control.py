@@ -146,7 +146,8 @@ def desired_attitude_sc(fx, fy, fz, sp, cp):
     ux, uy, uz = fx / n, fy / n, fz / n
     a = ux * sp - uy * cp
     b = ux * cp + uy * sp
-    return fpmath.atan2(a, math.sqrt(b * b + uz * uz)), fpmath.atan2(b, uz)
+    return (fpmath.atan2_inline(a, math.sqrt(b * b + uz * uz)),
+            fpmath.atan2_inline(b, uz))
 
 
 @maybe_njit(inline="always")

@@ -58,9 +58,9 @@ def attitude_trig(X):
     """(sin, cos) of phi, theta and psi (X[6:9]) as one tuple of six: the first stage of a
     step needs them, and the kernel computes them once for the controller, the tilt metric
     and that stage."""
-    sp, cp = fpmath.sincos(X[6])
-    st, ct = fpmath.sincos(X[7])
-    ss, cs = fpmath.sincos(X[8])
+    sp, cp = fpmath.sincos_inline(X[6])
+    st, ct = fpmath.sincos_inline(X[7])
+    ss, cs = fpmath.sincos_inline(X[8])
     return sp, cp, st, ct, ss, cs
 
 

@@ -140,7 +140,8 @@ def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z, anchor, lb)
 
     Most balls are far: ``lb[i]`` is the distance from the point ``anchor[0:3]`` to ball i,
     measured when the anchor was set, so the segment is at least ``lb[i] - |p - anchor|``
-    from p (triangle inequality): one subtraction per segment instead of the ball test, and
+    from p (triangle inequality; ``moved``, an upper bound of |p - anchor|, stands for it):
+    one subtraction per segment instead of the ball test, and
     none while even the nearest of them, ``anchor[3]`` (of the segments but ``anchor[4]``, the
     first one when the anchor was set), is farther than the best.  A segment is skipped by
     this bound only if it exceeds the best so far by 1e-9 of it plus 1e-6 m, far more than the
@@ -149,8 +150,9 @@ def polyline_distance(wp, seglen, segdir, mid, half, first, x, y, z, anchor, lb)
     ``lb`` (n - 1) between calls; both are set again here once p is more than ANCHOR_M from
     the anchor or ``first`` changes (set the anchor to inf before the first call).
     """
-    ax, ay, az = x - anchor[0], y - anchor[1], z - anchor[2]
-    moved = math.sqrt(ax * ax + ay * ay + az * az)
+    # |dx| + |dy| + |dz| >= |p - anchor|: a bound the tests below may use as well as the
+    # distance itself (they only skip less), without a square root
+    moved = abs(x - anchor[0]) + abs(y - anchor[1]) + abs(z - anchor[2])
     if not moved <= ANCHOR_M or first != anchor[4]:
         anchor[0], anchor[1], anchor[2], anchor[4] = x, y, z, first
         moved = 0.0
@@ -234,6 +236,9 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             ff_mode = FF_REFERENCE if carrot else FF_SETPOINT
         dpos = npos * dt
         diverge = R[R_DIVERGE]
+        # a lag whose square is below this is below ``diverge`` (with 5e-10 of it to spare,
+        # far above the roundings): the root is taken only near the limit
+        diverge2_low = diverge * diverge * (1.0 - 1e-9)
 
         for j in range(small.shape[0]):
             small[j] = 0.0
@@ -395,8 +400,11 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                 cz = obst[2, j] + obst[5, j] * t + obst[8, j] * h
                 d2 = (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
                 clear[j] = min(clear[j], d2)
-                slack = math.sqrt(d2) - (math.sqrt(clear[j]) * (1.0 + 1e-9) + 1e-3)
-                ob_skip[0, j] = reach + slack
+                if clear[j] == d2:  # a new minimum: no slack, measured again next step
+                    ob_skip[0, j] = reach
+                else:
+                    slack = math.sqrt(d2) - (math.sqrt(clear[j]) * (1.0 + 1e-9) + 1e-3)
+                    ob_skip[0, j] = reach + slack
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
             # ---- log (10 Hz) ------------------------------------------------------------
@@ -409,12 +417,13 @@ def _make_kernel(fingerprint: int, profile: bool = False):
             if profile:
                 clock = _lap(prof, PR_LOGGING, clock)
             # ---- termination --------------------------------------------------------------
-            lag = math.sqrt(ex * ex + ey * ey + ez * ez)
+            lag2 = ex * ex + ey * ey + ez * ez
             dgx, dgy, dgz = x - wp[n - 1, 0], y - wp[n - 1, 1], z - wp[n - 1, 2]
             if (ref_done and math.sqrt(dgx * dgx + dgy * dgy + dgz * dgz) < R[R_DONE_POS]
                     and speed < R[R_DONE_VEL]):
                 status = STATUS_DONE
-            elif ctilt <= 0.0 or xt > diverge or (carrot and lag > diverge):
+            elif ctilt <= 0.0 or xt > diverge or (
+                    carrot and lag2 > diverge2_low and math.sqrt(lag2) > diverge):
                 status = STATUS_DIVERGED  # upside down, or far off the path
             elif k >= kmax:
                 status = STATUS_TIMEOUT

@@ -311,3 +311,12 @@ def pow(x: float, y: float) -> float:
         mag = exp(y * log(-x))
         return -mag if math.floor(y * 0.5) * 2.0 != y else mag
     return exp(y * log(x))
+
+
+# Inline twins of sincos and atan2: the same source, compiled into each caller (numba's
+# ``inline="always"``) instead of called.  The flight's step loop calls sincos six times and
+# atan2 twice a step; an out-of-line call there costs the call and the spill and reload of
+# every live floating-point value around it (x86-64 preserves no vector register across a
+# call).  Same operations in the same order: the same results.
+sincos_inline = njit(cache=True, inline="always")(sincos.py_func)
+atan2_inline = njit(cache=True, inline="always")(atan2.py_func)
