@@ -66,10 +66,12 @@ def position_loop(X, ref, integ, G, P, vmax, ff_mode, freeze, dt):
     vsx = ref[3] + G[G_KP_KD_XY] * ex  # Kp / Kd e
     vsy = ref[4] + G[G_KP_KD_XY] * ey
     vsz = ref[5] + G[G_KP_KD_Z] * ez
-    vn = math.sqrt(vsx * vsx + vsy * vsy + vsz * vsz)
-    clipped = vn > vmax
+    vn2 = vsx * vsx + vsy * vsy + vsz * vsz
+    # |v_sp| itself only near or beyond the clip: a square 1e-9 below vmax^2 has a root below
+    # vmax whatever the rounding (the same test as comparing the root)
+    clipped = vn2 > vmax * vmax * (1.0 - 1e-9) and math.sqrt(vn2) > vmax
     if clipped:
-        k = vmax / vn
+        k = vmax / math.sqrt(vn2)
         vsx *= k
         vsy *= k
         vsz *= k
@@ -111,14 +113,20 @@ def thrust_vector(ax, ay, az, G, P):
     if fz > u1_max:
         fz = u1_max
         limited = True
-    fh = math.sqrt(fx * fx + fy * fy)
-    fh_max = fz * G[G_TAN_TILT_MAX]
-    fh_max = min(fh_max, math.sqrt(max(u1_max * u1_max - fz * fz, 0.0)))
-    if fh > fh_max:
-        k = fh_max / fh
-        fx *= k
-        fy *= k
-        limited = True
+    fh2 = fx * fx + fy * fy
+    tilt_cap = fz * G[G_TAN_TILT_MAX]
+    total_cap2 = max(u1_max * u1_max - fz * fz, 0.0)
+    # the roots only when a limit may bind: below both squares (the tilt's by 1e-9, far above
+    # the rounding of its square; the root is monotone) the horizontal part is within both
+    within = tilt_cap >= 0.0 and fh2 <= tilt_cap * tilt_cap * (1.0 - 1e-9) and fh2 <= total_cap2
+    if not within:
+        fh = math.sqrt(fh2)
+        fh_max = min(tilt_cap, math.sqrt(total_cap2))
+        if fh > fh_max:
+            k = fh_max / fh
+            fx *= k
+            fy *= k
+            limited = True
     u1 = math.sqrt(fx * fx + fy * fy + fz * fz)
     return fx, fy, fz, u1, limited
 

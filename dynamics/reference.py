@@ -205,9 +205,13 @@ def carrot_update(st, wp, seglen, segdir, vseg, vvert, hold, R, px, py, pz, dt, 
         dist = seglen[i] - s
         j = i + 1
         while j < n:
-            cand = math.sqrt(vvert[j] * vvert[j] + 2.0 * amax * max(dist, 0.0))
-            if cand < vmax:
-                vmax = cand
+            rad = vvert[j] * vvert[j] + 2.0 * amax * max(dist, 0.0)
+            # the root only if it may be below vmax: a square 1e-9 above vmax^2 has a root
+            # above vmax whatever the rounding
+            if rad < vmax * vmax * (1.0 + 1e-9):
+                cand = math.sqrt(rad)
+                if cand < vmax:
+                    vmax = cand
             if j == n - 1 or dist > reach:
                 break
             dist += seglen[j]
