@@ -6,7 +6,8 @@
    waypoints and planned schedule read from the ``steps`` of a paper store given by
    ``--store``, else planned here, which gives the same plans) and the golden path of the
    tests, flown with the default options: median CPU ms (``process_time``) and wall ms per
-   mission, best of ``--repeat``.  Target (issue 15): <= 40 ms CPU per paper mission (median).
+   mission, best of ``--repeat``.  Targets: <= 40 ms CPU per paper mission (median, issue
+   15) and <= 12 ms (issue 27), each printed met or MISSED.
 2. **Step-size study** (docs/dynamics.md 3.5): the same eleven paths flown with each integrator
    and step against classic RK4 at dt = 1 ms, for the default controller and the pure cascade
    PID (``paper_literal``): the largest differences over the paths in tracking RMS (3-D, m),
@@ -35,7 +36,8 @@ from pipeline.environment import child_env
 from pipeline.warm import fresh_cache
 
 REPO = Path(__file__).resolve().parents[1]
-TARGET_MS = 40.0
+TARGET_MS = 40.0  # issue 15
+TARGET_27_MS = 12.0  # issue 27: a cheaper flight at the same accuracy (the study's bounds)
 # run 0 of these (scenario, algorithm) pairs of configs/paper.toml: every scenario and
 # algorithm twice
 MISSIONS = [("s1", "momvo"), ("s1", "mssa"), ("s2", "mogwo"), ("s2", "mopso"), ("s3", "nsga2"),
@@ -132,6 +134,8 @@ def bench_missions(flights, repeat: int) -> None:
     print(f"median of the ten missions: {median:.1f} ms CPU ({per_ks:.3f} s per 1000 s flown)"
           f", wall {1e3 * statistics.median(wall[1:]):.1f} ms; target <= {TARGET_MS:.0f} ms: "
           + ("met" if median <= TARGET_MS else "MISSED"))
+    print(f"issue 27 target: flight <= {TARGET_27_MS:.0f} ms CPU per paper mission (median): "
+          f"{median:.1f} ms, " + ("met" if median <= TARGET_27_MS else "MISSED"))
 
 
 def bench_study(flights) -> None:
