@@ -385,3 +385,26 @@ def test_divergence_returns_status_and_partial_log():
     assert 0.0 < r.metrics["flight_time_s"] < 10.0
     assert len(r.log["t_s"]) >= 2 and np.all(np.isfinite(r.log["x_m"]))
     assert r.log["t_s"][-1] == pytest.approx(r.metrics["flight_time_s"])
+
+
+def test_skipped_far_obstacles_leave_the_minimum_bit_for_bit():
+    """The kernel measures an obstacle again only once it could have closed its slack to the
+    minimum so far (sim.py, the clearance); the minima must be those of measuring every
+    obstacle at every step in the kernel's own arithmetic, to the bit.  E leaves and comes
+    back (v and a opposed), F passes close at speed, G stays far."""
+    extra = {
+        "center_km": np.array([[0.05, 0.0, 0.05], [0.3, -0.2, 0.05], [5.0, 5.0, 5.0]]),
+        "velocity_kmps": np.array([[0.0, 0.004, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.0]]),
+        "accel_kmps2": np.array([[0.0, -2e-4, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
+        "radius_km": np.array([0.002, 0.001, 0.1]),
+    }
+    obstacles = {k: np.concatenate([OBSTACLES[k], extra[k]]) for k in OBSTACLES}
+    r = fly(LINE, obstacles, log_hz=100.0)  # a log row at every 10 ms step
+    t = r.log["t_s"][:, None]
+    h = 0.5 * t * t
+    c0, v, a = (obstacles[k] * 1000.0 for k in ("center_km", "velocity_kmps", "accel_kmps2"))
+    d2 = ((r.log["x_m"][:, None] - (c0[:, 0] + v[:, 0] * t + a[:, 0] * h)) ** 2
+          + (r.log["y_m"][:, None] - (c0[:, 1] + v[:, 1] * t + a[:, 1] * h)) ** 2
+          + (r.log["z_m"][:, None] - (c0[:, 2] + v[:, 2] * t + a[:, 2] * h)) ** 2)
+    every_step = (np.sqrt(d2.min(axis=0)) - obstacles["radius_km"] * 1000.0) / 1000.0
+    assert np.array_equal(r.clearance_km, every_step)
