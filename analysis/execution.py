@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.painter import Job
+
 PROVENANCE_SQL = ("SELECT scenario, algorithm, run, node, worker_pid, attempt, start_wall_s, "
                   "end_wall_s, queued_wall_s, plan_wall_s, fly_wall_s, write_wall_s, executor "
                   "FROM provenance ORDER BY start_wall_s, scenario, algorithm, run")
@@ -71,14 +73,14 @@ def summarize(p: dict[str, np.ndarray]) -> Execution:
         executors=sorted({str(e) for e in p["executor"]}))
 
 
+def timeline_job(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Job:
+    """:func:`plot_timeline` as a job for analysis.painter (drawn beside the other figures)."""
+    return Job(plot_timeline, (p, ex, path), "Execution timeline")
+
+
 def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
     """Missions as bars per worker over wall time, coloured by algorithm."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from analysis.plotting import color, save_figure
+    from analysis.plotting import color, plt, save_figure
 
     t0 = float(p["start_wall_s"].min())
     lane = {k: i for i, k in enumerate(ex.lanes)}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -31,8 +32,11 @@ class Job:
         return FigureFile(self.plot(*self.args), self.caption)
 
 
-def _draw(job: Job) -> FigureFile:
-    return job.draw()
+def _draw(job: Job) -> tuple[FigureFile, float]:
+    """The drawn file and the CPU seconds it took (for the benchmarks' per-figure costs)."""
+    start = time.process_time()
+    drawn = job.draw()
+    return drawn, time.process_time() - start
 
 
 def _warm() -> None:
@@ -53,6 +57,7 @@ class Painter:
 
     def __init__(self, workers: int = 1) -> None:
         self._pool = None
+        self.cpu: dict[str, float] = {}  # CPU seconds per drawn file name, in any process
         if workers > 1:
             self._pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"))
             for _ in range(workers):
@@ -61,9 +66,16 @@ class Painter:
     def start(self, jobs: Sequence[Job]) -> Callable[[], list[FigureFile]]:
         """Start drawing; the returned function waits for the files, in the jobs' order."""
         if self._pool is None:
-            return lambda: [j.draw() for j in jobs]
+            return lambda: self._booked(_draw(j) for j in jobs)
         futures = [self._pool.submit(_draw, j) for j in jobs]
-        return lambda: [f.result() for f in futures]
+        return lambda: self._booked(f.result() for f in futures)
+
+    def _booked(self, drawn) -> list[FigureFile]:
+        files = []
+        for f, cpu in drawn:
+            self.cpu[f.path.name] = cpu
+            files.append(f)
+        return files
 
     def close(self) -> None:
         if self._pool is not None:

@@ -2,10 +2,11 @@
 
     .venv/bin/python benchmarks/bench_report.py [STUDY]      (default results/paper)
 
-Targets (issue 16): the whole build <= 10 s with the HTML, report.html <= 8 MB, first render
-in headless Chromium <= 3 s (time from navigation to <html data-ready="true">, which the page
-sets once its tables and charts are drawn; the time until the mission viewer's 3-D scene is
-drawn too, <html data-viewer="ready">, is printed beside it). The study is copied to a
+Targets: the whole build (Markdown and HTML) <= 5 s (issue 27; issue 16 asked 10 s),
+report.html <= 8 MB, first render in headless Chromium <= 3 s (time from navigation to
+<html data-ready="true">, which the page sets once its tables and charts are drawn; the
+time until the mission viewer's 3-D scene is drawn too, <html data-viewer="ready">, is
+printed beside it). The study is copied to a
 temporary folder first, so its own report/ is left as it is. Wall and CPU seconds are both
 printed: on a shared machine the wall clock includes other processes' turns, the CPU time
 does not. Prints; asserts nothing.
@@ -30,7 +31,12 @@ from pipeline.report import build_report  # noqa: E402
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-TARGETS = {"build_s": 10.0, "html_mb": 8.0, "render_s": 3.0}
+TARGETS = {"build_s": 5.0, "html_mb": 8.0, "render_s": 3.0}
+TOP = 8  # the costliest figures printed
+
+
+def verdict(value: float, target: float) -> str:
+    return "met" if value <= target else "MISSED"
 
 
 def first_render(html: Path, repeats: int = 3) -> tuple[list[float], list[float]] | str:
@@ -78,10 +84,16 @@ def main() -> None:
         size = built.html.stat().st_size / 1e6
         print(f"report of {study} ({built.status}), load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        print(f"  build: {wall:.2f} s wall (target <= {TARGETS['build_s']} s); CPU {cpu:.2f} s "
-              f"here and {kids:.2f} s in the figure processes")
+        print(f"  build: {wall:.2f} s wall (target <= {TARGETS['build_s']} s: "
+              f"{verdict(wall, TARGETS['build_s'])}); CPU {cpu:.2f} s here and {kids:.2f} s "
+              "in the figure processes")
         for name, s in built.watch.wall.items():
             print(f"    {name:<12} {s:6.2f} s wall {built.watch.cpu[name]:6.2f} s CPU")
+        costs = sorted(built.figure_cpu.items(), key=lambda kv: -kv[1])
+        print(f"  figures: {len(costs)} drawn, {sum(built.figure_cpu.values()):.2f} s CPU in all; "
+              f"the {min(TOP, len(costs))} costliest:")
+        for name, s in costs[:TOP]:
+            print(f"    {name:<36} {s:6.2f} s CPU")
         print(f"  report.html: {size:.2f} MB (target <= {TARGETS['html_mb']} MB); "
               f"report.md {built.path.stat().st_size / 1e3:.0f} kB")
         render = first_render(built.html)

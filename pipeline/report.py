@@ -117,6 +117,7 @@ class Built:
     path: Path  # DIR/report/report.md
     status: str  # one line: complete, or how many missions are missing
     watch: Stopwatch  # wall and CPU seconds per phase of the build (benchmarks)
+    figure_cpu: Mapping[str, float]  # CPU seconds per figure drawn (benchmarks)
 
     @property
     def html(self) -> Path:
@@ -180,7 +181,7 @@ def _build(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch,
     except BaseException:  # a full disk, an interrupt: the old report stays, no half new one
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return Built(final / "report.md", status_line(inv), watch)
+    return Built(final / "report.md", status_line(inv), watch, dict(painter.cpu))
 
 
 def _fill(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch, painter: Painter,
@@ -193,13 +194,16 @@ def _fill(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch, painter
     ran = None  # the execution section (analysis.execution), from the provenance table
     if inv.present:
         with reading(root) as con:
+            provenance = execution.read(con)  # None for a store without one
+            timeline = None
+            if provenance is not None:  # drawn beside the report's other figures
+                ex = execution.summarize(provenance)
+                timeline = painter.start([execution.timeline_job(
+                    provenance, ex, tmp / "figures" / "execution_timeline.png")])
             res = compute(con, inv, tmp / "figures", gif_frames,
                           painter=painter, watch=watch)
-            provenance = execution.read(con)  # None for a store without one
-        if provenance is not None:
-            ex = execution.summarize(provenance)
-            ran = ex, execution.plot_timeline(provenance, ex,
-                                              tmp / "figures" / "execution_timeline.png")
+        if timeline is not None:
+            ran = ex, timeline()[0].path
         watch.restart()
         tables = tmp / "tables"
         for t in res.tables:
