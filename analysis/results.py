@@ -90,11 +90,13 @@ class Results:
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
             gif_frames: int = 0, painter: Painter | None = None,
-            watch: Stopwatch | None = None) -> Results:
+            watch: Stopwatch | None = None, earlier: Path | None = None) -> Results:
     """Run the queries and every test on them, build the tables, findings and figures.
 
     gif_frames = 0 draws no animation;
     `painter` draws the figures (by default here; with workers, while the replay is read);
+    `earlier`, the folder of the study's previous report, whose figures drawn from the same
+    inputs are copied rather than drawn (analysis.painter);
     `watch`, if given, books the phases "statistics", "replay" and "figures" (the wait for
     the figures after the replay).
     """
@@ -119,7 +121,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     watch.lap("statistics")
     drawn = (painter or Painter()).start(
         _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames)
-        + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []))
+        + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []), earlier)
     try:
         rp = replay(con, scenarios)
         curves = convergence(con)

@@ -17,6 +17,7 @@ table built from fewer runs than the config asks for says so ("n = 7 of 10 runs"
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 from collections.abc import Mapping
@@ -33,7 +34,7 @@ from analysis.criteria import criteria, means_sql
 from analysis.html import report_html
 from analysis.inventory import Inventory, status_line
 from analysis.markdown import report_md, table_md
-from analysis.painter import Painter
+from analysis.painter import KEYS, Painter
 from analysis.results import Results, compute
 from analysis.significance import RankAnalysis, rank_analyses
 from analysis.stopwatch import Stopwatch
@@ -138,8 +139,10 @@ def build_report(root: Path, gif_frames: int = 0, painter: Painter | None = None
     inv = read_inventory(root)
     if painter is not None:
         return _build(root, inv, gif_frames, watch, painter)
-    # the painter's processes start up while derive runs
-    with Painter(FIGURE_WORKERS if inv.present else 1) as painter:
+    # the painter's processes start up while derive runs, unless an earlier report's figures
+    # are likely to be copied rather than drawn (analysis.painter)
+    with Painter(FIGURE_WORKERS if inv.present else 1,
+                 warm=not (root / REPORT / KEYS).is_file()) as painter:
         return _build(root, inv, gif_frames, watch, painter)
 
 
@@ -199,12 +202,15 @@ def _fill(root: Path, inv: Inventory, gif_frames: int, watch: Stopwatch, painter
             if provenance is not None:  # drawn beside the report's other figures
                 ex = execution.summarize(provenance)
                 timeline = painter.start([execution.timeline_job(
-                    provenance, ex, tmp / "figures" / "execution_timeline.png")])
+                    provenance, ex, tmp / "figures" / "execution_timeline.png")], root / REPORT)
             res = compute(con, inv, tmp / "figures", gif_frames,
-                          painter=painter, watch=watch)
+                          painter=painter, watch=watch, earlier=root / REPORT)
         if timeline is not None:
             ran = ex, timeline()[0].path
         watch.restart()
+        # what the figures were drawn from, so the next report copies those it would redraw
+        (tmp / KEYS).write_text(json.dumps(painter.keys, indent=1, sort_keys=True) + "\n",
+                                encoding="utf-8")
         tables = tmp / "tables"
         for t in res.tables:
             tables.mkdir(exist_ok=True)
