@@ -16,6 +16,24 @@ import pandas as pd
 from analysis import criteria
 
 SQL_DIR = Path(__file__).resolve().parent / "sql"
+# The views the report reads many times over (each query, the criteria, the viewer, the
+# figures), small next to `trajectories`: read once each into the connection's memory.
+HELD = ("missions", "steps", "metrics", "coverage", "algorithms")
+
+
+def hold(con: duckdb.DuckDBPyConnection, views: tuple[str, ...] = HELD) -> None:
+    """Read each of ``views`` the store has once into a temp table of the same name, which
+    shadows the view for every later query on ``con`` (DuckDB resolves ``temp`` before
+    ``main``): a view over a study's files opens one Parquet file per mission at every scan,
+    which made each query over `missions` about 0.2 s on the paper study.  One thread keeps
+    the rows in the view's scan order, so sums and averages are the same to the last bit."""
+    have = {r[0] for r in con.execute("SELECT view_name FROM duckdb_views()").fetchall()}
+    for view in views:
+        if view in have:
+            try:
+                con.execute(f"CREATE TEMP TABLE {view} AS SELECT * FROM main.{view}")
+            except duckdb.Error:  # e.g. a damaged file: the queries meet it and say so
+                pass
 
 
 def run_sql(con: duckdb.DuckDBPyConnection, name: str) -> pd.DataFrame:

@@ -39,7 +39,7 @@ from analysis.formatting import alg_order
 from analysis.inventory import Inventory
 from analysis.painter import FigureFile, Job, Painter
 from analysis.plots import cd_groups
-from analysis.queries import QueryFailure, criterion_frames, try_sql
+from analysis.queries import QueryFailure, criterion_frames, hold, try_sql
 from analysis.replay import Replay, replay
 from analysis.significance import (
     CriterionTests,
@@ -102,6 +102,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     """
     watch = watch or Stopwatch()
     watch.restart()
+    hold(con)  # the small views read once, not once per query
     q, failures = try_sql(con, QUERIES)
     frames = criterion_frames(con)
     analyses = rank_analyses(frames.means)
