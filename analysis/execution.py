@@ -80,16 +80,19 @@ def timeline_job(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Job:
 
 def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
     """Missions as bars per worker over wall time, coloured by algorithm."""
-    from analysis.plotting import color, plt, save_figure
+    from analysis.plotting import color, margins, plt, save_figure
 
     t0 = float(p["start_wall_s"].min())
     lane = {k: i for i, k in enumerate(ex.lanes)}
     fig, ax = plt.subplots(figsize=(9, 0.9 + 0.32 * len(ex.lanes)))
-    for i in range(ex.missions):
+    bars: dict[tuple[int, str], list[tuple[float, float]]] = {}  # one collection per colour
+    for i in range(ex.missions):  # and lane, not one per mission (250 of them)
         y = lane[(str(p["node"][i]), int(p["worker_pid"][i]))]
         s = float(p["start_wall_s"][i]) - t0
-        ax.broken_barh([(s, float(p["end_wall_s"][i]) - t0 - s)], (y - 0.4, 0.8),
-                       facecolors=color(str(p["algorithm"][i])), edgecolor="none")
+        bars.setdefault((y, str(p["algorithm"][i])), []).append(
+            (s, float(p["end_wall_s"][i]) - t0 - s))
+    for (y, alg), spans in bars.items():
+        ax.broken_barh(spans, (y - 0.4, 0.8), facecolors=color(alg), edgecolor="none")
     short = {n: f"node {k + 1}" for k, n in enumerate(ex.nodes)}
     ax.set_yticks(range(len(ex.lanes)),
                   [f"{short[n]} pid {pid}" for n, pid in ex.lanes], fontsize=7)
@@ -98,7 +101,7 @@ def plot_timeline(p: dict[str, np.ndarray], ex: Execution, path: Path) -> Path:
                  f"{len(ex.nodes)} node(s); utilisation {100 * ex.utilisation:.0f} %",
                  fontsize=9)
     ax.invert_yaxis()
-    fig.tight_layout()
+    margins(fig, left=1.2, right=0.15, bottom=0.6, top=0.36)
     return save_figure(fig, path)
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib import animation
 
-from analysis.plotting import plt, save_figure
+from analysis.plotting import margins, plt, save_figure
 
 Z_EXAGGERATION = 1.0  # true proportions: the obstacles are spheres and must look like them
 
@@ -191,5 +191,5 @@ def plot_tracking(flight: Flight, path: Path, title: str) -> Path:
     axes[-1, 0].set_xlabel("t (s)")
     axes[-1, 1].set_xlabel("t (s)")
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
+    margins(fig, left=0.75, right=0.15, bottom=0.6, top=0.66, wspace=0.2, hspace=0.22)
     return save_figure(fig, path)

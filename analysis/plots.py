@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.paper import label
-from analysis.plotting import color, plt, save_figure
+from analysis.plotting import color, margins, plt, save_figure
 
 
 def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.ndarray,
@@ -40,7 +40,7 @@ def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.nd
                  "faint: other runs", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
+    margins(fig, left=0.8, right=0.3, bottom=0.6, top=0.36)
     return save_figure(fig, path)
 
 
@@ -71,7 +71,7 @@ def plot_boxes(values: Mapping[str, Mapping[str, np.ndarray]], ylabel: str, path
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].set_ylabel(ylabel)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
+    margins(fig, left=0.75, right=0.15, bottom=0.7, top=0.66, wspace=0.25)
     return save_figure(fig, path)
 
 
@@ -125,7 +125,7 @@ def plot_cd(mean_ranks: Mapping[str, float], cd: float, path: Path, title: str) 
     ax.set_ylim(-0.5 - 0.3 * half, 0.9)
     ax.axis("off")
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
+    margins(fig, left=0.15, right=0.15, bottom=0.17, top=0.4)
     return save_figure(fig, path)
 
 
@@ -146,5 +146,5 @@ def plot_convergence(trace: Mapping[str, Mapping[str, np.ndarray]], path: Path) 
     axes[0][0].set_ylabel("HV (normalised, ref 1.1)")
     axes[0][-1].legend(fontsize=7)
     fig.suptitle("First-step anytime HV against the reference front", fontsize=10)
-    fig.tight_layout()
+    margins(fig, left=0.72, right=0.15, bottom=0.6, top=0.66, wspace=0.08)
     return save_figure(fig, path)
