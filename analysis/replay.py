@@ -1,11 +1,12 @@
 """Every mission of the store as the mission viewer replays it: `replay(con, scenarios)`.
 
 Per mission: the planned polyline (start plus every step's waypoint, with its planned time),
-the flown trajectory resampled to REPLAY_HZ (the store logs 10 Hz; a page holding every mission
-of a 250-mission study must be smaller), the first-step archive with the member TOPSIS (or the
-fallback) chose, and each obstacle's closest approach measured on the full 10 Hz log, so the
-minimum the viewer marks is the log's, not the resampled curve's. Obstacles move as
-analysis.plot_flight has them: c0 + v t + a t^2 / 2 on the mission's axis.
+the flown trajectory resampled to REPLAY_HZ (the store logs at a higher rate, 10 Hz in the
+first stores; a page holding every mission of a 250-mission study must be smaller), the
+first-step archive with the member TOPSIS (or the fallback) chose, and each obstacle's closest
+approach measured on the full log, so the minimum the viewer marks is the log's, not the
+resampled curve's. The log's rate is read from the data (`Replay.log_hz`), never assumed.
+Obstacles move as analysis.plot_flight has them: c0 + v t + a t^2 / 2 on the mission's axis.
 
 Columns are read by name and the ones a store lacks are left out (newer stores add some, e.g.
 `missions.success`), so the viewer shows what there is.
@@ -53,6 +54,7 @@ class MissionReplay:
 @dataclass(frozen=True, eq=False)
 class Replay:
     hz: float
+    log_hz: float | None  # the store's trajectory log rate (median sample interval); None: none
     missions: pd.DataFrame  # one row per mission, MISSION_COLUMNS present in the store
     scenarios: dict[str, dict]  # the manifest's resolved scenarios the missions fly
     by_mission: dict[MissionKey, MissionReplay]
@@ -141,4 +143,14 @@ def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
         out[key] = MissionReplay(steps.get(key, pd.DataFrame()), track,
                                  fronts.get(key, empty_front), closest)
     used = {s: dict(scenarios[s]) for s in sorted(set(missions["scenario"])) if s in scenarios}
-    return Replay(hz, missions, used, out)
+    return Replay(hz, log_rate(t_all, ends), missions, used, out)
+
+
+def log_rate(t_s: np.ndarray, ends: np.ndarray) -> float | None:
+    """Samples per second of the trajectory log: one over the median interval between
+    samples of a mission (``ends``: where each mission's rows end in ``t_s``)."""
+    dt = np.diff(t_s)
+    if ends.size:
+        dt[ends[:-1] - 1] = np.nan  # the step from one mission's last row to the next's first
+    dt = dt[np.isfinite(dt) & (dt > 0)]
+    return round(float(1.0 / np.median(dt)), 6) if dt.size else None

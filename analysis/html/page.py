@@ -97,7 +97,8 @@ def _viewer(res: Results) -> str:
         return blocks(["The viewer needs the manifest's scenarios (start, goal, obstacles); "
                        "this store has none."])
     hz = f"{rp.hz:g} Hz"
-    return (asset("viewer.html").replace("{{hz}}", esc(hz))
+    log = f"{rp.log_hz:g} Hz" if rp.log_hz else "full-rate"
+    return (asset("viewer.html").replace("{{hz}}", esc(hz)).replace("{{log}}", esc(log))
             + tag("h3", "Every mission of the store (click a row to replay it)")
             + viewer.missions_table(rp))
 

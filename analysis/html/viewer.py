@@ -80,7 +80,8 @@ def payload(rp: Replay) -> dict:
     s_ids = sorted({m["s"] for m in missions})
     default = next((m for m in missions if m["s"] == s_ids[-1] and m["a"] == paper.PROPOSED),
                    missions[0] if missions else None)
-    return {"hz": rp.hz, "labels": {a: paper.label(a) for a in set(rp.missions["algorithm"])},
+    return {"hz": rp.hz, "logHz": rp.log_hz,
+            "labels": {a: paper.label(a) for a in set(rp.missions["algorithm"])},
             "scenarios": {s: _scenario(sc) for s, sc in rp.scenarios.items()},
             "missions": missions,
             "default": key(default["s"], default["a"], default["r"]) if default else None}

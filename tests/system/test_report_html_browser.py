@@ -213,6 +213,18 @@ def test_another_mission_changes_the_view(page):
     assert page.input_value("#v-run") == "1" and page.input_value("#v-scenario") == "s1"
 
 
+def test_the_scene_is_drawn_to_scale(page, study):
+    """The same length per km on x, y and z, so the obstacles are spheres, not ellipsoids;
+    the log rate the page names is the store's, read from its data."""
+    per_km = scene(page, """(() => { const s = gd._fullLayout.scene, r = s.aspectratio;
+        return ['x', 'y', 'z'].map((k) => r[k] / (s[k + 'axis'].range[1] -
+                                                   s[k + 'axis'].range[0])); })()""")
+    assert per_km == pytest.approx([per_km[0]] * 3, rel=1e-9)
+    (dt,) = store_query(study, "SELECT median(dt) FROM (SELECT t_s - lag(t_s) OVER (PARTITION "
+                        "BY scenario, algorithm, run ORDER BY t_s) AS dt FROM trajectories)")[0:1]
+    assert page.evaluate("QM.viewer.logHz") == pytest.approx(1 / dt[0], rel=1e-6)
+
+
 def test_time_slider_moves_the_obstacles(page):
     at0 = scene(page, "[gd.data[0].x[0], gd.data[0].y[0], gd.data[3].x.length]")
     page.evaluate("""(() => { const s = document.getElementById('v-time');

@@ -133,7 +133,8 @@
                       line: { color: "#0b3d91", width: 1.5 } }];
     const annotations = [];
     if (best) {
-      traces.push({ mode: "markers", name: "minimum (10 Hz log)", x: [best.t], y: [best.g],
+      const log = QM.viewer.logHz ? `${QM.viewer.logHz} Hz log` : "full log";
+      traces.push({ mode: "markers", name: `minimum (${log})`, x: [best.t], y: [best.g],
                     marker: { size: 11, color: "#d62728", symbol: "circle-open",
                               line: { width: 3 } } });
       annotations.push({ x: best.t, y: best.g, ax: 30, ay: -40, xanchor: "left",
