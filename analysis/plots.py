@@ -26,10 +26,10 @@ def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.nd
         c = color(alg)
         empty = sum(1 for F in runs.values() if F.shape[0] == 0)
         first = min(runs) if runs else None
-        for run, F in sorted(runs.items()):
-            if F.shape[0] == 0 or run == first:
-                continue
-            ax.scatter(F[:, 0], F[:, 1], s=6, color=c, alpha=0.25, lw=0, zorder=2)
+        others = [F for run, F in sorted(runs.items()) if F.shape[0] and run != first]
+        if others:  # one collection for the other runs, not one per run: same dots, fewer artists
+            P = np.vstack(others)
+            ax.scatter(P[:, 0], P[:, 1], s=6, color=c, alpha=0.25, lw=0, zorder=2)
         note = f", empty in {empty}/{len(runs)} runs" if empty else ""
         F = runs[first] if first is not None else np.empty((0, 2))
         ax.plot(F[:, 0], F[:, 1], "o-", ms=3, lw=1, color=c, zorder=3,
@@ -58,9 +58,10 @@ def plot_boxes(values: Mapping[str, Mapping[str, np.ndarray]], ylabel: str, path
         for patch, a in zip(box["boxes"], algs, strict=True):
             patch.set_facecolor(color(a))
             patch.set_alpha(0.55)
-        for j, d in enumerate(data, start=1):
-            ax.scatter(np.full(d.size, j) + np.linspace(-0.12, 0.12, d.size), d, s=7,
-                       color="0.15", zorder=3)
+        # the runs of every box as one collection (one colour): fewer artists to draw
+        ax.scatter(np.concatenate([np.full(d.size, j) + np.linspace(-0.12, 0.12, d.size)
+                                   for j, d in enumerate(data, start=1)]),
+                   np.concatenate(data), s=7, color="0.15", zorder=3)
         ax.set_xticks(range(1, len(algs) + 1), [label(a) for a in algs], rotation=45,
                       fontsize=8)
         if lower_bound and s in lower_bound:
