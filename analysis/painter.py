@@ -23,12 +23,18 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import version
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 
 from analysis.plotting import plt
 
 KEYS = "figure-keys.json"  # in the report folder: {figure file name: job_key}
+# How the workers start: forked where the platform can, so a worker has the caller's modules
+# (matplotlib, numpy) already imported; a "spawn" worker imports the command's whole module
+# tree again first, 2-3 s of CPU each, a third of what the paper study's figures cost. A worker
+# only draws (numpy and matplotlib on the job's plain arrays), never touches the caller's
+# DuckDB or Arrow state, and leaves by os._exit, so the caller's threads do not matter to it.
+START = "fork" if "fork" in get_all_start_methods() else "spawn"
 
 
 @dataclass(frozen=True)
@@ -99,7 +105,7 @@ def _warm() -> None:
 
 
 class Painter:
-    """Draws figure jobs: here, or with workers > 1 in that many fresh ("spawn") processes.
+    """Draws figure jobs: here, or with workers > 1 in that many worker processes.
 
     matplotlib draws on one core and the figures are independent, so the workers draw while
     the caller goes on; with ``warm`` they start (and import matplotlib) when the Painter is
@@ -119,7 +125,7 @@ class Painter:
 
     def _workers_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self._workers, mp_context=get_context("spawn"))
+            self._pool = ProcessPoolExecutor(self._workers, mp_context=get_context(START))
         return self._pool
 
     def start(self, jobs: Sequence[Job], earlier: Path | None = None,
