@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import duckdb
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from analysis.derived_tables import FIRST_STEP, MissionKey
 
@@ -93,22 +94,36 @@ def resample(t_s: np.ndarray, pos_m: np.ndarray, hz: float) -> Track:
 def closest_approach(t_s: np.ndarray, pos_km: np.ndarray, scenario: Mapping) -> np.ndarray:
     """(m, 2): each obstacle's smallest clearance (km) over the log and the time it occurs.
 
-    The centres at every time are one matrix product per axis, [1, t, t^2 / 2] times
-    [c0, v, a]; the radius is constant per obstacle, so the closest approach is the smallest
-    squared centre distance, and one square root per obstacle is taken, not one per sample.
+    The radius is constant per obstacle, so the closest approach is the smallest squared
+    centre distance, and one square root per obstacle is taken, not one per sample.
     """
     c0, v, a = (np.asarray(scenario[k], dtype=float)
                 for k in ("center_km", "velocity_kmps", "accel_kmps2"))
-    t = np.asarray(t_s, dtype=float)
-    powers = np.column_stack([np.ones_like(t), t, 0.5 * t * t])  # (n, 3)
-    d2 = np.zeros((t.size, c0.shape[0]))
-    for k in range(3):
-        diff = powers @ np.stack([c0[:, k], v[:, k], a[:, k]])  # (n, m) centres on axis k
-        np.subtract(pos_km[:, k:k + 1], diff, out=diff)
-        d2 += diff * diff
-    at = np.argmin(d2, axis=0)
-    gap = np.sqrt(d2[at, np.arange(d2.shape[1])]) - np.asarray(scenario["radius_km"], dtype=float)
+    t = np.ascontiguousarray(t_s, dtype=float)
+    d2, at = _closest_squared(t, np.ascontiguousarray(pos_km, dtype=float), c0, v, a)
+    gap = np.sqrt(d2) - np.asarray(scenario["radius_km"], dtype=float)
     return np.column_stack([gap, t[at]])
+
+
+@njit(cache=True)
+def _closest_squared(t: np.ndarray, pos: np.ndarray, c0: np.ndarray, v: np.ndarray,
+                     a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per obstacle the smallest squared distance from the drone to its centre
+    c0 + v t + a t^2 / 2, and the first sample where it occurs: one pass over the log, no
+    (samples x obstacles) arrays (the paper study's replay spent a second in those)."""
+    best = np.full(c0.shape[0], np.inf)
+    at = np.zeros(c0.shape[0], dtype=np.int64)
+    for i in range(t.shape[0]):
+        half_t2 = 0.5 * t[i] * t[i]
+        for j in range(c0.shape[0]):
+            d2 = 0.0
+            for k in range(3):
+                d = pos[i, k] - (c0[j, k] + t[i] * v[j, k] + half_t2 * a[j, k])
+                d2 += d * d
+            if d2 < best[j]:
+                best[j] = d2
+                at[j] = i
+    return best, at
 
 
 def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
