@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.paper import label
-from analysis.plotting import color, plt, save_figure
+from analysis.plotting import color, margins, plt, save_figure
 
 
 def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.ndarray,
@@ -26,10 +26,10 @@ def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.nd
         c = color(alg)
         empty = sum(1 for F in runs.values() if F.shape[0] == 0)
         first = min(runs) if runs else None
-        for run, F in sorted(runs.items()):
-            if F.shape[0] == 0 or run == first:
-                continue
-            ax.scatter(F[:, 0], F[:, 1], s=6, color=c, alpha=0.25, lw=0, zorder=2)
+        others = [F for run, F in sorted(runs.items()) if F.shape[0] and run != first]
+        if others:  # one collection for the other runs, not one per run: same dots, fewer artists
+            P = np.vstack(others)
+            ax.scatter(P[:, 0], P[:, 1], s=6, color=c, alpha=0.25, lw=0, zorder=2)
         note = f", empty in {empty}/{len(runs)} runs" if empty else ""
         F = runs[first] if first is not None else np.empty((0, 2))
         ax.plot(F[:, 0], F[:, 1], "o-", ms=3, lw=1, color=c, zorder=3,
@@ -40,7 +40,7 @@ def plot_fronts(fronts: Mapping[str, Mapping[int, np.ndarray]], reference: np.nd
                  "faint: other runs", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
+    margins(fig, left=0.8, right=0.3, bottom=0.6, top=0.36)
     return save_figure(fig, path)
 
 
@@ -58,9 +58,10 @@ def plot_boxes(values: Mapping[str, Mapping[str, np.ndarray]], ylabel: str, path
         for patch, a in zip(box["boxes"], algs, strict=True):
             patch.set_facecolor(color(a))
             patch.set_alpha(0.55)
-        for j, d in enumerate(data, start=1):
-            ax.scatter(np.full(d.size, j) + np.linspace(-0.12, 0.12, d.size), d, s=7,
-                       color="0.15", zorder=3)
+        # the runs of every box as one collection (one colour): fewer artists to draw
+        ax.scatter(np.concatenate([np.full(d.size, j) + np.linspace(-0.12, 0.12, d.size)
+                                   for j, d in enumerate(data, start=1)]),
+                   np.concatenate(data), s=7, color="0.15", zorder=3)
         ax.set_xticks(range(1, len(algs) + 1), [label(a) for a in algs], rotation=45,
                       fontsize=8)
         if lower_bound and s in lower_bound:
@@ -71,7 +72,7 @@ def plot_boxes(values: Mapping[str, Mapping[str, np.ndarray]], ylabel: str, path
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].set_ylabel(ylabel)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
+    margins(fig, left=0.75, right=0.15, bottom=0.7, top=0.66, wspace=0.25)
     return save_figure(fig, path)
 
 
@@ -125,7 +126,7 @@ def plot_cd(mean_ranks: Mapping[str, float], cd: float, path: Path, title: str) 
     ax.set_ylim(-0.5 - 0.3 * half, 0.9)
     ax.axis("off")
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
+    margins(fig, left=0.15, right=0.15, bottom=0.17, top=0.4)
     return save_figure(fig, path)
 
 
@@ -146,5 +147,5 @@ def plot_convergence(trace: Mapping[str, Mapping[str, np.ndarray]], path: Path) 
     axes[0][0].set_ylabel("HV (normalised, ref 1.1)")
     axes[0][-1].legend(fontsize=7)
     fig.suptitle("First-step anytime HV against the reference front", fontsize=10)
-    fig.tight_layout()
+    margins(fig, left=0.72, right=0.15, bottom=0.6, top=0.66, wspace=0.08)
     return save_figure(fig, path)

@@ -1,11 +1,12 @@
 """Every mission of the store as the mission viewer replays it: `replay(con, scenarios)`.
 
 Per mission: the planned polyline (start plus every step's waypoint, with its planned time),
-the flown trajectory resampled to REPLAY_HZ (the store logs 10 Hz; a page holding every mission
-of a 250-mission study must be smaller), the first-step archive with the member TOPSIS (or the
-fallback) chose, and each obstacle's closest approach measured on the full 10 Hz log, so the
-minimum the viewer marks is the log's, not the resampled curve's. Obstacles move as
-analysis.plot_flight has them: c0 + v t + a t^2 / 2 on the mission's axis.
+the flown trajectory resampled to REPLAY_HZ (the store logs at a higher rate, 10 Hz in the
+first stores; a page holding every mission of a 250-mission study must be smaller), the
+first-step archive with the member TOPSIS (or the fallback) chose, and each obstacle's closest
+approach measured on the full log, so the minimum the viewer marks is the log's, not the
+resampled curve's. The log's rate is read from the data (`Replay.log_hz`), never assumed.
+Obstacles move as analysis.plot_flight has them: c0 + v t + a t^2 / 2 on the mission's axis.
 
 Columns are read by name and the ones a store lacks are left out (newer stores add some, e.g.
 `missions.success`), so the viewer shows what there is.
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import duckdb
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from analysis.derived_tables import FIRST_STEP, MissionKey
 
@@ -53,6 +55,7 @@ class MissionReplay:
 @dataclass(frozen=True, eq=False)
 class Replay:
     hz: float
+    log_hz: float | None  # the store's trajectory log rate (median sample interval); None: none
     missions: pd.DataFrame  # one row per mission, MISSION_COLUMNS present in the store
     scenarios: dict[str, dict]  # the manifest's resolved scenarios the missions fly
     by_mission: dict[MissionKey, MissionReplay]
@@ -91,22 +94,36 @@ def resample(t_s: np.ndarray, pos_m: np.ndarray, hz: float) -> Track:
 def closest_approach(t_s: np.ndarray, pos_km: np.ndarray, scenario: Mapping) -> np.ndarray:
     """(m, 2): each obstacle's smallest clearance (km) over the log and the time it occurs.
 
-    The centres at every time are one matrix product per axis, [1, t, t^2 / 2] times
-    [c0, v, a]; the radius is constant per obstacle, so the closest approach is the smallest
-    squared centre distance, and one square root per obstacle is taken, not one per sample.
+    The radius is constant per obstacle, so the closest approach is the smallest squared
+    centre distance, and one square root per obstacle is taken, not one per sample.
     """
     c0, v, a = (np.asarray(scenario[k], dtype=float)
                 for k in ("center_km", "velocity_kmps", "accel_kmps2"))
-    t = np.asarray(t_s, dtype=float)
-    powers = np.column_stack([np.ones_like(t), t, 0.5 * t * t])  # (n, 3)
-    d2 = np.zeros((t.size, c0.shape[0]))
-    for k in range(3):
-        diff = powers @ np.stack([c0[:, k], v[:, k], a[:, k]])  # (n, m) centres on axis k
-        np.subtract(pos_km[:, k:k + 1], diff, out=diff)
-        d2 += diff * diff
-    at = np.argmin(d2, axis=0)
-    gap = np.sqrt(d2[at, np.arange(d2.shape[1])]) - np.asarray(scenario["radius_km"], dtype=float)
+    t = np.ascontiguousarray(t_s, dtype=float)
+    d2, at = _closest_squared(t, np.ascontiguousarray(pos_km, dtype=float), c0, v, a)
+    gap = np.sqrt(d2) - np.asarray(scenario["radius_km"], dtype=float)
     return np.column_stack([gap, t[at]])
+
+
+@njit(cache=True)
+def _closest_squared(t: np.ndarray, pos: np.ndarray, c0: np.ndarray, v: np.ndarray,
+                     a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per obstacle the smallest squared distance from the drone to its centre
+    c0 + v t + a t^2 / 2, and the first sample where it occurs: one pass over the log, no
+    (samples x obstacles) arrays (the paper study's replay spent a second in those)."""
+    best = np.full(c0.shape[0], np.inf)
+    at = np.zeros(c0.shape[0], dtype=np.int64)
+    for i in range(t.shape[0]):
+        half_t2 = 0.5 * t[i] * t[i]
+        for j in range(c0.shape[0]):
+            d2 = 0.0
+            for k in range(3):
+                d = pos[i, k] - (c0[j, k] + t[i] * v[j, k] + half_t2 * a[j, k])
+                d2 += d * d
+            if d2 < best[j]:
+                best[j] = d2
+                at[j] = i
+    return best, at
 
 
 def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
@@ -141,4 +158,14 @@ def replay(con: duckdb.DuckDBPyConnection, scenarios: Mapping[str, Mapping],
         out[key] = MissionReplay(steps.get(key, pd.DataFrame()), track,
                                  fronts.get(key, empty_front), closest)
     used = {s: dict(scenarios[s]) for s in sorted(set(missions["scenario"])) if s in scenarios}
-    return Replay(hz, missions, used, out)
+    return Replay(hz, log_rate(t_all, ends), missions, used, out)
+
+
+def log_rate(t_s: np.ndarray, ends: np.ndarray) -> float | None:
+    """Samples per second of the trajectory log: one over the median interval between
+    samples of a mission (``ends``: where each mission's rows end in ``t_s``)."""
+    dt = np.diff(t_s)
+    if ends.size:
+        dt[ends[:-1] - 1] = np.nan  # the step from one mission's last row to the next's first
+    dt = dt[np.isfinite(dt) & (dt > 0)]
+    return round(float(1.0 / np.median(dt)), 6) if dt.size else None

@@ -39,7 +39,7 @@ from analysis.formatting import alg_order
 from analysis.inventory import Inventory
 from analysis.painter import FigureFile, Job, Painter
 from analysis.plots import cd_groups
-from analysis.queries import QueryFailure, criterion_frames, try_sql
+from analysis.queries import QueryFailure, criterion_frames, hold, try_sql
 from analysis.replay import Replay, replay
 from analysis.significance import (
     CriterionTests,
@@ -90,16 +90,19 @@ class Results:
 
 def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
             gif_frames: int = 0, painter: Painter | None = None,
-            watch: Stopwatch | None = None) -> Results:
+            watch: Stopwatch | None = None, earlier: Path | None = None) -> Results:
     """Run the queries and every test on them, build the tables, findings and figures.
 
     gif_frames = 0 draws no animation;
     `painter` draws the figures (by default here; with workers, while the replay is read);
+    `earlier`, the folder of the study's previous report, whose figures drawn from the same
+    inputs are copied rather than drawn (analysis.painter);
     `watch`, if given, books the phases "statistics", "replay" and "figures" (the wait for
     the figures after the replay).
     """
     watch = watch or Stopwatch()
     watch.restart()
+    hold(con)  # the small views read once, not once per query
     q, failures = try_sql(con, QUERIES)
     frames = criterion_frames(con)
     analyses = rank_analyses(frames.means)
@@ -119,7 +122,7 @@ def compute(con: duckdb.DuckDBPyConnection, inv: Inventory, figures_dir: Path,
     watch.lap("statistics")
     drawn = (painter or Painter()).start(
         _figure_jobs(con, scenarios, q, cd, figures_dir, gif_frames)
-        + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []))
+        + (benchmark.figure_jobs(bench, figures_dir) if bench is not None else []), earlier)
     try:
         rp = replay(con, scenarios)
         curves = convergence(con)
