@@ -4,7 +4,8 @@ Every run-table file of a study is decoded once and written again (to memory) un
 candidate option set; the bytes and the write time are summed per table, and each rewritten
 file is read back and its content digest compared with the original's, so an encoding that
 changed a value would be reported as a failure.  The store's choice is ``store`` (what
-``pipeline.store.write_parquet`` writes).
+``pipeline.store.write_parquet`` writes).  First it prints the study's size on disk per table
+(what ``du`` counts: whole filesystem blocks) against issue 27's target for the paper store.
 
     python benchmarks/bench_store.py results/paper
 """
@@ -12,6 +13,7 @@ changed a value would be reported as a failure.  The store's choice is ``store``
 from __future__ import annotations
 
 import io
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,6 +25,25 @@ PLAIN = {"compression": "zstd", "compression_level": 3, "use_dictionary": False,
          "write_statistics": True}  # the store's options before the encodings were chosen
 ZSTD3 = {"compression": "zstd", "compression_level": 3, "write_statistics": True,
          "data_page_version": "2.0"}  # the store's options before issue 15 chose LZ4
+LZ4 = {**ZSTD3, "compression": "lz4"}  # issue 15's choice, before issue 27
+TARGET_MB = 40.0  # issue 27: the paper store on disk
+
+
+def disk_bytes(path: Path) -> int:
+    """Bytes ``path`` (a file or a folder) takes on disk: allocated blocks, as ``du`` counts."""
+    files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
+    return sum(os.lstat(p).st_blocks * 512 for p in files)
+
+
+def on_disk(root: Path) -> int:
+    """Print the study folder's size on disk per table and in all, against :data:`TARGET_MB`;
+    returns the total in bytes."""
+    tables = sorted(p for p in (root / "tables").iterdir() if p.is_dir())
+    total = disk_bytes(root)
+    print(f"{root} on disk: " + ", ".join(f"{p.name} {disk_bytes(p) / 1e6:.1f}" for p in tables)
+          + f"; in all {total / 1e6:.1f} MB (target <= {TARGET_MB:g} MB: "
+          + ("met" if total <= TARGET_MB * 1e6 else "MISSED") + ")")
+    return total
 
 
 def candidates(table) -> dict[str, dict | None]:
@@ -34,9 +55,11 @@ def candidates(table) -> dict[str, dict | None]:
         "zstd 3, plain (before)": PLAIN,
         "zstd 3, byte-stream-split floats": {**PLAIN, "use_dictionary": rest,
                                              "column_encoding": floats},
-        "store: lz4, bss floats, delta ints, v2 pages": None,
+        "lz4, bss floats, delta ints, v2 pages (issue 15)": {
+            **LZ4, "column_encoding": enc, "use_dictionary": rest},
         "zstd 3, bss floats, delta ints, v2 pages": {**ZSTD3, "column_encoding": enc,
                                                      "use_dictionary": rest},
+        "store: the same, no statistics, no Arrow schema": None,
         "zstd 9, bss floats, delta ints, v2 pages": {
             **ZSTD3, "compression_level": 9, "column_encoding": enc, "use_dictionary": rest},
         "zstd 1, bss floats, delta ints, v2 pages": {
@@ -45,8 +68,10 @@ def candidates(table) -> dict[str, dict | None]:
 
 
 def main(root: Path) -> int:
+    on_disk(root)
     files = store.run_files(root)
-    tables = [(p.parts[-4], store.read_file(p).replace_schema_metadata(None)) for p in files]
+    # with their stamps: the key-value metadata is a part of each file's bytes
+    tables = [(p.parts[-4], store.read_file(p)) for p in files]
     names = list(candidates(tables[0][1]))
     size = {n: dict.fromkeys(RUN_TABLES, 0) for n in names}
     spent = {n: 0.0 for n in names}

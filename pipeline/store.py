@@ -41,9 +41,14 @@ MissionKey = tuple[str, str, int]  # (scenario, algorithm, run)
 # byte-stream-split (the exponent bytes of neighbouring samples line up for the codec),
 # integers delta-encoded (run, step, member and counters change little row to row), strings as
 # dictionaries (status, fallback: a handful of values).  Values are unchanged bit for bit.
-# LZ4 rather than zstd 3: a mission's files take a third less time to write and a fifth less
-# to read, for 7 % more bytes (writing was an eighth of a worker's time per mission).
-WRITER_OPTIONS = {"compression": "lz4", "write_statistics": True, "data_page_version": "2.0"}
+# zstd 3 rather than LZ4 (issue 27: the store a third of its size): 7 % fewer bytes on the
+# trajectories, 5-10 % on the rest, and writing matters less since the log is at 2 Hz.  No
+# column statistics and no serialised Arrow schema (``store_schema``): a study's 1500 small
+# files each carried 3-6 kB of both in their footers, a tenth of the paper store, and neither
+# is needed: a file is one mission's row group, the declared types read back the same from the
+# Parquet types, and the stamps are written as the file's own key-value metadata.
+WRITER_OPTIONS = {"compression": "zstd", "compression_level": 3, "write_statistics": False,
+                  "data_page_version": "2.0", "store_schema": False}
 ENCODING_BY_TYPE = {"float": "BYTE_STREAM_SPLIT", "int": "DELTA_BINARY_PACKED"}
 # Parquet key-value metadata each run-table file carries (pipeline.fingerprint); the content
 # digest never sees it (table_digest drops schema metadata).
@@ -121,12 +126,18 @@ def column_encodings(schema: pa.Schema) -> dict[str, str]:
 
 
 def write_parquet(table: pa.Table, fh, options: dict | None = None) -> None:
-    """``table`` as Parquet to an open file, with the store's encodings (or ``options``)."""
+    """``table`` as Parquet to an open file, with the store's encodings (or ``options``); the
+    table's schema metadata becomes the file's key-value metadata (``pq.write_table`` drops it
+    when the Arrow schema is not stored)."""
     if options is None:
         encodings = column_encodings(table.schema)
         options = {**WRITER_OPTIONS, "column_encoding": encodings,
                    "use_dictionary": [n for n in table.column_names if n not in encodings]}
-    pq.write_table(table, fh, **options)
+    meta = table.schema.metadata
+    with pq.ParquetWriter(fh, table.schema.remove_metadata(), **options) as writer:
+        writer.write_table(table.replace_schema_metadata(None))
+        if meta:
+            writer.add_key_value_metadata({k.decode(): v.decode() for k, v in meta.items()})
 
 
 def write_table(table: pa.Table, path: Path, metadata: dict[str, str] | None = None,
