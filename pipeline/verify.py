@@ -4,12 +4,12 @@
 readable Parquet file of the declared columns; its content matching the digest the manifest
 records and the one it carries; its fingerprint matching the inputs it carries, the other
 files' and the one expected; no NaN or infinity where the schema allows none; the planned
-clearance recomputed from the steps and the flown clearance from the 10 Hz trajectory against
-the true obstacle motion.  ``run`` redoes a mission this check calls damaged, so what
-``verify`` says ``run`` will redo, ``run`` redoes (with the manifest's inputs; ``run`` refuses
-other inputs unless ``--redo``).  :func:`verify` adds the study-wide checks: every mission of
-the manifest's config present, nothing under ``tables/`` that is not the study's, and
-``content_sha256`` recomputed.
+clearance recomputed from the steps and the flown clearance from the logged trajectory against
+the true obstacle motion (within a bound: :func:`flown_tolerance_km`).  ``run`` redoes a
+mission this check calls damaged, so what ``verify`` says ``run`` will redo, ``run`` redoes
+(with the manifest's inputs; ``run`` refuses other inputs unless ``--redo``).  :func:`verify`
+adds the study-wide checks: every mission of the manifest's config present, nothing under
+``tables/`` that is not the study's, and ``content_sha256`` recomputed.
 """
 
 from __future__ import annotations
@@ -28,9 +28,6 @@ from configmodel import first_line
 from pipeline import schema, store
 from pipeline.tasks import RUN_TABLES
 
-# At 10 Hz the drone moves at most ~3 m between log rows, so the minimum over the log can exceed
-# the simulation-rate minimum by up to about half of that; it can never be smaller.
-FLOWN_TOLERANCE_KM = 0.005
 # the endings of verify's lines about files, which :func:`hint` tells apart
 FOREIGN = "not a file of this study (queries ignore it; move it away)"
 UNRECORDED = "not in the manifest (an interrupted run wrote it; `run` records it)"
@@ -48,19 +45,88 @@ class MissionCheck:
 
 
 
+@dataclass(frozen=True)
+class FlightLimits:
+    """What bounds how far the trajectory between two log rows can stray from the straight
+    segment joining them: the vehicle's mass, lift coefficient, gravity and largest
+    translational drag coefficient, and the simulation step (:meth:`of` a study's flight,
+    :meth:`paper` the default one)."""
+
+    mass_kg: float
+    b: float
+    g_mps2: float
+    drag_Nspm: float
+    dt_s: float
+
+    @staticmethod
+    def of(cfg, scenario) -> FlightLimits:
+        """The limits of the flight options ``cfg`` (a StudyConfig) gives ``scenario``."""
+        from configmodel import build
+        from dynamics.flight import FlightOptions
+        from dynamics.params import SimConfig
+
+        opts = build(FlightOptions, cfg.flight_options(scenario), prefix="flight.")
+        quad = opts.configs(opts.t_max_s or SimConfig.t_max_s)[0]
+        return FlightLimits(quad.mass_kg, quad.b, quad.g_mps2, max(quad.kappa_trans), opts.dt_s)
+
+    @staticmethod
+    def paper() -> FlightLimits:
+        """The paper's vehicle at the default step."""
+        from dynamics.params import QuadParams, SimConfig
+
+        q = QuadParams()
+        return FlightLimits(q.mass_kg, q.b, q.g_mps2, max(q.kappa_trans), SimConfig().dt_s)
+
+
 def _flown_clearance(traj, scenario) -> float:
+    """The flown clearance recomputed from the log: the exact swept closest approach
+    (planner.collision.closest_approach, the planner's own test) of the straight segment
+    between each two consecutive log rows to each moving sphere, minus its radius."""
+    from planner.collision import closest_approach
+
     t = traj["t_s"].to_numpy()
     p = np.column_stack([traj[k].to_numpy().astype(np.float64) for k in ("x_m", "y_m", "z_m")])
     p = p * 1e-3
-    best = np.inf
-    for j in range(scenario.n_obstacles):
-        c = (scenario.center_km[j] + np.outer(t, scenario.velocity_kmps[j])
-             + 0.5 * np.outer(t**2, scenario.accel_kmps2[j]))
-        best = min(best, float(np.min(np.linalg.norm(p - c, axis=1)) - scenario.radius_km[j]))
-    return best
+    if len(t) == 1:  # a single row is a segment of no length
+        p, t = np.r_[p, p], np.r_[t, t]
+    d = closest_approach(p[:-1], p[1:], t[:-1], t[1:], scenario.center_km,
+                         scenario.velocity_kmps, scenario.accel_kmps2)
+    return float(np.min(d - scenario.radius_km[None]))
 
 
-def _clearances(label: str, tables: dict[str, pa.Table], scenario) -> list[str]:
+def flown_tolerance_km(traj, mission: dict, scenario, limits: FlightLimits) -> float:
+    """How far the clearance of the log's segments (:func:`_flown_clearance`) can be from the
+    kernel's, which is the minimum over every simulation step: a bound, so a sound mission
+    always passes.
+
+    Between log rows ``h`` apart, a path whose acceleration stays below ``A`` is within
+    ``h^2 A / 8`` of the straight segment (the error of linear interpolation), and the centre
+    distance moves by no more than the path does.  ``A`` comes from the mission's own
+    full-rate maxima: the thrust of four rotors at its peak speed at its largest tilt, less
+    gravity (``|T/m b3 - g e3|``, largest at the peak thrust or at none), plus the drag at the
+    highest speed the path can reach (the fastest logged speed, plus ``A`` over one gap: drag
+    only slows the drone).  The kernel sees the path every ``dt``, so its minimum can exceed
+    the continuous one by what the relative motion covers in half a step.  Plus 1 mm for the
+    float32 positions (millimetres at 20 km).
+    """
+    t = traj["t_s"].to_numpy()
+    h = float(np.max(np.diff(t))) if len(t) > 1 else 0.0
+    v = np.sqrt(sum(traj[k].to_numpy().astype(np.float64) ** 2
+                    for k in ("vx_mps", "vy_mps", "vz_mps")))
+    lift = 4.0 * limits.b * mission["omega_peak_radps"] ** 2 / limits.mass_kg
+    g, cos_tilt = limits.g_mps2, np.cos(np.radians(mission["tilt_max_deg"]))
+    force = np.sqrt(max(g * g, lift * lift - 2.0 * lift * g * cos_tilt + g * g))
+    speed = float(v.max()) + force * h
+    accel = force + limits.drag_Nspm / limits.mass_kg * speed
+    t_end = float(t[-1])
+    obstacle = float(np.max(np.linalg.norm(scenario.velocity_kmps, axis=1)
+                            + np.linalg.norm(scenario.accel_kmps2, axis=1) * t_end)) * 1e3
+    metres = h * h * accel / 8.0 + 0.5 * limits.dt_s * (speed + obstacle) + 1e-3
+    return metres * 1e-3
+
+
+def _clearances(label: str, tables: dict[str, pa.Table], scenario,
+                limits: FlightLimits) -> list[str]:
     """The stored clearances against those recomputed from the steps and the trajectory."""
     from planner.collision import polyline_clearance
     from planner.mission import timed_polyline
@@ -81,11 +147,13 @@ def _clearances(label: str, tables: dict[str, pa.Table], scenario) -> list[str]:
         out.append(f"{label}: planned clearance {m['planned_min_clearance_km']:.6f} km, "
                    f"recomputed {planned:.6f} km")
     if tables["trajectories"].num_rows:
-        flown = _flown_clearance(tables["trajectories"], sc)
+        traj = tables["trajectories"]
+        flown = _flown_clearance(traj, sc)
         stored = m["flown_min_clearance_km"]
-        if not stored - 1e-6 <= flown <= stored + FLOWN_TOLERANCE_KM:
+        tol = flown_tolerance_km(traj, m, sc, limits)
+        if not abs(flown - stored) <= tol:  # NaN fails too
             out.append(f"{label}: flown clearance {stored:.6f} km, recomputed {flown:.6f} km "
-                       "from the trajectory")
+                       f"from the trajectory (more than the bound {tol:.6f} km apart)")
     return out
 
 
@@ -94,7 +162,8 @@ def _declared(name: str) -> list[tuple[str, pa.DataType]]:
 
 
 def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | None,
-                  recorded: str | None, known: dict[str, str]) -> MissionCheck:
+                  recorded: str | None, known: dict[str, str],
+                  limits: FlightLimits | None = None) -> MissionCheck:
     """Check one mission's four files.
 
     ``expected`` is the fingerprint of the inputs it should have been computed from (run: the
@@ -102,6 +171,8 @@ def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | N
     the manifest records for it (None without one), ``known`` the manifest's digests.  Files
     carrying another fingerprint are *stale* when the manifest does not vouch for ``expected``
     (the inputs changed: ``run`` refuses them unless ``--redo``), else *damaged*.
+    ``limits`` bound the flown clearance's recomputation (:class:`FlightLimits`; default the
+    paper's vehicle).
     """
     root = Path(root)
     label = f"{key[0]}/{key[1]}/run={key[2]:03d}"
@@ -156,7 +227,7 @@ def check_mission(root: Path, key: store.MissionKey, scenario, expected: str | N
         what = "no fingerprint" if found is None else "the fingerprint of other inputs"
         problems.append(f"{label}: its files carry {what} than the manifest records")
     if len(tables) == len(RUN_TABLES):  # recomputed even when something else is wrong
-        problems += _clearances(label, tables, scenario)
+        problems += _clearances(label, tables, scenario, limits or FlightLimits.paper())
     if problems:
         return MissionCheck("damaged", problems)
     return MissionCheck("sound", digests=digests, unrecorded=unrecorded)
@@ -216,7 +287,8 @@ def verify(root: Path) -> list[str]:
     digests: dict[str, str] = {}
     for spec in specs:
         fp = fingerprints.get(spec.label)
-        chk = check_mission(root, spec.key, spec.scenario, fp, fp, known)
+        chk = check_mission(root, spec.key, spec.scenario, fp, fp, known,
+                            FlightLimits.of(cfg, spec.scenario))
         problems += chk.problems
         problems += [f"{rel}: {UNRECORDED}" for rel in chk.unrecorded]
         digests.update(chk.digests)
