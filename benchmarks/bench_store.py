@@ -30,9 +30,10 @@ TARGET_MB = 40.0  # issue 27: the paper store on disk
 
 
 def disk_bytes(path: Path) -> int:
-    """Bytes ``path`` (a file or a folder) takes on disk: allocated blocks, as ``du`` counts."""
-    files = [path] if path.is_file() else [p for p in path.rglob("*") if p.is_file()]
-    return sum(os.lstat(p).st_blocks * 512 for p in files)
+    """Bytes ``path`` (a file or a folder) takes on disk: the allocated blocks of it and of
+    everything under it, as ``du`` counts (MB here are 10^6 bytes)."""
+    entries = [path, *path.rglob("*")] if path.is_dir() else [path]
+    return sum(os.lstat(p).st_blocks * 512 for p in entries)
 
 
 def on_disk(root: Path) -> int:

@@ -19,7 +19,7 @@ from pipeline.config import StudyConfig
 from pipeline.ray_session import check_ray_address
 from pipeline.signals import Interruptible
 from pipeline.tasks import MissionSpec
-from pipeline.verify import check_mission, foreign
+from pipeline.verify import FlightLimits, check_mission, foreign
 from planner.world import ConfigError
 
 
@@ -58,7 +58,8 @@ def check_complete(root: Path, specs: list[MissionSpec], inputs: dict, redo: boo
             continue
         expected = inputs["stamps"][spec.label]
         chk = check_mission(root, spec.key, spec.scenario, expected,
-                            recorded.get(spec.label), known)
+                            recorded.get(spec.label), known,
+                            FlightLimits.of(spec.config, spec.scenario))
         if chk.status == "sound":
             digests.update(chk.digests)
         elif chk.status == "stale":
