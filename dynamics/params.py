@@ -272,7 +272,7 @@ class SimConfig(Validated):
                             "(docs/dynamics.md 3.5)")
     pos_period_s: float = param(0.01, range=(1e-4, 1.0), unit="s",
                                 doc="period of the position loop and the reference")
-    log_hz: float = param(10.0, positive=True, range=(0.0, 1000.0), unit="Hz", doc="log rate")
+    log_hz: float = param(2.0, positive=True, range=(0.0, 1000.0), unit="Hz", doc="log rate")
     t_max_s: float = param(3600.0, positive=True, range=(0.0, T_MAX_CAP_S), unit="s",
                            doc="the flight times out after this")
     integrator: str = param("rk2", choices=INTEGRATORS,

@@ -88,8 +88,8 @@ CONVERGENCE = (
 _XYZ = ("x", "y", "z")
 TRAJECTORIES = (
     RUN,
-    _c("t_s", F64, "s", "simulated time on the mission's axis (t = 0 at the start), 10 Hz rows; "
-       "the last row is the final state"),
+    _c("t_s", F64, "s", "simulated time on the mission's axis (t = 0 at the start), 2 Hz rows "
+       "(dynamics.SimConfig.log_hz); the last row is the final state"),
     *(_c(f"{a}_m", F32, "m", f"position {a} in the planner's frame (x 1000)") for a in _XYZ),
     *(_c(f"v{a}_mps", F32, "m/s", f"velocity {a}") for a in _XYZ),
     _c("phi_rad", F32, "rad", "roll (ZYX Euler angles)"),
@@ -194,7 +194,8 @@ TABLE_DOCS = {
     "missions": "one row per mission: outcome, path, clearance, tracking, times",
     "steps": "one row per waypoint after the start, the goal included (forced)",
     "fronts": "every member of every step's final archive",
-    "trajectories": "the flown state at 10 Hz on the mission's time axis",
+    "trajectories": "the flown state at 2 Hz on the mission's time axis (the flown clearance "
+                    "and the flight metrics are computed at the simulation rate)",
     "convergence": "the first step's anytime trace: the archive's HV and IGD+ after every "
                    "tenth of the solve",
     "algorithms": "the paper's five algorithms in its column order, from analysis/paper.py, "

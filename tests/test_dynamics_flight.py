@@ -55,7 +55,8 @@ def test_log_and_metric_keys(short_flight):
     assert r.log["saturated"].dtype == bool
     t = r.log["t_s"]
     assert t[0] == 0.0
-    np.testing.assert_allclose(np.diff(t)[:-1], 0.1, atol=1e-9)  # 10 Hz, last row = final state
+    # the default log rate, the last row the final state
+    np.testing.assert_allclose(np.diff(t)[:-1], 1.0 / SimConfig().log_hz, atol=1e-9)
     assert t[-1] == pytest.approx(r.metrics["flight_time_s"])
     assert r.metrics["status"] == "done"
     assert math.isnan(r.metrics["flown_min_clearance_km"]) and r.metrics["collisions_flown"] == 0
@@ -203,7 +204,7 @@ def test_the_schedule_holds_until_the_planned_departure():
     p = np.column_stack([r.log["x_m"], r.log["y_m"], r.log["z_m"]])
     at = np.linalg.norm(p - r.waypoints_m[5], axis=1)
     hovering = (t > arrive[5] + 2.0) & (t < arrive[5] + holds[5])
-    assert hovering.sum() > 500 and np.all(at[hovering] < 1.0)
+    assert hovering.sum() > 50 * SimConfig().log_hz and np.all(at[hovering] < 1.0)
     assert np.all(at[t > arrive[5] + holds[5] + 5.0] > 5.0)  # and then it leaves
 
 
@@ -376,7 +377,8 @@ def test_timeout_returns_partial_log():
     r = fly([[0.0, 0.0, 0.0], [1.0, 0.0, 0.05]], t_max_s=5.0)
     assert r.metrics["status"] == "timeout"
     assert r.metrics["flight_time_s"] == pytest.approx(5.0)
-    assert r.log["t_s"][-1] == pytest.approx(5.0) and len(r.log["t_s"]) == 51
+    assert r.log["t_s"][-1] == pytest.approx(5.0)
+    assert len(r.log["t_s"]) == 5 * SimConfig().log_hz + 1
 
 
 def test_divergence_returns_status_and_partial_log():
