@@ -185,7 +185,7 @@ def test_a_full_disk_on_the_command_line_is_one_line(tmp_path):
     code = ("import sys, pyarrow.parquet as pq\n"
             "def full(*a, **k): raise OSError('Error writing bytes to file. Detail: "
             "[errno 28] No space left on device')\n"
-            "pq.write_table = full\n"
+            "pq.ParquetWriter = full\n"  # the store writes through it
             "from pipeline.cli import main\n"
             f"sys.exit(main(['run', {str(TINY)!r}, '--out', {str(tmp_path / 'o')!r}, "
             "'--executor', 'serial']))\n")
