@@ -1,8 +1,8 @@
 """Every mission of the store as the mission viewer replays it: `replay(con, scenarios)`.
 
 Per mission: the planned polyline (start plus every step's waypoint, with its planned time),
-the flown trajectory resampled to REPLAY_HZ (the store logs at a higher rate, 10 Hz in the
-first stores; a page holding every mission of a 250-mission study must be smaller), the
+the flown trajectory resampled to REPLAY_HZ (the store logs at a higher rate: 2 Hz, 10 Hz in
+stores before issue 27; a page holding every mission of a 250-mission study must be smaller), the
 first-step archive with the member TOPSIS (or the fallback) chose, and each obstacle's closest
 approach measured on the full log, so the minimum the viewer marks is the log's, not the
 resampled curve's. The log's rate is read from the data (`Replay.log_hz`), never assumed.

@@ -108,9 +108,9 @@ def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
 class FlightResult:
     """What ``fly`` returns.
 
-    ``log``: 1-D arrays at 10 Hz (t_s = 0 at the mission start), positions in metres in the frame
+    ``log``: 1-D arrays at ``log_hz`` (default 2 Hz; t_s = 0 at the mission start), positions in metres in the frame
     of ``waypoints_km * 1000``; the last row is the final state even when it falls between two
-    10 Hz rows; ``saturated`` is True if the mixer saturated at any step since the previous row.
+    log rows; ``saturated`` is True if the mixer saturated at any step since the previous row.
     ``metrics``: floats, ints and the status string.  ``waypoints_m`` is the polyline
     actually flown (raised to the minimum altitude), ``clearance_km`` the minimum clearance per
     obstacle, ``passed_s`` the time the drone passed each given waypoint (NaN if it never did)
@@ -201,7 +201,7 @@ def fly(waypoints_km: Any, obstacles: dict[str, Any] | None = None, **options: A
       reference="schedule" | "carrot" | "waypoint_step", dt_s=0.01, integrator="rk2" |
       "rk4" | "euler", pos_period_s=0.01, t_max_s=None (3 x nominal + 120 s +
       holds), hold_s=0 (delay at each waypoint but the goal: scalar, n-1 or n values),
-      kinematics="zyx" | "small_angle", log_hz=10, min_altitude_m=5,
+      kinematics="zyx" | "small_angle", log_hz=2, min_altitude_m=5,
       quad=QuadParams, gains=Gains (advanced: base configurations; named options override).
 
     ``obstacles``: dict with ``center_km`` (m, 3), ``velocity_kmps`` (m, 3), ``accel_kmps2``

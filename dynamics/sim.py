@@ -4,7 +4,7 @@ Per step of ``dt`` (default 10 ms): every ``pos_decimation`` steps the reference
 position loop run (100 Hz), every step the attitude loop and the mixer (100 Hz at the default
 step), then the flight metrics are accumulated at the current state (tracking error and
 cross-track distance where the reference is set, clearance to every moving obstacle, energy,
-...), a log row is written every ``log_decimation`` steps (10 Hz), the termination tests run,
+...), a log row is written every ``log_decimation`` steps (2 Hz by default), the termination tests run,
 and the integrator (default the explicit midpoint rule, ``SimConfig.integrator``) advances the
 state with the rotor speeds held.
 
@@ -407,7 +407,7 @@ def _make_kernel(fingerprint: int, profile: bool = False):
                     ob_skip[0, j] = reach + slack
             if profile:
                 clock = _lap(prof, PR_METRICS, clock)
-            # ---- log (10 Hz) ------------------------------------------------------------
+            # ---- log (log_hz) -----------------------------------------------------------
             if sat:
                 sat_since_log = 1
             if log_due:
@@ -557,7 +557,7 @@ def simulate(
     planned arrival at each waypoint, which the ``schedule`` reference keeps (default: the
     nominal schedule, cruise speed along each leg plus the holds).  ``obstacles_m`` has
     rows (c0, v, a, radius) in m, m/s, m/s^2, m with t = 0 at the start.  The waypoints are
-    raised to ``ref.min_altitude_m`` first.  Returns the log (10 Hz arrays keyed by
+    raised to ``ref.min_altitude_m`` first.  Returns the log (arrays at ``sim.log_hz`` keyed by
     LOG_COLUMNS), the kernel's metrics in SI, the per-obstacle minimum clearance in metres and
     the time the drone passed each (merged) waypoint (``NOT_PASSED`` if it never did); the
     metric ``schedule_lag_max_s`` is the largest gap between a passage and its planned arrival

@@ -256,7 +256,7 @@ def convergence_table(run: int, plan: MissionPlan, reference: np.ndarray) -> pa.
 
 
 def trajectory_table(run: int, log: dict[str, np.ndarray]) -> pa.Table:
-    """The 10 Hz flight log; float32 keeps 250 missions small (centimetre precision at 20 km)."""
+    """The flight log (SimConfig.log_hz, 2 Hz); float32 keeps 250 missions small (centimetre precision at 20 km)."""
     n = len(log["t_s"])
     cols: dict[str, np.ndarray] = {"run": np.full(n, run, dtype=np.int32)}
     for k, v in log.items():

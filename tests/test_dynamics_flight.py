@@ -297,10 +297,10 @@ def test_flown_clearance_matches_dense_recheck_at_sim_rate():
 def test_flown_clearance_is_at_sim_rate_not_log_rate():
     r = fly(LINE, OBSTACLES)
     dense = _dense_clearance(r.log, OBSTACLES).min(axis=0)
-    # the kernel sees every 10 ms state, the 10 Hz log only every 10th: never larger, and close
+    # the kernel sees every 10 ms state, the log only every 1/log_hz: never larger, and close
     assert np.all(r.clearance_km <= dense + 1e-12)
     vmax_rel = (25.0 + 50.0) / 1000.0  # drone plus fastest obstacle, km/s
-    assert np.all(r.clearance_km >= dense - vmax_rel * 0.05)
+    assert np.all(r.clearance_km >= dense - vmax_rel * 0.5 / SimConfig().log_hz)
     fine = fly(LINE, OBSTACLES, log_hz=100.0)
     np.testing.assert_allclose(r.clearance_km, fine.clearance_km, rtol=0, atol=1e-12)
 

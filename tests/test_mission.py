@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynamics import fly
+from dynamics import SimConfig, fly
 from pipeline.config import load_config
 from pipeline.seeds import mission_entropy, step_rng
 from planner.collision import closest_approach
@@ -89,7 +89,7 @@ def test_choose_falls_back_to_the_least_violating_member():
 @pytest.mark.parametrize("algorithm", list(REGISTRY))
 def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
     """Issue 4's acceptance: status done, tracking RMS under 1 m with feed-forward, no obstacle
-    entered, and the flown clearance re-checked independently from the 10 Hz log."""
+    entered, and the flown clearance re-checked independently from the 2 Hz log."""
     p = plan(algorithm=algorithm)
     assert p.reached_goal and p.planned_min_clearance_km > 0
     sc = p.scenario
@@ -103,8 +103,11 @@ def test_every_algorithm_plans_and_flies_scenario_5(algorithm):
     dense = min(float(np.min(np.linalg.norm(pos - (sc.center_km[j] + np.outer(
         log["t_s"], sc.velocity_kmps[j])), axis=1)) - sc.radius_km[j])
         for j in range(sc.n_obstacles))
-    # the 10 Hz log can only miss the minimum by what the drone moves in half a sample
-    assert m["flown_min_clearance_km"] - 1e-9 <= dense <= m["flown_min_clearance_km"] + 0.003
+    # the log can only miss the minimum by what drone and sphere close in half a sample
+    half_s = 0.5 / SimConfig().log_hz
+    closing_kmps = 0.025 + float(np.max(np.linalg.norm(sc.velocity_kmps, axis=1)))
+    assert (m["flown_min_clearance_km"] - 1e-9 <= dense
+            <= m["flown_min_clearance_km"] + closing_kmps * half_s)
 
 
 def test_the_drone_flies_at_the_speed_the_planner_times():
