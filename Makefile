@@ -14,7 +14,9 @@ export RAY_USAGE_STATS_ENABLED := 0
 export OMP_NUM_THREADS := 1                      # Ray sets 1 in workers; match it in serial runs
 export OPENBLAS_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
-export NUMBA_CACHE_DIR := $(CURDIR)/build/numba-cache
+# The numba kernel cache is not set here: the project chooses it itself when imported
+# (planner/kernel_cache.py: build/numba-cache in a checkout, unless NUMBA_CACHE_DIR is set), so
+# `make install`'s warm-up fills the folder that `.venv/bin/python -m pipeline ...` reads too.
 export PYTHONHASHSEED := 0
 
 .PHONY: install system-deps test test-fast integration test-system lint
@@ -24,7 +26,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
-	$(PY) -m pipeline.warm configs/smoke.toml $(FAMILY:%=configs/%.toml)   # every kernel they use, into NUMBA_CACHE_DIR
+	$(PY) -m pipeline.warm configs/smoke.toml $(FAMILY:%=configs/%.toml)   # every kernel they use, into the kernel cache
 	touch $(STAMP)
 
 install: $(STAMP)

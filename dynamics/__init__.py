@@ -6,6 +6,8 @@ against moving spherical obstacles.
 Entry point: ``fly(waypoints_km, obstacles=None, **options) -> FlightResult``.
 """
 
+import planner.kernel_cache  # noqa: F401  (first: the kernel cache before any kernel)
+
 from .flight import FlightResult, fly, speed_envelope
 from .jit import JIT_ENABLED
 from .params import Gains, QuadParams, RefConfig, SimConfig

@@ -3,16 +3,19 @@ before anything waits on it, its start bounded in time, and its errors as one li
 (docs/pipeline.md section 2).
 
 ``LOCAL_RAY_ENV`` is the environment a local instance runs in (the Makefile exports the same);
-``RaySession`` is one connection that several studies of one run share.
+``RaySession`` is one connection that several studies of one run share, a local instance
+started in the background while the first study is prepared.
 """
 
 from __future__ import annotations
 
 import _thread
+import logging
 import os
 import signal
 import socket
 import threading
+import time
 from contextlib import contextmanager
 
 from configmodel import first_line
@@ -84,7 +87,8 @@ def _ray_init(address: str | None, workers: int):
                if address else f"the local Ray instance did not start within {limit:g} s")
     before = {pid for pid, _ in rayproc.descendants(os.getpid())}
     try:
-        with hard_deadline(limit, what, message, _reap_new(before)), _our_sigterm(ray):
+        with hard_deadline(limit, what, message, _reap_new(before)), _our_sigterm(ray), \
+                _no_thread_warning():
             if address:
                 ray.init(address=address, include_dashboard=False, log_to_driver=False)
             else:
@@ -97,6 +101,23 @@ def _ray_init(address: str | None, workers: int):
         _reap_new(before)()  # Exception), a full disk under Ray's session folder
         raise ConfigError(f"ray: {what} failed ({error_line(e)})") from None
     return ray
+
+
+class _NotMainThread(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "not the main thread" not in record.getMessage()
+
+
+@contextmanager
+def _no_thread_warning():
+    """Keep Ray from warning that it set no SIGTERM handler when it starts in a thread
+    (RaySession.start): ours is the one that counts, in the main thread."""
+    logger, quiet = logging.getLogger("ray._private.worker"), _NotMainThread()
+    logger.addFilter(quiet)
+    try:
+        yield
+    finally:
+        logger.removeFilter(quiet)
 
 
 def _reap_new(before: set[int]):
@@ -172,6 +193,67 @@ class RaySession:
         self._guardian = None
         self._vital: list[tuple[str, list[int]]] = []  # VITAL's processes of a local instance
         self.gone: str | None = None  # why the instance is gone, once it is
+        self._starting: threading.Event | None = None  # a local start under way; set: done
+        self._release = threading.Event()  # lets that thread end once Ray is stopped
+        self._started: tuple = (None, None)  # what it gave: (the ray module, its error)
+        self._start_t0 = 0.0
+        self._before: set[int] = set()  # this process's descendants before the start
+
+    def start(self) -> None:
+        """Start the local instance in a thread of its own, so that its few seconds overlap
+        the study's preparation (fingerprints, the resume scan, the manifest); :meth:`ray`
+        then waits for it.  Nothing to do for a cluster (connecting takes a fraction of a
+        second) or once started.  The start is never interrupted half way (a signal raised
+        inside ``ray.init`` left a half-made core worker that aborted the process): signals
+        reach the main thread only, and :meth:`close` waits for the start to end."""
+        if self.address is not None or self._ray is not None or self._starting is not None:
+            return
+        for k, v in LOCAL_RAY_ENV.items():
+            os.environ.setdefault(k, v)
+
+        up, self._release = threading.Event(), threading.Event()
+
+        def start() -> None:
+            try:
+                self._started = (_ray_init(None, self.workers), None)
+            except BaseException as e:  # noqa: BLE001 - handed to the main thread
+                self._started = (None, e)
+            up.set()
+            if self._started[0] is not None:
+                # Ray starts its processes to die with the thread that started them (Linux's
+                # parent-death signal is per thread): this one waits until they are stopped
+                self._release.wait()
+
+        self._start_t0 = time.monotonic()
+        self._before = {pid for pid, _ in rayproc.descendants(os.getpid())}
+        self._starting = up
+        threading.Thread(target=start, name="ray-start", daemon=True).start()
+
+    def _join_start(self) -> None:
+        """Wait for :meth:`start`'s thread, within the local start's time limit; its error is
+        raised here."""
+        up = self._starting
+        limit = RAY_INIT_TIMEOUT_S["local"]
+        message = f"the local Ray instance did not start within {limit:g} s"
+        left = limit - (time.monotonic() - self._start_t0)
+        reap = _reap_new(self._before)
+        with hard_deadline(max(left, 0.0), "starting a local Ray instance", message, reap):
+            up.wait(max(left, 0.0))
+        if not up.is_set():  # a library caller, whom hard_deadline never ends
+            reap()
+            raise ConfigError(f"ray: {message}")
+        ray, error = self._started
+        self._starting, self._started = None, (None, None)
+        if error is not None:
+            raise error
+        self._ray = ray
+        self._adopt()
+
+    def _adopt(self) -> None:
+        """A local instance has started: its processes are listed and guarded."""
+        self.procs = rayproc.descendants(os.getpid())
+        self._guardian = rayproc.Guardian(self.procs)
+        self._vital = rayproc.named(self.procs, VITAL)
 
     def ray(self, sig: Interruptible):
         """The ``ray`` module, initialised; ``sig``'s handlers put back in place.  A signal
@@ -180,15 +262,12 @@ class RaySession:
         left a half-made core worker that aborted the process."""
         sig.install()
         with sig.closing():
-            if self._ray is None:
-                if self.address is None:
-                    for k, v in LOCAL_RAY_ENV.items():
-                        os.environ.setdefault(k, v)
-                self._ray = _ray_init(self.address, self.workers)
-                if self.address is None:
-                    self.procs = rayproc.descendants(os.getpid())
-                    self._guardian = rayproc.Guardian(self.procs)
-                    self._vital = rayproc.named(self.procs, VITAL)
+            if self._ray is None and self._starting is None:
+                self.start()  # a local instance: in a thread, joined at once
+                if self.address is not None:
+                    self._ray = _ray_init(self.address, self.workers)
+            if self._starting is not None:
+                self._join_start()
         sig.install()  # in case a Ray put its own SIGTERM handler in place of ours
         sig.check()
         return self._ray
@@ -230,12 +309,18 @@ class RaySession:
             watcher.join(timeout=5.0)
 
     def close(self) -> None:
+        if self._starting is not None:  # a start under way: let it end, then stop it
+            try:
+                self._join_start()
+            except Exception:  # it failed (and reaped what it started): nothing to stop
+                self._starting = None
         if self._ray is not None:
             # also after the instance died (RayGone): skipped, the exiting interpreter crashed
             # (rc -11) in the threads of the core worker left running; it takes seconds then,
             # and the guardian reaps what is left
             self._ray.shutdown()
             self._ray = None
+        self._release.set()
         if self._guardian is not None:
             self._guardian.close()
             self._guardian = None

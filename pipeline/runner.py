@@ -34,6 +34,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -149,18 +150,22 @@ def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int =
         specs = mission_specs(cfg)
         check_before_lock(cfg, specs, root, executor, ray_address, force)
         sig.check()
-        with StudyLock(root, "run") as lock:
+        own = session is None  # a session of this study alone, stopped when it ends
+        with StudyLock(root, "run") as lock, \
+                (RaySession(workers, ray_address) if own else nullcontext(session)) as ray:
             return _locked_run(cfg, root, specs, lock, sig, t0, executor, workers, ray_address,
-                               stream, redo, shared_store, session, plans, mission_timeout)
+                               stream, redo, shared_store, ray, own, plans, mission_timeout)
 
 
 def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: StudyLock,
                 sig: Interruptible, t0: float, executor: str, workers: int,
                 ray_address: str | None, stream, redo: bool, shared_store: bool,
-                session: RaySession | None, plans: PlanShare | None,
+                ray_session: RaySession, own: bool, plans: PlanShare | None,
                 mission_timeout: float | None = None) -> RunSummary:
     """:func:`run_study` once it holds the study's lock: the checks of the store, then the
-    missions to run, then the manifest and the catalog (in any case)."""
+    missions to run, then the manifest and the catalog (in any case).  ``ray_session`` is
+    started (in the background) only if a mission is to run with Ray; ``own``: it is this
+    study's alone, stopped once its missions are done."""
     notes = []
     left = lock.previous.get("ray") if isinstance(lock.previous, dict) else None
     if left and (reaped := rayproc.reap(left)):
@@ -168,6 +173,8 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
                      f"{lock.previous.get('pid')}) left behind")
     store.check_layout(root, [s.key for s in specs])
     swept = store.sweep_tmp(root, locked=True)
+    if executor == "ray" and not all(store.is_complete(root, s.key) for s in specs):
+        ray_session.start()  # a local instance starts while the checks below run
     inputs = study_inputs(cfg, specs)
     digests, found = check_complete(root, specs, inputs, redo, stream, sig)
     notes += found
@@ -197,14 +204,12 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
     todo = [s for s in todo if not blocked[s.label]]
     progress = Progress(len(todo), stream)
     compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
-    ray_session = session or RaySession(workers, ray_address)  # started only if it is used
     try:
         if todo and executor == "serial":
             failed += _run_serial(todo, study, progress, sig, mission_timeout)
         elif todo:
-            ray_failed, compile_s = _run_ray(todo, study, progress, ray_session,
-                                             session is None, sig, lock, shared_store,
-                                             mission_timeout)
+            ray_failed, compile_s = _run_ray(todo, study, progress, ray_session, own, sig,
+                                             lock, shared_store, mission_timeout)
             failed += ray_failed
     except BaseException as e:
         if isinstance(e, KeyboardInterrupt) and ray_session.gone:  # the watch stopped it
