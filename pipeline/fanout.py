@@ -6,7 +6,9 @@ Here at most :func:`in_flight_limit` tasks are pending (a small multiple of the 
 so a worker that finishes finds its next task already queued), each wait scans only those, and
 it hands back every task that has finished, so the driver's memory and its cost per mission do
 not grow with the study.  Missions much shorter than Ray's cost per task are grouped, a few per
-task, once the first ones have shown how long they take.
+task, once the first ones have shown how long they take, and no more per task than an even
+share of what is left among the tasks in flight, so the last tasks are single missions and the
+workers finish together instead of one waiting for the other's last group.
 """
 
 from __future__ import annotations
@@ -38,11 +40,13 @@ def chunk_size(mean_s: float | None, target_s: float = TARGET_TASK_S) -> int:
 
 
 def stream(ray, remote, items: Iterable[tuple[Any, Any]], limit: int,
-           duration: Callable[[Any], float] | None = None,
-           wait_s: float = WAIT_S) -> Iterator[list[tuple[Any, Any, BaseException | None]]]:
+           duration: Callable[[Any], float] | None = None, wait_s: float = WAIT_S,
+           total: int | None = None) -> Iterator[list[tuple[Any, Any, BaseException | None]]]:
     """Run ``items`` (``(item, args)`` pairs) as tasks ``remote.remote([args, ...])``, a chunk of
     them per task (:func:`chunk_size`, from the mean of ``duration(value)`` so far; always one
-    without ``duration``), with at most ``limit`` tasks in flight.  The task returns one value
+    without ``duration``; with ``total``, the number of items, at most ``ceil(left / limit)``
+    of the ``left`` not yet submitted), with at most ``limit`` tasks in flight.  The task
+    returns one value
     per args, an exception standing for a failed one.  Yields batches of ``(item, value,
     error)`` as tasks finish, in completion order; ``error`` is the item's exception, or what
     ``ray.get`` raised for its whole task (e.g. its worker died more often than retried)."""
@@ -50,13 +54,17 @@ def stream(ray, remote, items: Iterable[tuple[Any, Any]], limit: int,
     todo = iter(items)
     more = True
     seen, spent = 0, 0.0  # values seen and their summed durations
+    submitted = 0
     while True:
         k = chunk_size(spent / seen if seen else None) if duration else 1
         while more and len(pending) < limit:
+            if total is not None:
+                k = max(1, min(k, -(-(total - submitted) // limit)))
             chunk = list(itertools.islice(todo, k))
             if not chunk:
                 more = False
                 break
+            submitted += len(chunk)
             pending[remote.remote([args for _, args in chunk])] = [item for item, _ in chunk]
         if not pending:
             return

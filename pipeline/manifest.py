@@ -9,6 +9,7 @@ The runner writes it before the first mission runs and again at the end, interru
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 from importlib import metadata
@@ -23,6 +24,7 @@ from planner.plugin_ids import algorithm_id
 VERSIONED = ("numpy", "scipy", "pyarrow", "duckdb", "numba", "ray", "pandas", "matplotlib")
 
 
+@functools.cache  # once per process: a run writes two manifests per study
 def git_commit() -> str | None:
     """The checkout's commit, or None outside a git checkout."""
     try:
@@ -35,13 +37,18 @@ def git_commit() -> str | None:
 
 def versions() -> dict[str, str]:
     """The Python version and those of the packages in ``VERSIONED`` ("missing" if absent)."""
+    return dict(_versions())
+
+
+@functools.cache  # importlib.metadata reads every installed package's files: once per process
+def _versions() -> tuple[tuple[str, str], ...]:
     out = {"python": sys.version.split()[0]}
     for pkg in VERSIONED:
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
             out[pkg] = "missing"
-    return out
+    return tuple(out.items())
 
 
 def write_manifest(cfg: StudyConfig, root: Path, specs: list[MissionSpec],

@@ -162,6 +162,29 @@ def _our_sigterm(ray):
         utils.set_sigterm_handler = original
 
 
+STOP_GRACE_S = 0.25 # a local instance's processes exit within 0.1 s of SIGTERM but the GCS
+
+
+def _stop_local(ray, procs: list) -> None:
+    """``ray.shutdown()`` for a local instance whose processes are ``procs``, in a fraction of
+    the time: Ray stops them one after another, each given a second to exit, and its GCS takes
+    all of it (1.1-1.9 s in all).  Here the driver disconnects as ``ray.shutdown()`` does, then
+    every process gets SIGTERM at once and whatever still runs ``STOP_GRACE_S`` later SIGKILL
+    (pipeline.rayproc.reap), as Ray itself does to a GCS that outlives its second."""
+    worker = getattr(getattr(ray, "_private", None), "worker", None)
+    node = getattr(worker, "_global_node", None)
+    if node is None:  # a Ray laid out otherwise: its own, slower stop
+        ray.shutdown()
+        return
+    worker._global_node = None  # ray.shutdown then leaves the processes to us
+    try:
+        ray.shutdown()
+        if node.is_head():
+            node.destroy_external_storage()  # objects spilled to disk, if any
+    finally:
+        rayproc.reap(procs, grace_s=STOP_GRACE_S)
+
+
 # The local instance's processes without which it is gone: the driver's tasks then fail one
 # after another and, 60 s on, Ray's core worker ends the driver from inside ("Failed to connect
 # to GCS within 60 seconds"), so the study stops at the first sign instead.
@@ -318,7 +341,10 @@ class RaySession:
             # also after the instance died (RayGone): skipped, the exiting interpreter crashed
             # (rc -11) in the threads of the core worker left running; it takes seconds then,
             # and the guardian reaps what is left
-            self._ray.shutdown()
+            if self.procs:
+                _stop_local(self._ray, self.procs)
+            else:  # a cluster, or a local instance whose processes we could not list
+                self._ray.shutdown()
             self._ray = None
         self._release.set()
         if self._guardian is not None:

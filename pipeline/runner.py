@@ -84,11 +84,13 @@ def _run_serial(todo: list[MissionSpec], study: Study, progress: Progress,
 
 def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session: RaySession,
              own: bool, sig: Interruptible, lock: StudyLock,
-             shared_store: bool = False, timeout_s: float | None = None) -> tuple[list, float]:
+             shared_store: bool = False,
+             timeout_s: float | None = None) -> tuple[list, float, float]:
     """Fan the missions out with a bounded number in flight (pipeline.fanout); workers write
     their own files on one machine or with ``shared_store``, else the driver writes them.
-    The session is closed at the end when the study ``own``s it.  Returns the failures and
-    the seconds the kernels took to compile (0 with a warm cache)."""
+    The session is closed at the end when the study ``own``s it.  Returns the failures, the
+    seconds the kernels took to compile (0 with a warm cache) and the seconds the study
+    waited for Ray to be up (0 when an earlier study of the session started it)."""
     compile_s = warm.warm(todo[0].config)  # once here, not once in every worker at once
     if compile_s:
         print(f"compiled the numba kernels in {compile_s:.1f} s; workers load them from the "
@@ -97,7 +99,9 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
     workers_write = session.address is None or shared_store
     executor = "ray-worker-writes" if workers_write else "ray-driver-writes"
     try:
+        t0 = time.perf_counter()
         ray = session.ray(sig)
+        ray_wait_s = time.perf_counter() - t0
         if session.procs:  # a killed driver's next run of this folder reaps them
             lock.note(ray=session.procs)
         progress.start()
@@ -108,7 +112,8 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
         orders = ((spec, replace(study.order(spec, executor, workers_write),
                                  timeout_s=timeout_s)) for spec in todo)
         with session.watching():
-            for batch in fanout.stream(ray, remote, orders, limit, worker.duration):
+            for batch in fanout.stream(ray, remote, orders, limit, worker.duration,
+                                       total=len(todo)):
                 if any(error is not None for _, _, error in batch) and session.lost():
                     raise RayGone(session.gone)  # Ray's failures, not the missions': unbooked
                 failed += study.land([(spec, value,
@@ -121,7 +126,7 @@ def _run_ray(todo: list[MissionSpec], study: Study, progress: Progress, session:
             if own:
                 session.close()
             lock.note(ray=[])
-    return failed, compile_s
+    return failed, compile_s, ray_wait_s
 
 
 def run_study(cfg: StudyConfig, out: Path, executor: str = "ray", workers: int = 2,
@@ -203,13 +208,14 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
         failed += study.land([(spec, None, error)])
     todo = [s for s in todo if not blocked[s.label]]
     progress = Progress(len(todo), stream)
-    compile_s = 0.0  # the kernels' compilation before the fan-out, if the cache was cold
+    compile_s = ray_wait_s = 0.0  # a cold cache's compilation; the wait for Ray's start
     try:
         if todo and executor == "serial":
             failed += _run_serial(todo, study, progress, sig, mission_timeout)
         elif todo:
-            ray_failed, compile_s = _run_ray(todo, study, progress, ray_session, own, sig,
-                                             lock, shared_store, mission_timeout)
+            ray_failed, compile_s, ray_wait_s = _run_ray(todo, study, progress, ray_session,
+                                                         own, sig, lock, shared_store,
+                                                         mission_timeout)
             failed += ray_failed
     except BaseException as e:
         if isinstance(e, KeyboardInterrupt) and ray_session.gone:  # the watch stopped it
@@ -240,7 +246,8 @@ def _locked_run(cfg: StudyConfig, root: Path, specs: list[MissionSpec], lock: St
             "shared_store": shared_store, "missions_run": len(todo),
             "wall_s": time.perf_counter() - t0,  # this run's, not the study's
             "missions_wall_s": progress.t_last - progress.t0,
-            "compile_wall_s": compile_s})  # 0 with a warm kernel cache
+            "compile_wall_s": compile_s,  # 0 with a warm kernel cache
+            "ray_wait_wall_s": ray_wait_s})  # Ray's start past the checks it overlapped
         rebuild_catalog(root)
     done = len([s for s in todo if s.label not in {f[0] for f in failed}])
     summary = RunSummary(len(specs), skipped, done, failed, time.perf_counter() - t0, content,

@@ -18,6 +18,7 @@ edited kernels inside the cached kernels that call them.
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import os
@@ -79,6 +80,7 @@ def _compiles_kernels(text: bytes) -> bool:
     return False
 
 
+@functools.cache  # once per process: the kernels it runs are the ones it imported
 def kernel_sources() -> str:
     """SHA-256 of every project module (any of ``fingerprint.PACKAGES``) that compiles numba
     kernels, byte for byte: numba keys a cached function by its own file's stamp and line
