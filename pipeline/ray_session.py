@@ -183,6 +183,9 @@ def _stop_local(ray, procs: list) -> None:
             node.destroy_external_storage()  # objects spilled to disk, if any
     finally:
         rayproc.reap(procs, grace_s=STOP_GRACE_S)
+        for infos in getattr(node, "all_processes", {}).values():
+            for info in infos:  # waited for: no zombie of them is left in this process
+                info.process.poll()
 
 
 # The local instance's processes without which it is gone: the driver's tasks then fail one

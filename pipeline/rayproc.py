@@ -36,13 +36,15 @@ def _stat(pid: int) -> list[str] | None:
 
 
 def descendants(pid: int) -> list[Record]:
-    """Every living descendant of ``pid`` as [pid, start time]."""
+    """Every living descendant of ``pid`` as [pid, start time]; a zombie (a process that
+    exited and that its parent has not waited for yet) is not living: a stopped Ray instance's
+    processes must not pass for the next one's."""
     if not Path("/proc").is_dir():
         return []
     children: dict[int, list[int]] = {}
     starts: dict[int, int] = {}
     for d in os.listdir("/proc"):
-        if d.isdigit() and (st := _stat(int(d))) is not None:
+        if d.isdigit() and (st := _stat(int(d))) is not None and st[0] != "Z":
             children.setdefault(int(st[1]), []).append(int(d))
             starts[int(d)] = int(st[19])
     out, frontier = [], [pid]
