@@ -162,7 +162,9 @@ def build_catalog(root: Path) -> Path:
 
     def write(con: Connection) -> None:
         con.execute(f"ATTACH {literal(tmp.as_posix())} AS s (STORAGE_VERSION 'v1.5.0')")
+        con.execute("BEGIN TRANSACTION")  # one commit for every view and comment, not one each
         _views(con, "s", catalog_files(root), base="")
+        con.execute("COMMIT")
         con.execute("DETACH s")
 
     try:
