@@ -18,7 +18,6 @@ edited kernels inside the cached kernels that call them.
 from __future__ import annotations
 
 import ast
-import functools
 import hashlib
 import json
 import os
@@ -80,7 +79,6 @@ def _compiles_kernels(text: bytes) -> bool:
     return False
 
 
-@functools.cache  # once per process: the kernels it runs are the ones it imported
 def kernel_sources() -> str:
     """SHA-256 of every project module (any of ``fingerprint.PACKAGES``) that compiles numba
     kernels, byte for byte: numba keys a cached function by its own file's stamp and line
@@ -95,6 +93,9 @@ def kernel_sources() -> str:
     return h.hexdigest()
 
 
+_CHECKED: set[Path] = set()  # the stamps fresh_cache has made sure of in this process
+
+
 def fresh_cache() -> bool:
     """Empty ``NUMBA_CACHE_DIR`` of numba's files when another version of the kernel sources
     filled it (or none is on record), and record this one.
@@ -107,6 +108,9 @@ def fresh_cache() -> bool:
     path = _stamp_path()
     if path is None:  # numba caches beside the sources: nothing of ours to manage
         return False
+    if path in _CHECKED:  # once per process and folder: it runs the kernels it imported
+        return False
+    _CHECKED.add(path)
     sources = kernel_sources()
     data = _read()
     if data.get("kernels") == sources:
