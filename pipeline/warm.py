@@ -93,6 +93,9 @@ def kernel_sources() -> str:
     return h.hexdigest()
 
 
+_CHECKED: set[Path] = set()  # the stamps fresh_cache has made sure of in this process
+
+
 def fresh_cache() -> bool:
     """Empty ``NUMBA_CACHE_DIR`` of numba's files when another version of the kernel sources
     filled it (or none is on record), and record this one.
@@ -105,6 +108,9 @@ def fresh_cache() -> bool:
     path = _stamp_path()
     if path is None:  # numba caches beside the sources: nothing of ours to manage
         return False
+    if path in _CHECKED:  # once per process and folder: it runs the kernels it imported
+        return False
+    _CHECKED.add(path)
     sources = kernel_sources()
     data = _read()
     if data.get("kernels") == sources:
