@@ -108,10 +108,11 @@ def speed_envelope(**options: Any) -> tuple[np.ndarray, np.ndarray]:
 class FlightResult:
     """What ``fly`` returns.
 
-    ``log``: 1-D arrays at ``log_hz`` (default 2 Hz; t_s = 0 at the mission start), positions in metres in the frame
-    of ``waypoints_km * 1000``; the last row is the final state even when it falls between two
-    log rows; ``saturated`` is True if the mixer saturated at any step since the previous row.
-    ``metrics``: floats, ints and the status string.  ``waypoints_m`` is the polyline
+    ``log``: 1-D arrays at ``log_hz`` (default 2 Hz; t_s = 0 at the mission start), positions
+    in metres in the frame of ``waypoints_km * 1000``; the last row is the final state even when
+    it falls between two log rows; ``saturated`` is True if the mixer saturated at any step
+    since the previous row.  ``metrics``: floats, ints and the status string.  ``waypoints_m``
+    is the polyline
     actually flown (raised to the minimum altitude), ``clearance_km`` the minimum clearance per
     obstacle, ``passed_s`` the time the drone passed each given waypoint (NaN if it never did)
     and ``options`` the resolved options.

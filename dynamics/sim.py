@@ -4,9 +4,9 @@ Per step of ``dt`` (default 10 ms): every ``pos_decimation`` steps the reference
 position loop run (100 Hz), every step the attitude loop and the mixer (100 Hz at the default
 step), then the flight metrics are accumulated at the current state (tracking error and
 cross-track distance where the reference is set, clearance to every moving obstacle, energy,
-...), a log row is written every ``log_decimation`` steps (2 Hz by default), the termination tests run,
-and the integrator (default the explicit midpoint rule, ``SimConfig.integrator``) advances the
-state with the rotor speeds held.
+...), a log row is written every ``log_decimation`` steps (2 Hz by default), the termination
+tests run, and the integrator (default the explicit midpoint rule, ``SimConfig.integrator``)
+advances the state with the rotor speeds held.
 
 The kernel takes only float64 arrays and returns ints; ``simulate`` wraps it for Python.
 Distances are metres inside; obstacles come in metres too (``fly`` converts from km).

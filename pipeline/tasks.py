@@ -256,7 +256,8 @@ def convergence_table(run: int, plan: MissionPlan, reference: np.ndarray) -> pa.
 
 
 def trajectory_table(run: int, log: dict[str, np.ndarray]) -> pa.Table:
-    """The flight log (SimConfig.log_hz, 2 Hz); float32 keeps 250 missions small (centimetre precision at 20 km)."""
+    """The flight log (``SimConfig.log_hz``, 2 Hz); float32 keeps 250 missions small
+    (centimetre precision at 20 km)."""
     n = len(log["t_s"])
     cols: dict[str, np.ndarray] = {"run": np.full(n, run, dtype=np.int32)}
     for k, v in log.items():
