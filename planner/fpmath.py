@@ -318,5 +318,7 @@ def pow(x: float, y: float) -> float:
 # atan2 twice a step; an out-of-line call there costs the call and the spill and reload of
 # every live floating-point value around it (x86-64 preserves no vector register across a
 # call).  Same operations in the same order: the same results.
-sincos_inline = njit(cache=True, inline="always")(sincos.py_func)
-atan2_inline = njit(cache=True, inline="always")(atan2.py_func)
+# Under NUMBA_DISABLE_JIT (the plain-Python engine the tests compare with) njit returns the
+# function itself, which has no ``py_func``.
+sincos_inline = njit(cache=True, inline="always")(getattr(sincos, "py_func", sincos))
+atan2_inline = njit(cache=True, inline="always")(getattr(atan2, "py_func", atan2))
