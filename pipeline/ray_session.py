@@ -162,7 +162,9 @@ def _our_sigterm(ray):
         utils.set_sigterm_handler = original
 
 
-STOP_GRACE_S = 0.25 # a local instance's processes exit within 0.1 s of SIGTERM but the GCS
+# A local instance's processes exit within 0.1 s of SIGTERM; the GCS lingers, and Ray itself
+# kills it after a second: here after STOP_GRACE_S.
+STOP_GRACE_S = 0.25
 
 
 def _stop_local(ray, procs: list) -> None:
