@@ -275,6 +275,22 @@ def test_bad_parameters_are_refused_in_one_line_before_any_work(name):
         parameters(name, "clean", {"nGrid": 3}, "x.toml")
 
 
+def test_a_value_equal_to_a_cached_one_but_of_another_type_is_still_refused():
+    """The parameters are built once per set of values (driver._preset_with): 1 == True and
+    1.0 == 1, so a cache keyed by value alone handed a bool field's earlier True to a later 1,
+    whatever ran before (make test's order failed the test above; pytest-xdist's did not)."""
+    for name in ("mopso", "nsga2"):
+        flag = next(f.name for f in describe(REGISTRY[name].Params) if f.type == "bool")
+        assert getattr(REGISTRY[name].parameters("reference", {flag: True}), flag) is True
+        with pytest.raises(ConfigError, match=f"^{name}: {flag}: "):
+            REGISTRY[name].parameters("reference", {flag: 1})
+    field = next(f for f in describe(REGISTRY["momvo"].Params) if f.type == "int")
+    good = getattr(REGISTRY["momvo"].presets["reference"], field.name)
+    REGISTRY["momvo"].parameters("reference", {field.name: good})
+    with pytest.raises(ConfigError, match=f"^momvo: {field.name}: "):
+        REGISTRY["momvo"].parameters("reference", {field.name: float(good)})
+
+
 def test_the_old_silent_mistakes_are_refused():
     with pytest.raises(ConfigError, match="step_form: 'canonicl' is not allowed "
                        r"\(allowed: canonical, range\)"):

@@ -179,9 +179,12 @@ def schedule(fn: Callable[..., float], T: int, *args: float) -> np.ndarray:
 
 @functools.lru_cache(maxsize=256)
 def _preset_with(Params: type, base: Any, given: tuple, where: str, prefix: str) -> Any:
-    """:func:`configmodel.build` of ``given`` (its items) over ``base``, once per process for
-    each set of values: every solve of a study asks for the same few (Params are frozen)."""
-    return build(Params, dict(given), where, base=base, prefix=prefix, kind="parameter")
+    """:func:`configmodel.build` of ``given`` ((name, type, value) triples) over ``base``, once
+    per process for each set of values: every solve of a study asks for the same few (Params
+    are frozen).  The type is in the key because equal values of other types must not share
+    an entry: ``1 == True == 1.0``, and 1 for a bool or 1.0 for an int is a mistake to refuse."""
+    return build(Params, {k: v for k, _, v in given}, where, base=base, prefix=prefix,
+                 kind="parameter")
 
 
 def archive_output(state: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +220,8 @@ class Algorithm:
         base = self.presets[variant]
         try:
             try:
-                return _preset_with(self.Params, base, tuple(given.items()), where, prefix)
+                key = tuple((k, type(v), v) for k, v in given.items())
+                return _preset_with(self.Params, base, key, where, prefix)
             except TypeError:  # an unhashable value: built uncached, which names the mistake
                 return build(self.Params, given, where, base=base, prefix=prefix,
                              kind="parameter")
