@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import io
-import json
 import pickle
 import shutil
 import time
@@ -27,8 +26,11 @@ from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 
 from analysis.plotting import plt
+from configmodel import ConfigError
+from configmodel.readfile import load_json
 
 KEYS = "figure-keys.json"  # in the report folder: {figure file name: job_key}
+KEYS_LIMIT = 2**20  # bytes; a study's few dozen figures need a few kB
 # How the workers start: forked where the platform can, so a worker has the caller's modules
 # (matplotlib, numpy) already imported; a "spawn" worker imports the command's whole module
 # tree again first, 2-3 s of CPU each, a third of what the paper study's figures cost. A worker
@@ -82,9 +84,9 @@ def job_key(job: Job) -> str:
 
 def earlier_keys(report: Path) -> dict[str, str]:
     """The keys an earlier report in the folder ``report`` recorded (none if unreadable)."""
-    try:
-        keys = json.loads((Path(report) / KEYS).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    try:  # the project's bounded reader: a FIFO or a runaway file there is no key either
+        keys = load_json(Path(report) / KEYS, "figure keys", KEYS_LIMIT)
+    except ConfigError:
         return {}
     return keys if isinstance(keys, dict) else {}
 
